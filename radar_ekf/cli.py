@@ -1,0 +1,151 @@
+"""The ``radar-ekf`` command line: parses, calls the library, prints. No maths here.
+
+Bad input of any kind ends in one line on stderr (``error: FILE: field.path: expected ...``)
+and exit code 2, before anything is written.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+from radar_ekf import __version__
+from radar_ekf.errors import InputError
+
+F = TypeVar("F", bound=Callable[..., Any])
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+
+def _fail(message: str) -> None:
+    click.echo(f"error: {message}", err=True)
+    sys.exit(EXIT_BAD_INPUT)
+
+
+def _check_writable(out: Path) -> None:
+    """Refuse an output folder that cannot be created or written, before any work is done."""
+    probe = out.resolve()
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(str(out), "", f"cannot create the results folder: {probe} is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(str(out), "", f"cannot create the results folder: {probe} is not writable")
+    if out.exists() and not out.is_dir():
+        raise InputError(str(out), "", "exists and is not a folder")
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="radar-ekf")
+def main() -> None:
+    """Track a manoeuvring target from a moving radar with an EKF and a chi-square
+    manoeuvre detector (Jahan et al.), and report convergence, consistency and plots."""
+
+
+@main.command()
+@click.argument("scenario_files", nargs=-1, required=True, metavar="FILE...")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Results folder (default: results/<scenario name>/). Only with one FILE.",
+)
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="PATH=VALUE",
+    help="Override a scenario field, e.g. --set radar.sigma_range_m=20 (repeatable).",
+)
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+def run(scenario_files: tuple[str, ...], out: Path | None, overrides: tuple[str, ...], quiet: bool) -> None:
+    """Simulate, filter and report each scenario FILE into its results folder."""
+    started = time.perf_counter()
+    from radar_ekf.scenario import load_scenario
+
+    try:
+        if out is not None and len(scenario_files) > 1:
+            raise InputError("--out", "", "expected a single FILE when --out is given")
+        scenarios = [(Path(f), load_scenario(Path(f), overrides)) for f in scenario_files]
+        targets = [out if out is not None else Path("results") / sc.name for _, sc in scenarios]
+        if len(set(map(str, targets))) != len(targets):
+            raise InputError("run", "name", "two scenarios share a name and would write the same results folder")
+        for target in targets:
+            _check_writable(target)
+    except InputError as exc:
+        _fail(exc.line())
+
+    from radar_ekf.experiment import run_single
+    from radar_ekf.report import command_line, write_run_results
+
+    try:
+        for (path, scenario), target in zip(scenarios, targets, strict=True):
+            file_started = started if len(scenarios) == 1 else time.perf_counter()
+            result = run_single(scenario)
+            try:
+                write_run_results(result, target, str(path), command_line(), file_started)
+            except OSError as exc:
+                _fail(f"{target}: cannot write results ({exc.strerror or exc})")
+            if not quiet:
+                _print_convergence(scenario.name, target, result, time.perf_counter() - file_started)
+    except KeyboardInterrupt:
+        click.echo("interrupted: results folders already written are complete; none is half-written", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+
+
+def _print_convergence(name: str, target: Path, result: Any, elapsed: float) -> None:
+    from radar_ekf.report import FILTER_LABELS
+
+    click.echo(f"{name}: wrote {target}{os.sep} in {elapsed:.1f} s")
+    ref = result.scenario.reference
+    for run_ in result.filters.values():
+        parts = []
+        for row in run_.convergence:
+            if row.parameter != "solution":
+                continue
+            ours = "not converged" if row.converged_at_s is None else f"{row.converged_at_s:g} s"
+            paper = ""
+            if ref is not None:
+                value = getattr(ref, row.phase).solution_s
+                paper = f" (paper {value:g} s)" if value is not None else ""
+            parts.append(f"{row.phase.replace('_', ' ')} {ours}{paper}")
+        click.echo(f"  {FILTER_LABELS.get(run_.name, run_.name)} solution convergence: " + "; ".join(parts))
+
+
+@main.command()
+@click.argument("scenario_files", nargs=-1, required=True, metavar="FILE...")
+def validate(scenario_files: tuple[str, ...]) -> None:
+    """Check scenario files without running them: one line per problem, exit 2 if any."""
+    from radar_ekf.scenario import check_scenario_file
+
+    bad = 0
+    for name in scenario_files:
+        problems = check_scenario_file(Path(name))
+        for problem in problems:
+            click.echo(f"error: {problem.line()}", err=True)
+        if problems:
+            bad += 1
+        else:
+            click.echo(f"ok: {name}")
+    if bad:
+        sys.exit(EXIT_BAD_INPUT)
+
+
+@main.command()
+def schema() -> None:
+    """Print the JSON Schema of scenario files (for editors and validators)."""
+    from radar_ekf.scenario import json_schema
+
+    click.echo(json.dumps(json_schema(), indent=2))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

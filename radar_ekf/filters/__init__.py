@@ -1,0 +1,1 @@
+"""Filter engines. ``filterpy_ekf`` is the reference (filterpy's ExtendedKalmanFilter)."""

@@ -1,0 +1,80 @@
+"""The reference engine: filterpy's ``ExtendedKalmanFilter`` driven with our model.
+
+This is the only module that imports filterpy. filterpy keeps ``x`` as an ``(n, 1)`` column
+and ``z`` as ``(m, 1)``; the wrappers below convert explicitly at the boundary, so ``(n,)``
+and ``(n, 1)`` never meet (they broadcast silently into ``(n, n)``).
+
+Per step (MODEL.md, "EKF"): ``Q`` is set to ``q_scale * Q_base(dt)``, ``predict(u)`` with
+``u = o(k) - o(k-1)`` through ``B``, then ``update`` with our ``HJacobian``/``Hx`` and the
+bearing-wrapping residual. filterpy's update is already the Joseph form
+``P = (I - K H) P (I - K H)^T + K R K^T``, which keeps P symmetric and positive definite
+when K is not exactly optimal (Bar-Shalom et al. 2001, sec. 5.2.3). ``predict_update`` is not
+used: it has no ``residual`` argument.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from radar_ekf.detector import SlidingChi2Detector
+from radar_ekf.filters.base import FilterSetup, FilterTrack, empty_track
+from radar_ekf.geometry import FloatArray
+from radar_ekf.models import (
+    DIM_X,
+    DIM_Z,
+    control_matrix,
+    measurement_function,
+    measurement_jacobian,
+    measurement_residual,
+    process_noise,
+    transition_matrix,
+)
+
+
+def _hjacobian(x_column: FloatArray) -> FloatArray:
+    return measurement_jacobian(x_column[:, 0])
+
+
+def _hx(x_column: FloatArray) -> FloatArray:
+    return measurement_function(x_column[:, 0]).reshape(DIM_Z, 1)
+
+
+def _residual(z_column: FloatArray, hx_column: FloatArray) -> FloatArray:
+    return measurement_residual(z_column[:, 0], hx_column[:, 0]).reshape(DIM_Z, 1)
+
+
+def run_filterpy_ekf(t: FloatArray, z: FloatArray, observer: FloatArray, setup: FilterSetup) -> FilterTrack:
+    """Filter the measurements ``z`` (T, 3) taken from ``observer`` (T, 3) at times ``t``.
+
+    Rows up to ``setup.start_index`` (the initialisation) are left NaN in the track.
+    """
+    track = empty_track(t.size, setup.detector.threshold)
+    ekf = ExtendedKalmanFilter(dim_x=DIM_X, dim_z=DIM_Z, dim_u=3)
+    ekf.x = setup.x0.reshape(DIM_X, 1).copy()
+    ekf.P = setup.P0.copy()
+    ekf.R = setup.R.copy()
+    ekf.B = control_matrix()
+    detector = SlidingChi2Detector(setup.detector)
+    q_scale = 1.0
+    cached_dt = np.nan
+    q_base = np.zeros((DIM_X, DIM_X))
+    for k in range(setup.start_index + 1, t.size):
+        dt = float(t[k] - t[k - 1])
+        if dt != cached_dt:  # constant sampling: build Phi and Q once
+            cached_dt = dt
+            ekf.F = transition_matrix(dt)
+            q_base = process_noise(dt, setup.sigma_w)
+        ekf.Q = q_scale * q_base
+        ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
+        ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=_hjacobian, Hx=_hx, residual=_residual)
+        nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
+        window_sum, manoeuvring = detector.push(nis)
+        track.x[k] = ekf.x[:, 0]
+        track.P[k] = ekf.P
+        track.nis[k] = nis
+        track.window_sum[k] = window_sum
+        track.maneuver[k] = manoeuvring
+        track.q_scale[k] = q_scale
+        q_scale = detector.q_scale_after(manoeuvring)
+    return track

@@ -1,0 +1,245 @@
+"""Figures drawn from the result tables only (Agg backend; the only module importing
+matplotlib). Each function takes the tables the run wrote, so a figure can be redrawn from
+the CSV files alone."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+
+from radar_ekf.scenario import Scenario
+
+FILTER_STYLES: list[dict[str, Any]] = [
+    {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
+    {"color": "tab:orange", "linestyle": "--", "linewidth": 1.2},
+]
+TRUTH_STYLE: dict[str, Any] = {"color": "black", "linewidth": 1.6, "label": "truth"}
+MANOEUVRE_COLOR = "#d9d9d9"
+DPI = 120
+
+
+def _shade_maneuvers(ax: Axes, maneuvers: list[tuple[float, float]], label: bool = True) -> None:
+    for i, (start, end) in enumerate(maneuvers):
+        ax.axvspan(
+            start, max(end, start + 1e-9), color=MANOEUVRE_COLOR, zorder=0, label="turn" if (label and i == 0) else None
+        )
+
+
+def _robust_limits(values: list[np.ndarray], pad: float) -> tuple[float, float] | None:
+    """Limits that show the settled part of the curves, not the first seconds' transient."""
+    data = np.concatenate([v[np.isfinite(v)] for v in values]) if values else np.array([])
+    if data.size == 0:
+        return None
+    low, high = np.percentile(data, [1.0, 99.0])
+    span = max(high - low, pad)
+    return float(low - 0.15 * span), float(high + 0.15 * span)
+
+
+def _save(fig: Any, path: Path) -> None:
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def trajectory_figure(path: Path, scenario: Scenario, tracks: dict[str, pd.DataFrame], labels: dict[str, str]) -> None:
+    """Observer, true and estimated target tracks in the local frame, km (paper Fig. 1)."""
+    first = next(iter(tracks.values()))
+    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    ax.plot(first["obs_x"] / 1e3, first["obs_y"] / 1e3, color="tab:green", linewidth=2.0, label="observer")
+    ax.plot(first["tgt_x"] / 1e3, first["tgt_y"] / 1e3, **TRUTH_STYLE | {"label": "target, truth"})
+    for style, (name, table) in zip(FILTER_STYLES, tracks.items(), strict=False):
+        est_x = (table["obs_x"] + table["est_rx"]) / 1e3
+        est_y = (table["obs_y"] + table["est_ry"]) / 1e3
+        ax.plot(est_x, est_y, **style | {"label": f"target, {labels[name].lower()} estimate"})
+    ax.plot(first["obs_x"].iloc[0] / 1e3, first["obs_y"].iloc[0] / 1e3, "o", color="tab:green")
+    ax.plot(first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3, "o", color="black")
+    ax.annotate(
+        "start", (first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3), textcoords="offset points", xytext=(6, 6)
+    )
+    for man in scenario.target.maneuvers:
+        k = int(np.argmin(np.abs(first["t"].to_numpy() - man.start_s)))
+        ax.plot(first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3, "^", color="tab:red", markersize=8)
+        ax.annotate(
+            f"turn starts, {man.start_s:g} s",
+            (first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3),
+            textcoords="offset points",
+            xytext=(8, -12),
+            color="tab:red",
+        )
+    ax.set_xlabel("East (km)")
+    ax.set_ylabel("North (km)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+    ax.set_title(f"{scenario.name}: observer and target tracks")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def parameter_figure(
+    path: Path,
+    scenario: Scenario,
+    tracks: dict[str, pd.DataFrame],
+    labels: dict[str, str],
+    maneuvers: list[tuple[float, float]],
+    column: str,
+    ylabel: str,
+    title: str,
+    pad: float,
+) -> None:
+    """True against estimated course, speed or elevation over time, turn shaded (paper Figs. 2-4)."""
+    first = next(iter(tracks.values()))
+    fig, ax = plt.subplots(figsize=(9, 4.8))
+    _shade_maneuvers(ax, maneuvers)
+    ax.plot(first["t"], first[f"true_{column}"], **TRUTH_STYLE)
+    for style, (name, table) in zip(FILTER_STYLES, tracks.items(), strict=False):
+        ax.plot(table["t"], table[f"est_{column}"], **style | {"label": f"{labels[name].lower()} estimate"})
+    limits = _robust_limits(
+        [first[f"true_{column}"].to_numpy()] + [t[f"est_{column}"].to_numpy() for t in tracks.values()], pad
+    )
+    if limits:
+        ax.set_ylim(*limits)
+    ax.set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
+    ax.set_xlabel("Time (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"{scenario.name}: {title}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def errors_figure(
+    path: Path,
+    scenario: Scenario,
+    tracks: dict[str, pd.DataFrame],
+    labels: dict[str, str],
+    convergence: pd.DataFrame,
+    maneuvers: list[tuple[float, float]],
+) -> None:
+    """Course, speed and elevation errors with their tolerance bands and convergence times."""
+    conv = scenario.convergence
+    rows = [
+        ("course", "err_course_deg", "Course error (deg)", conv.course_tol_deg),
+        ("speed", "err_speed_mps", "Speed error (m/s)", conv.speed_tol_mps),
+        ("elevation", "err_elevation_deg", "Elevation error (deg)", conv.elevation_tol_deg),
+    ]
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    first = next(iter(tracks.values()))
+    for ax, (parameter, column, ylabel, tol) in zip(axes, rows, strict=True):
+        _shade_maneuvers(ax, maneuvers, label=parameter == "course")
+        ax.axhspan(-tol, tol, color="tab:green", alpha=0.12, label=f"tolerance +-{tol:g}")
+        for style, (name, table) in zip(FILTER_STYLES, tracks.items(), strict=False):
+            ax.plot(table["t"], table[column], **style | {"label": labels[name]})
+            hits = convergence[(convergence["filter"] == name) & (convergence["parameter"] == parameter)]
+            for _, row in hits.iterrows():
+                if pd.notna(row["converged_at_s"]):
+                    ax.axvline(row["converged_at_s"], color=style["color"], linestyle=":", linewidth=1.0)
+        # Show ten tolerances either side: the early transient would otherwise flatten the rest.
+        ax.set_ylim(-10 * tol, 10 * tol)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8, ncol=2)
+    axes[-1].set_xlabel("Time (s); dotted lines: convergence times; y clipped at 10 tolerances")
+    axes[-1].set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
+    axes[0].set_title(f"{scenario.name}: estimation errors")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def detector_figure(
+    path: Path,
+    scenario: Scenario,
+    tracks: dict[str, pd.DataFrame],
+    labels: dict[str, str],
+    maneuvers: list[tuple[float, float]],
+    threshold: float,
+) -> None:
+    """The window sum D(k) of the last L NIS values against the threshold, with the flags."""
+    fig, axes = plt.subplots(len(tracks), 1, figsize=(9, 3.4 * len(tracks) + 0.6), sharex=True, squeeze=False)
+    det = scenario.detector
+    for ax, style, (name, table) in zip(axes[:, 0], FILTER_STYLES, tracks.items(), strict=False):
+        _shade_maneuvers(ax, maneuvers)
+        window = table["nis_window"].to_numpy()
+        ax.semilogy(
+            table["t"],
+            np.clip(window, 1e-1, None),
+            color=style["color"],
+            linewidth=1.0,
+            label=f"D(k), sum of last {det.window} NIS",
+        )
+        ax.axhline(threshold, color="tab:red", linestyle="--", label=f"threshold c = {threshold:.2f}")
+        flagged = table["maneuver"].fillna(0).to_numpy().astype(bool)
+        if flagged.any():
+            ax.plot(
+                table["t"][flagged],
+                np.clip(window[flagged], 1e-1, None),
+                "|",
+                color="tab:red",
+                markersize=8,
+                label="manoeuvre declared",
+            )
+        ax.set_ylabel("NIS window sum")
+        ax.set_title(f"{labels[name]}" + ("" if name == next(iter(tracks)) else " (flags not acted on)"), fontsize=10)
+        ax.grid(True, which="both", alpha=0.25)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("Time (s)")
+    fig.suptitle(f"{scenario.name}: chi-square manoeuvre detector (L = {det.window}, alpha = {det.alpha:g})")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def draw_run_figures(
+    folder: Path,
+    scenario: Scenario,
+    tracks: dict[str, pd.DataFrame],
+    convergence: pd.DataFrame,
+    maneuvers: list[tuple[float, float]],
+    labels: dict[str, str],
+    threshold: float,
+) -> None:
+    """All figures of a single run into ``folder``."""
+    trajectory_figure(folder / "trajectory.png", scenario, tracks, labels)
+    parameter_figure(
+        folder / "speed.png",
+        scenario,
+        tracks,
+        labels,
+        maneuvers,
+        "speed_mps",
+        "Speed (m/s)",
+        "true and estimated speed",
+        pad=4 * scenario.convergence.speed_tol_mps,
+    )
+    parameter_figure(
+        folder / "course.png",
+        scenario,
+        tracks,
+        labels,
+        maneuvers,
+        "course_deg",
+        "Course (deg)",
+        "true and estimated course",
+        pad=4 * scenario.convergence.course_tol_deg,
+    )
+    parameter_figure(
+        folder / "elevation.png",
+        scenario,
+        tracks,
+        labels,
+        maneuvers,
+        "elevation_deg",
+        "Elevation (deg)",
+        "true and estimated elevation",
+        pad=4 * scenario.convergence.elevation_tol_deg,
+    )
+    errors_figure(folder / "errors.png", scenario, tracks, labels, convergence, maneuvers)
+    detector_figure(folder / "detector.png", scenario, tracks, labels, maneuvers, threshold)

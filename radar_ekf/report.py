@@ -1,0 +1,476 @@
+"""The results folder of ``radar-ekf run``: CSV tables, run.json, summary.md and the plots.
+
+Tables are built once from the run's arrays (no per-step pandas work in the filter loop)
+and the plots are drawn from those same tables, so every picture has its numbers beside it.
+The folder is staged and renamed into place (:mod:`radar_ekf.atomic`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from radar_ekf import __version__
+from radar_ekf.atomic import staged_directory, write_text_atomic
+from radar_ekf.experiment import ADAPTIVE, FIXED, FilterRun, RunResult
+from radar_ekf.geometry import wrap_360
+from radar_ekf.metrics import PARAMETERS, PHASES, UNITS, mean_chi2_band
+from radar_ekf.models import DIM_Z, STATE_NAMES, process_noise
+
+FILTER_LABELS = {ADAPTIVE: "Adaptive Q", FIXED: "Fixed Q"}
+PHASE_LABELS = {"before_maneuver": "Before the manoeuvre", "after_maneuver": "After the manoeuvre starts"}
+LIBRARIES = ("filterpy", "numpy", "scipy", "pandas", "matplotlib", "pydantic", "PyYAML", "click")
+
+
+def track_file_for(result: RunResult, filter_name: str) -> str:
+    """``track.csv`` for the configured filter, ``track_<name>.csv`` for the comparison."""
+    primary = next(iter(result.filters))
+    return "track.csv" if filter_name == primary else f"track_{filter_name}.csv"
+
+
+def track_table(result: RunResult, run: FilterRun) -> pd.DataFrame:
+    """One row per measurement time; columns as the output contract in README.md."""
+    sim = result.sim
+    track = run.track
+    columns: dict[str, Any] = {"t": sim.t}
+    for i, axis in enumerate("xyz"):
+        columns[f"obs_{axis}"] = sim.observer_position[:, i]
+    for i, axis in enumerate("xyz"):
+        columns[f"tgt_{axis}"] = sim.target_position[:, i]
+    for i, axis in enumerate("xyz"):
+        columns[f"tgt_v{axis}"] = sim.target_velocity[:, i]
+    columns["z_range_m"] = sim.z[:, 0]
+    columns["z_bearing_deg"] = wrap_360(np.degrees(sim.z[:, 1]))
+    columns["z_elevation_deg"] = np.degrees(sim.z[:, 2])
+    columns["q_scale"] = track.q_scale
+    for i, name in enumerate(STATE_NAMES):
+        columns[f"est_{name}"] = track.x[:, i]
+    for i, a in enumerate(STATE_NAMES):
+        for j in range(i, len(STATE_NAMES)):
+            columns[f"cov_{a}_{STATE_NAMES[j]}"] = track.P[:, i, j]
+    columns["nis"] = track.nis
+    columns["nis_window"] = track.window_sum
+    maneuver = pd.array(track.maneuver.astype(int), dtype="Int64")
+    maneuver[~track.estimated] = pd.NA  # no decision before the filter starts
+    columns["maneuver"] = maneuver
+    columns["nees"] = run.nees
+    for name in PARAMETERS:
+        unit = "deg" if UNITS[name] == "deg" else "mps"
+        columns[f"true_{name}_{unit}"] = result.truth[name]
+        columns[f"est_{name}_{unit}"] = run.estimate[name]
+        columns[f"err_{name}_{unit}"] = run.errors[name]
+    return pd.DataFrame(columns)
+
+
+def convergence_frame(result: RunResult) -> pd.DataFrame:
+    reference = result.scenario.reference
+    rows = []
+    for run in result.filters.values():
+        for row in run.convergence:
+            paper = None
+            if reference is not None:
+                paper = getattr(getattr(reference, row.phase), f"{row.parameter}_s")
+            rows.append(
+                {
+                    "filter": row.filter,
+                    "phase": row.phase,
+                    "parameter": row.parameter,
+                    "tolerance": None if math.isnan(row.tolerance) else row.tolerance,
+                    "unit": UNITS.get(row.parameter, ""),
+                    "converged_at_s": row.converged_at_s,
+                    "paper_s": paper,
+                }
+            )
+    return pd.DataFrame(
+        rows, columns=["filter", "phase", "parameter", "tolerance", "unit", "converged_at_s", "paper_s"]
+    )
+
+
+def library_versions() -> dict[str, str]:
+    versions = {"python": platform.python_version()}
+    for name in LIBRARIES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def filter_json(result: RunResult) -> dict[str, Any]:
+    """The numeric setup an independent implementation needs to reproduce ``est_*``."""
+    run = next(iter(result.filters.values()))
+    setup = run.setup
+    dt = float(result.sim.t[setup.start_index + 1] - result.sim.t[setup.start_index])
+    return {
+        "engine": "filterpy.ExtendedKalmanFilter (Joseph-form update)",
+        "state": list(STATE_NAMES),
+        "dt": dt,
+        "t0": setup.t0,
+        "x0": setup.x0.tolist(),
+        "P0": setup.P0.tolist(),
+        "Q": process_noise(dt, setup.sigma_w).tolist(),
+        "sigma_w": setup.sigma_w,
+        "R": setup.R.tolist(),
+        "R_units": ["m^2", "rad^2", "rad^2"],
+        "observer_t0": result.sim.observer_position[setup.start_index].tolist(),
+        "window": setup.detector.window,
+        "alpha": setup.detector.alpha,
+        "threshold": setup.detector.threshold,
+        "q_factor": setup.detector.q_factor,
+        "filters": {
+            name: {"adapt_q": r.setup.detector.adapt, "track_file": track_file_for(result, name)}
+            for name, r in result.filters.items()
+        },
+    }
+
+
+def run_json(result: RunResult, scenario_file: str, command: list[str], elapsed_s: float) -> dict[str, Any]:
+    return {
+        "radar_ekf_version": __version__,
+        "command": command,
+        "scenario_file": scenario_file,
+        "scenario": result.scenario.model_dump(mode="json"),
+        "seed": {
+            "root": result.scenario.seed,
+            "spawn_key": list(result.sim.seed.spawn_key),
+            "run_index": int(result.sim.seed.spawn_key[0]),
+        },
+        "library_versions": library_versions(),
+        "platform": platform.platform(),
+        "elapsed_s": round(elapsed_s, 3),
+        "filter": filter_json(result),
+    }
+
+
+# ----------------------------------------------------------------------------- summary
+
+
+def _fmt_time(value: float | None, end: float) -> str:
+    return f"not converged by {end:g} s" if value is None else f"{value:g}"
+
+
+def _large_difference(ours: float | None, paper: float | None) -> bool:
+    if paper is None or ours is None:
+        return paper is not None or ours is not None
+    return abs(ours - paper) > max(10.0, 0.2 * paper)
+
+
+def _peak_error(run: FilterRun, parameter: str, mask: np.ndarray, t: np.ndarray) -> tuple[float, float]:
+    err = np.abs(run.errors[parameter])
+    err = np.where(mask, err, -np.inf)
+    k = int(np.argmax(err))
+    return float(err[k]), float(t[k])
+
+
+def _closest_approach(result: RunResult) -> tuple[float, float]:
+    distance = np.linalg.norm(result.sim.relative_position, axis=1)
+    k = int(np.argmin(distance))
+    return float(distance[k]), float(result.sim.t[k])
+
+
+def _explain(
+    result: RunResult,
+    run: FilterRun,
+    phase: str,
+    parameter: str,
+    ours: float | None,
+    paper: float | None,
+    tolerance: str,
+) -> str:
+    """One sentence on a large difference between our time and the paper's, from the data."""
+    sc = result.scenario
+    t = result.sim.t
+    end = float(t[-1])
+    mask = t >= (result.sim.maneuvers[0][0] if result.sim.maneuvers else np.inf)
+    if phase == "before_maneuver":
+        mask = run.track.estimated & ~mask
+    label = f"{PHASE_LABELS[phase].lower()}, {parameter}"
+    if phase == "before_maneuver":
+        cpa, cpa_t = _closest_approach(result)
+        if ours is not None and paper is not None and ours < paper:
+            init = sc.filter.init.method
+            cause = (
+                "two-point differencing starts the filter from the first two measurements, "
+                f"taken during the close pass (closest approach {cpa / 1000:.2f} km at t = {cpa_t:g} s) "
+                "where the position is measured best; the paper's group starts from an assumed speed "
+                "and course (MODEL.md, Initialisation; try `--set filter.init.method=assumed`)"
+                if init == "two_point"
+                else "the filter's assumed initial velocity and its P0 differ from the paper's, which it does not state"
+            )
+            return f"- {label}: ours {_fmt_time(ours, end)} s against the paper's {paper:g} s. Likely cause: {cause}."
+        peak, at = _peak_error(run, parameter, mask, t)
+        return (
+            f"- {label}: ours {_fmt_time(ours, end)} against the paper's {_fmt_time(paper, end)}. "
+            f"The error peaks at {peak:.3g} {UNITS[parameter]} (t = {at:g} s) against a tolerance of {tolerance}; "
+            f"sigma_w = {sc.filter.sigma_w_mps2:g} m/s^2 and the initialisation set how fast it decays."
+        )
+    peak, at = _peak_error(run, parameter, mask, t)
+    start = result.sim.maneuvers[0][0] if result.sim.maneuvers else float("nan")
+    if paper is not None and paper < start:
+        return (
+            f"- {label}: the paper gives {paper:g} s, earlier than the turn itself (t = {start:g} s): it "
+            "repeats its pre-manoeuvre time, treating this parameter as unaffected by the turn. "
+            f"Here the error leaves the {tolerance} band during the turn (peak {peak:.3g} {UNITS[parameter]} "
+            f"at t = {at:g} s), and MODEL.md counts the time again from the turn's start: "
+            f"{_fmt_time(ours, end)}."
+        )
+    if ours is None:
+        return (
+            f"- {label}: not converged by the end of the run ({end:g} s); the paper gives "
+            f"{_fmt_time(paper, end)} s. Peak error {peak:.3g} {UNITS[parameter]} at t = {at:g} s; with "
+            f"sigma_w = {sc.filter.sigma_w_mps2:g} m/s^2 the post-turn bias decays too slowly for the {tolerance} "
+            "tolerance (a larger sigma_w or Q factor speeds it up at the cost of noisier estimates)."
+        )
+    direction = "later" if paper is not None and ours > paper else "earlier"
+    return (
+        f"- {label}: ours {ours:g} s, {direction} than the paper's {_fmt_time(paper, end)} s. The turn leaves "
+        f"a lag (peak error {peak:.3g} {UNITS[parameter]} at t = {at:g} s) whose decay is set by sigma_w = "
+        f"{sc.filter.sigma_w_mps2:g} m/s^2 and by the detector's Q factor {sc.detector.q_factor:g}, neither of "
+        "which the paper states (MODEL.md)."
+    )
+
+
+def _nis_line(run: FilterRun, mask: np.ndarray, what: str) -> str:
+    values = run.track.nis[mask & np.isfinite(run.track.nis)]
+    if values.size == 0:
+        return f"| {FILTER_LABELS.get(run.name, run.name)} | {what} | - | - | - |"
+    low, high = mean_chi2_band(DIM_Z, values.size, 0.95)
+    mean = float(values.mean())
+    verdict = "inside" if low <= mean <= high else ("above" if mean > high else "below")
+    return (
+        f"| {FILTER_LABELS.get(run.name, run.name)} | {what} | {values.size} | {mean:.3f} | "
+        f"[{low:.3f}, {high:.3f}] ({verdict}) |"
+    )
+
+
+def summary_markdown(result: RunResult, convergence: pd.DataFrame) -> str:
+    sc = result.scenario
+    sim = result.sim
+    runs = list(result.filters.values())
+    end = float(sim.t[-1])
+    det = sc.detector
+    first = next(iter(result.filters.values())).setup
+    init_text = {
+        "two_point": "two-point differencing (filter starts at the 2nd measurement)",
+        "assumed": "assumed speed and course",
+    }[sc.filter.init.method]
+    lines = [
+        f"# {sc.name}: {sc.description or 'scenario'}",
+        "",
+        f"One seeded run (root seed {sc.seed}, run 0) of {sim.t.size} measurements every {sc.radar.dt_s:g} s "
+        f"over {end:g} s. Filter: EKF (filterpy), sigma_w = {sc.filter.sigma_w_mps2:g} m/s^2, "
+        f"initialisation by {init_text}, t0 = {first.t0:g} s. Detector: window L = {det.window}, "
+        f"alpha = {det.alpha:g}, threshold c = chi2.ppf(1 - alpha, {DIM_Z * det.window}) = "
+        f"{first.detector.threshold:.2f}, Q factor {det.q_factor:g}.",
+        "",
+    ]
+    if sim.maneuvers:
+        spans = ", ".join(f"{s:g} s to {e:.1f} s" for s, e in sim.maneuvers)
+        lines += [f"Target manoeuvre (turn): {spans}.", ""]
+    tol = {
+        "course": f"{sc.convergence.course_tol_deg:g} deg",
+        "speed": f"{sc.convergence.speed_tol_mps:g} m/s",
+        "elevation": f"{sc.convergence.elevation_tol_deg:g} deg",
+        "solution": "all of the above",
+    }
+    lines += [
+        "## Convergence time, seconds from the start of the run (the paper's Table 2)",
+        "",
+        "A parameter has converged at the time from which its error stays within tolerance to the "
+        'end of the phase; "solution" is the latest of course, speed and elevation (MODEL.md).',
+        "",
+    ]
+    header = "| Phase | Parameter | Tolerance |"
+    rule = "|---|---|---|"
+    if sc.reference is not None:
+        header += " Paper |"
+        rule += "---:|"
+    for run in runs:
+        header += f" {FILTER_LABELS.get(run.name, run.name)} |"
+        rule += "---:|"
+    lines += [header, rule]
+    differences: list[str] = []
+    for phase in PHASES:
+        part = convergence[convergence["phase"] == phase]
+        if part.empty:
+            continue
+        for parameter in (*PARAMETERS, "solution"):
+            row = f"| {PHASE_LABELS[phase]} | {parameter} | {tol[parameter]} |"
+            paper = None
+            if sc.reference is not None:
+                paper = getattr(getattr(sc.reference, phase), f"{parameter}_s")
+                row += f" {_fmt_time(paper, end) if paper is not None else '-'} |"
+            for run in runs:
+                value = part[(part["filter"] == run.name) & (part["parameter"] == parameter)]["converged_at_s"]
+                ours = None if value.empty or pd.isna(value.iloc[0]) else float(value.iloc[0])
+                row += f" {_fmt_time(ours, end)} |"
+                if (
+                    run is runs[0]
+                    and sc.reference is not None
+                    and parameter != "solution"
+                    and _large_difference(ours, paper)
+                ):
+                    differences.append(_explain(result, run, phase, parameter, ours, paper, tol[parameter]))
+            lines.append(row)
+    lines.append("")
+    if differences:
+        lines += [
+            f"### Where {FILTER_LABELS.get(runs[0].name, runs[0].name).lower()} differs from the paper "
+            "by more than 10 s and 20 %",
+            "",
+            *differences,
+            "",
+        ]
+    if len(runs) > 1:
+        lines += _adaptive_vs_fixed(result, convergence, end)
+    lines += _detector_section(result)
+    lines += _consistency_section(result)
+    lines += [
+        "## Files",
+        "",
+        "- `track.csv`: per-step truth, measurements, estimates, covariances, NIS, detector"
+        + (", `track_fixed_q.csv`: the same for fixed Q" if len(runs) > 1 else ""),
+        "- `convergence.csv`: the table above in machine form; `run.json`: versions, command, "
+        "resolved scenario and the numeric filter setup",
+        "- `trajectory.png`, `speed.png`, `course.png`, `elevation.png`, `errors.png`, `detector.png`",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _adaptive_vs_fixed(result: RunResult, convergence: pd.DataFrame, end: float) -> list[str]:
+    after = convergence[(convergence["phase"] == "after_maneuver") & (convergence["parameter"] == "solution")]
+    values = {
+        r["filter"]: (None if pd.isna(r["converged_at_s"]) else float(r["converged_at_s"])) for _, r in after.iterrows()
+    }
+    if ADAPTIVE not in values or FIXED not in values:
+        return []
+    a, f = values[ADAPTIVE], values[FIXED]
+    if a is None and f is None:
+        verdict = "neither filter's solution converged after the turn within the run"
+    elif f is None:
+        verdict = f"adaptive Q converged after the turn at {a:g} s; fixed Q did not by {end:g} s"
+    elif a is None:
+        verdict = f"fixed Q converged after the turn at {f:g} s; adaptive Q did not by {end:g} s"
+    else:
+        verdict = f"after the turn the solution converged at {a:g} s with adaptive Q and {f:g} s with fixed Q"
+    peaks = []
+    start = result.sim.maneuvers[0][0] if result.sim.maneuvers else np.inf
+    mask = result.sim.t >= start
+    for name in (ADAPTIVE, FIXED):
+        run = result.filters[name]
+        err = np.linalg.norm(run.track.x[:, 3:] - result.sim.relative_position, axis=1)
+        peaks.append(f"{FILTER_LABELS[name].lower()} {np.nanmax(np.where(mask, err, np.nan)):.0f} m")
+    return [
+        "## Adaptive Q against fixed Q (same measurements)",
+        "",
+        f"{verdict[0].upper()}{verdict[1:]}. Peak position error after the turn starts: {', '.join(peaks)}.",
+        "",
+    ]
+
+
+def _detector_section(result: RunResult) -> list[str]:
+    det = result.scenario.detector
+    runs = list(result.filters.values())
+    head = "| Detector | " + " | ".join(FILTER_LABELS.get(r.name, r.name) for r in runs) + " |"
+    lines = [
+        "## Manoeuvre detector",
+        "",
+        "Fixed Q computes the same window statistic but never acts on it, so its flags show what "
+        "the detector would say about a filter left untuned.",
+        "",
+        head,
+        "|---|" + "---:|" * len(runs),
+    ]
+
+    def cells(fn: Any) -> str:
+        return " | ".join(fn(r) for r in runs)
+
+    def pct(x: float) -> str:
+        return "-" if math.isnan(x) else f"{100 * x:.1f} %"
+
+    lines.append(
+        f"| False-alarm rate before the manoeuvre (alpha = {100 * det.alpha:g} %) | "
+        + cells(lambda r: f"{pct(r.detector.false_alarm_rate)} of {r.detector.decided_before}")
+        + " |"
+    )
+    if result.sim.maneuvers:
+        lines.append("| Detection rate during the turn | " + cells(lambda r: pct(r.detector.detection_rate)) + " |")
+        lines.append(
+            "| First flag after the turn starts | "
+            + cells(
+                lambda r: "never" if r.detector.detection_delay_s is None else f"+{r.detector.detection_delay_s:g} s"
+            )
+            + " |"
+        )
+        lines.append(
+            "| Steps flagged after the turn ends | " + cells(lambda r: pct(r.detector.after_turn_flag_rate)) + " |"
+        )
+    lines += [
+        "",
+        "Successive window sums share L - 1 terms, so flags come in runs and the false-alarm "
+        "rate of one run scatters far more than a binomial count of independent steps would.",
+        "",
+    ]
+    return lines
+
+
+def _consistency_section(result: RunResult) -> list[str]:
+    t = result.sim.t
+    start = result.sim.maneuvers[0][0] if result.sim.maneuvers else np.inf
+    lines = [
+        "## Consistency: time-averaged NIS against its chi-square band",
+        "",
+        "For a consistent filter the mean of N NIS values lies in "
+        "[chi2.ppf(0.025, 3N)/N, chi2.ppf(0.975, 3N)/N] with 95 % probability (Bar-Shalom et al. 2001, "
+        "sec. 5.4.2). The band assumes independent innovations, which a consistent filter's are.",
+        "",
+        "| Filter | Samples | N | Mean NIS | 95 % band |",
+        "|---|---|---:|---:|---|",
+    ]
+    for run in result.filters.values():
+        lines.append(_nis_line(run, t < start, "before the manoeuvre"))
+        lines.append(_nis_line(run, np.ones_like(t, dtype=bool), "whole run"))
+    lines.append("")
+    return lines
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def write_run_results(result: RunResult, out_dir: Path, scenario_file: str, command: list[str], started: float) -> Path:
+    """Write the whole results folder atomically and return its path."""
+    from radar_ekf import plots  # matplotlib is imported only when figures are drawn
+
+    tracks = {name: track_table(result, run) for name, run in result.filters.items()}
+    convergence = convergence_frame(result)
+    with staged_directory(out_dir) as stage:
+        for name, table in tracks.items():
+            table.to_csv(stage / track_file_for(result, name), index=False)
+        convergence.to_csv(stage / "convergence.csv", index=False)
+        write_text_atomic(stage / "summary.md", summary_markdown(result, convergence))
+        plots.draw_run_figures(
+            stage,
+            result.scenario,
+            tracks,
+            convergence,
+            result.sim.maneuvers,
+            {name: FILTER_LABELS.get(name, name) for name in tracks},
+            next(iter(result.filters.values())).setup.detector.threshold,
+        )
+        payload = run_json(result, scenario_file, command, time.perf_counter() - started)
+        write_text_atomic(stage / "run.json", json.dumps(payload, indent=2, allow_nan=False) + "\n")
+    return out_dir
+
+
+def command_line() -> list[str]:
+    return [Path(sys.argv[0]).name, *sys.argv[1:]]

@@ -1,0 +1,494 @@
+"""The scenario schema, loading, overrides and the errors that name the field.
+
+A scenario file is YAML (read with ``yaml.safe_load`` semantics only) validated against the
+pydantic models below in strict mode: a quoted number, an unknown key or a value out of range
+is an error that names the file, the dotted path of the field and what was expected. Every
+quantity carries its unit in its key name (``_m``, ``_s``, ``_deg``, ``_mps``, ``_dps``,
+``_mps2``). Angles: bearing and course from north, clockwise; elevation above the horizontal
+plane (MODEL.md, "Frames and angles").
+
+The schema mirrors Table 1 of the paper (target, observer, radar) plus what the paper leaves
+out and MODEL.md makes a parameter: process noise ``sigma_w``, the initialisation and ``P0``,
+the detector's window and false-alarm probability, the convergence tolerances.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import re
+import types
+import typing
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from radar_ekf.errors import InputError
+from radar_ekf.geometry import turn_sweep_deg
+
+SCHEMA_VERSION: Literal[1] = 1
+
+Course = Annotated[float, Field(ge=-180.0, le=360.0, description="degrees from north, clockwise")]
+Elevation = Annotated[float, Field(gt=-90.0, lt=90.0, description="degrees above the horizontal plane")]
+Positive = Annotated[float, Field(gt=0.0)]
+
+
+class _Model(BaseModel):
+    """Strict, closed, immutable: no silent type coercion, no unknown keys, no NaN or inf."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
+
+
+class Maneuver(_Model):
+    """A constant-rate turn from the mover's current course to ``final_course_deg``.
+
+    Speed and climb rate, when given, change at ``start_s`` (a step change) and hold after it.
+    The turn lasts ``|course change| / turn_rate_dps``; manoeuvres must not overlap.
+    """
+
+    start_s: float = Field(ge=0.0, description="time the turn starts, s from the start of the run")
+    final_course_deg: Course
+    turn_rate_dps: float = Field(ge=0.0, le=180.0, description="magnitude of the turn rate, deg/s")
+    direction: Literal["shortest", "clockwise", "counterclockwise"] = Field(
+        default="shortest", description="which way to turn; clockwise = course increasing"
+    )
+    speed_mps: Positive | None = Field(default=None, description="new horizontal speed from start_s")
+    climb_rate_mps: float | None = Field(default=None, description="new climb rate from start_s")
+
+
+class Position(_Model):
+    x_m: float = Field(default=0.0, description="east, m")
+    y_m: float = Field(default=0.0, description="north, m")
+    z_m: float = Field(default=0.0, description="up, m")
+
+
+class Target(_Model):
+    """Target motion: start point relative to the observer, then legs and turns (Table 1)."""
+
+    initial_range_m: Positive
+    initial_bearing_deg: Course
+    initial_elevation_deg: Elevation = 0.0
+    course_deg: Course
+    speed_mps: Positive = Field(description="horizontal speed, m/s")
+    climb_rate_mps: float = 0.0
+    maneuvers: list[Maneuver] = Field(default_factory=list)
+    process_noise_mps2: float = Field(
+        default=0.0,
+        ge=0.0,
+        description="sigma of a white acceleration (held over each sample) added to the truth; "
+        "0 = exact legs and turns as in the paper",
+    )
+
+
+class Observer(_Model):
+    """The radar platform (the paper's UAV): start position, course, speed, optional turns.
+    Speed may be 0 (a ground radar)."""
+
+    start: Position = Field(default_factory=Position)
+    course_deg: Course = 0.0
+    speed_mps: float = Field(default=0.0, ge=0.0, description="horizontal speed, m/s")
+    climb_rate_mps: float = 0.0
+    maneuvers: list[Maneuver] = Field(default_factory=list)
+
+
+class Radar(_Model):
+    dt_s: Positive = Field(description="sample time, s")
+    sigma_range_m: Positive
+    sigma_bearing_deg: Positive
+    sigma_elevation_deg: Positive
+
+
+class Initialisation(_Model):
+    """How ``X(0|0)`` and ``P(0|0)`` are made (MODEL.md, "Initialisation").
+
+    ``two_point``: position from the second measurement, velocity from the difference of the
+    first two absolute positions, P0 from the polar-to-Cartesian Jacobians; the filter starts
+    at the second measurement. ``assumed``: position from the first measurement, velocity from
+    an assumed speed and course (the paper's group's habit), P0 from the stated sigmas.
+    """
+
+    method: Literal["two_point", "assumed"] = "two_point"
+    assumed_speed_mps: Positive | None = None
+    assumed_course_deg: Course | None = None
+    assumed_climb_rate_mps: float = 0.0
+    sigma_speed_mps: Positive | None = None
+    sigma_course_deg: Positive | None = None
+    sigma_climb_rate_mps: Positive = 10.0
+
+
+class P0Sigmas(_Model):
+    """Explicit diagonal ``P0 = diag(sigma^2)``, replacing the one the initialisation derives."""
+
+    velocity_mps: list[Positive] = Field(min_length=3, max_length=3)
+    position_m: list[Positive] = Field(min_length=3, max_length=3)
+
+
+class FilterConfig(_Model):
+    sigma_w_mps2: Positive = Field(
+        description="process noise: sigma of the white acceleration in Q = sigma_w^2 Gamma Gamma^T"
+    )
+    init: Initialisation = Field(default_factory=Initialisation)
+    p0_sigma: P0Sigmas | None = None
+
+
+class Detector(_Model):
+    """Chi-square sliding-window manoeuvre detector and adaptive Q (MODEL.md, eqs. 28-32)."""
+
+    enabled: bool = Field(default=True, description="scale Q while the window sum is over the threshold")
+    window: int = Field(default=5, ge=1, le=1000, description="L, measurements in the window")
+    alpha: float = Field(default=0.01, gt=0.0, lt=1.0, description="false-alarm probability per step")
+    q_factor: float = Field(default=10.0, ge=1.0, description="Q multiplier while manoeuvring")
+
+
+class Convergence(_Model):
+    """Acceptance tolerances (the paper's: course 3 deg, speed 1 m/s; elevation is not stated)."""
+
+    course_tol_deg: Positive = 3.0
+    speed_tol_mps: Positive = 1.0
+    elevation_tol_deg: Positive = 1.0
+
+
+NullableSeconds = Annotated[float, Field(ge=0.0)] | None
+
+
+class PhaseReference(_Model):
+    course_s: NullableSeconds = None
+    speed_s: NullableSeconds = None
+    elevation_s: NullableSeconds = None
+    solution_s: NullableSeconds = None
+
+
+class Reference(_Model):
+    """Published convergence times to print beside ours (the paper's Table 2)."""
+
+    source: str = "Jahan et al., Table 2"
+    before_maneuver: PhaseReference = Field(default_factory=PhaseReference)
+    after_maneuver: PhaseReference = Field(default_factory=PhaseReference)
+
+
+class Scenario(_Model):
+    """One experiment: truth, radar, filter, detector, tolerances and the paper's values."""
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    name: str = Field(
+        default="",
+        pattern=r"^$|^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$",
+        description="results go to results/<name>/; defaults to the file's stem",
+    )
+    description: str = ""
+    duration_s: Positive
+    seed: int = Field(ge=0, description="root seed of every random draw")
+    target: Target
+    observer: Observer = Field(default_factory=Observer)
+    radar: Radar
+    filter: FilterConfig
+    detector: Detector = Field(default_factory=Detector)
+    convergence: Convergence = Field(default_factory=Convergence)
+    reference: Reference | None = None
+
+
+def json_schema() -> dict[str, Any]:
+    """The JSON Schema of a scenario file, for editors and other tools."""
+    schema = Scenario.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "radar-ekf scenario"
+    return schema
+
+
+# --------------------------------------------------------------------------- loading
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses duplicate keys (PyYAML silently keeps the last)."""
+
+
+def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
+    seen: set[Any] = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            mark = key_node.start_mark
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r} (line {mark.line + 1})", mark)
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
+
+
+def read_yaml(path: Path) -> Any:
+    """Read a YAML file safely; every failure is an :class:`InputError` naming the file."""
+    source = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(source, "", "no such file") from None
+    except IsADirectoryError:
+        raise InputError(source, "", "is a directory, expected a YAML file") from None
+    except OSError as exc:
+        raise InputError(source, "", f"cannot read file ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(source, "", f"not UTF-8 text (bad byte at offset {exc.start})") from None
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "somewhere"
+        problem = exc.problem or exc.context or "invalid YAML"
+        raise InputError(source, "", f"YAML syntax error at {where}: {problem}") from None
+    except yaml.YAMLError as exc:
+        raise InputError(source, "", f"YAML error: {exc}") from None
+
+
+_INDEX = re.compile(r"^(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?P<idx>(\[\d+\])*)$")
+
+
+def parse_dotted_path(path: str) -> list[str | int]:
+    """``"target.maneuvers[0].start_s"`` (or ``target.maneuvers.0.start_s``) to its parts."""
+    parts: list[str | int] = []
+    for piece in path.split("."):
+        if piece.isdigit():
+            parts.append(int(piece))
+            continue
+        match = _INDEX.match(piece)
+        if not match:
+            raise ValueError(piece)
+        parts.append(match["key"])
+        parts.extend(int(i) for i in re.findall(r"\[(\d+)\]", match["idx"]))
+    return parts
+
+
+def format_path(loc: typing.Sequence[str | int]) -> str:
+    """Dotted path with list indices in brackets: ``target.maneuvers[0].start_s``."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    """The pydantic model class inside an annotation such as ``list[M]`` or ``M | None``."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in typing.get_args(annotation):
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _is_list(annotation: Any) -> bool:
+    if typing.get_origin(annotation) is list:
+        return True
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return any(_is_list(a) for a in typing.get_args(annotation))
+    return False
+
+
+def _fields_at(loc: typing.Sequence[str | int]) -> list[str]:
+    """Field names of the model found by walking ``loc`` from :class:`Scenario`."""
+    model: type[BaseModel] | None = Scenario
+    for part in loc:
+        if model is None:
+            return []
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part)
+        if field is None:
+            return []
+        model = _model_in(field.annotation)
+    return list(model.model_fields) if model is not None else []
+
+
+def _unknown_key_message(loc: typing.Sequence[str | int]) -> str:
+    known = _fields_at(loc[:-1])
+    key = str(loc[-1])
+    close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    listing = f"; expected one of: {', '.join(known)}" if known and not close else ""
+    return f"unknown key{hint}{listing}"
+
+
+def _describe_input(value: Any) -> str:
+    text = json.dumps(value, default=str) if not isinstance(value, str) else repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _pydantic_problem(error: Any) -> tuple[str, str]:
+    """(dotted path, message) for one pydantic error, phrased as 'expected ..., got ...'."""
+    loc = [p for p in error["loc"] if not (isinstance(p, str) and p.startswith("function-"))]
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        return format_path(loc), _unknown_key_message(loc)
+    if kind == "missing":
+        return format_path(loc), "required field is missing"
+    message = str(error["msg"])
+    for prefix in ("Input should be ", "Value should be ", "Value should have ", "List should have "):
+        if message.startswith(prefix):
+            message = "expected " + ("a list with " if prefix.startswith("List") else "") + message[len(prefix) :]
+            break
+    message = message.replace("greater than or equal to", ">=").replace("less than or equal to", "<=")
+    message = message.replace("greater than", ">").replace("less than", "<")
+    if "input" in error and kind not in ("model_type", "dict_type"):
+        message += f", got {_describe_input(error['input'])}"
+    elif kind in ("model_type", "dict_type"):
+        message = f"expected a mapping of keys, got {_describe_input(error.get('input'))}"
+    return format_path(loc), message
+
+
+def _semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """Checks that span fields: manoeuvre timing and turn rates, initialisation inputs."""
+    problems: list[tuple[str, str]] = []
+    if scenario.duration_s < 2 * scenario.radar.dt_s:
+        problems.append(
+            (
+                "duration_s",
+                f"expected at least two samples (>= 2 * radar.dt_s = "
+                f"{2 * scenario.radar.dt_s:g} s), got {scenario.duration_s:g}",
+            )
+        )
+    for mover_name, mover in (("target", scenario.target), ("observer", scenario.observer)):
+        course = mover.course_deg
+        busy_until = 0.0
+        for i, man in enumerate(mover.maneuvers):
+            here = f"{mover_name}.maneuvers[{i}]"
+            if man.start_s >= scenario.duration_s:
+                problems.append(
+                    (
+                        f"{here}.start_s",
+                        f"expected a start time inside the run "
+                        f"(< duration_s = {scenario.duration_s:g}), got {man.start_s:g}",
+                    )
+                )
+            if i > 0 and man.start_s < busy_until:
+                problems.append(
+                    (
+                        f"{here}.start_s",
+                        f"expected a start after the previous turn ends ({busy_until:g} s), got {man.start_s:g}",
+                    )
+                )
+            sweep = turn_sweep_deg(course, man.final_course_deg, man.direction)
+            if sweep != 0.0 and man.turn_rate_dps == 0.0:
+                problems.append(
+                    (f"{here}.turn_rate_dps", f"expected a turn rate > 0 for a course change of {sweep:+g} deg, got 0")
+                )
+                duration = 0.0
+            else:
+                duration = abs(sweep) / man.turn_rate_dps if sweep != 0.0 else 0.0
+            if mover_name == "target" and man.speed_mps is None and sweep == 0.0 and man.climb_rate_mps is None:
+                problems.append(
+                    (
+                        f"{here}.final_course_deg",
+                        "expected a change of course, speed or climb "
+                        f"rate; this manoeuvre changes nothing (course is already {course:g})",
+                    )
+                )
+            busy_until = man.start_s + duration
+            course = man.final_course_deg
+    init = scenario.filter.init
+    if init.method == "assumed":
+        for key in ("assumed_speed_mps", "assumed_course_deg", "sigma_speed_mps", "sigma_course_deg"):
+            if getattr(init, key) is None:
+                problems.append((f"filter.init.{key}", "required when filter.init.method is 'assumed'"))
+    return problems
+
+
+def _set_in(data: dict[str, Any], parts: list[str | int], value: Any, source: str, dotted: str) -> None:
+    """Set ``value`` at ``parts`` inside ``data``, checking the path against the schema."""
+    model_loc: list[str | int] = []
+    node: Any = data
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
+        if isinstance(part, int):
+            if not isinstance(node, list) or part >= len(node):
+                size = len(node) if isinstance(node, list) else 0
+                raise InputError(
+                    source,
+                    f"--set {dotted}",
+                    f"no list item [{part}] at {format_path(model_loc)} (the file has {size})",
+                )
+        else:
+            known = _fields_at(model_loc)
+            if part not in known:
+                raise InputError(source, f"--set {dotted}", _unknown_key_message([*model_loc, part]))
+            if not isinstance(node, dict):
+                raise InputError(source, f"--set {dotted}", f"{format_path(model_loc)} is not a mapping")
+        model_loc.append(part)
+        if last:
+            node[part] = value
+        else:
+            if isinstance(part, str) and part not in node:
+                node[part] = {}
+            node = node[part]
+
+
+def apply_overrides(data: dict[str, Any], overrides: typing.Sequence[str], source: str) -> None:
+    """Apply ``--set path.to.key=value`` overrides; each value is parsed as a YAML scalar
+    (``safe_load``, never evaluated) and validated with the rest of the file."""
+    for item in overrides:
+        if "=" not in item:
+            raise InputError(source, f"--set {item}", "expected path.to.key=value")
+        dotted, _, text = item.partition("=")
+        dotted = dotted.strip()
+        try:
+            parts = parse_dotted_path(dotted)
+        except ValueError:
+            raise InputError(source, f"--set {dotted}", "expected a dotted path like radar.dt_s") from None
+        try:
+            value = yaml.load(text, Loader=_UniqueKeyLoader) if text.strip() else None  # noqa: S506
+        except yaml.YAMLError:
+            raise InputError(source, f"--set {dotted}", f"cannot parse value {text!r} as YAML") from None
+        _set_in(data, parts, value, source, dotted)
+
+
+def scenario_from_data(data: Any, source: str, default_name: str = "scenario") -> Scenario:
+    """Validate already-parsed data; raise :class:`InputError` on the first problem found
+    (``validate_data`` gives all of them)."""
+    problems, scenario = validate_data(data, source, default_name)
+    if problems:
+        raise problems[0]
+    assert scenario is not None
+    return scenario
+
+
+def validate_data(data: Any, source: str, default_name: str = "scenario") -> tuple[list[InputError], Scenario | None]:
+    """All problems with ``data`` as :class:`InputError` objects, and the scenario if none."""
+    if not isinstance(data, dict):
+        kind = "an empty file" if data is None else type(data).__name__
+        return [InputError(source, "", f"expected a mapping of scenario keys at the top level, got {kind}")], None
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        return [InputError(source, *_pydantic_problem(err)) for err in exc.errors()], None
+    problems = [InputError(source, path, msg) for path, msg in _semantic_problems(scenario)]
+    if problems:
+        return problems, None
+    if not scenario.name:
+        name = default_name if re.match(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", default_name) else "scenario"
+        scenario = scenario.model_copy(update={"name": name})
+    return [], scenario
+
+
+def load_scenario(path: Path, overrides: typing.Sequence[str] = ()) -> Scenario:
+    """Read, override and validate one scenario file."""
+    data = read_yaml(path)
+    if overrides and isinstance(data, dict):
+        apply_overrides(data, overrides, str(path))
+    return scenario_from_data(data, str(path), default_name=path.stem)
+
+
+def check_scenario_file(path: Path) -> list[InputError]:
+    """Every problem in one file (for ``radar-ekf validate``)."""
+    try:
+        data = read_yaml(path)
+    except InputError as exc:
+        return [exc]
+    problems, _ = validate_data(data, str(path), default_name=path.stem)
+    return problems

@@ -1,0 +1,199 @@
+"""Truth trajectories (legs and exact constant-rate turns), observer motion and noisy radar
+measurements. Every random draw comes from a ``numpy.random.Generator`` made from the
+scenario's root seed through ``SeedSequence`` (one child per Monte Carlo run, then one
+stream for truth process noise and one for measurement noise), so a run's numbers never
+depend on how many runs there are or in which order they are made.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from radar_ekf.geometry import (
+    FloatArray,
+    cartesian_to_polar,
+    polar_to_cartesian,
+    turn_sweep_deg,
+    velocity_from_course,
+    wrap_pi,
+)
+from radar_ekf.scenario import Maneuver, Observer, Scenario, Target
+
+
+@dataclass(frozen=True)
+class Segment:
+    """Motion from ``t_start`` to ``t_end`` at constant horizontal speed, climb rate and turn
+    rate ``omega`` (rad/s, positive = clockwise, 0 = straight leg)."""
+
+    t_start: float
+    t_end: float
+    position: FloatArray  # (3,) at t_start
+    course_rad: float  # at t_start
+    speed: float
+    climb: float
+    omega: float
+
+    def evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Exact position and velocity at times ``t`` (s, absolute) within the segment.
+
+        Straight: ``p = p0 + v tau``. Turn at rate omega: the course is ``c0 + omega tau`` and
+        the arc integrates exactly, ``x = x0 + v/omega (cos c0 - cos c)``,
+        ``y = y0 + v/omega (sin c - sin c0)``, ``z = z0 + climb tau`` (no Euler step).
+        """
+        tau = np.asarray(t, dtype=float) - self.t_start
+        course = self.course_rad + self.omega * tau
+        if self.omega == 0.0:
+            dx = self.speed * np.sin(self.course_rad) * tau
+            dy = self.speed * np.cos(self.course_rad) * tau
+        else:
+            radius = self.speed / self.omega
+            dx = radius * (np.cos(self.course_rad) - np.cos(course))
+            dy = radius * (np.sin(course) - np.sin(self.course_rad))
+        position = self.position + np.stack((dx, dy, self.climb * tau), axis=-1)
+        velocity = velocity_from_course(self.speed, course, self.climb)
+        return position, velocity
+
+
+def plan_segments(
+    start: FloatArray, course_deg: float, speed: float, climb: float, maneuvers: list[Maneuver]
+) -> list[Segment]:
+    """Split a mover's motion into straight legs and constant-rate turns."""
+    segments: list[Segment] = []
+    t = 0.0
+    position = np.asarray(start, dtype=float)
+    course = np.radians(course_deg)
+    for man in maneuvers:
+        leg = Segment(t, man.start_s, position, float(course), speed, climb, 0.0)
+        segments.append(leg)
+        position, _ = leg.evaluate(np.array([man.start_s]))
+        position = position[0]
+        speed = man.speed_mps if man.speed_mps is not None else speed
+        climb = man.climb_rate_mps if man.climb_rate_mps is not None else climb
+        sweep = np.radians(turn_sweep_deg(np.degrees(course), man.final_course_deg, man.direction))
+        if sweep != 0.0:
+            omega = np.sign(sweep) * np.radians(man.turn_rate_dps)
+            t_end = man.start_s + sweep / omega
+            turn = Segment(man.start_s, t_end, position, float(course), speed, climb, float(omega))
+            segments.append(turn)
+            position = turn.evaluate(np.array([t_end]))[0][0]
+            t = t_end
+        else:
+            t = man.start_s
+        course = np.radians(man.final_course_deg)
+    segments.append(Segment(t, np.inf, position, float(course), speed, climb, 0.0))
+    return segments
+
+
+def trajectory(segments: list[Segment], t: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Position and velocity ``(T, 3)`` of a mover at times ``t``."""
+    position = np.empty((t.size, 3))
+    velocity = np.empty((t.size, 3))
+    for seg in segments:
+        inside = (t >= seg.t_start) & (t < seg.t_end)
+        if inside.any():
+            position[inside], velocity[inside] = seg.evaluate(t[inside])
+    return position, velocity
+
+
+def maneuver_intervals(scenario: Scenario) -> list[tuple[float, float]]:
+    """``(start_s, end_s)`` of each target manoeuvre (end = when the turn is complete)."""
+    segs = target_segments(scenario.target, observer_start(scenario.observer))
+    starts = [m.start_s for m in scenario.target.maneuvers]
+    turns = {seg.t_start: seg.t_end for seg in segs if seg.omega != 0.0}
+    return [(s, turns.get(s, s)) for s in starts]
+
+
+def observer_start(observer: Observer) -> FloatArray:
+    return np.array([observer.start.x_m, observer.start.y_m, observer.start.z_m])
+
+
+def target_segments(target: Target, observer_origin: FloatArray) -> list[Segment]:
+    """The target starts at ``initial range, bearing, elevation`` from the observer's start."""
+    offset = polar_to_cartesian(
+        target.initial_range_m, np.radians(target.initial_bearing_deg), np.radians(target.initial_elevation_deg)
+    )
+    return plan_segments(
+        observer_origin + offset, target.course_deg, target.speed_mps, target.climb_rate_mps, target.maneuvers
+    )
+
+
+def sample_times(scenario: Scenario) -> FloatArray:
+    """Measurement times ``0, dt, 2 dt, ...`` up to and including ``duration_s``."""
+    dt = scenario.radar.dt_s
+    # The tolerance keeps 800 s / 1 s at 801 samples despite floating-point division.
+    count = int(np.floor(scenario.duration_s / dt + 1e-9)) + 1
+    return np.arange(count, dtype=float) * dt
+
+
+def run_seed(root_seed: int, run_index: int) -> np.random.SeedSequence:
+    """The seed of Monte Carlo run ``run_index``: ``SeedSequence(root).spawn(N)[run_index]``
+    for any ``N > run_index``, made directly so it does not depend on ``N``."""
+    return np.random.SeedSequence(entropy=root_seed, spawn_key=(run_index,))
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Truth and measurements of one run, one row per sample time.
+
+    ``z`` holds range (m), bearing (rad, (-pi, pi]) and elevation (rad) with noise.
+    """
+
+    t: FloatArray
+    observer_position: FloatArray
+    target_position: FloatArray
+    target_velocity: FloatArray
+    z: FloatArray
+    maneuvers: list[tuple[float, float]]
+    seed: np.random.SeedSequence
+
+    @property
+    def relative_position(self) -> FloatArray:
+        rel: FloatArray = self.target_position - self.observer_position
+        return rel
+
+    @property
+    def true_state(self) -> FloatArray:
+        """Truth in the filter's state space ``[v, r]`` (T, 6)."""
+        return np.hstack((self.target_velocity, self.relative_position))
+
+
+def process_noise_offsets(
+    rng: np.random.Generator, dt: float, count: int, sigma: float
+) -> tuple[FloatArray, FloatArray]:
+    """Position and velocity offsets of a discrete white-noise-acceleration walk.
+
+    ``dv(k+1) = dv(k) + a(k) dt``, ``dr(k+1) = dr(k) + dv(k) dt + a(k) dt^2 / 2`` with
+    ``a(k) ~ N(0, sigma^2 I)``: the truth model the filter's ``Gamma w`` assumes (eq. 2, 9).
+    """
+    if sigma == 0.0 or count < 2:
+        return np.zeros((count, 3)), np.zeros((count, 3))
+    accel = rng.normal(0.0, sigma, size=(count - 1, 3))
+    dv = np.vstack((np.zeros((1, 3)), np.cumsum(accel * dt, axis=0)))
+    dr_steps = dv[:-1] * dt + 0.5 * accel * dt**2
+    dr = np.vstack((np.zeros((1, 3)), np.cumsum(dr_steps, axis=0)))
+    return dr, dv
+
+
+def simulate(scenario: Scenario, run_index: int = 0) -> Simulation:
+    """Truth and noisy measurements of run ``run_index`` of ``scenario``."""
+    seed = run_seed(scenario.seed, run_index)
+    truth_stream, measurement_stream = (np.random.default_rng(s) for s in seed.spawn(2))
+    t = sample_times(scenario)
+    origin = observer_start(scenario.observer)
+    obs = scenario.observer
+    observer_position, _ = trajectory(
+        plan_segments(origin, obs.course_deg, obs.speed_mps, obs.climb_rate_mps, obs.maneuvers), t
+    )
+    target_position, target_velocity = trajectory(target_segments(scenario.target, origin), t)
+    dr, dv = process_noise_offsets(truth_stream, scenario.radar.dt_s, t.size, scenario.target.process_noise_mps2)
+    target_position = target_position + dr
+    target_velocity = target_velocity + dv
+
+    radar = scenario.radar
+    sigmas = np.array([radar.sigma_range_m, np.radians(radar.sigma_bearing_deg), np.radians(radar.sigma_elevation_deg)])
+    z = cartesian_to_polar(target_position - observer_position)
+    z = z + measurement_stream.normal(0.0, 1.0, size=z.shape) * sigmas
+    z[:, 1] = wrap_pi(z[:, 1])
+    return Simulation(t, observer_position, target_position, target_velocity, z, maneuver_intervals(scenario), seed)

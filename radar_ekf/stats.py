@@ -1,0 +1,11 @@
+"""Chi-square quantiles, without importing the (slow to import) ``scipy.stats``."""
+
+from __future__ import annotations
+
+from scipy.special import gammaincinv
+
+
+def chi2_quantile(probability: float, dof: float) -> float:
+    """``chi2.ppf(probability, dof)`` as ``2 * P^-1(dof/2, probability)``, the inverse of the
+    regularised lower incomplete gamma function (Abramowitz and Stegun 26.4.19)."""
+    return float(2.0 * gammaincinv(0.5 * dof, probability))
