@@ -84,14 +84,21 @@ def run(scenario_files: tuple[str, ...], out: Path | None, overrides: tuple[str,
         _fail(exc.line())
 
     from radar_ekf.experiment import run_single
-    from radar_ekf.report import command_line, write_run_results
+    from radar_ekf.report import write_run_results
+
+    # The command as a canonical argument list (what was parsed, in a fixed order), so run.json
+    # records it the same way whether the CLI ran from a shell or from a test runner.
+    command = ["radar-ekf", "run", *scenario_files]
+    command += ["--out", str(out)] if out is not None else []
+    command += [arg for item in overrides for arg in ("--set", item)]
+    command += ["--quiet"] if quiet else []
 
     try:
         for (path, scenario), target in zip(scenarios, targets, strict=True):
             file_started = started if len(scenarios) == 1 else time.perf_counter()
             result = run_single(scenario)
             try:
-                write_run_results(result, target, str(path), command_line(), file_started)
+                write_run_results(result, target, str(path), command, file_started)
             except OSError as exc:
                 _fail(f"{target}: cannot write results ({exc.strerror or exc})")
             if not quiet:

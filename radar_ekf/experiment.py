@@ -69,6 +69,12 @@ class RunResult:
     filters: dict[str, FilterRun] = field(default_factory=dict)
 
 
+def tolerances_of(scenario: Scenario) -> dict[str, float]:
+    """Acceptance tolerance per parameter (deg, m/s, deg)."""
+    conv = scenario.convergence
+    return {"course": conv.course_tol_deg, "speed": conv.speed_tol_mps, "elevation": conv.elevation_tol_deg}
+
+
 def filters_to_run(scenario: Scenario) -> dict[str, bool]:
     """Filter name -> adapt Q. With the detector disabled only the fixed-Q filter runs."""
     return {ADAPTIVE: True, FIXED: False} if scenario.detector.enabled else {FIXED: False}
@@ -79,8 +85,7 @@ def evaluate_track(
 ) -> FilterRun:
     estimate = target_parameters(track.x)
     errors = parameter_errors(estimate, truth)
-    conv = scenario.convergence
-    tolerances = {"course": conv.course_tol_deg, "speed": conv.speed_tol_mps, "elevation": conv.elevation_tol_deg}
+    tolerances = tolerances_of(scenario)
     phases = phase_masks(sim.t, track.estimated, sim.maneuvers)
     return FilterRun(
         name=name,

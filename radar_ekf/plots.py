@@ -58,7 +58,7 @@ def trajectory_figure(path: Path, scenario: Scenario, tracks: dict[str, pd.DataF
     for style, (name, table) in zip(FILTER_STYLES, tracks.items(), strict=False):
         est_x = (table["obs_x"] + table["est_rx"]) / 1e3
         est_y = (table["obs_y"] + table["est_ry"]) / 1e3
-        ax.plot(est_x, est_y, **style | {"label": f"target, {labels[name].lower()} estimate"})
+        ax.plot(est_x, est_y, **style | {"label": f"target, {labels[name]} estimate"})
     ax.plot(first["obs_x"].iloc[0] / 1e3, first["obs_y"].iloc[0] / 1e3, "o", color="tab:green")
     ax.plot(first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3, "o", color="black")
     ax.annotate(
@@ -101,7 +101,7 @@ def parameter_figure(
     _shade_maneuvers(ax, maneuvers)
     ax.plot(first["t"], first[f"true_{column}"], **TRUTH_STYLE)
     for style, (name, table) in zip(FILTER_STYLES, tracks.items(), strict=False):
-        ax.plot(table["t"], table[f"est_{column}"], **style | {"label": f"{labels[name].lower()} estimate"})
+        ax.plot(table["t"], table[f"est_{column}"], **style | {"label": f"{labels[name]} estimate"})
     limits = _robust_limits(
         [first[f"true_{column}"].to_numpy()] + [t[f"est_{column}"].to_numpy() for t in tracks.values()], pad
     )

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import math
 import platform
-import sys
 import time
 from importlib import metadata
 from pathlib import Path
@@ -21,7 +20,7 @@ import pandas as pd
 
 from radar_ekf import __version__
 from radar_ekf.atomic import staged_directory, write_text_atomic
-from radar_ekf.experiment import ADAPTIVE, FIXED, FilterRun, RunResult
+from radar_ekf.experiment import ADAPTIVE, FIXED, FilterRun, RunResult, tolerances_of
 from radar_ekf.geometry import wrap_360
 from radar_ekf.metrics import PARAMETERS, PHASES, UNITS, mean_chi2_band
 from radar_ekf.models import DIM_Z, STATE_NAMES, process_noise
@@ -158,6 +157,10 @@ def _fmt_time(value: float | None, end: float) -> str:
     return f"not converged by {end:g} s" if value is None else f"{value:g}"
 
 
+def _fmt_seconds(value: float | None, end: float) -> str:
+    return f"not converged by {end:g} s" if value is None else f"{value:g} s"
+
+
 def _large_difference(ours: float | None, paper: float | None) -> bool:
     if paper is None or ours is None:
         return paper is not None or ours is not None
@@ -184,59 +187,66 @@ def _explain(
     parameter: str,
     ours: float | None,
     paper: float | None,
-    tolerance: str,
-) -> str:
-    """One sentence on a large difference between our time and the paper's, from the data."""
+    tolerance: float,
+) -> tuple[str, str]:
+    """What differs (``fact``) and its likely cause (``cause``), read off the run's data."""
     sc = result.scenario
     t = result.sim.t
     end = float(t[-1])
-    mask = t >= (result.sim.maneuvers[0][0] if result.sim.maneuvers else np.inf)
-    if phase == "before_maneuver":
-        mask = run.track.estimated & ~mask
-    label = f"{PHASE_LABELS[phase].lower()}, {parameter}"
-    if phase == "before_maneuver":
-        cpa, cpa_t = _closest_approach(result)
-        if ours is not None and paper is not None and ours < paper:
-            init = sc.filter.init.method
-            cause = (
-                "two-point differencing starts the filter from the first two measurements, "
-                f"taken during the close pass (closest approach {cpa / 1000:.2f} km at t = {cpa_t:g} s) "
-                "where the position is measured best; the paper's group starts from an assumed speed "
-                "and course (MODEL.md, Initialisation; try `--set filter.init.method=assumed`)"
-                if init == "two_point"
-                else "the filter's assumed initial velocity and its P0 differ from the paper's, which it does not state"
-            )
-            return f"- {label}: ours {_fmt_time(ours, end)} s against the paper's {paper:g} s. Likely cause: {cause}."
-        peak, at = _peak_error(run, parameter, mask, t)
-        return (
-            f"- {label}: ours {_fmt_time(ours, end)} against the paper's {_fmt_time(paper, end)}. "
-            f"The error peaks at {peak:.3g} {UNITS[parameter]} (t = {at:g} s) against a tolerance of {tolerance}; "
-            f"sigma_w = {sc.filter.sigma_w_mps2:g} m/s^2 and the initialisation set how fast it decays."
-        )
+    unit = UNITS[parameter]
+    start = result.sim.maneuvers[0][0] if result.sim.maneuvers else np.inf
+    mask = run.track.estimated & ((t < start) if phase == "before_maneuver" else (t >= start))
     peak, at = _peak_error(run, parameter, mask, t)
-    start = result.sim.maneuvers[0][0] if result.sim.maneuvers else float("nan")
+    fact = f"{parameter}: {_fmt_seconds(ours, end)} against the paper's {_fmt_seconds(paper, end)}"
+    if phase == "before_maneuver":
+        if ours is not None and (paper is None or ours < paper):
+            if sc.filter.init.method == "two_point":
+                distance, when = _closest_approach(result)
+                return fact, (
+                    "two-point differencing starts the filter from the first two measurements, taken as the "
+                    f"target closes (closest sampled range {distance / 1000:.2f} km at t = {when:g} s) where its "
+                    "position is measured best; the paper's group starts from an assumed speed and course "
+                    "(MODEL.md, Initialisation; try `--set filter.init.method=assumed`)"
+                )
+            return fact, "the assumed initial velocity and P0 are ours; the paper states neither"
+        return fact, (
+            f"the error peaks at {peak:.3g} {unit} (t = {at:g} s) and decays at a rate set by sigma_w = "
+            f"{sc.filter.sigma_w_mps2:g} m/s^2 and the initialisation, which the paper does not state"
+        )
     if paper is not None and paper < start:
-        return (
-            f"- {label}: the paper gives {paper:g} s, earlier than the turn itself (t = {start:g} s): it "
-            "repeats its pre-manoeuvre time, treating this parameter as unaffected by the turn. "
-            f"Here the error leaves the {tolerance} band during the turn (peak {peak:.3g} {UNITS[parameter]} "
-            f"at t = {at:g} s), and MODEL.md counts the time again from the turn's start: "
-            f"{_fmt_time(ours, end)}."
+        if peak <= tolerance:
+            return fact, (
+                f"the paper repeats its pre-manoeuvre time for a parameter the turn leaves within tolerance; so do "
+                f"we (peak error {peak:.3g} {unit} after the turn starts), but MODEL.md dates that case at the "
+                f"turn's start, {start:g} s"
+            )
+        return fact, (
+            f"the paper repeats its pre-manoeuvre time, treating {parameter} as unaffected by the turn; here "
+            f"the error leaves the band during the turn (peak {peak:.3g} {unit} at t = {at:g} s) and MODEL.md "
+            "counts the time again from the turn's start"
         )
     if ours is None:
-        return (
-            f"- {label}: not converged by the end of the run ({end:g} s); the paper gives "
-            f"{_fmt_time(paper, end)} s. Peak error {peak:.3g} {UNITS[parameter]} at t = {at:g} s; with "
-            f"sigma_w = {sc.filter.sigma_w_mps2:g} m/s^2 the post-turn bias decays too slowly for the {tolerance} "
-            "tolerance (a larger sigma_w or Q factor speeds it up at the cost of noisier estimates)."
+        return fact, (
+            f"the turn leaves a lag (peak error {peak:.3g} {unit} at t = {at:g} s) that decays too slowly with "
+            f"sigma_w = {sc.filter.sigma_w_mps2:g} m/s^2; a larger sigma_w or Q factor speeds recovery at the cost "
+            "of noisier estimates"
         )
-    direction = "later" if paper is not None and ours > paper else "earlier"
-    return (
-        f"- {label}: ours {ours:g} s, {direction} than the paper's {_fmt_time(paper, end)} s. The turn leaves "
-        f"a lag (peak error {peak:.3g} {UNITS[parameter]} at t = {at:g} s) whose decay is set by sigma_w = "
-        f"{sc.filter.sigma_w_mps2:g} m/s^2 and by the detector's Q factor {sc.detector.q_factor:g}, neither of "
-        "which the paper states (MODEL.md)."
+    return fact, (
+        f"the turn leaves a lag (peak error {peak:.3g} {unit} at t = {at:g} s) whose decay is set by sigma_w = "
+        f"{sc.filter.sigma_w_mps2:g} m/s^2 and the Q factor {sc.detector.q_factor:g}, neither of which the paper "
+        "states for its run"
     )
+
+
+def _group_differences(found: list[tuple[str, str, str]]) -> list[str]:
+    """One bullet per phase and cause, listing the parameters it explains."""
+    grouped: dict[tuple[str, str], list[str]] = {}
+    for phase, fact, cause in found:
+        grouped.setdefault((phase, cause), []).append(fact)
+    return [
+        f"- {PHASE_LABELS[phase]}, {'; '.join(facts)}. Likely cause: {cause}."
+        for (phase, cause), facts in grouped.items()
+    ]
 
 
 def _nis_line(run: FilterRun, mask: np.ndarray, what: str) -> str:
@@ -298,7 +308,8 @@ def summary_markdown(result: RunResult, convergence: pd.DataFrame) -> str:
         header += f" {FILTER_LABELS.get(run.name, run.name)} |"
         rule += "---:|"
     lines += [header, rule]
-    differences: list[str] = []
+    differences: list[tuple[str, str, str]] = []
+    tolerances = tolerances_of(sc)
     for phase in PHASES:
         part = convergence[convergence["phase"] == phase]
         if part.empty:
@@ -319,15 +330,17 @@ def summary_markdown(result: RunResult, convergence: pd.DataFrame) -> str:
                     and parameter != "solution"
                     and _large_difference(ours, paper)
                 ):
-                    differences.append(_explain(result, run, phase, parameter, ours, paper, tol[parameter]))
+                    differences.append(
+                        (phase, *_explain(result, run, phase, parameter, ours, paper, tolerances[parameter]))
+                    )
             lines.append(row)
     lines.append("")
     if differences:
         lines += [
-            f"### Where {FILTER_LABELS.get(runs[0].name, runs[0].name).lower()} differs from the paper "
+            f"### Where the {FILTER_LABELS.get(runs[0].name, runs[0].name)} filter differs from the paper "
             "by more than 10 s and 20 %",
             "",
-            *differences,
+            *_group_differences(differences),
             "",
         ]
     if len(runs) > 1:
@@ -369,7 +382,7 @@ def _adaptive_vs_fixed(result: RunResult, convergence: pd.DataFrame, end: float)
     for name in (ADAPTIVE, FIXED):
         run = result.filters[name]
         err = np.linalg.norm(run.track.x[:, 3:] - result.sim.relative_position, axis=1)
-        peaks.append(f"{FILTER_LABELS[name].lower()} {np.nanmax(np.where(mask, err, np.nan)):.0f} m")
+        peaks.append(f"{FILTER_LABELS[name]} {np.nanmax(np.where(mask, err, np.nan)):.0f} m")
     return [
         "## Adaptive Q against fixed Q (same measurements)",
         "",
@@ -434,7 +447,7 @@ def _consistency_section(result: RunResult) -> list[str]:
         "[chi2.ppf(0.025, 3N)/N, chi2.ppf(0.975, 3N)/N] with 95 % probability (Bar-Shalom et al. 2001, "
         "sec. 5.4.2). The band assumes independent innovations, which a consistent filter's are.",
         "",
-        "| Filter | Samples | N | Mean NIS | 95 % band |",
+        "| Filter | Interval | N | Mean NIS | 95 % band |",
         "|---|---|---:|---:|---|",
     ]
     for run in result.filters.values():
@@ -470,7 +483,3 @@ def write_run_results(result: RunResult, out_dir: Path, scenario_file: str, comm
         payload = run_json(result, scenario_file, command, time.perf_counter() - started)
         write_text_atomic(stage / "run.json", json.dumps(payload, indent=2, allow_nan=False) + "\n")
     return out_dir
-
-
-def command_line() -> list[str]:
-    return [Path(sys.argv[0]).name, *sys.argv[1:]]

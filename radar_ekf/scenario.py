@@ -210,7 +210,7 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
             mark = key_node.start_mark
-            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r} (line {mark.line + 1})", mark)
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", mark)
         seen.add(key)
     return loader.construct_mapping(node, deep=deep)
 
@@ -239,7 +239,15 @@ def read_yaml(path: Path) -> Any:
         mark = exc.problem_mark or exc.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "somewhere"
         problem = exc.problem or exc.context or "invalid YAML"
-        raise InputError(source, "", f"YAML syntax error at {where}: {problem}") from None
+        if "could not determine a constructor for the tag" in problem:
+            tag = problem.rsplit(" ", 1)[-1]
+            problem = f"tag {tag} is not allowed (files are read with yaml.safe_load: plain data only)"
+        kind = (
+            "YAML syntax error"
+            if isinstance(exc, yaml.scanner.ScannerError | yaml.parser.ParserError)
+            else "YAML error"
+        )
+        raise InputError(source, "", f"{kind} at {where}: {problem}") from None
     except yaml.YAMLError as exc:
         raise InputError(source, "", f"YAML error: {exc}") from None
 
@@ -336,6 +344,8 @@ def _pydantic_problem(error: Any) -> tuple[str, str]:
             break
     message = message.replace("greater than or equal to", ">=").replace("less than or equal to", "<=")
     message = message.replace("greater than", ">").replace("less than", "<")
+    if kind in ("float_type", "int_type", "bool_type") and isinstance(error.get("input"), str):
+        message += " (a quoted string: remove the quotes)"
     if "input" in error and kind not in ("model_type", "dict_type"):
         message += f", got {_describe_input(error['input'])}"
     elif kind in ("model_type", "dict_type"):
@@ -466,7 +476,9 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
-        return [InputError(source, *_pydantic_problem(err)) for err in exc.errors()], None
+        # An unknown key usually explains a "missing" one beside it (a typo): report it first.
+        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
+        return [InputError(source, *_pydantic_problem(err)) for err in errors], None
     problems = [InputError(source, path, msg) for path, msg in _semantic_problems(scenario)]
     if problems:
         return problems, None

@@ -1,0 +1,5 @@
+"""``python -m radar_ekf`` is the ``radar-ekf`` command."""
+
+from radar_ekf.cli import main
+
+main()

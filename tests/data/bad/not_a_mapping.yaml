@@ -1,0 +1,3 @@
+# a list at the top level
+- 1
+- 2

@@ -1,0 +1,122 @@
+"""The filter on simulated data: consistency where the model is right, bearing wrap, and the
+adaptive-Q bookkeeping. Fixed seeds; every bound is a chi-square or binomial one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from radar_ekf.experiment import ADAPTIVE, FIXED, run_single
+from radar_ekf.metrics import mean_chi2_band
+from radar_ekf.scenario import Scenario, scenario_from_data
+from radar_ekf.stats import chi2_quantile
+
+RUNS = 50
+
+
+def without_adaptation(scenario: Scenario) -> Scenario:
+    return scenario.model_copy(update={"detector": scenario.detector.model_copy(update={"enabled": False})})
+
+
+@pytest.fixture(scope="module")
+def consistent_runs() -> list:
+    """50 runs of a manoeuvre-free track whose truth has the filter's own process noise
+    (sigma_w = 0.5 m/s^2 in both): the one setting where the EKF should be consistent."""
+    from tests.conftest import straight_scenario
+
+    scenario = without_adaptation(straight_scenario(process_noise_mps2=0.5, sigma_w_mps2=0.5, duration_s=300.0))
+    return [run_single(scenario, i).filters[FIXED] for i in range(RUNS)]
+
+
+def test_average_nees_over_runs_inside_99_percent_band(consistent_runs: list) -> None:
+    """ANEES at a step over N = 50 runs: N * ANEES ~ chi2(6 N) for a consistent filter, so it lies
+    in [chi2.ppf(0.005, 300)/50, chi2.ppf(0.995, 300)/50] = [5.15, 6.93] with 99 % probability.
+    Checked at the middle and the last step (a few steps apart, nearly independent)."""
+    nees = np.array([run.nees for run in consistent_runs])
+    low, high = mean_chi2_band(6, RUNS, 0.99)
+    for k in (150, nees.shape[1] - 1):
+        assert low <= nees[:, k].mean() <= high, f"ANEES at step {k}"
+
+
+def test_time_averaged_nis_inside_99_percent_band(consistent_runs: list) -> None:
+    """One run's NIS values are independent over time for a consistent filter (Bar-Shalom
+    5.4.2), so their mean over N steps lies in [chi2.ppf(0.005, 3N)/N, chi2.ppf(0.995, 3N)/N]."""
+    nis = consistent_runs[0].track.nis
+    values = nis[np.isfinite(nis)]
+    low, high = mean_chi2_band(3, values.size, 0.99)
+    assert low <= values.mean() <= high
+    pooled = np.concatenate([run.track.nis[np.isfinite(run.track.nis)] for run in consistent_runs])
+    low, high = mean_chi2_band(3, pooled.size, 0.99)
+    assert low <= pooled.mean() <= high, "NIS pooled over all runs and steps"
+
+
+def test_false_alarm_rate_close_to_alpha(consistent_runs: list) -> None:
+    """Flags on a non-manoeuvring target happen at rate alpha = 0.01. Neighbouring window sums
+    share L - 1 = 4 terms, so the flags are correlated at lags below L; the variance of their
+    count is then at most (2 L - 1) times the binomial one. Bound: |rate - alpha| <=
+    4 sqrt(alpha (1 - alpha) (2 L - 1) / n)."""
+    alpha, window = 0.01, 5
+    decided = np.concatenate([np.isfinite(run.track.window_sum) for run in consistent_runs])
+    flags = np.concatenate([run.track.maneuver for run in consistent_runs])[decided]
+    bound = 4 * np.sqrt(alpha * (1 - alpha) * (2 * window - 1) / flags.size)
+    assert abs(flags.mean() - alpha) <= bound
+
+
+def crossing_south_scenario() -> Scenario:
+    """A stationary radar; the target 10 km out at bearing 175 deg flies slowly west and crosses
+    due south (bearing +-180 deg) at t = 43.6 s. Its bearing moves 0.11 deg/s against a noise of
+    0.33 deg, so for tens of steps the measured and predicted bearings fall on either side of
+    +-180 deg. alpha = 1e-6 makes any flag a real anomaly."""
+    return scenario_from_data(
+        {
+            "name": "crossing-south",
+            "duration_s": 120,
+            "seed": 11,
+            "target": {"initial_range_m": 10_000, "initial_bearing_deg": 175, "course_deg": 270, "speed_mps": 20},
+            "observer": {"speed_mps": 0},
+            "radar": {"dt_s": 1, "sigma_range_m": 10, "sigma_bearing_deg": 0.33, "sigma_elevation_deg": 0.33},
+            "filter": {"sigma_w_mps2": 0.5},
+            "detector": {"alpha": 1e-6},
+        },
+        "crossing-south (test)",
+    )
+
+
+def test_bearing_crossing_due_south_gives_no_spurious_detection() -> None:
+    result = run_single(crossing_south_scenario())
+    z_bearing = result.sim.z[:, 1]
+    assert np.any(z_bearing > 3.0) and np.any(z_bearing < -3.0), "the track must cross +-180 deg"
+    track = result.filters[ADAPTIVE].track
+    assert not track.maneuver.any()
+    # Per step P(NIS > chi2.ppf(1 - 1e-7, 3)) = 1e-7: over 118 steps a false failure has odds 1.2e-5.
+    assert np.nanmax(track.nis) < chi2_quantile(1 - 1e-7, 3)
+
+
+def test_the_wrap_test_can_fail(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without the wrap the same track raises a detection at the crossing: the test above
+    is sensitive to exactly the defect it guards against."""
+    import radar_ekf.filters.filterpy_ekf as engine
+
+    monkeypatch.setattr(engine, "measurement_residual", lambda z, zhat: np.asarray(z) - np.asarray(zhat))
+    result = run_single(crossing_south_scenario())
+    track = result.filters[ADAPTIVE].track
+    assert track.maneuver.any()
+    crossing = result.sim.t[np.flatnonzero(np.diff(np.sign(result.sim.z[:, 1])))]
+    assert np.nanmax(track.nis) > 1e4 and crossing.size
+
+
+def test_q_scale_follows_the_previous_decision(s2: Scenario) -> None:
+    """q_scale[k] multiplies Q in the prediction to sample k: the factor after a flag at k - 1."""
+    result = run_single(s2)
+    adaptive, fixed = result.filters[ADAPTIVE].track, result.filters[FIXED].track
+    k = np.flatnonzero(adaptive.estimated)
+    assert k[0] == 2  # two-point initialisation: x0 at t = 1 s, the first update at t = 2 s
+    expected = np.where(adaptive.maneuver[k[:-1]], s2.detector.q_factor, 1.0)
+    np.testing.assert_array_equal(adaptive.q_scale[k[1:]], expected)
+    assert adaptive.q_scale[k[0]] == 1.0
+    assert np.all(fixed.q_scale[k] == 1.0)
+    assert adaptive.maneuver.any(), "the turn is detected"
+    # Both filters see the same measurements, so they agree until the first flag.
+    first_flag = int(np.flatnonzero(adaptive.maneuver)[0])
+    np.testing.assert_array_equal(adaptive.x[k[0] : first_flag + 1], fixed.x[k[0] : first_flag + 1])
+    assert not np.array_equal(adaptive.x[first_flag + 1], fixed.x[first_flag + 1])
