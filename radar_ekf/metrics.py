@@ -123,14 +123,16 @@ class DetectorRates:
     """Detector behaviour against the truth's manoeuvre intervals.
 
     ``false_alarm_rate``: share of decided steps before the first manoeuvre that are flagged
-    (expect about alpha). ``detection_rate``: share of steps inside the turns that are
-    flagged. ``detection_delay_s``: first flag at or after the first turn's start, minus
-    that start (None if never flagged). ``after_turn_flag_rate``: share of steps after the
+    (expect about alpha). ``false_alarm_episodes``: runs of consecutive flags among those (one
+    excursion of the window sum raises several flags in a row). ``detection_rate``: share of steps
+    inside the turns that are flagged. ``detection_delay_s``: first flag at or after the first
+    turn's start, minus that start (None if never flagged). ``after_turn_flag_rate``: share of steps after the
     turns end that are flagged (the filter catching up, not false alarms in the strict sense).
     """
 
     decided_before: int
     false_alarm_rate: float
+    false_alarm_episodes: int
     detection_rate: float
     detection_delay_s: float | None
     after_turn_flag_rate: float
@@ -154,4 +156,6 @@ def detector_rates(
     def share(mask: np.ndarray) -> float:
         return float(maneuver[mask].mean()) if mask.any() else float("nan")
 
-    return DetectorRates(int(before.sum()), share(before), share(inside & decided), delay, share(after))
+    flagged_before = (maneuver & before).astype(int)
+    episodes = int(np.count_nonzero(np.diff(np.concatenate(([0], flagged_before))) == 1))
+    return DetectorRates(int(before.sum()), share(before), episodes, share(inside & decided), delay, share(after))

@@ -34,12 +34,22 @@ def _shade_maneuvers(ax: Axes, maneuvers: list[tuple[float, float]], label: bool
         )
 
 
-def _robust_limits(values: list[np.ndarray], pad: float) -> tuple[float, float] | None:
-    """Limits that show the settled part of the curves, not the first seconds' transient."""
-    data = np.concatenate([v[np.isfinite(v)] for v in values]) if values else np.array([])
+SETTLE_S = 10.0  # the first seconds after initialisation are left out of the y range
+
+
+def _settled_limits(t: np.ndarray, values: list[np.ndarray], pad: float) -> tuple[float, float] | None:
+    """Y limits spanning every curve after its first SETTLE_S seconds of estimates, so the
+    initialisation transient does not flatten the rest (it is drawn, only clipped)."""
+    pieces = []
+    for v in values:
+        finite = np.isfinite(v)
+        if finite.any():
+            start = t[finite][0] + SETTLE_S
+            pieces.append(v[finite & (t >= start)])
+    data = np.concatenate(pieces) if pieces else np.array([])
     if data.size == 0:
         return None
-    low, high = np.percentile(data, [1.0, 99.0])
+    low, high = float(data.min()), float(data.max())
     span = max(high - low, pad)
     return float(low - 0.15 * span), float(high + 0.15 * span)
 
@@ -71,7 +81,8 @@ def trajectory_figure(path: Path, scenario: Scenario, tracks: dict[str, pd.DataF
             f"turn starts, {man.start_s:g} s",
             (first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3),
             textcoords="offset points",
-            xytext=(8, -12),
+            xytext=(-10, 0),
+            ha="right",
             color="tab:red",
         )
     ax.set_xlabel("East (km)")
@@ -95,16 +106,23 @@ def parameter_figure(
     title: str,
     pad: float,
 ) -> None:
-    """True against estimated course, speed or elevation over time, turn shaded (paper Figs. 2-4)."""
+    """True against estimated course, speed or elevation over time, turn shaded (paper Figs. 2-4).
+
+    Estimates are drawn as truth + error, which for the course puts them on the branch of
+    the circle nearest the truth (no 360 deg jumps when the estimate passes north).
+    """
     first = next(iter(tracks.values()))
+    t = first["t"].to_numpy()
+    truth = first[f"true_{column}"].to_numpy()
     fig, ax = plt.subplots(figsize=(9, 4.8))
     _shade_maneuvers(ax, maneuvers)
-    ax.plot(first["t"], first[f"true_{column}"], **TRUTH_STYLE)
+    ax.plot(t, truth, **TRUTH_STYLE)
+    curves = [truth]
     for style, (name, table) in zip(FILTER_STYLES, tracks.items(), strict=False):
-        ax.plot(table["t"], table[f"est_{column}"], **style | {"label": f"{labels[name]} estimate"})
-    limits = _robust_limits(
-        [first[f"true_{column}"].to_numpy()] + [t[f"est_{column}"].to_numpy() for t in tracks.values()], pad
-    )
+        estimate = truth + table[f"err_{column}"].to_numpy()
+        curves.append(estimate)
+        ax.plot(t, estimate, **style | {"label": f"{labels[name]} estimate"})
+    limits = _settled_limits(t, curves, pad)
     if limits:
         ax.set_ylim(*limits)
     ax.set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
@@ -192,6 +210,9 @@ def detector_figure(
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("Time (s)")
+    axes[-1, 0].set_xlim(
+        float(tracks[next(iter(tracks))]["t"].iloc[0]), float(tracks[next(iter(tracks))]["t"].iloc[-1])
+    )
     fig.suptitle(f"{scenario.name}: chi-square manoeuvre detector (L = {det.window}, alpha = {det.alpha:g})")
     fig.tight_layout()
     _save(fig, path)

@@ -413,7 +413,12 @@ def _detector_section(result: RunResult) -> list[str]:
 
     lines.append(
         f"| False-alarm rate before the manoeuvre (alpha = {100 * det.alpha:g} %) | "
-        + cells(lambda r: f"{pct(r.detector.false_alarm_rate)} of {r.detector.decided_before}")
+        + cells(
+            lambda r: (
+                f"{pct(r.detector.false_alarm_rate)} of {r.detector.decided_before} steps "
+                f"({r.detector.false_alarm_episodes} episode{'s' if r.detector.false_alarm_episodes != 1 else ''})"
+            )
+        )
         + " |"
     )
     if result.sim.maneuvers:

@@ -1,0 +1,102 @@
+"""The committed results/ are what the code makes today, and an independent EKF written
+from run.json's numbers alone reproduces the estimates in track.csv."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from radar_ekf.cli import main
+from tests.conftest import ROOT
+
+COMMITTED = ROOT / "results"
+# Floating-point order only: BLAS kernels differ between CPUs in the last bit, and the filter
+# carries such differences along without growing them much (it is stable). Any change to the
+# model, the seed or the data moves these columns by far more than 1e-7 of their range.
+REL_OF_RANGE = 1e-7
+
+
+@pytest.fixture(scope="module")
+def regenerated(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("regenerated")
+    for name in ("s1", "s2"):
+        result = CliRunner().invoke(
+            main, ["run", str(ROOT / "scenarios" / f"{name}.yaml"), "--out", str(out / name), "-q"]
+        )
+        assert result.exit_code == 0, result.output
+    return out
+
+
+@pytest.mark.parametrize("name", ["s1", "s2"])
+@pytest.mark.parametrize("table", ["track.csv", "track_fixed_q.csv", "convergence.csv"])
+def test_committed_tables_match_a_fresh_run(regenerated: Path, name: str, table: str) -> None:
+    fresh = pd.read_csv(regenerated / name / table)
+    committed = pd.read_csv(COMMITTED / name / table)
+    assert list(fresh.columns) == list(committed.columns)
+    assert fresh.shape == committed.shape
+    for column in fresh.columns:
+        a, b = fresh[column], committed[column]
+        if not pd.api.types.is_numeric_dtype(a):
+            assert a.fillna("").equals(b.fillna("")), column
+            continue
+        a, b = a.to_numpy(dtype=float), b.to_numpy(dtype=float)
+        np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=column)
+        scale = np.nanmax(np.abs(b)) if np.isfinite(b).any() else 0.0
+        np.testing.assert_allclose(a, b, rtol=0, atol=REL_OF_RANGE * scale + 1e-300, equal_nan=True, err_msg=column)
+
+
+def independent_ekf(meta: dict, track: pd.DataFrame) -> np.ndarray:
+    """An EKF written from MODEL.md and run.json only: no radar_ekf, no filterpy.
+
+    Predict x = Phi x - [0; o(k) - o(k-1)], P = Phi P Phi^T + q_scale(k) Q; update with
+    h = [R, atan2(Rx, Ry), atan2(Rz, Rxy)], the bearing innovation wrapped, Joseph form.
+    """
+    f = meta["filter"]
+    dt = f["dt"]
+    phi = np.eye(6)
+    phi[3:, :3] = dt * np.eye(3)
+    Q, R = np.array(f["Q"]), np.array(f["R"])
+    x, P = np.array(f["x0"]), np.array(f["P0"])
+    t = track["t"].to_numpy()
+    obs = track[["obs_x", "obs_y", "obs_z"]].to_numpy()
+    z = np.column_stack([track["z_range_m"], np.radians(track["z_bearing_deg"]), np.radians(track["z_elevation_deg"])])
+    k0 = int(np.flatnonzero(np.isclose(t, f["t0"]))[0])
+    assert np.allclose(obs[k0], f["observer_t0"])
+    out = np.full((t.size, 6), np.nan)
+    for k in range(k0 + 1, t.size):
+        x = phi @ x
+        x[3:] -= obs[k] - obs[k - 1]
+        P = phi @ P @ phi.T + track["q_scale"].iloc[k] * Q
+        rx, ry, rz = x[3:]
+        rxy = np.hypot(rx, ry)
+        rng = np.sqrt(rxy**2 + rz**2)
+        H = np.zeros((3, 6))
+        H[0, 3:] = [rx / rng, ry / rng, rz / rng]
+        H[1, 3:] = [ry / rxy**2, -rx / rxy**2, 0.0]
+        H[2, 3:] = [-rx * rz / (rng**2 * rxy), -ry * rz / (rng**2 * rxy), rxy / rng**2]
+        y = z[k] - np.array([rng, np.arctan2(rx, ry), np.arctan2(rz, rxy)])
+        y[1] = (y[1] + np.pi) % (2 * np.pi) - np.pi
+        S = H @ P @ H.T + R
+        K = np.linalg.solve(S, H @ P).T  # P H^T S^-1, with S and P symmetric
+        x = x + K @ y
+        A = np.eye(6) - K @ H
+        P = A @ P @ A.T + K @ R @ K.T
+        out[k] = x
+    return out
+
+
+@pytest.mark.parametrize("name", ["s1", "s2"])
+@pytest.mark.parametrize("table", ["track.csv", "track_fixed_q.csv"])
+def test_independent_implementation_reproduces_the_estimates(name: str, table: str) -> None:
+    """Agreement to 1e-6 m and m/s: floating-point order only (the issue asks for millimetres)."""
+    meta = json.loads((COMMITTED / name / "run.json").read_text())
+    track = pd.read_csv(COMMITTED / name / table)
+    ours = independent_ekf(meta, track)
+    theirs = track[["est_vx", "est_vy", "est_vz", "est_rx", "est_ry", "est_rz"]].to_numpy()
+    np.testing.assert_array_equal(np.isnan(ours), np.isnan(theirs))
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-6, equal_nan=True)
