@@ -4,6 +4,7 @@ the CSV files alone."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -55,33 +56,59 @@ def _settled_limits(t: np.ndarray, values: list[np.ndarray], pad: float) -> tupl
 
 
 def _save(fig: Any, path: Path) -> None:
+    fig.tight_layout()
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
 
 
-def trajectory_figure(path: Path, scenario: Scenario, tracks: dict[str, pd.DataFrame], labels: dict[str, str]) -> None:
+@dataclass(frozen=True)
+class RunFigures:
+    """What every figure of one run draws from: the scenario, one track table per filter
+    (columns of track.csv, the configured filter first), its display labels, the target's
+    manoeuvre intervals, convergence.csv and the detector threshold."""
+
+    scenario: Scenario
+    tracks: dict[str, pd.DataFrame]
+    labels: dict[str, str]
+    maneuvers: list[tuple[float, float]]
+    convergence: pd.DataFrame
+    threshold: float
+
+    @property
+    def first(self) -> pd.DataFrame:
+        return next(iter(self.tracks.values()))
+
+    def styled(self) -> list[tuple[dict[str, Any], str, pd.DataFrame]]:
+        """(line style, filter name, table) per filter, in drawing order."""
+        return [(style, name, table) for style, (name, table) in zip(FILTER_STYLES, self.tracks.items(), strict=False)]
+
+    def set_time_axis(self, ax: Axes) -> None:
+        ax.set_xlim(float(self.first["t"].iloc[0]), float(self.first["t"].iloc[-1]))
+
+
+def trajectory_figure(path: Path, run: RunFigures) -> None:
     """Observer, true and estimated target tracks in the local frame, km (paper Fig. 1)."""
-    first = next(iter(tracks.values()))
+    first = run.first
     fig, ax = plt.subplots(figsize=(7.5, 6.5))
     ax.plot(first["obs_x"] / 1e3, first["obs_y"] / 1e3, color="tab:green", linewidth=2.0, label="observer")
     ax.plot(first["tgt_x"] / 1e3, first["tgt_y"] / 1e3, **TRUTH_STYLE | {"label": "target, truth"})
-    for style, (name, table) in zip(FILTER_STYLES, tracks.items(), strict=False):
+    for style, name, table in run.styled():
         est_x = (table["obs_x"] + table["est_rx"]) / 1e3
         est_y = (table["obs_y"] + table["est_ry"]) / 1e3
-        ax.plot(est_x, est_y, **style | {"label": f"target, {labels[name]} estimate"})
+        ax.plot(est_x, est_y, **style | {"label": f"target, {run.labels[name]} estimate"})
     ax.plot(first["obs_x"].iloc[0] / 1e3, first["obs_y"].iloc[0] / 1e3, "o", color="tab:green")
     ax.plot(first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3, "o", color="black")
     ax.annotate(
         "start", (first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3), textcoords="offset points", xytext=(6, 6)
     )
-    for man in scenario.target.maneuvers:
+    for man in run.scenario.target.maneuvers:
         k = int(np.argmin(np.abs(first["t"].to_numpy() - man.start_s)))
         ax.plot(first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3, "^", color="tab:red", markersize=8)
         ax.annotate(
             f"turn starts, {man.start_s:g} s",
             (first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3),
             textcoords="offset points",
-            xytext=(-10, 0),
+            xytext=(-8, 10),
             ha="right",
             color="tab:red",
         )
@@ -90,102 +117,85 @@ def trajectory_figure(path: Path, scenario: Scenario, tracks: dict[str, pd.DataF
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=9)
-    ax.set_title(f"{scenario.name}: observer and target tracks")
-    fig.tight_layout()
+    ax.set_title(f"{run.scenario.name}: observer and target tracks")
     _save(fig, path)
 
 
-def parameter_figure(
-    path: Path,
-    scenario: Scenario,
-    tracks: dict[str, pd.DataFrame],
-    labels: dict[str, str],
-    maneuvers: list[tuple[float, float]],
-    column: str,
-    ylabel: str,
-    title: str,
-    pad: float,
-) -> None:
+def parameter_figure(path: Path, run: RunFigures, column: str, ylabel: str, title: str, pad: float) -> None:
     """True against estimated course, speed or elevation over time, turn shaded (paper Figs. 2-4).
 
     Estimates are drawn as truth + error, which for the course puts them on the branch of
     the circle nearest the truth (no 360 deg jumps when the estimate passes north).
     """
-    first = next(iter(tracks.values()))
-    t = first["t"].to_numpy()
-    truth = first[f"true_{column}"].to_numpy()
+    t = run.first["t"].to_numpy()
+    truth = run.first[f"true_{column}"].to_numpy()
     fig, ax = plt.subplots(figsize=(9, 4.8))
-    _shade_maneuvers(ax, maneuvers)
+    _shade_maneuvers(ax, run.maneuvers)
     ax.plot(t, truth, **TRUTH_STYLE)
     curves = [truth]
-    for style, (name, table) in zip(FILTER_STYLES, tracks.items(), strict=False):
+    for style, name, table in run.styled():
         estimate = truth + table[f"err_{column}"].to_numpy()
         curves.append(estimate)
-        ax.plot(t, estimate, **style | {"label": f"{labels[name]} estimate"})
+        ax.plot(t, estimate, **style | {"label": f"{run.labels[name]} estimate"})
     limits = _settled_limits(t, curves, pad)
     if limits:
         ax.set_ylim(*limits)
-    ax.set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
+    run.set_time_axis(ax)
     ax.set_xlabel("Time (s)")
     ax.set_ylabel(ylabel)
-    ax.set_title(f"{scenario.name}: {title}")
+    ax.set_title(f"{run.scenario.name}: {title}")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=9)
-    fig.tight_layout()
     _save(fig, path)
 
 
-def errors_figure(
-    path: Path,
-    scenario: Scenario,
-    tracks: dict[str, pd.DataFrame],
-    labels: dict[str, str],
-    convergence: pd.DataFrame,
-    maneuvers: list[tuple[float, float]],
-) -> None:
+def _error_limits(run: RunFigures, column: str, tol: float) -> tuple[float, float]:
+    """Symmetric y limits: the settled errors' extent, at least 1.5 and at most 10 tolerances
+    (the early transient and the worst of a turn would otherwise flatten everything else)."""
+    t = run.first["t"].to_numpy()
+    extent = _settled_limits(t, [table[column].to_numpy() for table in run.tracks.values()], pad=0.0)
+    largest = max(abs(extent[0]), abs(extent[1])) if extent else tol
+    half = float(np.clip(largest, 1.5 * tol, 10 * tol))
+    return -half, half
+
+
+def errors_figure(path: Path, run: RunFigures) -> None:
     """Course, speed and elevation errors with their tolerance bands and convergence times."""
-    conv = scenario.convergence
+    conv = run.scenario.convergence
     rows = [
         ("course", "err_course_deg", "Course error (deg)", conv.course_tol_deg),
         ("speed", "err_speed_mps", "Speed error (m/s)", conv.speed_tol_mps),
         ("elevation", "err_elevation_deg", "Elevation error (deg)", conv.elevation_tol_deg),
     ]
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
-    first = next(iter(tracks.values()))
+    conv_table = run.convergence
     for ax, (parameter, column, ylabel, tol) in zip(axes, rows, strict=True):
-        _shade_maneuvers(ax, maneuvers, label=parameter == "course")
+        _shade_maneuvers(ax, run.maneuvers, label=parameter == "course")
         ax.axhspan(-tol, tol, color="tab:green", alpha=0.12, label=f"tolerance +-{tol:g}")
-        for style, (name, table) in zip(FILTER_STYLES, tracks.items(), strict=False):
-            ax.plot(table["t"], table[column], **style | {"label": labels[name]})
-            hits = convergence[(convergence["filter"] == name) & (convergence["parameter"] == parameter)]
+        for style, name, table in run.styled():
+            ax.plot(table["t"], table[column], **style | {"label": run.labels[name]})
+            hits = conv_table[(conv_table["filter"] == name) & (conv_table["parameter"] == parameter)]
             for _, row in hits.iterrows():
                 if pd.notna(row["converged_at_s"]):
                     ax.axvline(row["converged_at_s"], color=style["color"], linestyle=":", linewidth=1.0)
-        # Show ten tolerances either side: the early transient would otherwise flatten the rest.
-        ax.set_ylim(-10 * tol, 10 * tol)
+        ax.set_ylim(*_error_limits(run, column, tol))
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8, ncol=2)
-    axes[-1].set_xlabel("Time (s); dotted lines: convergence times; y clipped at 10 tolerances")
-    axes[-1].set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
-    axes[0].set_title(f"{scenario.name}: estimation errors")
-    fig.tight_layout()
+    axes[-1].set_xlabel("Time (s); dotted lines: convergence times; y limited to 10 tolerances")
+    run.set_time_axis(axes[-1])
+    axes[0].set_title(f"{run.scenario.name}: estimation errors")
     _save(fig, path)
 
 
-def detector_figure(
-    path: Path,
-    scenario: Scenario,
-    tracks: dict[str, pd.DataFrame],
-    labels: dict[str, str],
-    maneuvers: list[tuple[float, float]],
-    threshold: float,
-) -> None:
+def detector_figure(path: Path, run: RunFigures) -> None:
     """The window sum D(k) of the last L NIS values against the threshold, with the flags."""
-    fig, axes = plt.subplots(len(tracks), 1, figsize=(9, 3.4 * len(tracks) + 0.6), sharex=True, squeeze=False)
-    det = scenario.detector
-    for ax, style, (name, table) in zip(axes[:, 0], FILTER_STYLES, tracks.items(), strict=False):
-        _shade_maneuvers(ax, maneuvers)
+    count = len(run.tracks)
+    fig, axes = plt.subplots(count, 1, figsize=(9, 3.4 * count + 0.6), sharex=True, squeeze=False)
+    det = run.scenario.detector
+    threshold = run.threshold
+    for ax, (style, name, table) in zip(axes[:, 0], run.styled(), strict=False):
+        _shade_maneuvers(ax, run.maneuvers)
         window = table["nis_window"].to_numpy()
         ax.semilogy(
             table["t"],
@@ -206,61 +216,37 @@ def detector_figure(
                 label="manoeuvre declared",
             )
         ax.set_ylabel("NIS window sum")
-        ax.set_title(f"{labels[name]}" + ("" if name == next(iter(tracks)) else " (flags not acted on)"), fontsize=10)
+        ax.set_title(f"{run.labels[name]}" + ("" if table is run.first else " (flags not acted on)"), fontsize=10)
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("Time (s)")
-    axes[-1, 0].set_xlim(
-        float(tracks[next(iter(tracks))]["t"].iloc[0]), float(tracks[next(iter(tracks))]["t"].iloc[-1])
-    )
-    fig.suptitle(f"{scenario.name}: chi-square manoeuvre detector (L = {det.window}, alpha = {det.alpha:g})")
-    fig.tight_layout()
+    run.set_time_axis(axes[-1, 0])
+    fig.suptitle(f"{run.scenario.name}: chi-square manoeuvre detector (L = {det.window}, alpha = {det.alpha:g})")
     _save(fig, path)
 
 
-def draw_run_figures(
-    folder: Path,
-    scenario: Scenario,
-    tracks: dict[str, pd.DataFrame],
-    convergence: pd.DataFrame,
-    maneuvers: list[tuple[float, float]],
-    labels: dict[str, str],
-    threshold: float,
-) -> None:
+def draw_run_figures(folder: Path, run: RunFigures) -> None:
     """All figures of a single run into ``folder``."""
-    trajectory_figure(folder / "trajectory.png", scenario, tracks, labels)
+    tol = run.scenario.convergence
+    trajectory_figure(folder / "trajectory.png", run)
     parameter_figure(
-        folder / "speed.png",
-        scenario,
-        tracks,
-        labels,
-        maneuvers,
-        "speed_mps",
-        "Speed (m/s)",
-        "true and estimated speed",
-        pad=4 * scenario.convergence.speed_tol_mps,
+        folder / "speed.png", run, "speed_mps", "Speed (m/s)", "true and estimated speed", pad=4 * tol.speed_tol_mps
     )
     parameter_figure(
         folder / "course.png",
-        scenario,
-        tracks,
-        labels,
-        maneuvers,
+        run,
         "course_deg",
         "Course (deg)",
         "true and estimated course",
-        pad=4 * scenario.convergence.course_tol_deg,
+        pad=4 * tol.course_tol_deg,
     )
     parameter_figure(
         folder / "elevation.png",
-        scenario,
-        tracks,
-        labels,
-        maneuvers,
+        run,
         "elevation_deg",
         "Elevation (deg)",
         "true and estimated elevation",
-        pad=4 * scenario.convergence.elevation_tol_deg,
+        pad=4 * tol.elevation_tol_deg,
     )
-    errors_figure(folder / "errors.png", scenario, tracks, labels, convergence, maneuvers)
-    detector_figure(folder / "detector.png", scenario, tracks, labels, maneuvers, threshold)
+    errors_figure(folder / "errors.png", run)
+    detector_figure(folder / "detector.png", run)

@@ -476,15 +476,15 @@ def write_run_results(result: RunResult, out_dir: Path, scenario_file: str, comm
             table.to_csv(stage / track_file_for(result, name), index=False)
         convergence.to_csv(stage / "convergence.csv", index=False)
         write_text_atomic(stage / "summary.md", summary_markdown(result, convergence))
-        plots.draw_run_figures(
-            stage,
-            result.scenario,
-            tracks,
-            convergence,
-            result.sim.maneuvers,
-            {name: FILTER_LABELS.get(name, name) for name in tracks},
-            next(iter(result.filters.values())).setup.detector.threshold,
+        figures = plots.RunFigures(
+            scenario=result.scenario,
+            tracks=tracks,
+            labels={name: FILTER_LABELS.get(name, name) for name in tracks},
+            maneuvers=result.sim.maneuvers,
+            convergence=convergence,
+            threshold=next(iter(result.filters.values())).setup.detector.threshold,
         )
+        plots.draw_run_figures(stage, figures)
         payload = run_json(result, scenario_file, command, time.perf_counter() - started)
         write_text_atomic(stage / "run.json", json.dumps(payload, indent=2, allow_nan=False) + "\n")
     return out_dir
