@@ -65,8 +65,25 @@ def main() -> None:
     metavar="PATH=VALUE",
     help="Override a scenario field, e.g. --set radar.sigma_range_m=20 (repeatable).",
 )
+@click.option(
+    "--runs",
+    "runs",
+    default=1,
+    show_default=True,
+    metavar="N",
+    help="Monte Carlo runs; N > 1 adds runs.csv, mc_summary.md, consistency.csv and plots.",
+)
+@click.option(
+    "--engine",
+    type=click.Choice(["auto", "filterpy", "fast"]),
+    default="auto",
+    show_default=True,
+    help="auto: filterpy for one run, the compiled fast engine for many.",
+)
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
-def run(scenario_files: tuple[str, ...], out: Path | None, overrides: tuple[str, ...], quiet: bool) -> None:
+def run(
+    scenario_files: tuple[str, ...], out: Path | None, overrides: tuple[str, ...], runs: int, engine: str, quiet: bool
+) -> None:
     """Simulate, filter and report each scenario FILE into its results folder."""
     started = time.perf_counter()
     from radar_ekf.scenario import load_scenario
@@ -74,6 +91,8 @@ def run(scenario_files: tuple[str, ...], out: Path | None, overrides: tuple[str,
     try:
         if out is not None and len(scenario_files) > 1:
             raise InputError("--out", "", "expected a single FILE when --out is given")
+        if runs < 1 or runs > 1_000_000:
+            raise InputError("--runs", "", f"expected a number of runs from 1 to 1000000, got {runs}")
         scenarios = [(Path(f), load_scenario(Path(f), overrides)) for f in scenario_files]
         targets = [out if out is not None else Path("results") / sc.name for _, sc in scenarios]
         if len(set(map(str, targets))) != len(targets):
@@ -91,18 +110,38 @@ def run(scenario_files: tuple[str, ...], out: Path | None, overrides: tuple[str,
     command = ["radar-ekf", "run", *scenario_files]
     command += ["--out", str(out)] if out is not None else []
     command += [arg for item in overrides for arg in ("--set", item)]
+    command += ["--runs", str(runs)] if runs != 1 else []
+    command += ["--engine", engine] if engine != "auto" else []
     command += ["--quiet"] if quiet else []
+    chosen = engine if engine != "auto" else ("filterpy" if runs == 1 else "fast")
 
     try:
         for (path, scenario), target in zip(scenarios, targets, strict=True):
             file_started = started if len(scenarios) == 1 else time.perf_counter()
-            result = run_single(scenario)
+            # Run 0's single-run files always come from the reference engine when there are
+            # many runs, so they are the same files `run` without --runs writes.
+            result = run_single(scenario, engine=chosen if runs == 1 else "filterpy")
+            extra = None
+            if runs > 1:
+                from radar_ekf.experiment import run_monte_carlo
+                from radar_ekf.report_mc import write_monte_carlo
+
+                mc = run_monte_carlo(scenario, runs, chosen)
+
+                def extra(stage: Path, mc: Any = mc) -> dict[str, Any]:
+                    write_monte_carlo(stage, mc)
+                    return {
+                        "monte_carlo": {"runs": runs, "engine": chosen, "filter_seconds": round(mc.filter_seconds, 3)}
+                    }
+
             try:
-                write_run_results(result, target, str(path), command, file_started)
+                write_run_results(result, target, str(path), command, file_started, extra)
             except OSError as exc:
                 _fail(f"{target}: cannot write results ({exc.strerror or exc})")
             if not quiet:
                 _print_convergence(scenario.name, target, result, time.perf_counter() - file_started)
+                if runs > 1:
+                    _print_monte_carlo(mc)
     except KeyboardInterrupt:
         click.echo("interrupted: results folders already written are complete; none is half-written", err=True)
         sys.exit(EXIT_INTERRUPTED)
@@ -125,6 +164,21 @@ def _print_convergence(name: str, target: Path, result: Any, elapsed: float) -> 
                 paper = f" (paper {value:g} s)" if value is not None else ""
             parts.append(f"{row.phase.replace('_', ' ')} {ours}{paper}")
         click.echo(f"  {FILTER_LABELS.get(run_.name, run_.name)} solution convergence: " + "; ".join(parts))
+
+
+def _print_monte_carlo(mc: Any) -> None:
+    from radar_ekf.report import FILTER_LABELS
+    from radar_ekf.report_mc import quantiles
+
+    click.echo(f"  Monte Carlo, {mc.batch.runs} runs ({mc.engine} engine, {mc.filter_seconds:.2f} s filtering):")
+    for fb in mc.filters.values():
+        parts = []
+        for (phase, parameter), values in fb.convergence.items():
+            if parameter == "solution":
+                median, _, _, share = quantiles(values)
+                text = "n.c." if median == float("inf") else f"{median:g} s"
+                parts.append(f"{phase.replace('_', ' ')} median {text} ({100 * share:.0f} % converged)")
+        click.echo(f"    {FILTER_LABELS.get(fb.name, fb.name)} solution: " + "; ".join(parts))
 
 
 @main.command()

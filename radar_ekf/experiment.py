@@ -1,30 +1,34 @@
 """Experiments: one seeded run of a scenario, filtered with the adaptive Q (as configured)
-and, on the same measurements, with fixed Q so the adaptive Q's effect is visible."""
+and, on the same measurements, with fixed Q so the adaptive Q's effect is visible; and a
+Monte Carlo batch of many seeded runs of the same, with the reference or the fast engine."""
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from radar_ekf.detector import DetectorSettings, window_threshold
-from radar_ekf.filters.base import FilterSetup, FilterTrack
+from radar_ekf.filters.base import BatchTrack, FilterSetup, FilterTrack
 from radar_ekf.filters.filterpy_ekf import run_filterpy_ekf
 from radar_ekf.geometry import FloatArray
 from radar_ekf.initialise import initial_estimate
 from radar_ekf.metrics import (
     ConvergenceRow,
     DetectorRates,
+    convergence_arrays,
     convergence_table,
     detector_rates,
     nees,
     parameter_errors,
     phase_masks,
+    step_statistics,
     target_parameters,
 )
 from radar_ekf.models import measurement_noise
 from radar_ekf.scenario import Scenario
-from radar_ekf.simulate import Simulation, simulate
+from radar_ekf.simulate import BatchSimulation, Simulation, simulate, simulate_batch
 
 ADAPTIVE = "adaptive_q"
 FIXED = "fixed_q"
@@ -86,7 +90,7 @@ def evaluate_track(
     estimate = target_parameters(track.x)
     errors = parameter_errors(estimate, truth)
     tolerances = tolerances_of(scenario)
-    phases = phase_masks(sim.t, track.estimated, sim.maneuvers)
+    phases = phase_masks(sim.t, setup.t0, sim.maneuvers)
     return FilterRun(
         name=name,
         setup=setup,
@@ -99,12 +103,109 @@ def evaluate_track(
     )
 
 
-def run_single(scenario: Scenario, run_index: int = 0) -> RunResult:
-    """Simulate run ``run_index`` and filter it with each configured filter (reference engine)."""
+def run_single(scenario: Scenario, run_index: int = 0, engine: str = "filterpy") -> RunResult:
+    """Simulate run ``run_index`` and filter it with each configured filter."""
     sim = simulate(scenario, run_index)
     result = RunResult(scenario, sim, target_parameters(sim.true_state))
     for name, adapt in filters_to_run(scenario).items():
         setup = filter_setup(scenario, sim, adapt)
-        track = run_filterpy_ekf(sim.t, sim.z, sim.observer_position, setup)
+        if engine == "fast":
+            from radar_ekf.filters.fast_ekf import run_fast_ekf
+
+            batch_track = run_fast_ekf(sim.t, sim.z[None], sim.observer_position, sim.true_state[None], [setup])
+            track = batch_track.run(0)
+        elif engine == "filterpy":
+            track = run_filterpy_ekf(sim.t, sim.z, sim.observer_position, setup)
+        else:
+            raise ValueError(f"unknown engine {engine!r}")
         result.filters[name] = evaluate_track(name, scenario, sim, setup, track, result.truth)
     return result
+
+
+# ----------------------------------------------------------------------------- Monte Carlo
+
+ENGINES: tuple[str, ...] = ("filterpy", "fast")
+
+
+@dataclass
+class FilterBatch:
+    """One filter over the N runs of a Monte Carlo batch."""
+
+    name: str
+    setups: list[FilterSetup]
+    track: BatchTrack
+    errors: dict[str, FloatArray]  # (N, T)
+    convergence: dict[tuple[str, str], FloatArray]  # (phase, parameter) -> (N,), NaN = not converged
+    steps: dict[str, FloatArray]  # per-step statistics over runs (metrics.step_statistics)
+    detector: list[DetectorRates]  # per run
+
+    @property
+    def diverged(self) -> np.ndarray:
+        return np.asarray(self.track.failed_at >= 0)
+
+
+@dataclass
+class MonteCarloResult:
+    scenario: Scenario
+    batch: BatchSimulation
+    engine: str
+    filters: dict[str, FilterBatch]
+    filter_seconds: float
+    prefix: tuple[int, ...] = ()
+
+
+def filter_batch(
+    scenario: Scenario, batch: BatchSimulation, adapt: bool, engine: str
+) -> tuple[list[FilterSetup], BatchTrack]:
+    """Run one filter over every run of ``batch`` with the chosen engine."""
+    setups = [filter_setup(scenario, batch.run(i), adapt) for i in range(batch.runs)]
+    if engine == "fast":
+        from radar_ekf.filters.fast_ekf import run_fast_ekf  # numba: imported only when used
+
+        return setups, run_fast_ekf(batch.t, batch.z, batch.observer_position, batch.true_state, setups)
+    if engine != "filterpy":
+        raise ValueError(f"unknown engine {engine!r}")
+    truth = batch.true_state
+    tracks = [run_filterpy_ekf(batch.t, batch.z[i], batch.observer_position, s) for i, s in enumerate(setups)]
+    return setups, BatchTrack.stack(tracks, [nees(tr.x - truth[i], tr.P) for i, tr in enumerate(tracks)])
+
+
+def evaluate_batch(
+    name: str,
+    scenario: Scenario,
+    batch: BatchSimulation,
+    setups: list[FilterSetup],
+    track: BatchTrack,
+    truth: dict[str, FloatArray],
+) -> FilterBatch:
+    estimate = target_parameters(track.x)
+    errors = parameter_errors(estimate, truth)
+    phases = phase_masks(batch.t, setups[0].t0, batch.maneuvers)
+    return FilterBatch(
+        name=name,
+        setups=setups,
+        track=track,
+        errors=errors,
+        convergence=convergence_arrays(batch.t, errors, tolerances_of(scenario), phases),
+        steps=step_statistics(batch.true_state, track.x, track.nees, track.nis, track.maneuver, errors),
+        detector=[
+            detector_rates(batch.t, track.window_sum[i], track.maneuver[i], batch.maneuvers) for i in range(batch.runs)
+        ],
+    )
+
+
+def run_monte_carlo(
+    scenario: Scenario, runs: int, engine: str = "fast", prefix: tuple[int, ...] = ()
+) -> MonteCarloResult:
+    """``runs`` seeded runs (run i from ``SeedSequence(root).spawn``'s child i, or from
+    ``spawn_key = (*prefix, i)`` in a sweep cell), each filtered by every configured filter."""
+    batch = simulate_batch(scenario, range(runs), prefix)
+    truth = target_parameters(batch.true_state)
+    filters: dict[str, FilterBatch] = {}
+    seconds = 0.0
+    for name, adapt in filters_to_run(scenario).items():
+        started = time.perf_counter()
+        setups, track = filter_batch(scenario, batch, adapt, engine)
+        seconds += time.perf_counter() - started
+        filters[name] = evaluate_batch(name, scenario, batch, setups, track, truth)
+    return MonteCarloResult(scenario, batch, engine, filters, seconds, prefix)

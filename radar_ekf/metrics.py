@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from radar_ekf.geometry import FloatArray, cartesian_to_polar, course_of, speed_of, wrap_180, wrap_360
-from radar_ekf.stats import chi2_quantile
+from radar_ekf.stats import chi2_quantile, chi2_quantile_array
 
 PARAMETERS: tuple[str, ...] = ("course", "speed", "elevation")
 PHASES: tuple[str, ...] = ("before_maneuver", "after_maneuver")
@@ -37,33 +37,43 @@ def parameter_errors(estimate: dict[str, FloatArray], truth: dict[str, FloatArra
     }
 
 
-def convergence_time(t: FloatArray, error: FloatArray, tolerance: float, phase: np.ndarray) -> float | None:
-    """The time from which ``|error| <= tolerance`` holds to the end of the phase.
+def convergence_times(t: FloatArray, errors: FloatArray, tolerance: float, phase: np.ndarray) -> FloatArray:
+    """Convergence time of each row of ``errors`` (runs x samples) in the samples ``phase``
+    marks: the time from which ``|error| <= tolerance`` holds to the end of the phase.
 
-    ``phase`` marks the phase's samples that carry an estimate. If the error never leaves
-    tolerance in the phase the answer is the phase's first such sample (for the phase after
-    the manoeuvre: the turn's start, MODEL.md); if it is out of tolerance at the phase's last
-    sample the parameter has not converged and the answer is ``None``.
+    If the error never leaves tolerance in the phase the answer is the phase's first sample
+    (for the phase after the manoeuvre: the turn's start, MODEL.md); if it is out of tolerance
+    at the phase's last sample the parameter has not converged: NaN. A NaN error (no
+    estimate, a failed filter) counts as out of tolerance.
     """
     idx = np.flatnonzero(phase)
+    out = np.full(errors.shape[0], np.nan)
     if idx.size == 0:
-        return None
-    outside = np.abs(error[idx]) > tolerance
-    if not outside.any():
-        return float(t[idx[0]])
-    last_bad = int(np.flatnonzero(outside)[-1])
-    if last_bad == idx.size - 1:
-        return None
-    return float(t[idx[last_bad + 1]])
+        return out
+    outside = ~(np.abs(errors[:, idx]) <= tolerance)
+    any_outside = outside.any(axis=1)
+    last_bad = idx.size - 1 - np.argmax(outside[:, ::-1], axis=1)
+    after_last_bad = t[idx[np.minimum(last_bad + 1, idx.size - 1)]]
+    out[:] = np.where(any_outside, after_last_bad, t[idx[0]])
+    out[any_outside & (last_bad == idx.size - 1)] = np.nan
+    return out
 
 
-def phase_masks(t: FloatArray, estimated: np.ndarray, maneuvers: list[tuple[float, float]]) -> dict[str, np.ndarray]:
-    """Samples before the first manoeuvre starts, and from its start to the end of the run.
-    Without manoeuvres the whole run is the "before" phase and "after" is empty."""
+def convergence_time(t: FloatArray, error: FloatArray, tolerance: float, phase: np.ndarray) -> float | None:
+    """:func:`convergence_times` of one run; ``None`` = not converged."""
+    value = float(convergence_times(t, error[None, :], tolerance, phase)[0])
+    return None if np.isnan(value) else value
+
+
+def phase_masks(t: FloatArray, t0: float, maneuvers: list[tuple[float, float]]) -> dict[str, np.ndarray]:
+    """Samples after the filter's start ``t0`` and before the first manoeuvre starts, and
+    from its start to the end of the run. Without manoeuvres the whole run is the "before"
+    phase and "after" is empty."""
     first_start = maneuvers[0][0] if maneuvers else np.inf
+    started = t > t0
     return {
-        "before_maneuver": estimated & (t < first_start),
-        "after_maneuver": estimated & (t >= first_start),
+        "before_maneuver": started & (t < first_start),
+        "after_maneuver": started & (t >= first_start),
     }
 
 
@@ -76,6 +86,28 @@ class ConvergenceRow:
     converged_at_s: float | None
 
 
+def convergence_arrays(
+    t: FloatArray,
+    errors: dict[str, FloatArray],
+    tolerances: dict[str, float],
+    phases: dict[str, np.ndarray],
+) -> dict[tuple[str, str], FloatArray]:
+    """Convergence times (runs,) per (phase, parameter) for errors of shape (runs, T), then
+    "solution": the latest of the parameters' times, NaN if any has not converged (Table 2).
+    Phases with no sample are left out."""
+    out: dict[tuple[str, str], FloatArray] = {}
+    for phase_name, mask in phases.items():
+        if not mask.any():
+            continue
+        times = [convergence_times(t, errors[name], tolerances[name], mask) for name in PARAMETERS]
+        for name, values in zip(PARAMETERS, times, strict=True):
+            out[(phase_name, name)] = values
+        stacked = np.stack(times)
+        # np.max propagates NaN: a solution needs every parameter converged.
+        out[(phase_name, "solution")] = np.max(stacked, axis=0)
+    return out
+
+
 def convergence_table(
     filter_name: str,
     t: FloatArray,
@@ -83,19 +115,16 @@ def convergence_table(
     tolerances: dict[str, float],
     phases: dict[str, np.ndarray],
 ) -> list[ConvergenceRow]:
-    """Convergence per phase and parameter, then "solution": the latest of the parameters'
-    times, or ``None`` if any of them has not converged (paper, Table 2)."""
-    rows: list[ConvergenceRow] = []
-    for phase_name, mask in phases.items():
-        if not mask.any():
-            continue
-        times = []
-        for name in PARAMETERS:
-            at = convergence_time(t, errors[name], tolerances[name], mask)
-            times.append(at)
-            rows.append(ConvergenceRow(filter_name, phase_name, name, tolerances[name], at))
-        solution = None if any(x is None for x in times) else max(x for x in times if x is not None)
-        rows.append(ConvergenceRow(filter_name, phase_name, "solution", float("nan"), solution))
+    """:func:`convergence_arrays` of one run as rows; ``None`` = not converged."""
+    arrays = convergence_arrays(t, {k: v[None, :] for k, v in errors.items()}, tolerances, phases)
+    rows = []
+    for (phase_name, name), values in arrays.items():
+        value = float(values[0])
+        rows.append(
+            ConvergenceRow(
+                filter_name, phase_name, name, tolerances.get(name, float("nan")), None if np.isnan(value) else value
+            )
+        )
     return rows
 
 
@@ -159,3 +188,47 @@ def detector_rates(
     flagged_before = (maneuver & before).astype(int)
     episodes = int(np.count_nonzero(np.diff(np.concatenate(([0], flagged_before))) == 1))
     return DetectorRates(int(before.sum()), share(before), episodes, share(inside & decided), delay, share(after))
+
+
+def _mean_over_runs(values: FloatArray, valid: np.ndarray) -> FloatArray:
+    count = valid.sum(axis=0)
+    total = np.where(valid, values, 0.0).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+def step_statistics(
+    truth_state: FloatArray,
+    x: FloatArray,
+    nees_values: FloatArray,
+    nis_values: FloatArray,
+    maneuver: np.ndarray,
+    errors: dict[str, FloatArray],
+    probability: float = 0.95,
+) -> dict[str, FloatArray]:
+    """Per-step statistics over runs (axis 0 = runs, axis 1 = samples): RMSE of position,
+    velocity and of the three parameters, ANEES and ANIS with their two-sided chi-square
+    bounds for the number of runs that have an estimate at that step (Bar-Shalom 5.4.2), and
+    the share of runs the detector flags."""
+    valid = np.isfinite(x[..., 0])
+    runs = valid.sum(axis=0)
+    position = np.sum((x[..., 3:] - truth_state[..., 3:]) ** 2, axis=-1)
+    velocity = np.sum((x[..., :3] - truth_state[..., :3]) ** 2, axis=-1)
+    out: dict[str, FloatArray] = {
+        "runs": runs.astype(float),
+        "position_rmse_m": np.sqrt(_mean_over_runs(position, valid)),
+        "velocity_rmse_mps": np.sqrt(_mean_over_runs(velocity, valid)),
+    }
+    for name in PARAMETERS:
+        unit = "deg" if UNITS[name] == "deg" else "mps"
+        out[f"{name}_rmse_{unit}"] = np.sqrt(_mean_over_runs(errors[name] ** 2, valid))
+    tail = (1.0 - probability) / 2.0
+    safe_runs = np.maximum(runs, 1)
+    for label, values, dof in (("anees", nees_values, 6), ("anis", nis_values, 3)):
+        ok = valid & np.isfinite(values)
+        out[label] = _mean_over_runs(values, ok)
+        count = np.maximum(ok.sum(axis=0), 1)
+        out[f"{label}_low"] = np.where(runs > 0, chi2_quantile_array(tail, count * dof) / count, np.nan)
+        out[f"{label}_high"] = np.where(runs > 0, chi2_quantile_array(1 - tail, count * dof) / count, np.nan)
+    out["flag_rate"] = np.where(runs > 0, np.where(valid, maneuver, False).sum(axis=0) / safe_runs, np.nan)
+    return out

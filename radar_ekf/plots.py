@@ -250,3 +250,113 @@ def draw_run_figures(folder: Path, run: RunFigures) -> None:
     )
     errors_figure(folder / "errors.png", run)
     detector_figure(folder / "detector.png", run)
+
+
+# ----------------------------------------------------------------------------- Monte Carlo
+
+
+def _per_filter(table: pd.DataFrame, labels: dict[str, str]) -> list[tuple[dict[str, Any], str, pd.DataFrame]]:
+    return [(style, name, table[table["filter"] == name]) for style, name in zip(FILTER_STYLES, labels, strict=False)]
+
+
+def rmse_figure(
+    path: Path,
+    scenario: Scenario,
+    consistency: pd.DataFrame,
+    maneuvers: list[tuple[float, float]],
+    labels: dict[str, str],
+) -> None:
+    """Position and velocity RMSE over the runs against time (log scale), turn shaded."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    for ax, column, ylabel in (
+        (axes[0], "position_rmse_m", "Position RMSE (m)"),
+        (axes[1], "velocity_rmse_mps", "Velocity RMSE (m/s)"),
+    ):
+        _shade_maneuvers(ax, maneuvers)
+        for style, name, part in _per_filter(consistency, labels):
+            ax.semilogy(part["t"], part[column], **style | {"label": labels[name]})
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which="both", alpha=0.25)
+        ax.legend(loc="upper right", fontsize=8)
+    first = consistency[consistency["filter"] == next(iter(labels))]
+    axes[-1].set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
+    axes[-1].set_xlabel("Time (s)")
+    runs = int(first["runs"].max())
+    axes[0].set_title(f"{scenario.name}: RMSE over {runs} runs")
+    _save(fig, path)
+
+
+def nees_figure(
+    path: Path,
+    scenario: Scenario,
+    consistency: pd.DataFrame,
+    maneuvers: list[tuple[float, float]],
+    labels: dict[str, str],
+) -> None:
+    """ANEES (n = 6) and ANIS (n = 3) against their 95 % chi-square bands, turn shaded."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    for ax, label, dof in ((axes[0], "anees", 6), (axes[1], "anis", 3)):
+        _shade_maneuvers(ax, maneuvers)
+        first = consistency[consistency["filter"] == next(iter(labels))]
+        ax.fill_between(
+            first["t"], first[f"{label}_low"], first[f"{label}_high"], color="tab:green", alpha=0.2, label="95 % band"
+        )
+        ax.axhline(dof, color="tab:green", linewidth=0.8)
+        for style, name, part in _per_filter(consistency, labels):
+            ax.semilogy(part["t"], part[label], **style | {"label": labels[name]})
+        ax.set_ylabel(f"{label.upper()} (consistent: {dof})")
+        ax.grid(True, which="both", alpha=0.25)
+        ax.legend(loc="upper right", fontsize=8)
+    first = consistency[consistency["filter"] == next(iter(labels))]
+    axes[-1].set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
+    axes[-1].set_xlabel("Time (s)")
+    axes[0].set_title(f"{scenario.name}: average NEES and NIS over {int(first['runs'].max())} runs")
+    _save(fig, path)
+
+
+def convergence_histogram_figure(path: Path, scenario: Scenario, runs: pd.DataFrame, labels: dict[str, str]) -> None:
+    """Distribution of convergence times per phase and parameter, the paper's value marked;
+    non-converged runs are counted in the panel title, not drawn."""
+    phases = [p for p in ("before_maneuver", "after_maneuver") if p in set(runs["phase"])]
+    parameters = ["course", "speed", "elevation", "solution"]
+    fig, axes = plt.subplots(len(phases), len(parameters), figsize=(13, 3.3 * len(phases) + 0.5), squeeze=False)
+    for r, phase in enumerate(phases):
+        for c, parameter in enumerate(parameters):
+            ax = axes[r, c]
+            part = runs[(runs["phase"] == phase) & (runs["parameter"] == parameter)]
+            finite = part["converged_at_s"].dropna()
+            bins = np.histogram_bin_edges(finite, bins=25) if not finite.empty else 10
+            notes = []
+            for style, name in zip(FILTER_STYLES, labels, strict=False):
+                values = part[part["filter"] == name]["converged_at_s"]
+                ax.hist(
+                    values.dropna(), bins=bins, histtype="step", color=style["color"], linewidth=1.4, label=labels[name]
+                )
+                notes.append(f"{100 * values.isna().mean():.0f} %")
+            paper = None
+            if scenario.reference is not None:
+                paper = getattr(getattr(scenario.reference, phase), f"{parameter}_s")
+            if paper is not None:
+                ax.axvline(paper, color="tab:red", linestyle="--", label=f"paper {paper:g} s")
+            ax.set_title(f"{phase.replace('_', ' ')}: {parameter}\nnot converged: " + " / ".join(notes), fontsize=9)
+            ax.set_xlabel("Converged at (s)")
+            if c == 0:
+                ax.set_ylabel("Runs")
+            ax.grid(True, alpha=0.25)
+            if r == 0 and c == 0:
+                ax.legend(fontsize=7)
+    fig.suptitle(f"{scenario.name}: convergence times over {runs['run'].nunique()} runs ("not converged" per filter, in legend order)")
+    _save(fig, path)
+
+
+def draw_monte_carlo_figures(
+    folder: Path,
+    scenario: Scenario,
+    consistency: pd.DataFrame,
+    runs: pd.DataFrame,
+    maneuvers: list[tuple[float, float]],
+    labels: dict[str, str],
+) -> None:
+    rmse_figure(folder / "rmse.png", scenario, consistency, maneuvers, labels)
+    nees_figure(folder / "nees.png", scenario, consistency, maneuvers, labels)
+    convergence_histogram_figure(folder / "convergence_hist.png", scenario, runs, labels)

@@ -11,6 +11,7 @@ import json
 import math
 import platform
 import time
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -465,8 +466,16 @@ def _consistency_section(result: RunResult) -> list[str]:
 # ----------------------------------------------------------------------------- writing
 
 
-def write_run_results(result: RunResult, out_dir: Path, scenario_file: str, command: list[str], started: float) -> Path:
-    """Write the whole results folder atomically and return its path."""
+def write_run_results(
+    result: RunResult,
+    out_dir: Path,
+    scenario_file: str,
+    command: list[str],
+    started: float,
+    extra: Callable[[Path], dict[str, Any]] | None = None,
+) -> Path:
+    """Write the whole results folder atomically and return its path. ``extra`` writes more
+    files into the staged folder (the Monte Carlo outputs) and returns entries for run.json."""
     from radar_ekf import plots  # matplotlib is imported only when figures are drawn
 
     tracks = {name: track_table(result, run) for name, run in result.filters.items()}
@@ -485,6 +494,7 @@ def write_run_results(result: RunResult, out_dir: Path, scenario_file: str, comm
             threshold=next(iter(result.filters.values())).setup.detector.threshold,
         )
         plots.draw_run_figures(stage, figures)
-        payload = run_json(result, scenario_file, command, time.perf_counter() - started)
+        more = extra(stage) if extra is not None else {}
+        payload = run_json(result, scenario_file, command, time.perf_counter() - started) | more
         write_text_atomic(stage / "run.json", json.dumps(payload, indent=2, allow_nan=False) + "\n")
     return out_dir

@@ -7,6 +7,7 @@ depend on how many runs there are or in which order they are made.
 
 from __future__ import annotations
 
+import typing
 from dataclasses import dataclass
 
 import numpy as np
@@ -127,10 +128,11 @@ def sample_times(scenario: Scenario) -> FloatArray:
     return np.arange(count, dtype=float) * dt
 
 
-def run_seed(root_seed: int, run_index: int) -> np.random.SeedSequence:
+def run_seed(root_seed: int, run_index: int, prefix: tuple[int, ...] = ()) -> np.random.SeedSequence:
     """The seed of Monte Carlo run ``run_index``: ``SeedSequence(root).spawn(N)[run_index]``
-    for any ``N > run_index``, made directly so it does not depend on ``N``."""
-    return np.random.SeedSequence(entropy=root_seed, spawn_key=(run_index,))
+    for any ``N > run_index``, made directly so it does not depend on ``N``. A sweep passes its
+    cell index as ``prefix``, so each cell has streams of its own: ``spawn_key = (cell, run)``."""
+    return np.random.SeedSequence(entropy=root_seed, spawn_key=(*prefix, run_index))
 
 
 @dataclass(frozen=True)
@@ -176,24 +178,77 @@ def process_noise_offsets(
     return dr, dv
 
 
-def simulate(scenario: Scenario, run_index: int = 0) -> Simulation:
-    """Truth and noisy measurements of run ``run_index`` of ``scenario``."""
-    seed = run_seed(scenario.seed, run_index)
-    truth_stream, measurement_stream = (np.random.default_rng(s) for s in seed.spawn(2))
+@dataclass(frozen=True)
+class BatchSimulation:
+    """Truth and measurements of many runs of one scenario: ``(N, T, ...)`` arrays.
+
+    The observer's motion is deterministic and shared by all runs; the target's truth differs
+    between runs only when ``target.process_noise_mps2`` > 0.
+    """
+
+    t: FloatArray
+    observer_position: FloatArray  # (T, 3)
+    target_position: FloatArray  # (N, T, 3)
+    target_velocity: FloatArray  # (N, T, 3)
+    z: FloatArray  # (N, T, 3)
+    maneuvers: list[tuple[float, float]]
+    seeds: list[np.random.SeedSequence]
+
+    @property
+    def runs(self) -> int:
+        return len(self.seeds)
+
+    @property
+    def true_state(self) -> FloatArray:
+        """Truth in the filter's state space ``[v, r]``, (N, T, 6)."""
+        return np.concatenate((self.target_velocity, self.target_position - self.observer_position), axis=-1)
+
+    def run(self, i: int) -> Simulation:
+        """Run ``i`` of the batch as a single-run :class:`Simulation`."""
+        return Simulation(
+            self.t,
+            self.observer_position,
+            self.target_position[i],
+            self.target_velocity[i],
+            self.z[i],
+            self.maneuvers,
+            self.seeds[i],
+        )
+
+
+def simulate_batch(
+    scenario: Scenario, run_indices: typing.Sequence[int], prefix: tuple[int, ...] = ()
+) -> BatchSimulation:
+    """Truth and noisy measurements of the runs ``run_indices`` of ``scenario``, vectorised
+    over runs. Run ``i`` draws from its own streams (``run_seed``), so its numbers are the same
+    whichever other runs are simulated with it, and in whatever order."""
+    seeds = [run_seed(scenario.seed, i, prefix) for i in run_indices]
     t = sample_times(scenario)
     origin = observer_start(scenario.observer)
     obs = scenario.observer
     observer_position, _ = trajectory(
         plan_segments(origin, obs.course_deg, obs.speed_mps, obs.climb_rate_mps, obs.maneuvers), t
     )
-    target_position, target_velocity = trajectory(target_segments(scenario.target, origin), t)
-    dr, dv = process_noise_offsets(truth_stream, scenario.radar.dt_s, t.size, scenario.target.process_noise_mps2)
-    target_position = target_position + dr
-    target_velocity = target_velocity + dv
-
+    base_position, base_velocity = trajectory(target_segments(scenario.target, origin), t)
     radar = scenario.radar
     sigmas = np.array([radar.sigma_range_m, np.radians(radar.sigma_bearing_deg), np.radians(radar.sigma_elevation_deg)])
-    z = cartesian_to_polar(target_position - observer_position)
-    z = z + measurement_stream.normal(0.0, 1.0, size=z.shape) * sigmas
-    z[:, 1] = wrap_pi(z[:, 1])
-    return Simulation(t, observer_position, target_position, target_velocity, z, maneuver_intervals(scenario), seed)
+    count = len(seeds)
+    target_position = np.empty((count, t.size, 3))
+    target_velocity = np.empty((count, t.size, 3))
+    unit_noise = np.empty((count, t.size, 3))
+    for n, seed in enumerate(seeds):  # one pair of streams per run; the arithmetic below is batched
+        truth_stream, measurement_stream = (np.random.default_rng(s) for s in seed.spawn(2))
+        dr, dv = process_noise_offsets(truth_stream, radar.dt_s, t.size, scenario.target.process_noise_mps2)
+        target_position[n] = base_position + dr
+        target_velocity[n] = base_velocity + dv
+        unit_noise[n] = measurement_stream.normal(0.0, 1.0, size=(t.size, 3))
+    z = cartesian_to_polar(target_position - observer_position) + unit_noise * sigmas
+    z[..., 1] = wrap_pi(z[..., 1])
+    return BatchSimulation(
+        t, observer_position, target_position, target_velocity, z, maneuver_intervals(scenario), seeds
+    )
+
+
+def simulate(scenario: Scenario, run_index: int = 0) -> Simulation:
+    """Truth and noisy measurements of run ``run_index`` of ``scenario``."""
+    return simulate_batch(scenario, [run_index]).run(0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.special import gammaincinv
 
 
@@ -9,3 +11,8 @@ def chi2_quantile(probability: float, dof: float) -> float:
     """``chi2.ppf(probability, dof)`` as ``2 * P^-1(dof/2, probability)``, the inverse of the
     regularised lower incomplete gamma function (Abramowitz and Stegun 26.4.19)."""
     return float(2.0 * gammaincinv(0.5 * dof, probability))
+
+
+def chi2_quantile_array(probability: float, dof: ArrayLike) -> NDArray[np.float64]:
+    """:func:`chi2_quantile` elementwise over an array of degrees of freedom."""
+    return np.asarray(2.0 * gammaincinv(0.5 * np.asarray(dof, dtype=float), probability), dtype=float)

@@ -60,3 +60,66 @@ def empty_track(count: int, threshold: float) -> FilterTrack:
         q_scale=np.full(count, np.nan),
         threshold=threshold,
     )
+
+
+@dataclass
+class BatchTrack:
+    """Per-run, per-sample output of ``N`` runs of one filter: ``(N, T, ...)`` arrays.
+
+    Full covariances ``P`` are kept for the first ``P.shape[0]`` runs only (a 1000-run batch
+    of 800 steps would otherwise hold 230 MB of them); ``nees`` is computed for every run.
+    ``failed_at[n]`` is the sample at which run n's filter failed (non-finite state, singular
+    innovation covariance), -1 if it did not; a failed run's later rows stay NaN.
+    """
+
+    x: FloatArray
+    P: FloatArray
+    nis: FloatArray
+    window_sum: FloatArray
+    maneuver: np.ndarray
+    q_scale: FloatArray
+    nees: FloatArray
+    failed_at: np.ndarray
+    threshold: float
+
+    @classmethod
+    def empty(cls, runs: int, steps: int, threshold: float, covariance_runs: int) -> BatchTrack:
+        nan = np.nan
+        return cls(
+            x=np.full((runs, steps, DIM_X), nan),
+            P=np.full((max(covariance_runs, 1), steps, DIM_X, DIM_X), nan),
+            nis=np.full((runs, steps), nan),
+            window_sum=np.full((runs, steps), nan),
+            maneuver=np.zeros((runs, steps), dtype=bool),
+            q_scale=np.full((runs, steps), nan),
+            nees=np.full((runs, steps), nan),
+            failed_at=np.full(runs, -1, dtype=np.int64),
+            threshold=threshold,
+        )
+
+    @classmethod
+    def stack(cls, tracks: list[FilterTrack], nees: list[FloatArray]) -> BatchTrack:
+        """A batch from single-run tracks (the reference engine run once per run)."""
+        return cls(
+            x=np.stack([t.x for t in tracks]),
+            P=np.stack([t.P for t in tracks]),
+            nis=np.stack([t.nis for t in tracks]),
+            window_sum=np.stack([t.window_sum for t in tracks]),
+            maneuver=np.stack([t.maneuver for t in tracks]),
+            q_scale=np.stack([t.q_scale for t in tracks]),
+            nees=np.stack(nees),
+            failed_at=np.full(len(tracks), -1, dtype=np.int64),  # the reference engine raises instead
+            threshold=tracks[0].threshold,
+        )
+
+    @property
+    def runs(self) -> int:
+        return int(self.x.shape[0])
+
+    def run(self, i: int) -> FilterTrack:
+        """Run ``i`` as a single-run track (its covariance must have been kept)."""
+        if i >= self.P.shape[0]:
+            raise IndexError(f"covariances of run {i} were not kept")
+        return FilterTrack(
+            self.x[i], self.P[i], self.nis[i], self.window_sum[i], self.maneuver[i], self.q_scale[i], self.threshold
+        )

@@ -1,0 +1,329 @@
+"""The fast engine: the reference EKF's algorithm compiled with numba, over many runs at once.
+
+Identical algorithm to :mod:`radar_ekf.filters.filterpy_ekf` (same initial estimate, same
+predict ``x = F x + B u``, ``P = F P F^T + q_scale Q``, same update ``K = P H^T S^-1``, Joseph
+form, same NIS window summed oldest to newest, same Q policy); only the order of
+floating-point operations differs (hand-written small-matrix loops, a cofactor 3x3 inverse
+where filterpy uses LU), so states agree to ~1e-10 m and the detector's decisions
+are the same (tests/integration/test_engines.py checks both). Runs are independent: ``prange``
+spreads them over the cores, and a run's numbers do not depend on the others in the batch.
+
+numba is a dependency for this reason alone: filterpy costs ~40 us per run-step in Python;
+this kernel costs well under 1 us, which is what makes thousands of Monte Carlo runs and
+sweeps interactive (benchmarks/engine_speed.py prints the figures).
+
+``cache=True`` keeps the compiled kernel on disk beside the module (``__pycache__``), so only
+the first call on a machine pays the compile time.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from radar_ekf.filters.base import BatchTrack, FilterSetup
+from radar_ekf.geometry import FloatArray
+from radar_ekf.models import DIM_X, DIM_Z
+
+
+@njit(cache=True, inline="always")
+def _wrap_pi(a: float) -> float:
+    # Same expression as geometry.wrap_pi: (-pi, pi].
+    return float(np.pi - np.mod(np.pi - a, 2.0 * np.pi))
+
+
+@njit(cache=True, inline="always")
+def _matmul(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
+    """out = a @ b for small matrices, in place (numba's @ allocates and calls BLAS: slow at 6x6)."""
+    for i in range(a.shape[0]):
+        for j in range(b.shape[1]):
+            acc = 0.0
+            for m in range(a.shape[1]):
+                acc += a[i, m] * b[m, j]
+            out[i, j] = acc
+
+
+@njit(cache=True, inline="always")
+def _matmul_bt(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
+    """out = a @ b.T, in place."""
+    for i in range(a.shape[0]):
+        for j in range(b.shape[0]):
+            acc = 0.0
+            for m in range(a.shape[1]):
+                acc += a[i, m] * b[j, m]
+            out[i, j] = acc
+
+
+@njit(cache=True, inline="always")
+def _inverse3(s: FloatArray, out: FloatArray) -> float:
+    """Inverse of a 3x3 matrix by cofactors, in place; returns the determinant (the inverse is
+    only valid when it is finite and > 0, as it is for an innovation covariance)."""
+    c00 = s[1, 1] * s[2, 2] - s[1, 2] * s[2, 1]
+    c01 = s[1, 2] * s[2, 0] - s[1, 0] * s[2, 2]
+    c02 = s[1, 0] * s[2, 1] - s[1, 1] * s[2, 0]
+    det = s[0, 0] * c00 + s[0, 1] * c01 + s[0, 2] * c02
+    inv = 1.0 / det
+    out[0, 0] = c00 * inv
+    out[1, 0] = c01 * inv
+    out[2, 0] = c02 * inv
+    out[0, 1] = (s[0, 2] * s[2, 1] - s[0, 1] * s[2, 2]) * inv
+    out[1, 1] = (s[0, 0] * s[2, 2] - s[0, 2] * s[2, 0]) * inv
+    out[2, 1] = (s[0, 1] * s[2, 0] - s[0, 0] * s[2, 1]) * inv
+    out[0, 2] = (s[0, 1] * s[1, 2] - s[0, 2] * s[1, 1]) * inv
+    out[1, 2] = (s[0, 2] * s[1, 0] - s[0, 0] * s[1, 2]) * inv
+    out[2, 2] = (s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]) * inv
+    return float(det)
+
+
+@njit(cache=True, inline="always")
+def _mahalanobis(P: FloatArray, e: FloatArray, chol: FloatArray, w: FloatArray) -> float:
+    """e^T P^-1 e by a Cholesky factorisation P = L L^T (NaN if P is not positive definite)."""
+    n = e.size
+    for i in range(n):
+        for j in range(i + 1):
+            acc = P[i, j]
+            for m in range(j):
+                acc -= chol[i, m] * chol[j, m]
+            if i == j:
+                if acc <= 0.0:
+                    return np.nan
+                chol[i, i] = np.sqrt(acc)
+            else:
+                chol[i, j] = acc / chol[j, j]
+    total = 0.0
+    for i in range(n):  # w = L^-1 e, and e^T P^-1 e = |w|^2
+        acc = e[i]
+        for m in range(i):
+            acc -= chol[i, m] * w[m]
+        w[i] = acc / chol[i, i]
+        total += w[i] * w[i]
+    return total
+
+
+@njit(cache=True)
+def _filter_one_run(
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    truth: FloatArray,
+    start: int,
+    x0: FloatArray,
+    P0: FloatArray,
+    R: FloatArray,
+    sigma_w: float,
+    window: int,
+    threshold: float,
+    q_factor: float,
+    adapt: bool,
+    x_out: FloatArray,
+    P_out: FloatArray,
+    store_covariance: bool,
+    nis_out: FloatArray,
+    window_out: FloatArray,
+    flag_out: np.ndarray,
+    q_out: FloatArray,
+    nees_out: FloatArray,
+) -> int:
+    """Filter one run in place into the ``*_out`` rows; return the index of the first sample
+    where the filter failed (non-finite state or a singular S), or -1."""
+    n_x, n_z = DIM_X, DIM_Z
+    x = x0.copy()
+    P = P0.copy()
+    F = np.eye(n_x)
+    Q = np.zeros((n_x, n_x))
+    tmp = np.zeros((n_x, n_x))
+    H = np.zeros((n_z, n_x))
+    PHT = np.zeros((n_x, n_z))
+    S = np.zeros((n_z, n_z))
+    SI = np.zeros((n_z, n_z))
+    K = np.zeros((n_x, n_z))
+    KR = np.zeros((n_x, n_z))
+    IKH = np.zeros((n_x, n_x))
+    y = np.zeros(n_z)
+    x_prior = np.zeros(n_x)
+    error = np.zeros(n_x)
+    chol = np.zeros((n_x, n_x))
+    scratch = np.zeros(n_x)
+    ring = np.zeros(window)
+    count = 0
+    q_scale = 1.0
+    cached_dt = np.nan
+    for k in range(start + 1, t.size):
+        dt = t[k] - t[k - 1]
+        if dt != cached_dt:
+            cached_dt = dt
+            for i in range(3):
+                F[3 + i, i] = dt
+            # Q = sigma_w^2 Gamma Gamma^T, Gamma = [[dt I], [dt^2/2 I]] (models.process_noise).
+            Q[:, :] = 0.0
+            g1, g2 = dt, 0.5 * dt * dt
+            for i in range(3):
+                Q[i, i] = sigma_w * sigma_w * g1 * g1
+                Q[i, 3 + i] = sigma_w * sigma_w * g1 * g2
+                Q[3 + i, i] = sigma_w * sigma_w * g2 * g1
+                Q[3 + i, 3 + i] = sigma_w * sigma_w * g2 * g2
+        # Predict: x = F x + B u with B = [[0], [-I]], u = o(k) - o(k-1); P = F P F^T + q Q.
+        for i in range(n_x):
+            acc = 0.0
+            for m in range(n_x):
+                acc += F[i, m] * x[m]
+            x_prior[i] = acc
+        for i in range(3):
+            x_prior[3 + i] -= observer[k, i] - observer[k - 1, i]
+        _matmul(F, P, tmp)
+        _matmul_bt(tmp, F, P)
+        for i in range(n_x):
+            for j in range(n_x):
+                P[i, j] += q_scale * Q[i, j]
+        # Update at the prior: H (models.measurement_jacobian), S, K.
+        rx, ry, rz = x_prior[3], x_prior[4], x_prior[5]
+        rxy2 = rx * rx + ry * ry
+        rxy = np.sqrt(rxy2)
+        r2 = rxy2 + rz * rz
+        r = np.sqrt(r2)
+        H[0, 3], H[0, 4], H[0, 5] = rx / r, ry / r, rz / r
+        H[1, 3], H[1, 4], H[1, 5] = ry / rxy2, -rx / rxy2, 0.0
+        H[2, 3], H[2, 4], H[2, 5] = -rx * rz / (r2 * rxy), -ry * rz / (r2 * rxy), rxy / r2
+        _matmul_bt(P, H, PHT)
+        _matmul(H, PHT, S)
+        for i in range(n_z):
+            for j in range(n_z):
+                S[i, j] += R[i, j]
+        det = _inverse3(S, SI)
+        if not (det > 0.0 and np.isfinite(det)):
+            return k
+        _matmul(PHT, SI, K)
+        # Innovation with h(x) as geometry.cartesian_to_polar computes it, bearing wrapped.
+        hxy = np.hypot(rx, ry)
+        y[0] = z[k, 0] - np.sqrt(hxy * hxy + rz * rz)
+        y[1] = _wrap_pi(z[k, 1] - np.arctan2(rx, ry))
+        y[2] = z[k, 2] - np.arctan2(rz, hxy)
+        for i in range(n_x):
+            acc = 0.0
+            for m in range(n_z):
+                acc += K[i, m] * y[m]
+            x[i] = x_prior[i] + acc
+        # Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
+        for i in range(n_x):
+            for j in range(n_x):
+                acc = 0.0
+                for m in range(n_z):
+                    acc += K[i, m] * H[m, j]
+                IKH[i, j] = (1.0 if i == j else 0.0) - acc
+        _matmul(IKH, P, tmp)
+        _matmul_bt(tmp, IKH, P)
+        _matmul(K, R, KR)
+        for i in range(n_x):
+            for j in range(n_x):
+                acc = 0.0
+                for m in range(n_z):
+                    acc += KR[i, m] * K[j, m]
+                P[i, j] += acc
+        finite = True
+        for i in range(n_x):
+            finite = finite and np.isfinite(x[i])
+        if not finite:
+            return k
+        nis = 0.0
+        for i in range(n_z):
+            acc = 0.0
+            for m in range(n_z):
+                acc += SI[i, m] * y[m]
+            nis += y[i] * acc
+        ring[count % window] = nis
+        count += 1  # noqa: SIM113 - the count of updates, not of loop steps
+        manoeuvring = False
+        window_sum = np.nan
+        if count >= window:
+            window_sum = 0.0
+            for j in range(window):  # oldest to newest, as detector.SlidingChi2Detector
+                window_sum += ring[(count + j) % window]
+            manoeuvring = window_sum >= threshold
+        for i in range(n_x):
+            error[i] = x[i] - truth[k, i]
+            x_out[k, i] = x[i]
+        nees_out[k] = _mahalanobis(P, error, chol, scratch)
+        if store_covariance:
+            P_out[k] = P
+        nis_out[k] = nis
+        window_out[k] = window_sum
+        flag_out[k] = manoeuvring
+        q_out[k] = q_scale
+        q_scale = q_factor if (manoeuvring and adapt) else 1.0
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def _filter_runs(
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    truth: FloatArray,
+    start: np.ndarray,
+    x0: FloatArray,
+    P0: FloatArray,
+    R: FloatArray,
+    sigma_w: float,
+    window: int,
+    threshold: float,
+    q_factor: float,
+    adapt: bool,
+    x_out: FloatArray,
+    P_out: FloatArray,
+    nis_out: FloatArray,
+    window_out: FloatArray,
+    flag_out: np.ndarray,
+    q_out: FloatArray,
+    nees_out: FloatArray,
+    failed_at: np.ndarray,
+) -> None:
+    stored = P_out.shape[0]
+    for n in prange(z.shape[0]):
+        keep = n < stored
+        # prange's index is unsigned; mixing it with a signed 0 would make numba type it float.
+        slot = np.int64(n) if keep else np.int64(0)  # runs past `stored` write no covariance
+        failed_at[n] = _filter_one_run(
+            t, z[n], observer, truth[n], start[n], x0[n], P0[n], R, sigma_w, window, threshold, q_factor, adapt,
+            x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n],
+        )  # fmt: skip
+
+
+def run_fast_ekf(
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    truth: FloatArray,
+    setups: list[FilterSetup],
+    store_covariance_runs: int = 1,
+) -> BatchTrack:
+    """Filter ``N`` runs: ``z`` and ``truth`` are ``(N, T, 3)`` and ``(N, T, 6)``, ``observer``
+    ``(T, 3)``, one :class:`FilterSetup` per run (they share R, sigma_w and the detector).
+    Full covariances are kept for the first ``store_covariance_runs`` runs only (memory)."""
+    count, steps = z.shape[0], t.size
+    first = setups[0]
+    det = first.detector
+    track = BatchTrack.empty(count, steps, det.threshold, min(max(store_covariance_runs, 1), count))
+    _filter_runs(
+        np.ascontiguousarray(t, dtype=np.float64),
+        np.ascontiguousarray(z, dtype=np.float64),
+        np.ascontiguousarray(observer, dtype=np.float64),
+        np.ascontiguousarray(truth, dtype=np.float64),
+        np.array([s.start_index for s in setups], dtype=np.int64),
+        np.ascontiguousarray(np.stack([s.x0 for s in setups]), dtype=np.float64),
+        np.ascontiguousarray(np.stack([s.P0 for s in setups]), dtype=np.float64),
+        np.ascontiguousarray(first.R, dtype=np.float64),
+        float(first.sigma_w),
+        int(det.window),
+        float(det.threshold),
+        float(det.q_factor),
+        bool(det.adapt),
+        track.x,
+        track.P,
+        track.nis,
+        track.window_sum,
+        track.maneuver,
+        track.q_scale,
+        track.nees,
+        track.failed_at,
+    )
+    return track
