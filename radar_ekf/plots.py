@@ -345,7 +345,10 @@ def convergence_histogram_figure(path: Path, scenario: Scenario, runs: pd.DataFr
             ax.grid(True, alpha=0.25)
             if r == 0 and c == 0:
                 ax.legend(fontsize=7)
-    fig.suptitle(f"{scenario.name}: convergence times over {runs['run'].nunique()} runs ("not converged" per filter, in legend order)")
+    fig.suptitle(
+        f"{scenario.name}: convergence times over {runs['run'].nunique()} runs "
+        "('not converged' per filter, in legend order)"
+    )
     _save(fig, path)
 
 
