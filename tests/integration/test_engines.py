@@ -1,0 +1,55 @@
+"""The fast (numba) engine runs the reference (filterpy) algorithm: same states to floating
+point, same detector decisions, same convergence times."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from radar_ekf.experiment import ADAPTIVE, FIXED, evaluate_batch, filter_batch, run_single
+from radar_ekf.metrics import target_parameters
+from radar_ekf.scenario import Scenario
+from radar_ekf.simulate import simulate, simulate_batch
+
+SEEDS = 20
+
+
+@pytest.mark.parametrize("name", ["s1", "s2"])
+@pytest.mark.parametrize("adapt", [True, False], ids=["adaptive_q", "fixed_q"])
+def test_fast_engine_equals_filterpy(name: str, adapt: bool, request: pytest.FixtureRequest) -> None:
+    """20 seeds: positions within 1e-6 m and velocities within 1e-8 m/s at every step (the
+    engines differ only in floating-point order: hand-written loops and a cofactor inverse
+    against numpy/LAPACK), flags, Q scales and convergence times identical."""
+    scenario: Scenario = request.getfixturevalue(name)
+    batch = simulate_batch(scenario, range(SEEDS))
+    truth = target_parameters(batch.true_state)
+    results = {}
+    for engine in ("filterpy", "fast"):
+        setups, track = filter_batch(scenario, batch, adapt, engine)
+        results[engine] = evaluate_batch(engine, scenario, batch, setups, track, truth)
+    ref, fast = results["filterpy"].track, results["fast"].track
+    assert np.array_equal(np.isnan(ref.x), np.isnan(fast.x))
+    np.testing.assert_allclose(fast.x[..., 3:], ref.x[..., 3:], rtol=0, atol=1e-6, equal_nan=True)
+    np.testing.assert_allclose(fast.x[..., :3], ref.x[..., :3], rtol=0, atol=1e-8, equal_nan=True)
+    np.testing.assert_array_equal(fast.maneuver, ref.maneuver)
+    np.testing.assert_array_equal(fast.q_scale, ref.q_scale)
+    np.testing.assert_allclose(fast.nis, ref.nis, rtol=1e-7, equal_nan=True)
+    np.testing.assert_allclose(fast.nees, ref.nees, rtol=1e-6, equal_nan=True)
+    np.testing.assert_allclose(fast.P[0], ref.P[0], rtol=1e-6, atol=1e-9, equal_nan=True)
+    assert ref.maneuver.any(), "the turn raises flags (acted on or not), so the decisions are exercised"
+    for key, values in results["filterpy"].convergence.items():
+        np.testing.assert_array_equal(results["fast"].convergence[key], values, err_msg=str(key))
+    assert not results["fast"].diverged.any()
+
+
+def test_batch_and_single_runs_agree(s2: Scenario) -> None:
+    """Run i of a batch is run i on its own, whatever the batch holds (SeedSequence.spawn)."""
+    batch = simulate_batch(s2, [3, 0, 7])
+    np.testing.assert_array_equal(batch.run(1).z, simulate(s2, 0).z)
+    np.testing.assert_array_equal(batch.run(2).z, simulate(s2, 7).z)
+    single = run_single(s2, 0, engine="fast")
+    reference = run_single(s2, 0)
+    for name in (ADAPTIVE, FIXED):
+        np.testing.assert_allclose(single.filters[name].track.x, reference.filters[name].track.x, atol=1e-6)
+        times = [(r.phase, r.parameter, r.converged_at_s) for r in single.filters[name].convergence]
+        assert times == [(r.phase, r.parameter, r.converged_at_s) for r in reference.filters[name].convergence]
