@@ -82,8 +82,10 @@ def main() -> None:
     for runs in args.runs:
         batch = simulate_batch(scenario, range(runs))
         run_steps = runs * (batch.t.size - 1)
-        fast = best_seconds(lambda: filter_batch(scenario, batch, True, "fast"), repeat=5 if runs < 1000 else 3)
-        reference = best_seconds(lambda: filter_batch(scenario, batch, True, "filterpy"), repeat=3 if runs < 100 else 1)
+        fast = best_seconds(lambda b=batch: filter_batch(scenario, b, True, "fast"), repeat=5 if runs < 1000 else 3)
+        reference = best_seconds(
+            lambda b=batch: filter_batch(scenario, b, True, "filterpy"), repeat=3 if runs < 100 else 1
+        )
         print(
             f"{runs:>6} {batch.t.size - 1:>6} {1e6 * reference / run_steps:>21.2f} "
             f"{1e6 * fast / run_steps:>17.3f} {reference / fast:>7.0f}x"
