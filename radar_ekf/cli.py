@@ -181,6 +181,89 @@ def _print_monte_carlo(mc: Any) -> None:
         click.echo(f"    {FILTER_LABELS.get(fb.name, fb.name)} solution: " + "; ".join(parts))
 
 
+class _ProgressBar:
+    """A one-line progress bar on stderr (cells and runs, with an ETA), only on a terminal."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.started = time.perf_counter()
+        self.first_done: int | None = None
+
+    def __call__(self, done: int, total: int, runs: int) -> None:
+        if self.first_done is None:
+            self.first_done = done  # cells reused by --resume do not count towards the rate
+            self.started = time.perf_counter()
+        elapsed = time.perf_counter() - self.started
+        fresh = done - self.first_done
+        eta = f"{elapsed / fresh * (total - done):.0f} s" if fresh else "?"
+        width = 30
+        filled = int(width * done / total) if total else width
+        bar = "#" * filled + "." * (width - filled)
+        line = f"\r{self.name} [{bar}] cells {done}/{total}, runs {done * runs}/{total * runs}, ETA {eta} "
+        click.echo(line, err=True, nl=done == total)
+
+
+@main.command()
+@click.argument("sweep_file", metavar="SWEEP.yaml")
+@click.option("--runs", "runs", type=int, default=None, help="Runs per cell (default: the file's `runs`).")
+@click.option("--jobs", "jobs", type=int, default=1, show_default=True, help="Worker processes for the cells.")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Results folder (default: results/<sweep name>/).",
+)
+@click.option("--resume", is_flag=True, help="Keep the finished cells in DIR/cells whose configuration matches.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary line.")
+def sweep(sweep_file: str, runs: int | None, jobs: int, out: Path | None, resume: bool, quiet: bool) -> None:
+    """Run a grid of scenario overrides, each cell a Monte Carlo batch, into DIR."""
+    started = time.perf_counter()
+    from radar_ekf.sweep import load_sweep
+
+    try:
+        if runs is not None and not 1 <= runs <= 1_000_000:
+            raise InputError("--runs", "", f"expected a number of runs from 1 to 1000000, got {runs}")
+        if not 1 <= jobs <= 256:
+            raise InputError("--jobs", "", f"expected 1 to 256 worker processes, got {jobs}")
+        plan = load_sweep(Path(sweep_file), runs)
+        target = out if out is not None else Path("results") / plan.name
+        _check_writable(target)
+    except InputError as exc:
+        _fail(exc.line())
+
+    from radar_ekf.report_sweep import write_sweep_outputs
+    from radar_ekf.sweep import run_sweep
+
+    command = ["radar-ekf", "sweep", sweep_file]
+    command += ["--runs", str(runs)] if runs is not None else []
+    command += ["--jobs", str(jobs)] if jobs != 1 else []
+    command += ["--out", str(out)] if out is not None else []
+    command += ["--resume"] if resume else []
+    command += ["--quiet"] if quiet else []
+    progress = _ProgressBar(plan.name) if (not quiet and sys.stderr.isatty()) else None
+    try:
+        records, reused = run_sweep(plan, target, jobs, resume, progress)
+        write_sweep_outputs(plan, records, target, command, time.perf_counter() - started, reused, jobs)
+    except InputError as exc:
+        _fail(exc.line())
+    except OSError as exc:
+        _fail(f"{target}: cannot write results ({exc.strerror or exc})")
+    except KeyboardInterrupt:
+        kept = len(list((target / "cells").glob("cell-*.json")))
+        click.echo(
+            f"interrupted: {kept} of {len(plan.cells)} finished cells are kept in {target / 'cells'}; "
+            "run again with --resume to finish",
+            err=True,
+        )
+        sys.exit(EXIT_INTERRUPTED)
+    if not quiet:
+        click.echo(
+            f"{plan.name}: {len(plan.cells)} cells ({reused} reused) x {plan.runs} runs in "
+            f"{time.perf_counter() - started:.1f} s; wrote {target}{os.sep}"
+        )
+
+
 @main.command()
 @click.argument("scenario_files", nargs=-1, required=True, metavar="FILE...")
 def validate(scenario_files: tuple[str, ...]) -> None:

@@ -5,6 +5,7 @@ Monte Carlo batch of many seeded runs of the same, with the reference or the fas
 from __future__ import annotations
 
 import time
+import typing
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -195,15 +196,21 @@ def evaluate_batch(
 
 
 def run_monte_carlo(
-    scenario: Scenario, runs: int, engine: str = "fast", prefix: tuple[int, ...] = ()
+    scenario: Scenario,
+    runs: int,
+    engine: str = "fast",
+    prefix: tuple[int, ...] = (),
+    filters_wanted: typing.Sequence[str] | None = None,
 ) -> MonteCarloResult:
     """``runs`` seeded runs (run i from ``SeedSequence(root).spawn``'s child i, or from
-    ``spawn_key = (*prefix, i)`` in a sweep cell), each filtered by every configured filter."""
+    ``spawn_key = (*prefix, i)`` in a sweep cell), each filtered by every configured filter
+    (or by ``filters_wanted``: names from ``adaptive_q``, ``fixed_q``)."""
     batch = simulate_batch(scenario, range(runs), prefix)
     truth = target_parameters(batch.true_state)
     filters: dict[str, FilterBatch] = {}
     seconds = 0.0
-    for name, adapt in filters_to_run(scenario).items():
+    chosen = filters_to_run(scenario) if filters_wanted is None else {n: n == ADAPTIVE for n in filters_wanted}
+    for name, adapt in chosen.items():
         started = time.perf_counter()
         setups, track = filter_batch(scenario, batch, adapt, engine)
         seconds += time.perf_counter() - started

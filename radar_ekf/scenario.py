@@ -35,13 +35,13 @@ Elevation = Annotated[float, Field(gt=-90.0, lt=90.0, description="degrees above
 Positive = Annotated[float, Field(gt=0.0)]
 
 
-class _Model(BaseModel):
+class StrictModel(BaseModel):
     """Strict, closed, immutable: no silent type coercion, no unknown keys, no NaN or inf."""
 
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
 
-class Maneuver(_Model):
+class Maneuver(StrictModel):
     """A constant-rate turn from the mover's current course to ``final_course_deg``.
 
     Speed and climb rate, when given, change at ``start_s`` (a step change) and hold after it.
@@ -58,13 +58,13 @@ class Maneuver(_Model):
     climb_rate_mps: float | None = Field(default=None, description="new climb rate from start_s")
 
 
-class Position(_Model):
+class Position(StrictModel):
     x_m: float = Field(default=0.0, description="east, m")
     y_m: float = Field(default=0.0, description="north, m")
     z_m: float = Field(default=0.0, description="up, m")
 
 
-class Target(_Model):
+class Target(StrictModel):
     """Target motion: start point relative to the observer, then legs and turns (Table 1)."""
 
     initial_range_m: Positive
@@ -82,7 +82,7 @@ class Target(_Model):
     )
 
 
-class Observer(_Model):
+class Observer(StrictModel):
     """The radar platform (the paper's UAV): start position, course, speed, optional turns.
     Speed may be 0 (a ground radar)."""
 
@@ -93,14 +93,14 @@ class Observer(_Model):
     maneuvers: list[Maneuver] = Field(default_factory=list)
 
 
-class Radar(_Model):
+class Radar(StrictModel):
     dt_s: Positive = Field(description="sample time, s")
     sigma_range_m: Positive
     sigma_bearing_deg: Positive
     sigma_elevation_deg: Positive
 
 
-class Initialisation(_Model):
+class Initialisation(StrictModel):
     """How ``X(0|0)`` and ``P(0|0)`` are made (MODEL.md, "Initialisation").
 
     ``two_point``: position from the second measurement, velocity from the difference of the
@@ -118,14 +118,14 @@ class Initialisation(_Model):
     sigma_climb_rate_mps: Positive = 10.0
 
 
-class P0Sigmas(_Model):
+class P0Sigmas(StrictModel):
     """Explicit diagonal ``P0 = diag(sigma^2)``, replacing the one the initialisation derives."""
 
     velocity_mps: list[Positive] = Field(min_length=3, max_length=3)
     position_m: list[Positive] = Field(min_length=3, max_length=3)
 
 
-class FilterConfig(_Model):
+class FilterConfig(StrictModel):
     sigma_w_mps2: Positive = Field(
         description="process noise: sigma of the white acceleration in Q = sigma_w^2 Gamma Gamma^T"
     )
@@ -133,7 +133,7 @@ class FilterConfig(_Model):
     p0_sigma: P0Sigmas | None = None
 
 
-class Detector(_Model):
+class Detector(StrictModel):
     """Chi-square sliding-window manoeuvre detector and adaptive Q (MODEL.md, eqs. 28-32)."""
 
     enabled: bool = Field(default=True, description="scale Q while the window sum is over the threshold")
@@ -142,7 +142,7 @@ class Detector(_Model):
     q_factor: float = Field(default=10.0, ge=1.0, description="Q multiplier while manoeuvring")
 
 
-class Convergence(_Model):
+class Convergence(StrictModel):
     """Acceptance tolerances (the paper's: course 3 deg, speed 1 m/s; elevation is not stated)."""
 
     course_tol_deg: Positive = 3.0
@@ -153,14 +153,14 @@ class Convergence(_Model):
 NullableSeconds = Annotated[float, Field(ge=0.0)] | None
 
 
-class PhaseReference(_Model):
+class PhaseReference(StrictModel):
     course_s: NullableSeconds = None
     speed_s: NullableSeconds = None
     elevation_s: NullableSeconds = None
     solution_s: NullableSeconds = None
 
 
-class Reference(_Model):
+class Reference(StrictModel):
     """Published convergence times to print beside ours (the paper's Table 2)."""
 
     source: str = "Jahan et al., Table 2"
@@ -168,7 +168,7 @@ class Reference(_Model):
     after_maneuver: PhaseReference = Field(default_factory=PhaseReference)
 
 
-class Scenario(_Model):
+class Scenario(StrictModel):
     """One experiment: truth, radar, filter, detector, tolerances and the paper's values."""
 
     schema_version: Literal[1] = SCHEMA_VERSION
@@ -300,9 +300,9 @@ def _is_list(annotation: Any) -> bool:
     return False
 
 
-def _fields_at(loc: typing.Sequence[str | int]) -> list[str]:
-    """Field names of the model found by walking ``loc`` from :class:`Scenario`."""
-    model: type[BaseModel] | None = Scenario
+def _fields_at(loc: typing.Sequence[str | int], root: type[BaseModel] | None = None) -> list[str]:
+    """Field names of the model found by walking ``loc`` from ``root`` (:class:`Scenario`)."""
+    model: type[BaseModel] | None = root or Scenario
     for part in loc:
         if model is None:
             return []
@@ -315,8 +315,8 @@ def _fields_at(loc: typing.Sequence[str | int]) -> list[str]:
     return list(model.model_fields) if model is not None else []
 
 
-def _unknown_key_message(loc: typing.Sequence[str | int]) -> str:
-    known = _fields_at(loc[:-1])
+def _unknown_key_message(loc: typing.Sequence[str | int], root: type[BaseModel] | None = None) -> str:
+    known = _fields_at(loc[:-1], root)
     key = str(loc[-1])
     close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
     hint = f" (did you mean '{close[0]}'?)" if close else ""
@@ -329,12 +329,13 @@ def _describe_input(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _pydantic_problem(error: Any) -> tuple[str, str]:
-    """(dotted path, message) for one pydantic error, phrased as 'expected ..., got ...'."""
+def pydantic_problem(error: Any, root: type[BaseModel] | None = None) -> tuple[str, str]:
+    """(dotted path, message) for one pydantic error, phrased as 'expected ..., got ...';
+    ``root`` is the model validated (default :class:`Scenario`), for unknown-key hints."""
     loc = [p for p in error["loc"] if not (isinstance(p, str) and p.startswith("function-"))]
     kind = error["type"]
     if kind == "extra_forbidden":
-        return format_path(loc), _unknown_key_message(loc)
+        return format_path(loc), _unknown_key_message(loc, root)
     if kind == "missing":
         return format_path(loc), "required field is missing"
     message = str(error["msg"])
@@ -410,7 +411,7 @@ def _semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
     return problems
 
 
-def _set_in(data: dict[str, Any], parts: list[str | int], value: Any, source: str, dotted: str) -> None:
+def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source: str, dotted: str) -> None:
     """Set ``value`` at ``parts`` inside ``data``, checking the path against the schema."""
     model_loc: list[str | int] = []
     node: Any = data
@@ -455,7 +456,7 @@ def apply_overrides(data: dict[str, Any], overrides: typing.Sequence[str], sourc
             value = yaml.load(text, Loader=_UniqueKeyLoader) if text.strip() else None  # noqa: S506
         except yaml.YAMLError:
             raise InputError(source, f"--set {dotted}", f"cannot parse value {text!r} as YAML") from None
-        _set_in(data, parts, value, source, dotted)
+        set_checked(data, parts, value, source, dotted)
 
 
 def scenario_from_data(data: Any, source: str, default_name: str = "scenario") -> Scenario:
@@ -478,7 +479,7 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
     except ValidationError as exc:
         # An unknown key usually explains a "missing" one beside it (a typo): report it first.
         errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
-        return [InputError(source, *_pydantic_problem(err)) for err in errors], None
+        return [InputError(source, *pydantic_problem(err)) for err in errors], None
     problems = [InputError(source, path, msg) for path, msg in _semantic_problems(scenario)]
     if problems:
         return problems, None
