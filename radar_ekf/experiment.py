@@ -14,7 +14,7 @@ from radar_ekf.detector import DetectorSettings, window_threshold
 from radar_ekf.filters.base import BatchTrack, FilterSetup, FilterTrack
 from radar_ekf.filters.filterpy_ekf import run_filterpy_ekf
 from radar_ekf.geometry import FloatArray
-from radar_ekf.initialise import initial_estimate
+from radar_ekf.initialise import initial_estimates
 from radar_ekf.metrics import (
     ConvergenceRow,
     DetectorRates,
@@ -40,16 +40,26 @@ def detector_settings(scenario: Scenario, adapt: bool) -> DetectorSettings:
     return DetectorSettings(det.window, det.alpha, window_threshold(det.window, det.alpha), det.q_factor, adapt)
 
 
-def filter_setup(scenario: Scenario, sim: Simulation, adapt: bool) -> FilterSetup:
-    """The numeric setup of one filter run: initial estimate, R, sigma_w, detector."""
+def filter_setups(
+    scenario: Scenario, t: FloatArray, z: FloatArray, observer: FloatArray, adapt: bool
+) -> list[FilterSetup]:
+    """The numeric setup of one filter on each run of ``z`` (N, T, 3): initial estimate, R,
+    sigma_w, detector. The initialisation is computed for all runs at once."""
     radar = scenario.radar
     R = measurement_noise(
         radar.sigma_range_m, np.radians(radar.sigma_bearing_deg), np.radians(radar.sigma_elevation_deg)
     )
-    start = initial_estimate(sim.t, sim.z, sim.observer_position, R, scenario.filter.init, scenario.filter.p0_sigma)
-    return FilterSetup(
-        start.index, start.t0, start.x0, start.P0, R, scenario.filter.sigma_w_mps2, detector_settings(scenario, adapt)
-    )
+    start = initial_estimates(t, z, observer, R, scenario.filter.init, scenario.filter.p0_sigma)
+    detector = detector_settings(scenario, adapt)
+    sigma_w = scenario.filter.sigma_w_mps2
+    return [
+        FilterSetup(start.index, start.t0, start.x0[n], start.P0[n], R, sigma_w, detector) for n in range(z.shape[0])
+    ]
+
+
+def filter_setup(scenario: Scenario, sim: Simulation, adapt: bool) -> FilterSetup:
+    """:func:`filter_setups` of a single run."""
+    return filter_setups(scenario, sim.t, sim.z[None], sim.observer_position, adapt)[0]
 
 
 @dataclass
@@ -159,7 +169,7 @@ def filter_batch(
     scenario: Scenario, batch: BatchSimulation, adapt: bool, engine: str
 ) -> tuple[list[FilterSetup], BatchTrack]:
     """Run one filter over every run of ``batch`` with the chosen engine."""
-    setups = [filter_setup(scenario, batch.run(i), adapt) for i in range(batch.runs)]
+    setups = filter_setups(scenario, batch.t, batch.z, batch.observer_position, adapt)
     if engine == "fast":
         from radar_ekf.filters.fast_ekf import run_fast_ekf  # numba: imported only when used
 

@@ -83,19 +83,17 @@ def cartesian_to_polar(relative: ArrayLike) -> FloatArray:
     return np.stack((np.sqrt(rxy**2 + rz**2), np.arctan2(rx, ry), np.arctan2(rz, rxy)), axis=-1)
 
 
-def polar_to_cartesian_jacobian(range_m: float, bearing_rad: float, elevation_rad: float) -> FloatArray:
-    """Jacobian d[Rx, Ry, Rz] / d[R, B, E] of :func:`polar_to_cartesian`, used to carry the
-    measurement covariance into Cartesian position covariance for initialisation."""
-    cb, sb = np.cos(bearing_rad), np.sin(bearing_rad)
-    ce, se = np.cos(elevation_rad), np.sin(elevation_rad)
-    r = range_m
-    return np.array(
-        [
-            [ce * sb, r * ce * cb, -r * se * sb],
-            [ce * cb, -r * ce * sb, -r * se * cb],
-            [se, 0.0, r * ce],
-        ]
-    )
+def polar_to_cartesian_jacobian(range_m: ArrayLike, bearing_rad: ArrayLike, elevation_rad: ArrayLike) -> FloatArray:
+    """Jacobian d[Rx, Ry, Rz] / d[R, B, E] of :func:`polar_to_cartesian`, shape ``(..., 3, 3)``,
+    used to carry the measurement covariance into Cartesian position covariance."""
+    r, b, e = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (range_m, bearing_rad, elevation_rad)))
+    cb, sb = np.cos(b), np.sin(b)
+    ce, se = np.cos(e), np.sin(e)
+    jac = np.empty((*r.shape, 3, 3))
+    jac[..., 0, :] = np.stack((ce * sb, r * ce * cb, -r * se * sb), axis=-1)
+    jac[..., 1, :] = np.stack((ce * cb, -r * ce * sb, -r * se * cb), axis=-1)
+    jac[..., 2, :] = np.stack((se, np.zeros_like(r), r * ce), axis=-1)
+    return jac
 
 
 def turn_sweep_deg(current_course_deg: float, final_course_deg: float, direction: str) -> float:

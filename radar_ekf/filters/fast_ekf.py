@@ -129,7 +129,6 @@ def _filter_one_run(
     n_x, n_z = DIM_X, DIM_Z
     x = x0.copy()
     P = P0.copy()
-    F = np.eye(n_x)
     Q = np.zeros((n_x, n_x))
     tmp = np.zeros((n_x, n_x))
     H = np.zeros((n_z, n_x))
@@ -152,8 +151,6 @@ def _filter_one_run(
         dt = t[k] - t[k - 1]
         if dt != cached_dt:
             cached_dt = dt
-            for i in range(3):
-                F[3 + i, i] = dt
             # Q = sigma_w^2 Gamma Gamma^T, Gamma = [[dt I], [dt^2/2 I]] (models.process_noise).
             Q[:, :] = 0.0
             g1, g2 = dt, 0.5 * dt * dt
@@ -163,18 +160,23 @@ def _filter_one_run(
                 Q[3 + i, i] = sigma_w * sigma_w * g2 * g1
                 Q[3 + i, 3 + i] = sigma_w * sigma_w * g2 * g2
         # Predict: x = F x + B u with B = [[0], [-I]], u = o(k) - o(k-1); P = F P F^T + q Q.
-        for i in range(n_x):
-            acc = 0.0
-            for m in range(n_x):
-                acc += F[i, m] * x[m]
-            x_prior[i] = acc
         for i in range(3):
-            x_prior[3 + i] -= observer[k, i] - observer[k - 1, i]
-        _matmul(F, P, tmp)
-        _matmul_bt(tmp, F, P)
+            x_prior[i] = x[i]
+            x_prior[3 + i] = dt * x[i] + x[3 + i] - (observer[k, i] - observer[k - 1, i])
+        # F P F^T by blocks (F = [[I, 0], [dt I, I]], P = [[A, B], [B^T, C]]):
+        # [[A, dt A + B], [dt A + B^T, dt^2 A + dt (B + B^T) + C]]; then + q_scale Q.
+        for i in range(3):
+            for j in range(3):
+                a = P[i, j]
+                b = P[i, 3 + j]
+                bt = P[3 + i, j]
+                tmp[i, j] = a
+                tmp[i, 3 + j] = dt * a + b
+                tmp[3 + i, j] = dt * a + bt
+                tmp[3 + i, 3 + j] = dt * dt * a + dt * (b + bt) + P[3 + i, 3 + j]
         for i in range(n_x):
             for j in range(n_x):
-                P[i, j] += q_scale * Q[i, j]
+                P[i, j] = tmp[i, j] + q_scale * Q[i, j]
         # Update at the prior: H (models.measurement_jacobian), S, K.
         rx, ry, rz = x_prior[3], x_prior[4], x_prior[5]
         rxy2 = rx * rx + ry * ry
@@ -184,8 +186,19 @@ def _filter_one_run(
         H[0, 3], H[0, 4], H[0, 5] = rx / r, ry / r, rz / r
         H[1, 3], H[1, 4], H[1, 5] = ry / rxy2, -rx / rxy2, 0.0
         H[2, 3], H[2, 4], H[2, 5] = -rx * rz / (r2 * rxy), -ry * rz / (r2 * rxy), rxy / r2
-        _matmul_bt(P, H, PHT)
-        _matmul(H, PHT, S)
+        # H's velocity columns are zero: P H^T = P[:, 3:] H[:, 3:]^T, S = H[:, 3:] (P H^T)[3:].
+        for i in range(n_x):
+            for j in range(n_z):
+                acc = 0.0
+                for m in range(3, n_x):
+                    acc += P[i, m] * H[j, m]
+                PHT[i, j] = acc
+        for i in range(n_z):
+            for j in range(n_z):
+                acc = 0.0
+                for m in range(3, n_x):
+                    acc += H[i, m] * PHT[m, j]
+                S[i, j] = acc
         for i in range(n_z):
             for j in range(n_z):
                 S[i, j] += R[i, j]
@@ -203,15 +216,26 @@ def _filter_one_run(
             for m in range(n_z):
                 acc += K[i, m] * y[m]
             x[i] = x_prior[i] + acc
-        # Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
+        # Joseph form: P = (I - K H) P (I - K H)^T + K R K^T. K H has zero velocity columns,
+        # so (I - K H) M = M - (K H)[:, 3:] M[3:, :], computed as two such products.
         for i in range(n_x):
-            for j in range(n_x):
+            for j in range(3, n_x):
                 acc = 0.0
                 for m in range(n_z):
                     acc += K[i, m] * H[m, j]
-                IKH[i, j] = (1.0 if i == j else 0.0) - acc
-        _matmul(IKH, P, tmp)
-        _matmul_bt(tmp, IKH, P)
+                IKH[i, j] = acc  # holds K H (its columns 3..5; columns 0..2 are zero)
+        for i in range(n_x):
+            for j in range(n_x):
+                acc = P[i, j]
+                for m in range(3, n_x):
+                    acc -= IKH[i, m] * P[m, j]
+                tmp[i, j] = acc
+        for i in range(n_x):
+            for j in range(n_x):
+                acc = tmp[i, j]
+                for m in range(3, n_x):
+                    acc -= tmp[i, m] * IKH[j, m]
+                P[i, j] = acc
         _matmul(K, R, KR)
         for i in range(n_x):
             for j in range(n_x):
