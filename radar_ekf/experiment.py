@@ -82,6 +82,7 @@ class RunResult:
     sim: Simulation
     truth: dict[str, FloatArray]
     filters: dict[str, FilterRun] = field(default_factory=dict)
+    engine: str = "filterpy"
 
 
 def tolerances_of(scenario: Scenario) -> dict[str, float]:
@@ -117,7 +118,7 @@ def evaluate_track(
 def run_single(scenario: Scenario, run_index: int = 0, engine: str = "filterpy") -> RunResult:
     """Simulate run ``run_index`` and filter it with each configured filter."""
     sim = simulate(scenario, run_index)
-    result = RunResult(scenario, sim, target_parameters(sim.true_state))
+    result = RunResult(scenario, sim, target_parameters(sim.true_state), engine=engine)
     for name, adapt in filters_to_run(scenario).items():
         setup = filter_setup(scenario, sim, adapt)
         if engine == "fast":

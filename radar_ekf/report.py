@@ -111,7 +111,10 @@ def filter_json(result: RunResult) -> dict[str, Any]:
     setup = run.setup
     dt = float(result.sim.t[setup.start_index + 1] - result.sim.t[setup.start_index])
     return {
-        "engine": "filterpy.ExtendedKalmanFilter (Joseph-form update)",
+        "engine": {
+            "filterpy": "filterpy.ExtendedKalmanFilter (Joseph-form update)",
+            "fast": "radar_ekf fast engine (numba; the same algorithm, Joseph-form update)",
+        }[result.engine],
         "state": list(STATE_NAMES),
         "dt": dt,
         "t0": setup.t0,
@@ -278,7 +281,7 @@ def summary_markdown(result: RunResult, convergence: pd.DataFrame) -> str:
         f"# {sc.name}: {sc.description or 'scenario'}",
         "",
         f"One seeded run (root seed {sc.seed}, run 0) of {sim.t.size} measurements every {sc.radar.dt_s:g} s "
-        f"over {end:g} s. Filter: EKF (filterpy), sigma_w = {sc.filter.sigma_w_mps2:g} m/s^2, "
+        f"over {end:g} s. Filter: EKF ({result.engine} engine), sigma_w = {sc.filter.sigma_w_mps2:g} m/s^2, "
         f"initialisation by {init_text}, t0 = {first.t0:g} s. Detector: window L = {det.window}, "
         f"alpha = {det.alpha:g}, threshold c = chi2.ppf(1 - alpha, {DIM_Z * det.window}) = "
         f"{first.detector.threshold:.2f}, Q factor {det.q_factor:g}.",
