@@ -52,14 +52,18 @@ def filter_setups(
     start = initial_estimates(t, z, observer, R, scenario.filter.init, scenario.filter.p0_sigma)
     detector = detector_settings(scenario, adapt)
     sigma_w = scenario.filter.sigma_w_mps2
+    observer_sigma = scenario.filter.observer_sigma_m
     return [
-        FilterSetup(start.index, start.t0, start.x0[n], start.P0[n], R, sigma_w, detector) for n in range(z.shape[0])
+        FilterSetup(
+            int(start.index[n]), float(start.t0[n]), start.x0[n], start.P0[n], R, sigma_w, detector, observer_sigma
+        )
+        for n in range(z.shape[0])
     ]
 
 
 def filter_setup(scenario: Scenario, sim: Simulation, adapt: bool) -> FilterSetup:
     """:func:`filter_setups` of a single run."""
-    return filter_setups(scenario, sim.t, sim.z[None], sim.observer_position, adapt)[0]
+    return filter_setups(scenario, sim.t, sim.z[None], sim.observer_used[None], adapt)[0]
 
 
 @dataclass
@@ -109,7 +113,7 @@ def evaluate_track(
         track=track,
         estimate=estimate,
         errors=errors,
-        nees=nees(track.x - sim.true_state, track.P),
+        nees=nees(track.x - sim.filter_truth, track.P),
         convergence=convergence_table(name, sim.t, errors, tolerances, phases),
         detector=detector_rates(sim.t, track.window_sum, track.maneuver, sim.maneuvers),
     )
@@ -124,10 +128,10 @@ def run_single(scenario: Scenario, run_index: int = 0, engine: str = "filterpy")
         if engine == "fast":
             from radar_ekf.filters.fast_ekf import run_fast_ekf
 
-            batch_track = run_fast_ekf(sim.t, sim.z[None], sim.observer_position, sim.true_state[None], [setup])
+            batch_track = run_fast_ekf(sim.t, sim.z[None], sim.observer_used[None], sim.filter_truth[None], [setup])
             track = batch_track.run(0)
         elif engine == "filterpy":
-            track = run_filterpy_ekf(sim.t, sim.z, sim.observer_position, setup)
+            track = run_filterpy_ekf(sim.t, sim.z, sim.observer_used, setup)
         else:
             raise ValueError(f"unknown engine {engine!r}")
         result.filters[name] = evaluate_track(name, scenario, sim, setup, track, result.truth)
@@ -170,15 +174,15 @@ def filter_batch(
     scenario: Scenario, batch: BatchSimulation, adapt: bool, engine: str
 ) -> tuple[list[FilterSetup], BatchTrack]:
     """Run one filter over every run of ``batch`` with the chosen engine."""
-    setups = filter_setups(scenario, batch.t, batch.z, batch.observer_position, adapt)
+    setups = filter_setups(scenario, batch.t, batch.z, batch.observer_used, adapt)
     if engine == "fast":
         from radar_ekf.filters.fast_ekf import run_fast_ekf  # numba: imported only when used
 
-        return setups, run_fast_ekf(batch.t, batch.z, batch.observer_position, batch.true_state, setups)
+        return setups, run_fast_ekf(batch.t, batch.z, batch.observer_used, batch.filter_truth, setups)
     if engine != "filterpy":
         raise ValueError(f"unknown engine {engine!r}")
-    truth = batch.true_state
-    tracks = [run_filterpy_ekf(batch.t, batch.z[i], batch.observer_position, s) for i, s in enumerate(setups)]
+    truth = batch.filter_truth
+    tracks = [run_filterpy_ekf(batch.t, batch.z[i], batch.observer_used[i], s) for i, s in enumerate(setups)]
     return setups, BatchTrack.stack(tracks, [nees(tr.x - truth[i], tr.P) for i, tr in enumerate(tracks)])
 
 
@@ -192,14 +196,16 @@ def evaluate_batch(
 ) -> FilterBatch:
     estimate = target_parameters(track.x)
     errors = parameter_errors(estimate, truth)
-    phases = phase_masks(batch.t, setups[0].t0, batch.maneuvers)
+    # Runs may start at different samples (missed detections): phases start at the earliest;
+    # a run's samples before its own start have no estimate and count as out of tolerance.
+    phases = phase_masks(batch.t, min(s.t0 for s in setups), batch.maneuvers)
     return FilterBatch(
         name=name,
         setups=setups,
         track=track,
         errors=errors,
         convergence=convergence_arrays(batch.t, errors, tolerances_of(scenario), phases),
-        steps=step_statistics(batch.true_state, track.x, track.nees, track.nis, track.maneuver, errors),
+        steps=step_statistics(batch.filter_truth, track.x, track.nees, track.nis, track.maneuver, errors),
         detector=[
             detector_rates(batch.t, track.window_sum[i], track.maneuver[i], batch.maneuvers) for i in range(batch.runs)
         ],

@@ -20,12 +20,28 @@ from radar_ekf.scenario import Initialisation, P0Sigmas
 
 @dataclass(frozen=True)
 class InitialEstimate:
-    """The filters start at sample ``index`` (time ``t0``) with ``x0[n]`` and ``P0[n]``."""
+    """Run n's filter starts at sample ``index[n]`` (time ``t0[n]``) with ``x0[n]``, ``P0[n]``.
+    A run with too few detections to start has ``index[n] = T`` (it is never filtered)."""
 
-    index: int
-    t0: float
+    index: np.ndarray  # (N,) int
+    t0: FloatArray  # (N,)
     x0: FloatArray  # (N, 6)
     P0: FloatArray  # (N, 6, 6)
+
+
+def received(z: FloatArray, count: int) -> np.ndarray:
+    """Indices ``(N, count)`` of the first ``count`` detected samples of each run (rows of
+    ``z`` without NaN); ``T`` where a run has fewer."""
+    detected = np.isfinite(z).all(axis=-1)
+    steps = z.shape[1]
+    order = np.where(detected, np.arange(steps), steps)
+    return np.sort(order, axis=1)[:, :count]
+
+
+def _take(values: FloatArray, index: np.ndarray) -> FloatArray:
+    """``values[n, index[n]]`` for each run, index T clipped (those runs are never filtered)."""
+    clipped = np.minimum(index, values.shape[1] - 1)
+    return np.asarray(values[np.arange(values.shape[0]), clipped])
 
 
 def _position_and_covariance(z: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -36,31 +52,38 @@ def _position_and_covariance(z: FloatArray, R: FloatArray) -> tuple[FloatArray, 
 
 
 def two_point(t: FloatArray, z: FloatArray, observer: FloatArray, R: FloatArray) -> InitialEstimate:
-    """Two-point differencing from measurements 0 and 1.
+    """Two-point differencing from the first two detections, samples i and j of each run.
 
-    ``r0 = p(z1)``, ``v0 = ((o1 + p(z1)) - (o0 + p(z0))) / dt``; with independent
-    measurement errors ``C0, C1``: ``P0 = [[(C0 + C1)/dt^2, C1/dt], [C1/dt, C1]]`` in the state
-    order ``[v, r]``. The filter starts at the second measurement's time.
+    ``r0 = p(z_j)``, ``v0 = ((o_j + p(z_j)) - (o_i + p(z_i))) / (t_j - t_i)``; with independent
+    measurement errors ``C_i, C_j``: ``P0 = [[(C_i + C_j)/dt^2, C_j/dt], [C_j/dt, C_j]]`` in the
+    state order ``[v, r]``. The filter starts at the second detection. ``observer`` is
+    ``(N, T, 3)`` (or ``(T, 3)``, shared).
     """
-    dt = float(t[1] - t[0])
-    r_first, c_first = _position_and_covariance(z[:, 0], R)
-    r_second, c_second = _position_and_covariance(z[:, 1], R)
-    velocity = ((observer[1] + r_second) - (observer[0] + r_first)) / dt
-    P0 = np.empty((z.shape[0], 6, 6))
-    P0[:, :3, :3] = (c_first + c_second) / dt**2
-    P0[:, :3, 3:] = c_second / dt
-    P0[:, 3:, :3] = c_second / dt
-    P0[:, 3:, 3:] = c_second
-    return InitialEstimate(1, float(t[1]), np.concatenate((velocity, r_second), axis=-1), P0)
+    count, steps = z.shape[0], z.shape[1]
+    first, second = received(z, 2).T
+    obs = np.broadcast_to(observer, (count, steps, 3))
+    dt = (t[np.minimum(second, steps - 1)] - t[np.minimum(first, steps - 1)])[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r_first, c_first = _position_and_covariance(_take(z, first), R)
+        r_second, c_second = _position_and_covariance(_take(z, second), R)
+        velocity = ((_take(obs, second) + r_second) - (_take(obs, first) + r_first)) / dt
+        P0 = np.empty((count, 6, 6))
+        P0[:, :3, :3] = (c_first + c_second) / dt[..., None] ** 2
+        P0[:, :3, 3:] = c_second / dt[..., None]
+        P0[:, 3:, :3] = c_second / dt[..., None]
+        P0[:, 3:, 3:] = c_second
+    x0 = np.concatenate((velocity, r_second), axis=-1)
+    t0 = np.where(second < steps, t[np.minimum(second, steps - 1)], np.inf)
+    return InitialEstimate(second, t0, x0, P0)
 
 
 def assumed_velocity(t: FloatArray, z: FloatArray, R: FloatArray, init: Initialisation) -> InitialEstimate:
-    """Position from measurement 0, velocity from an assumed speed, course and climb rate.
+    """Position from the first detection, velocity from an assumed speed, course and climb rate.
 
     ``v0 = [s sin c, s cos c, h]``; its covariance is the linearised map of
     ``diag(sigma_s^2, sigma_c^2)`` through ``d(vx, vy)/d(s, c) = [[sin c, s cos c],
     [cos c, -s sin c]]`` plus ``sigma_h^2`` for the climb rate; position and velocity are
-    uncorrelated. The filter starts at the first measurement's time.
+    uncorrelated. The filter starts at the first detection.
     """
     assert init.assumed_speed_mps is not None and init.assumed_course_deg is not None
     assert init.sigma_speed_mps is not None and init.sigma_course_deg is not None
@@ -68,13 +91,17 @@ def assumed_velocity(t: FloatArray, z: FloatArray, R: FloatArray, init: Initiali
     velocity = np.array([speed * np.sin(course), speed * np.cos(course), init.assumed_climb_rate_mps])
     jac = np.array([[np.sin(course), speed * np.cos(course)], [np.cos(course), -speed * np.sin(course)]])
     horizontal = jac @ np.diag([init.sigma_speed_mps**2, np.radians(init.sigma_course_deg) ** 2]) @ jac.T
-    position, position_cov = _position_and_covariance(z[:, 0], R)
-    count = z.shape[0]
+    count, steps = z.shape[0], z.shape[1]
+    (first,) = received(z, 1).T
+    with np.errstate(invalid="ignore"):
+        position, position_cov = _position_and_covariance(_take(z, first), R)
     P0 = np.zeros((count, 6, 6))
     P0[:, :2, :2] = horizontal
     P0[:, 2, 2] = init.sigma_climb_rate_mps**2
     P0[:, 3:, 3:] = position_cov
-    return InitialEstimate(0, float(t[0]), np.concatenate((np.tile(velocity, (count, 1)), position), axis=-1), P0)
+    x0 = np.concatenate((np.tile(velocity, (count, 1)), position), axis=-1)
+    t0 = np.where(first < steps, t[np.minimum(first, steps - 1)], np.inf)
+    return InitialEstimate(first, t0, x0, P0)
 
 
 def initial_estimates(

@@ -43,7 +43,7 @@ def track_table(result: RunResult, run: FilterRun) -> pd.DataFrame:
     track = run.track
     columns: dict[str, Any] = {"t": sim.t}
     for i, axis in enumerate("xyz"):
-        columns[f"obs_{axis}"] = sim.observer_position[:, i]
+        columns[f"obs_{axis}"] = sim.observer_used[:, i]
     for i, axis in enumerate("xyz"):
         columns[f"tgt_{axis}"] = sim.target_position[:, i]
     for i, axis in enumerate("xyz"):
@@ -124,7 +124,7 @@ def filter_json(result: RunResult) -> dict[str, Any]:
         "sigma_w": setup.sigma_w,
         "R": setup.R.tolist(),
         "R_units": ["m^2", "rad^2", "rad^2"],
-        "observer_t0": result.sim.observer_position[setup.start_index].tolist(),
+        "observer_t0": result.sim.observer_used[setup.start_index].tolist(),
         "window": setup.detector.window,
         "alpha": setup.detector.alpha,
         "threshold": setup.detector.threshold,
@@ -385,7 +385,7 @@ def _adaptive_vs_fixed(result: RunResult, convergence: pd.DataFrame, end: float)
     mask = result.sim.t >= start
     for name in (ADAPTIVE, FIXED):
         run = result.filters[name]
-        err = np.linalg.norm(run.track.x[:, 3:] - result.sim.relative_position, axis=1)
+        err = np.linalg.norm(run.track.x[:, 3:] - result.sim.filter_truth[:, 3:], axis=1)
         peaks.append(f"{FILTER_LABELS[name]} {np.nanmax(np.where(mask, err, np.nan)):.0f} m")
     return [
         "## Adaptive Q against fixed Q (same measurements)",

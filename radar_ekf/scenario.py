@@ -91,6 +91,12 @@ class Observer(StrictModel):
     speed_mps: float = Field(default=0.0, ge=0.0, description="horizontal speed, m/s")
     climb_rate_mps: float = 0.0
     maneuvers: list[Maneuver] = Field(default_factory=list)
+    gps_sigma_m: float = Field(
+        default=0.0,
+        ge=0.0,
+        description="white GPS error (per axis, per sample) in the observer position the filter is given; "
+        "the measurements are taken from the true position",
+    )
 
 
 class Radar(StrictModel):
@@ -98,6 +104,10 @@ class Radar(StrictModel):
     sigma_range_m: Positive
     sigma_bearing_deg: Positive
     sigma_elevation_deg: Positive
+    p_detect: float = Field(default=1.0, gt=0.0, le=1.0, description="probability that a sample is detected")
+    time_jitter_s: float = Field(
+        default=0.0, ge=0.0, description="sample times moved by a uniform draw in [-j, j] (j < dt_s / 2)"
+    )
 
 
 class Initialisation(StrictModel):
@@ -131,6 +141,12 @@ class FilterConfig(StrictModel):
     )
     init: Initialisation = Field(default_factory=Initialisation)
     p0_sigma: P0Sigmas | None = None
+    observer_sigma_m: float = Field(
+        default=0.0,
+        ge=0.0,
+        description="the filter's model of white error in the observer position it is given (GPS): "
+        "each update's R gets H_r sigma^2 H_r^T added",
+    )
 
 
 class Detector(StrictModel):
@@ -357,6 +373,14 @@ def pydantic_problem(error: Any, root: type[BaseModel] | None = None) -> tuple[s
 def _semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
     """Checks that span fields: manoeuvre timing and turn rates, initialisation inputs."""
     problems: list[tuple[str, str]] = []
+    if scenario.radar.time_jitter_s >= scenario.radar.dt_s / 2:
+        problems.append(
+            (
+                "radar.time_jitter_s",
+                f"expected less than half the sample time "
+                f"({scenario.radar.dt_s / 2:g} s), got {scenario.radar.time_jitter_s:g}",
+            )
+        )
     if scenario.duration_s < 2 * scenario.radar.dt_s:
         problems.append(
             (

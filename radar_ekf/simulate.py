@@ -139,7 +139,10 @@ def run_seed(root_seed: int, run_index: int, prefix: tuple[int, ...] = ()) -> np
 class Simulation:
     """Truth and measurements of one run, one row per sample time.
 
-    ``z`` holds range (m), bearing (rad, (-pi, pi]) and elevation (rad) with noise.
+    ``z`` holds range (m), bearing (rad, (-pi, pi]) and elevation (rad) with noise; a row of
+    NaN is a missed detection. ``observer_position`` is where the radar truly was (the
+    measurements are taken from there); ``observer_used`` is the position the filter is given
+    (the same unless the scenario adds GPS error, ``observer.gps_sigma_m``).
     """
 
     t: FloatArray
@@ -149,28 +152,37 @@ class Simulation:
     z: FloatArray
     maneuvers: list[tuple[float, float]]
     seed: np.random.SeedSequence
+    observer_used: FloatArray
 
     @property
     def relative_position(self) -> FloatArray:
+        """Target relative to the true observer (the geometry the radar sees)."""
         rel: FloatArray = self.target_position - self.observer_position
         return rel
 
     @property
     def true_state(self) -> FloatArray:
-        """Truth in the filter's state space ``[v, r]`` (T, 6)."""
+        """Truth ``[v, r]`` (T, 6), r relative to the true observer: for course, speed, elevation."""
         return np.hstack((self.target_velocity, self.relative_position))
 
+    @property
+    def filter_truth(self) -> FloatArray:
+        """Truth in the filter's own frame, ``[v, target - observer_used]`` (T, 6): the filter's
+        absolute target estimate is ``observer_used + r``, so its error and NEES are taken here."""
+        return np.hstack((self.target_velocity, self.target_position - self.observer_used))
 
-def process_noise_offsets(
-    rng: np.random.Generator, dt: float, count: int, sigma: float
-) -> tuple[FloatArray, FloatArray]:
+
+def process_noise_offsets(rng: np.random.Generator, t: FloatArray, sigma: float) -> tuple[FloatArray, FloatArray]:
     """Position and velocity offsets of a discrete white-noise-acceleration walk.
 
     ``dv(k+1) = dv(k) + a(k) dt``, ``dr(k+1) = dr(k) + dv(k) dt + a(k) dt^2 / 2`` with
-    ``a(k) ~ N(0, sigma^2 I)``: the truth model the filter's ``Gamma w`` assumes (eq. 2, 9).
+    ``a(k) ~ N(0, sigma^2 I)`` and ``dt = t(k+1) - t(k)``: the truth model the filter's
+    ``Gamma w`` assumes (eq. 2, 9).
     """
+    count = t.size
     if sigma == 0.0 or count < 2:
         return np.zeros((count, 3)), np.zeros((count, 3))
+    dt = np.diff(t)[:, None]
     accel = rng.normal(0.0, sigma, size=(count - 1, 3))
     dv = np.vstack((np.zeros((1, 3)), np.cumsum(accel * dt, axis=0)))
     dr_steps = dv[:-1] * dt + 0.5 * accel * dt**2
@@ -178,21 +190,45 @@ def process_noise_offsets(
     return dr, dv
 
 
+def jittered_times(scenario: Scenario) -> FloatArray:
+    """Sample times, each (but the first) moved by a uniform draw in ``[-j, j]``,
+    ``j = radar.time_jitter_s`` (< dt / 2, so the order holds). The draw comes from the
+    scenario's seed alone: every run of a scenario shares one sampling schedule."""
+    t = sample_times(scenario)
+    jitter = scenario.radar.time_jitter_s
+    if jitter == 0.0:
+        return t
+    rng = np.random.default_rng(np.random.SeedSequence([scenario.seed, JITTER_STREAM]))
+    shifted = t + rng.uniform(-jitter, jitter, size=t.size)
+    shifted[0] = t[0]
+    return np.asarray(np.clip(shifted, 0.0, scenario.duration_s), dtype=float)
+
+
+JITTER_STREAM = 0x6A17  # distinguishes the sampling schedule's stream from every run's streams
+
+
+def _child(seed: np.random.SeedSequence, index: int) -> np.random.Generator:
+    """Generator of child ``index`` of ``seed``, the same as ``seed.spawn(n)[index]`` for any n."""
+    return np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, index)))
+
+
 @dataclass(frozen=True)
 class BatchSimulation:
     """Truth and measurements of many runs of one scenario: ``(N, T, ...)`` arrays.
 
-    The observer's motion is deterministic and shared by all runs; the target's truth differs
-    between runs only when ``target.process_noise_mps2`` > 0.
+    The observer's true motion and the sample times are shared by all runs; the target's truth
+    differs between runs only when ``target.process_noise_mps2`` > 0, the observer position
+    the filter uses only when ``observer.gps_sigma_m`` > 0.
     """
 
     t: FloatArray
-    observer_position: FloatArray  # (T, 3)
+    observer_position: FloatArray  # (T, 3), true
     target_position: FloatArray  # (N, T, 3)
     target_velocity: FloatArray  # (N, T, 3)
-    z: FloatArray  # (N, T, 3)
+    z: FloatArray  # (N, T, 3), NaN rows = missed detections
     maneuvers: list[tuple[float, float]]
     seeds: list[np.random.SeedSequence]
+    observer_used: FloatArray  # (N, T, 3)
 
     @property
     def runs(self) -> int:
@@ -200,8 +236,13 @@ class BatchSimulation:
 
     @property
     def true_state(self) -> FloatArray:
-        """Truth in the filter's state space ``[v, r]``, (N, T, 6)."""
+        """Truth ``[v, r]``, (N, T, 6), r relative to the true observer."""
         return np.concatenate((self.target_velocity, self.target_position - self.observer_position), axis=-1)
+
+    @property
+    def filter_truth(self) -> FloatArray:
+        """Truth in the filter's frame, ``[v, target - observer_used]``, (N, T, 6)."""
+        return np.concatenate((self.target_velocity, self.target_position - self.observer_used), axis=-1)
 
     def run(self, i: int) -> Simulation:
         """Run ``i`` of the batch as a single-run :class:`Simulation`."""
@@ -213,6 +254,7 @@ class BatchSimulation:
             self.z[i],
             self.maneuvers,
             self.seeds[i],
+            self.observer_used[i],
         )
 
 
@@ -220,10 +262,11 @@ def simulate_batch(
     scenario: Scenario, run_indices: typing.Sequence[int], prefix: tuple[int, ...] = ()
 ) -> BatchSimulation:
     """Truth and noisy measurements of the runs ``run_indices`` of ``scenario``, vectorised
-    over runs. Run ``i`` draws from its own streams (``run_seed``), so its numbers are the same
-    whichever other runs are simulated with it, and in whatever order."""
+    over runs. Run ``i`` draws from its own streams (``run_seed``; child 0: truth process
+    noise, 1: measurement noise, 2: missed detections, 3: GPS error), so its numbers are the
+    same whichever other runs are simulated with it, in whatever order."""
     seeds = [run_seed(scenario.seed, i, prefix) for i in run_indices]
-    t = sample_times(scenario)
+    t = jittered_times(scenario)
     origin = observer_start(scenario.observer)
     obs = scenario.observer
     observer_position, _ = trajectory(
@@ -236,16 +279,22 @@ def simulate_batch(
     target_position = np.empty((count, t.size, 3))
     target_velocity = np.empty((count, t.size, 3))
     unit_noise = np.empty((count, t.size, 3))
-    for n, seed in enumerate(seeds):  # one pair of streams per run; the arithmetic below is batched
-        truth_stream, measurement_stream = (np.random.default_rng(s) for s in seed.spawn(2))
-        dr, dv = process_noise_offsets(truth_stream, radar.dt_s, t.size, scenario.target.process_noise_mps2)
+    missed = np.zeros((count, t.size), dtype=bool)
+    observer_used = np.broadcast_to(observer_position, (count, t.size, 3)).copy()
+    for n, seed in enumerate(seeds):  # one set of streams per run; the arithmetic below is batched
+        dr, dv = process_noise_offsets(_child(seed, 0), t, scenario.target.process_noise_mps2)
         target_position[n] = base_position + dr
         target_velocity[n] = base_velocity + dv
-        unit_noise[n] = measurement_stream.normal(0.0, 1.0, size=(t.size, 3))
+        unit_noise[n] = _child(seed, 1).normal(0.0, 1.0, size=(t.size, 3))
+        if radar.p_detect < 1.0:
+            missed[n] = _child(seed, 2).random(t.size) >= radar.p_detect
+        if obs.gps_sigma_m > 0.0:
+            observer_used[n] += _child(seed, 3).normal(0.0, obs.gps_sigma_m, size=(t.size, 3))
     z = cartesian_to_polar(target_position - observer_position) + unit_noise * sigmas
     z[..., 1] = wrap_pi(z[..., 1])
+    z[missed] = np.nan
     return BatchSimulation(
-        t, observer_position, target_position, target_velocity, z, maneuver_intervals(scenario), seeds
+        t, observer_position, target_position, target_velocity, z, maneuver_intervals(scenario), seeds, observer_used
     )
 
 

@@ -16,7 +16,8 @@ class FilterSetup:
     """Everything numeric a filter run needs, as written to run.json's ``"filter"``.
 
     The filter holds ``x0``/``P0`` at sample ``start_index`` (time ``t0``) and processes the
-    samples after it. ``R`` is in radians for the angles.
+    samples after it. ``R`` is in radians for the angles; each update's R is ``R`` (or the
+    row's own sigmas) plus ``observer_sigma^2 H_r H_r^T`` when ``observer_sigma`` > 0.
     """
 
     start_index: int
@@ -26,6 +27,7 @@ class FilterSetup:
     R: FloatArray
     sigma_w: float
     detector: DetectorSettings
+    observer_sigma: float = 0.0  # the filter's model of white error in the observer position (m)
 
 
 @dataclass

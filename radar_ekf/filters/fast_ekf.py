@@ -110,6 +110,8 @@ def _filter_one_run(
     x0: FloatArray,
     P0: FloatArray,
     R: FloatArray,
+    sigma_rows: FloatArray,
+    observer_sigma: float,
     sigma_w: float,
     window: int,
     threshold: float,
@@ -125,7 +127,11 @@ def _filter_one_run(
     nees_out: FloatArray,
 ) -> int:
     """Filter one run in place into the ``*_out`` rows; return the index of the first sample
-    where the filter failed (non-finite state or a singular S), or -1."""
+    where the filter failed (non-finite state or a singular S), or -1.
+
+    ``sigma_rows`` is (T, 3) or (1, 3): the update's sigmas (m, rad, rad), NaN = ``R``'s. A row
+    of ``z`` with a NaN is a missed detection: predict only; the window, the decision and the Q
+    scale carry over (as in the reference engine)."""
     n_x, n_z = DIM_X, DIM_Z
     x = x0.copy()
     P = P0.copy()
@@ -144,8 +150,10 @@ def _filter_one_run(
     chol = np.zeros((n_x, n_x))
     scratch = np.zeros(n_x)
     ring = np.zeros(window)
+    R_k = np.zeros((n_z, n_z))
     count = 0
     q_scale = 1.0
+    manoeuvring = False
     cached_dt = np.nan
     for k in range(start + 1, t.size):
         dt = t[k] - t[k - 1]
@@ -177,6 +185,18 @@ def _filter_one_run(
         for i in range(n_x):
             for j in range(n_x):
                 P[i, j] = tmp[i, j] + q_scale * Q[i, j]
+        q_out[k] = q_scale
+        if not (np.isfinite(z[k, 0]) and np.isfinite(z[k, 1]) and np.isfinite(z[k, 2])):
+            # Missed detection: the prior is the estimate; no NIS, no new decision.
+            for i in range(n_x):
+                x[i] = x_prior[i]
+                error[i] = x[i] - truth[k, i]
+                x_out[k, i] = x[i]
+            nees_out[k] = _mahalanobis(P, error, chol, scratch)
+            if store_covariance:
+                P_out[k] = P
+            flag_out[k] = manoeuvring
+            continue
         # Update at the prior: H (models.measurement_jacobian), S, K.
         rx, ry, rz = x_prior[3], x_prior[4], x_prior[5]
         rxy2 = rx * rx + ry * ry
@@ -199,9 +219,24 @@ def _filter_one_run(
                 for m in range(3, n_x):
                     acc += H[i, m] * PHT[m, j]
                 S[i, j] = acc
+        # This update's R: the row's sigmas (NaN: R's), plus sigma_o^2 H_r H_r^T for white error
+        # in the observer position (filterpy_ekf.update_noise).
+        row = k if sigma_rows.shape[0] > 1 else 0
         for i in range(n_z):
             for j in range(n_z):
-                S[i, j] += R[i, j]
+                R_k[i, j] = R[i, j]
+            if np.isfinite(sigma_rows[row, i]):
+                R_k[i, i] = sigma_rows[row, i] * sigma_rows[row, i]
+        if observer_sigma > 0.0:
+            for i in range(n_z):
+                for j in range(n_z):
+                    acc = 0.0
+                    for m in range(3, n_x):
+                        acc += H[i, m] * H[j, m]
+                    R_k[i, j] += observer_sigma * observer_sigma * acc
+        for i in range(n_z):
+            for j in range(n_z):
+                S[i, j] += R_k[i, j]
         det = _inverse3(S, SI)
         if not (det > 0.0 and np.isfinite(det)):
             return k
@@ -236,7 +271,7 @@ def _filter_one_run(
                 for m in range(3, n_x):
                     acc -= tmp[i, m] * IKH[j, m]
                 P[i, j] = acc
-        _matmul(K, R, KR)
+        _matmul(K, R_k, KR)
         for i in range(n_x):
             for j in range(n_x):
                 acc = 0.0
@@ -255,8 +290,7 @@ def _filter_one_run(
                 acc += SI[i, m] * y[m]
             nis += y[i] * acc
         ring[count % window] = nis
-        count += 1  # noqa: SIM113 - the count of updates, not of loop steps
-        manoeuvring = False
+        count += 1
         window_sum = np.nan
         if count >= window:
             window_sum = 0.0
@@ -272,7 +306,6 @@ def _filter_one_run(
         nis_out[k] = nis
         window_out[k] = window_sum
         flag_out[k] = manoeuvring
-        q_out[k] = q_scale
         q_scale = q_factor if (manoeuvring and adapt) else 1.0
     return -1
 
@@ -287,6 +320,8 @@ def _filter_runs(
     x0: FloatArray,
     P0: FloatArray,
     R: FloatArray,
+    sigma_rows: FloatArray,
+    observer_sigma: float,
     sigma_w: float,
     window: int,
     threshold: float,
@@ -306,8 +341,12 @@ def _filter_runs(
         keep = n < stored
         # prange's index is unsigned; mixing it with a signed 0 would make numba type it float.
         slot = np.int64(n) if keep else np.int64(0)  # runs past `stored` write no covariance
+        # observer and sigma_rows are (N, ...) or (1, ...): shared by all runs.
+        own = np.int64(n) if observer.shape[0] > 1 else np.int64(0)
+        rows = np.int64(n) if sigma_rows.shape[0] > 1 else np.int64(0)
         failed_at[n] = _filter_one_run(
-            t, z[n], observer, truth[n], start[n], x0[n], P0[n], R, sigma_w, window, threshold, q_factor, adapt,
+            t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma, sigma_w,
+            window, threshold, q_factor, adapt,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n],
         )  # fmt: skip
 
@@ -319,23 +358,33 @@ def run_fast_ekf(
     truth: FloatArray,
     setups: list[FilterSetup],
     store_covariance_runs: int = 1,
+    sigma_rows: FloatArray | None = None,
 ) -> BatchTrack:
     """Filter ``N`` runs: ``z`` and ``truth`` are ``(N, T, 3)`` and ``(N, T, 6)``, ``observer``
-    ``(T, 3)``, one :class:`FilterSetup` per run (they share R, sigma_w and the detector).
-    Full covariances are kept for the first ``store_covariance_runs`` runs only (memory)."""
+    ``(N, T, 3)`` or ``(T, 3)`` (shared), ``sigma_rows`` (optional) ``(N or 1, T, 3)`` per-row
+    sigmas, one :class:`FilterSetup` per run (they share R, sigma_w, the observer sigma and the
+    detector). Full covariances are kept for the first ``store_covariance_runs`` runs only."""
     count, steps = z.shape[0], t.size
     first = setups[0]
     det = first.detector
     track = BatchTrack.empty(count, steps, det.threshold, min(max(store_covariance_runs, 1), count))
+    observer_runs = observer if observer.ndim == 3 else observer[None]
+    rows = (
+        np.full((1, 1, DIM_Z), np.nan)
+        if sigma_rows is None
+        else (sigma_rows if sigma_rows.ndim == 3 else sigma_rows[None])
+    )
     _filter_runs(
         np.ascontiguousarray(t, dtype=np.float64),
         np.ascontiguousarray(z, dtype=np.float64),
-        np.ascontiguousarray(observer, dtype=np.float64),
+        np.ascontiguousarray(observer_runs, dtype=np.float64),
         np.ascontiguousarray(truth, dtype=np.float64),
         np.array([s.start_index for s in setups], dtype=np.int64),
         np.ascontiguousarray(np.stack([s.x0 for s in setups]), dtype=np.float64),
         np.ascontiguousarray(np.stack([s.P0 for s in setups]), dtype=np.float64),
         np.ascontiguousarray(first.R, dtype=np.float64),
+        np.ascontiguousarray(rows, dtype=np.float64),
+        float(first.observer_sigma),
         float(first.sigma_w),
         int(det.window),
         float(det.threshold),

@@ -44,10 +44,31 @@ def _residual(z_column: FloatArray, hx_column: FloatArray) -> FloatArray:
     return measurement_residual(z_column[:, 0], hx_column[:, 0]).reshape(DIM_Z, 1)
 
 
-def run_filterpy_ekf(t: FloatArray, z: FloatArray, observer: FloatArray, setup: FilterSetup) -> FilterTrack:
+def update_noise(setup: FilterSetup, sigma_row: FloatArray | None, x_prior: FloatArray) -> FloatArray:
+    """This update's R: the row's own sigmas (m, rad, rad; NaN = the configured ones) or
+    ``setup.R``, plus ``sigma_o^2 H_r H_r^T`` for white error of standard deviation sigma_o in
+    the observer position the filter is given (H_r: the position columns of H at the prior)."""
+    R = setup.R
+    if sigma_row is not None and np.isfinite(sigma_row).any():
+        R = np.where(
+            np.eye(DIM_Z, dtype=bool), np.diag(np.where(np.isfinite(sigma_row), sigma_row**2, np.diag(R))), 0.0
+        )
+    if setup.observer_sigma > 0.0:
+        H_r = measurement_jacobian(x_prior)[:, 3:]
+        R = R + setup.observer_sigma**2 * (H_r @ H_r.T)
+    return R
+
+
+def run_filterpy_ekf(
+    t: FloatArray, z: FloatArray, observer: FloatArray, setup: FilterSetup, sigma_rows: FloatArray | None = None
+) -> FilterTrack:
     """Filter the measurements ``z`` (T, 3) taken from ``observer`` (T, 3) at times ``t``.
 
-    Rows up to ``setup.start_index`` (the initialisation) are left NaN in the track.
+    A row of ``z`` with a NaN is a missed detection: the filter predicts only, and the row
+    enters neither the NIS statistics nor the detector's window (which holds the last L
+    *received* measurements); the manoeuvre decision and Q scale carry over. ``sigma_rows``
+    (T, 3), optional, overrides R row by row. Rows up to ``setup.start_index`` (the
+    initialisation) are left NaN in the track.
     """
     track = empty_track(t.size, setup.detector.threshold)
     ekf = ExtendedKalmanFilter(dim_x=DIM_X, dim_z=DIM_Z, dim_u=3)
@@ -57,6 +78,7 @@ def run_filterpy_ekf(t: FloatArray, z: FloatArray, observer: FloatArray, setup: 
     ekf.B = control_matrix()
     detector = SlidingChi2Detector(setup.detector)
     q_scale = 1.0
+    manoeuvring = False
     cached_dt = np.nan
     q_base = np.zeros((DIM_X, DIM_X))
     for k in range(setup.start_index + 1, t.size):
@@ -67,14 +89,16 @@ def run_filterpy_ekf(t: FloatArray, z: FloatArray, observer: FloatArray, setup: 
             q_base = process_noise(dt, setup.sigma_w)
         ekf.Q = q_scale * q_base
         ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
-        ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=_hjacobian, Hx=_hx, residual=_residual)
-        nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
-        window_sum, manoeuvring = detector.push(nis)
+        track.q_scale[k] = q_scale
+        if np.isfinite(z[k]).all():
+            R = update_noise(setup, None if sigma_rows is None else sigma_rows[k], ekf.x[:, 0])
+            ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=_hjacobian, Hx=_hx, R=R, residual=_residual)
+            nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
+            window_sum, manoeuvring = detector.push(nis)
+            track.nis[k] = nis
+            track.window_sum[k] = window_sum
+            q_scale = detector.q_scale_after(manoeuvring)
         track.x[k] = ekf.x[:, 0]
         track.P[k] = ekf.P
-        track.nis[k] = nis
-        track.window_sum[k] = window_sum
         track.maneuver[k] = manoeuvring
-        track.q_scale[k] = q_scale
-        q_scale = detector.q_scale_after(manoeuvring)
     return track
