@@ -15,6 +15,7 @@ from radar_ekf.filters.base import BatchTrack, FilterSetup, FilterTrack
 from radar_ekf.filters.filterpy_ekf import run_filterpy_ekf
 from radar_ekf.geometry import FloatArray
 from radar_ekf.initialise import initial_estimates
+from radar_ekf.measurements import Measurements
 from radar_ekf.metrics import (
     ConvergenceRow,
     DetectorRates,
@@ -23,25 +24,34 @@ from radar_ekf.metrics import (
     detector_rates,
     nees,
     parameter_errors,
+    parameter_sigmas,
     phase_masks,
     step_statistics,
     target_parameters,
 )
 from radar_ekf.models import measurement_noise
-from radar_ekf.scenario import Scenario
+from radar_ekf.scenario import Scenario, TrackConfig
 from radar_ekf.simulate import BatchSimulation, Simulation, simulate, simulate_batch
 
 ADAPTIVE = "adaptive_q"
 FIXED = "fixed_q"
 
 
-def detector_settings(scenario: Scenario, adapt: bool) -> DetectorSettings:
+FilterSource = Scenario | TrackConfig  # both carry radar (sigmas), filter and detector sections
+
+
+def detector_settings(scenario: FilterSource, adapt: bool) -> DetectorSettings:
     det = scenario.detector
     return DetectorSettings(det.window, det.alpha, window_threshold(det.window, det.alpha), det.q_factor, adapt)
 
 
 def filter_setups(
-    scenario: Scenario, t: FloatArray, z: FloatArray, observer: FloatArray, adapt: bool
+    scenario: FilterSource,
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    adapt: bool,
+    sigma_rows: FloatArray | None = None,
 ) -> list[FilterSetup]:
     """The numeric setup of one filter on each run of ``z`` (N, T, 3): initial estimate, R,
     sigma_w, detector. The initialisation is computed for all runs at once."""
@@ -49,7 +59,7 @@ def filter_setups(
     R = measurement_noise(
         radar.sigma_range_m, np.radians(radar.sigma_bearing_deg), np.radians(radar.sigma_elevation_deg)
     )
-    start = initial_estimates(t, z, observer, R, scenario.filter.init, scenario.filter.p0_sigma)
+    start = initial_estimates(t, z, observer, R, scenario.filter.init, scenario.filter.p0_sigma, sigma_rows)
     detector = detector_settings(scenario, adapt)
     sigma_w = scenario.filter.sigma_w_mps2
     observer_sigma = scenario.filter.observer_sigma_m
@@ -95,7 +105,7 @@ def tolerances_of(scenario: Scenario) -> dict[str, float]:
     return {"course": conv.course_tol_deg, "speed": conv.speed_tol_mps, "elevation": conv.elevation_tol_deg}
 
 
-def filters_to_run(scenario: Scenario) -> dict[str, bool]:
+def filters_to_run(scenario: FilterSource) -> dict[str, bool]:
     """Filter name -> adapt Q. With the detector disabled only the fixed-Q filter runs."""
     return {ADAPTIVE: True, FIXED: False} if scenario.detector.enabled else {FIXED: False}
 
@@ -233,3 +243,46 @@ def run_monte_carlo(
         seconds += time.perf_counter() - started
         filters[name] = evaluate_batch(name, scenario, batch, setups, track, truth)
     return MonteCarloResult(scenario, batch, engine, filters, seconds, prefix)
+
+
+# ----------------------------------------------------------------------------- recorded data
+
+
+@dataclass
+class TrackedFilter:
+    """One filter on a recorded measurement file: no truth, so no errors or NEES."""
+
+    name: str
+    setup: FilterSetup
+    track: FilterTrack
+    estimate: dict[str, FloatArray]
+    sigmas: dict[str, FloatArray]
+
+
+@dataclass
+class TrackResult:
+    config: TrackConfig
+    measurements: Measurements
+    filters: dict[str, TrackedFilter]
+    engine: str
+
+
+def track_measurements(config: TrackConfig, meas: Measurements, engine: str = "filterpy") -> TrackResult:
+    """Filter a recorded measurement file with each configured filter (adaptive and fixed Q)."""
+    filters: dict[str, TrackedFilter] = {}
+    for name, adapt in filters_to_run(config).items():
+        setup = filter_setups(config, meas.t, meas.z[None], meas.observer[None], adapt, meas.sigma_rows)[0]
+        if engine == "fast":
+            from radar_ekf.filters.fast_ekf import run_fast_ekf
+
+            no_truth = np.zeros((1, meas.t.size, 6))  # NEES needs a truth; recorded data has none
+            rows = None if meas.sigma_rows is None else meas.sigma_rows[None]
+            track = run_fast_ekf(meas.t, meas.z[None], meas.observer[None], no_truth, [setup], sigma_rows=rows).run(0)
+        elif engine == "filterpy":
+            track = run_filterpy_ekf(meas.t, meas.z, meas.observer, setup, meas.sigma_rows)
+        else:
+            raise ValueError(f"unknown engine {engine!r}")
+        filters[name] = TrackedFilter(
+            name, setup, track, target_parameters(track.x), parameter_sigmas(track.x, track.P)
+        )
+    return TrackResult(config, meas, filters, engine)

@@ -44,14 +44,29 @@ def _take(values: FloatArray, index: np.ndarray) -> FloatArray:
     return np.asarray(values[np.arange(values.shape[0]), clipped])
 
 
+def _row_noise(R: FloatArray, sigma_rows: FloatArray | None, index: np.ndarray) -> FloatArray:
+    """R of the rows ``index`` of each run, ``(N, 3, 3)``: the row's own sigmas where given."""
+    count = index.size
+    if sigma_rows is None:
+        return np.broadcast_to(R, (count, 3, 3))
+    rows = _take(np.broadcast_to(sigma_rows, (count, *sigma_rows.shape[-2:])), index)
+    variances = np.where(np.isfinite(rows), rows**2, np.diag(R))
+    out = np.zeros((count, 3, 3))
+    out[:, [0, 1, 2], [0, 1, 2]] = variances
+    return out
+
+
 def _position_and_covariance(z: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Positions ``(N, 3)`` and their covariances ``J R J^T``, ``(N, 3, 3)``, of measurements ``(N, 3)``."""
+    """Positions ``(N, 3)`` and their covariances ``J R J^T``, ``(N, 3, 3)``, of measurements
+    ``(N, 3)`` with noise ``R`` ``(3, 3)`` or ``(N, 3, 3)``."""
     jac = polar_to_cartesian_jacobian(z[:, 0], z[:, 1], z[:, 2])
     cov: FloatArray = jac @ R @ np.swapaxes(jac, -1, -2)
     return polar_to_cartesian(z[:, 0], z[:, 1], z[:, 2]), cov
 
 
-def two_point(t: FloatArray, z: FloatArray, observer: FloatArray, R: FloatArray) -> InitialEstimate:
+def two_point(
+    t: FloatArray, z: FloatArray, observer: FloatArray, R: FloatArray, sigma_rows: FloatArray | None = None
+) -> InitialEstimate:
     """Two-point differencing from the first two detections, samples i and j of each run.
 
     ``r0 = p(z_j)``, ``v0 = ((o_j + p(z_j)) - (o_i + p(z_i))) / (t_j - t_i)``; with independent
@@ -64,8 +79,8 @@ def two_point(t: FloatArray, z: FloatArray, observer: FloatArray, R: FloatArray)
     obs = np.broadcast_to(observer, (count, steps, 3))
     dt = (t[np.minimum(second, steps - 1)] - t[np.minimum(first, steps - 1)])[:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
-        r_first, c_first = _position_and_covariance(_take(z, first), R)
-        r_second, c_second = _position_and_covariance(_take(z, second), R)
+        r_first, c_first = _position_and_covariance(_take(z, first), _row_noise(R, sigma_rows, first))
+        r_second, c_second = _position_and_covariance(_take(z, second), _row_noise(R, sigma_rows, second))
         velocity = ((_take(obs, second) + r_second) - (_take(obs, first) + r_first)) / dt
         P0 = np.empty((count, 6, 6))
         P0[:, :3, :3] = (c_first + c_second) / dt[..., None] ** 2
@@ -77,7 +92,9 @@ def two_point(t: FloatArray, z: FloatArray, observer: FloatArray, R: FloatArray)
     return InitialEstimate(second, t0, x0, P0)
 
 
-def assumed_velocity(t: FloatArray, z: FloatArray, R: FloatArray, init: Initialisation) -> InitialEstimate:
+def assumed_velocity(
+    t: FloatArray, z: FloatArray, R: FloatArray, init: Initialisation, sigma_rows: FloatArray | None = None
+) -> InitialEstimate:
     """Position from the first detection, velocity from an assumed speed, course and climb rate.
 
     ``v0 = [s sin c, s cos c, h]``; its covariance is the linearised map of
@@ -94,7 +111,7 @@ def assumed_velocity(t: FloatArray, z: FloatArray, R: FloatArray, init: Initiali
     count, steps = z.shape[0], z.shape[1]
     (first,) = received(z, 1).T
     with np.errstate(invalid="ignore"):
-        position, position_cov = _position_and_covariance(_take(z, first), R)
+        position, position_cov = _position_and_covariance(_take(z, first), _row_noise(R, sigma_rows, first))
     P0 = np.zeros((count, 6, 6))
     P0[:, :2, :2] = horizontal
     P0[:, 2, 2] = init.sigma_climb_rate_mps**2
@@ -105,11 +122,21 @@ def assumed_velocity(t: FloatArray, z: FloatArray, R: FloatArray, init: Initiali
 
 
 def initial_estimates(
-    t: FloatArray, z: FloatArray, observer: FloatArray, R: FloatArray, init: Initialisation, p0: P0Sigmas | None
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    R: FloatArray,
+    init: Initialisation,
+    p0: P0Sigmas | None,
+    sigma_rows: FloatArray | None = None,
 ) -> InitialEstimate:
     """The configured initialisation for every run of ``z`` (N, T, 3); an explicit
-    ``p0_sigma`` replaces the derived ``P0``."""
-    estimate = two_point(t, z, observer, R) if init.method == "two_point" else assumed_velocity(t, z, R, init)
+    ``p0_sigma`` replaces the derived ``P0``; ``sigma_rows`` (T, 3), optional, gives rows
+    their own measurement noise."""
+    if init.method == "two_point":
+        estimate = two_point(t, z, observer, R, sigma_rows)
+    else:
+        estimate = assumed_velocity(t, z, R, init, sigma_rows)
     if p0 is None:
         return estimate
     P0 = np.tile(np.diag(np.square(np.concatenate((p0.velocity_mps, p0.position_m)))), (z.shape[0], 1, 1))

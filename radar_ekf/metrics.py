@@ -28,6 +28,28 @@ def target_parameters(state: FloatArray) -> dict[str, FloatArray]:
     }
 
 
+def parameter_sigmas(state: FloatArray, covariance: FloatArray) -> dict[str, FloatArray]:
+    """1-sigma of course (deg), speed (m/s) and elevation (deg) from P, to first order:
+    ``sigma^2 = J P J^T`` with ``d|v|/dv = v / |v|``, ``dc/d(vx, vy) = (vy, -vx) / vxy^2`` and
+    ``dE/dr`` as the third row of H (MODEL.md)."""
+    v, r = state[..., :3], state[..., 3:6]
+    jac = np.zeros((*state.shape[:-1], 3, 6))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vxy2 = v[..., 0] ** 2 + v[..., 1] ** 2
+        jac[..., 0, 0] = v[..., 1] / vxy2
+        jac[..., 0, 1] = -v[..., 0] / vxy2
+        jac[..., 1, :3] = v / np.linalg.norm(v, axis=-1, keepdims=True)
+        rxy2 = r[..., 0] ** 2 + r[..., 1] ** 2
+        rxy = np.sqrt(rxy2)
+        r2 = rxy2 + r[..., 2] ** 2
+        jac[..., 2, 3] = -r[..., 0] * r[..., 2] / (r2 * rxy)
+        jac[..., 2, 4] = -r[..., 1] * r[..., 2] / (r2 * rxy)
+        jac[..., 2, 5] = rxy / r2
+        variance = np.einsum("...ij,...jk,...ik->...i", jac, covariance, jac)
+    sigma = np.sqrt(np.maximum(variance, 0.0))
+    return {"course": np.degrees(sigma[..., 0]), "speed": sigma[..., 1], "elevation": np.degrees(sigma[..., 2])}
+
+
 def parameter_errors(estimate: dict[str, FloatArray], truth: dict[str, FloatArray]) -> dict[str, FloatArray]:
     """Estimate minus truth; the course error wrapped to (-180, 180]."""
     return {

@@ -4,7 +4,7 @@ the CSV files alone."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +18,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.ticker import NullFormatter
 
-from radar_ekf.scenario import Scenario
+from radar_ekf.scenario import Detector, Scenario
 
 FILTER_STYLES: list[dict[str, Any]] = [
     {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
@@ -64,16 +64,24 @@ def _save(fig: Any, path: Path) -> None:
 
 @dataclass(frozen=True)
 class RunFigures:
-    """What every figure of one run draws from: the scenario, one track table per filter
-    (columns of track.csv, the configured filter first), its display labels, the target's
-    manoeuvre intervals, convergence.csv and the detector threshold."""
+    """What every figure of one run draws from: one track table per filter (columns of
+    track.csv, the configured filter first), their display labels, the detector's settings and
+    threshold; for a simulated run also the scenario (truth, tolerances), the target's
+    manoeuvre intervals and convergence.csv. Recorded data (``radar-ekf track``) has none of
+    those: ``scenario`` is None and the figures draw estimates with their 2-sigma bands."""
 
-    scenario: Scenario
+    name: str
+    detector: Detector
     tracks: dict[str, pd.DataFrame]
     labels: dict[str, str]
-    maneuvers: list[tuple[float, float]]
-    convergence: pd.DataFrame
     threshold: float
+    scenario: Scenario | None = None
+    maneuvers: list[tuple[float, float]] = field(default_factory=list)
+    convergence: pd.DataFrame | None = None
+
+    @property
+    def has_truth(self) -> bool:
+        return "tgt_x" in self.first.columns
 
     @property
     def first(self) -> pd.DataFrame:
@@ -92,17 +100,18 @@ def trajectory_figure(path: Path, run: RunFigures) -> None:
     first = run.first
     fig, ax = plt.subplots(figsize=(7.5, 6.5))
     ax.plot(first["obs_x"] / 1e3, first["obs_y"] / 1e3, color="tab:green", linewidth=2.0, label="observer")
-    ax.plot(first["tgt_x"] / 1e3, first["tgt_y"] / 1e3, **TRUTH_STYLE | {"label": "target, truth"})
+    if run.has_truth:
+        ax.plot(first["tgt_x"] / 1e3, first["tgt_y"] / 1e3, **TRUTH_STYLE | {"label": "target, truth"})
     for style, name, table in run.styled():
         est_x = (table["obs_x"] + table["est_rx"]) / 1e3
         est_y = (table["obs_y"] + table["est_ry"]) / 1e3
         ax.plot(est_x, est_y, **style | {"label": f"target, {run.labels[name]} estimate"})
     ax.plot(first["obs_x"].iloc[0] / 1e3, first["obs_y"].iloc[0] / 1e3, "o", color="tab:green")
-    ax.plot(first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3, "o", color="black")
-    ax.annotate(
-        "start", (first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3), textcoords="offset points", xytext=(6, 6)
-    )
-    for man in run.scenario.target.maneuvers:
+    if run.has_truth:
+        ax.plot(first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3, "o", color="black")
+        ax.annotate("start", (first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3), textcoords="offset points",
+                    xytext=(6, 6))  # fmt: skip
+    for man in run.scenario.target.maneuvers if run.scenario is not None else []:
         k = int(np.argmin(np.abs(first["t"].to_numpy() - man.start_s)))
         ax.plot(first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3, "^", color="tab:red", markersize=8)
         ax.annotate(
@@ -118,33 +127,45 @@ def trajectory_figure(path: Path, run: RunFigures) -> None:
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=9)
-    ax.set_title(f"{run.scenario.name}: observer and target tracks")
+    ax.set_title(f"{run.name}: observer and " + ("target tracks" if run.has_truth else "estimated target track"))
     _save(fig, path)
 
 
 def parameter_figure(path: Path, run: RunFigures, column: str, ylabel: str, title: str, pad: float) -> None:
-    """True against estimated course, speed or elevation over time, turn shaded (paper Figs. 2-4).
+    """True against estimated course, speed or elevation over time, turn shaded (paper Figs. 2-4),
+    the configured filter's 2-sigma band (from P) around its estimate.
 
-    Estimates are drawn as truth + error, which for the course puts them on the branch of
-    the circle nearest the truth (no 360 deg jumps when the estimate passes north).
+    With truth, estimates are drawn as truth + error, which for the course puts them on the
+    branch of the circle nearest the truth (no 360 deg jumps when the estimate passes north).
     """
     t = run.first["t"].to_numpy()
-    truth = run.first[f"true_{column}"].to_numpy()
     fig, ax = plt.subplots(figsize=(9, 4.8))
     _shade_maneuvers(ax, run.maneuvers)
-    ax.plot(t, truth, **TRUTH_STYLE)
-    curves = [truth]
+    curves = []
+    truth = None
+    if run.has_truth:
+        truth = run.first[f"true_{column}"].to_numpy()
+        ax.plot(t, truth, **TRUTH_STYLE)
+        curves.append(truth)
+    parameter = column.rsplit("_", 1)[0]
     for style, name, table in run.styled():
-        estimate = truth + table[f"err_{column}"].to_numpy()
+        estimate = truth + table[f"err_{column}"].to_numpy() if truth is not None else table[f"est_{column}"].to_numpy()
+        if truth is None and parameter == "course":
+            estimate = np.degrees(np.unwrap(np.radians(estimate)))  # no 360 deg jumps
         curves.append(estimate)
         ax.plot(t, estimate, **style | {"label": f"{run.labels[name]} estimate"})
+        sigma_column = f"sigma_{column}"
+        if table is run.first and sigma_column in table.columns:
+            band = 2 * table[sigma_column].to_numpy()
+            ax.fill_between(t, estimate - band, estimate + band, color=style["color"], alpha=0.18, linewidth=0,
+                            label=f"{run.labels[name]} +-2 sigma (from P)")  # fmt: skip
     limits = _settled_limits(t, curves, pad)
     if limits:
         ax.set_ylim(*limits)
     run.set_time_axis(ax)
     ax.set_xlabel("Time (s)")
     ax.set_ylabel(ylabel)
-    ax.set_title(f"{run.scenario.name}: {title}")
+    ax.set_title(f"{run.name}: {title}")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=9)
     _save(fig, path)
@@ -162,6 +183,7 @@ def _error_limits(run: RunFigures, column: str, tol: float) -> tuple[float, floa
 
 def errors_figure(path: Path, run: RunFigures) -> None:
     """Course, speed and elevation errors with their tolerance bands and convergence times."""
+    assert run.scenario is not None and run.convergence is not None, "errors need the truth"
     conv = run.scenario.convergence
     rows = [
         ("course", "err_course_deg", "Course error (deg)", conv.course_tol_deg),
@@ -185,7 +207,7 @@ def errors_figure(path: Path, run: RunFigures) -> None:
     axes[0].legend(loc="upper right", fontsize=8, ncol=2)
     axes[-1].set_xlabel("Time (s); dotted lines: convergence times; y limited to 10 tolerances")
     run.set_time_axis(axes[-1])
-    axes[0].set_title(f"{run.scenario.name}: estimation errors")
+    axes[0].set_title(f"{run.name}: estimation errors")
     _save(fig, path)
 
 
@@ -193,7 +215,7 @@ def detector_figure(path: Path, run: RunFigures) -> None:
     """The window sum D(k) of the last L NIS values against the threshold, with the flags."""
     count = len(run.tracks)
     fig, axes = plt.subplots(count, 1, figsize=(9, 3.4 * count + 0.6), sharex=True, squeeze=False)
-    det = run.scenario.detector
+    det = run.detector
     threshold = run.threshold
     for ax, (style, name, table) in zip(axes[:, 0], run.styled(), strict=False):
         _shade_maneuvers(ax, run.maneuvers)
@@ -222,34 +244,29 @@ def detector_figure(path: Path, run: RunFigures) -> None:
         ax.legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("Time (s)")
     run.set_time_axis(axes[-1, 0])
-    fig.suptitle(f"{run.scenario.name}: chi-square manoeuvre detector (L = {det.window}, alpha = {det.alpha:g})")
+    fig.suptitle(f"{run.name}: chi-square manoeuvre detector (L = {det.window}, alpha = {det.alpha:g})")
     _save(fig, path)
 
 
+PARAMETER_PANELS = (
+    ("speed.png", "speed_mps", "Speed (m/s)", "speed"),
+    ("course.png", "course_deg", "Course (deg)", "course"),
+    ("elevation.png", "elevation_deg", "Elevation (deg)", "elevation"),
+)
+
+
 def draw_run_figures(folder: Path, run: RunFigures) -> None:
-    """All figures of a single run into ``folder``."""
-    tol = run.scenario.convergence
+    """All figures of a run into ``folder``: with truth (a simulated run) also errors.png."""
+    tolerances = {"speed": 1.0, "course": 3.0, "elevation": 1.0}
+    if run.scenario is not None:
+        tol = run.scenario.convergence
+        tolerances = {"speed": tol.speed_tol_mps, "course": tol.course_tol_deg, "elevation": tol.elevation_tol_deg}
     trajectory_figure(folder / "trajectory.png", run)
-    parameter_figure(
-        folder / "speed.png", run, "speed_mps", "Speed (m/s)", "true and estimated speed", pad=4 * tol.speed_tol_mps
-    )
-    parameter_figure(
-        folder / "course.png",
-        run,
-        "course_deg",
-        "Course (deg)",
-        "true and estimated course",
-        pad=4 * tol.course_tol_deg,
-    )
-    parameter_figure(
-        folder / "elevation.png",
-        run,
-        "elevation_deg",
-        "Elevation (deg)",
-        "true and estimated elevation",
-        pad=4 * tol.elevation_tol_deg,
-    )
-    errors_figure(folder / "errors.png", run)
+    for file_name, column, ylabel, parameter in PARAMETER_PANELS:
+        title = f"{'true and ' if run.has_truth else ''}estimated {parameter}"
+        parameter_figure(folder / file_name, run, column, ylabel, title, pad=4 * tolerances[parameter])
+    if run.has_truth:
+        errors_figure(folder / "errors.png", run)
     detector_figure(folder / "detector.png", run)
 
 

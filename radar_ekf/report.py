@@ -11,6 +11,7 @@ import json
 import math
 import platform
 import time
+import typing
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
@@ -22,9 +23,12 @@ import pandas as pd
 from radar_ekf import __version__
 from radar_ekf.atomic import staged_directory, write_text_atomic
 from radar_ekf.experiment import ADAPTIVE, FIXED, FilterRun, RunResult, tolerances_of
+from radar_ekf.filters.base import FilterTrack
 from radar_ekf.geometry import wrap_360
-from radar_ekf.metrics import PARAMETERS, PHASES, UNITS, mean_chi2_band
+from radar_ekf.measurements import geodetic_from_enu
+from radar_ekf.metrics import PARAMETERS, PHASES, UNITS, mean_chi2_band, parameter_sigmas
 from radar_ekf.models import DIM_Z, STATE_NAMES, process_noise
+from radar_ekf.scenario import Origin
 
 FILTER_LABELS = {ADAPTIVE: "Adaptive Q", FIXED: "Fixed Q"}
 PHASE_LABELS = {"before_maneuver": "Before the manoeuvre", "after_maneuver": "After the manoeuvre starts"}
@@ -37,20 +41,14 @@ def track_file_for(result: RunResult, filter_name: str) -> str:
     return "track.csv" if filter_name == primary else f"track_{filter_name}.csv"
 
 
-def track_table(result: RunResult, run: FilterRun) -> pd.DataFrame:
-    """One row per measurement time; columns as the output contract in README.md."""
-    sim = result.sim
-    track = run.track
-    columns: dict[str, Any] = {"t": sim.t}
-    for i, axis in enumerate("xyz"):
-        columns[f"obs_{axis}"] = sim.observer_used[:, i]
-    for i, axis in enumerate("xyz"):
-        columns[f"tgt_{axis}"] = sim.target_position[:, i]
-    for i, axis in enumerate("xyz"):
-        columns[f"tgt_v{axis}"] = sim.target_velocity[:, i]
-    columns["z_range_m"] = sim.z[:, 0]
-    columns["z_bearing_deg"] = wrap_360(np.degrees(sim.z[:, 1]))
-    columns["z_elevation_deg"] = np.degrees(sim.z[:, 2])
+def _xyz(columns: dict[str, Any], prefix: str, values: np.ndarray, names: typing.Sequence[str] = "xyz") -> None:
+    for i, axis in enumerate(names):
+        columns[f"{prefix}{axis}"] = values[:, i]
+
+
+def filter_columns(columns: dict[str, Any], track: FilterTrack) -> None:
+    """The filter's own columns, shared by ``run`` and ``track``: q_scale, the posterior state
+    and the 21 upper-triangle covariance entries, NIS, window sum, decision."""
     columns["q_scale"] = track.q_scale
     for i, name in enumerate(STATE_NAMES):
         columns[f"est_{name}"] = track.x[:, i]
@@ -62,12 +60,49 @@ def track_table(result: RunResult, run: FilterRun) -> pd.DataFrame:
     maneuver = pd.array(track.maneuver.astype(int), dtype="Int64")
     maneuver[~track.estimated] = pd.NA  # no decision before the filter starts
     columns["maneuver"] = maneuver
+
+
+def measurement_columns(columns: dict[str, Any], z: np.ndarray) -> None:
+    columns["z_range_m"] = z[:, 0]
+    columns["z_bearing_deg"] = wrap_360(np.degrees(z[:, 1]))
+    columns["z_elevation_deg"] = np.degrees(z[:, 2])
+
+
+def sigma_and_geodetic_columns(
+    columns: dict[str, Any], track: FilterTrack, observer: np.ndarray, origin: Origin | None
+) -> None:
+    """1-sigma of the parameters from P; with an origin, the observer's and the estimated
+    target's latitude, longitude and height (WGS-84)."""
+    sigmas = parameter_sigmas(track.x, track.P)
+    for name in PARAMETERS:
+        unit = "deg" if UNITS[name] == "deg" else "mps"
+        columns[f"sigma_{name}_{unit}"] = sigmas[name]
+    if origin is not None:
+        _xyz(columns, "obs_", geodetic_from_enu(observer, origin), ("lat_deg", "lon_deg", "alt_m"))
+        _xyz(columns, "est_", geodetic_from_enu(observer + track.x[:, 3:], origin), ("lat_deg", "lon_deg", "alt_m"))
+
+
+def track_table(result: RunResult, run: FilterRun) -> pd.DataFrame:
+    """One row per measurement time; columns as the output contract in README.md."""
+    sim = result.sim
+    columns: dict[str, Any] = {"t": sim.t}
+    _xyz(columns, "obs_", sim.observer_used)
+    _xyz(columns, "tgt_", sim.target_position)
+    _xyz(columns, "tgt_v", sim.target_velocity)
+    measurement_columns(columns, sim.z)
+    filter_columns(columns, run.track)
     columns["nees"] = run.nees
     for name in PARAMETERS:
         unit = "deg" if UNITS[name] == "deg" else "mps"
         columns[f"true_{name}_{unit}"] = result.truth[name]
         columns[f"est_{name}_{unit}"] = run.estimate[name]
         columns[f"err_{name}_{unit}"] = run.errors[name]
+    sigma_and_geodetic_columns(columns, run.track, sim.observer_used, result.scenario.origin)
+    if result.scenario.origin is not None:
+        _xyz(columns, "tgt_", geodetic_from_enu(sim.target_position, result.scenario.origin),
+             ("lat_deg", "lon_deg", "alt_m"))  # fmt: skip
+    if result.scenario.observer.gps_sigma_m > 0:
+        _xyz(columns, "obs_true_", sim.observer_position)
     return pd.DataFrame(columns)
 
 
@@ -489,12 +524,14 @@ def write_run_results(
         convergence.to_csv(stage / "convergence.csv", index=False)
         write_text_atomic(stage / "summary.md", summary_markdown(result, convergence))
         figures = plots.RunFigures(
-            scenario=result.scenario,
+            name=result.scenario.name,
+            detector=result.scenario.detector,
             tracks=tracks,
             labels={name: FILTER_LABELS.get(name, name) for name in tracks},
+            threshold=next(iter(result.filters.values())).setup.detector.threshold,
+            scenario=result.scenario,
             maneuvers=result.sim.maneuvers,
             convergence=convergence,
-            threshold=next(iter(result.filters.values())).setup.detector.threshold,
         )
         plots.draw_run_figures(stage, figures)
         more = extra(stage) if extra is not None else {}

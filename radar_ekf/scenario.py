@@ -184,6 +184,14 @@ class Reference(StrictModel):
     after_maneuver: PhaseReference = Field(default_factory=PhaseReference)
 
 
+class Origin(StrictModel):
+    """Geodetic origin (WGS-84) of the local ENU frame: x east, y north, z up from here."""
+
+    lat_deg: float = Field(ge=-90.0, le=90.0)
+    lon_deg: float = Field(ge=-180.0, le=180.0)
+    alt_m: float = Field(default=0.0, ge=-11_000.0, le=100_000.0, description="height above the ellipsoid, m")
+
+
 class Scenario(StrictModel):
     """One experiment: truth, radar, filter, detector, tolerances and the paper's values."""
 
@@ -203,6 +211,28 @@ class Scenario(StrictModel):
     detector: Detector = Field(default_factory=Detector)
     convergence: Convergence = Field(default_factory=Convergence)
     reference: Reference | None = None
+    origin: Origin | None = Field(default=None, description="geodetic origin of the local frame (optional)")
+
+
+class RadarNoise(StrictModel):
+    """The radar's measurement noise, for filtering recorded data (sample times come from the file)."""
+
+    sigma_range_m: Positive
+    sigma_bearing_deg: Positive
+    sigma_elevation_deg: Positive
+    dt_s: Positive | None = Field(default=None, description="accepted and ignored: times come from the file")
+
+
+class TrackConfig(StrictModel):
+    """Everything ``radar-ekf track`` needs: the radar's noise, filter, detector, origin."""
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    name: str = Field(default="", pattern=r"^$|^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+    description: str = ""
+    radar: RadarNoise
+    filter: FilterConfig
+    detector: Detector = Field(default_factory=Detector)
+    origin: Origin | None = None
 
 
 def json_schema() -> dict[str, Any]:
@@ -529,3 +559,36 @@ def check_scenario_file(path: Path) -> list[InputError]:
         return [exc]
     problems, _ = validate_data(data, str(path), default_name=path.stem)
     return problems
+
+
+def load_track_config(path: Path) -> TrackConfig:
+    """A track config file, or a full scenario file (it has ``target``) whose truth parts are ignored."""
+    data = read_yaml(path)
+    source = str(path)
+    if isinstance(data, dict) and "target" in data:
+        scenario = scenario_from_data(data, source, default_name=path.stem)
+        radar = scenario.radar
+        return TrackConfig(
+            name=scenario.name,
+            description=scenario.description,
+            radar=RadarNoise(
+                sigma_range_m=radar.sigma_range_m,
+                sigma_bearing_deg=radar.sigma_bearing_deg,
+                sigma_elevation_deg=radar.sigma_elevation_deg,
+            ),
+            filter=scenario.filter,
+            detector=scenario.detector,
+            origin=scenario.origin,
+        )
+    if not isinstance(data, dict):
+        kind = "an empty file" if data is None else type(data).__name__
+        raise InputError(source, "", f"expected a mapping of track config keys at the top level, got {kind}")
+    try:
+        config = TrackConfig.model_validate(data)
+    except ValidationError as exc:
+        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
+        raise InputError(source, *pydantic_problem(errors[0], TrackConfig)) from None
+    if not config.name:
+        name = path.stem if re.match(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", path.stem) else "track"
+        config = config.model_copy(update={"name": name})
+    return config
