@@ -154,10 +154,18 @@ def nees(error: FloatArray, covariance: FloatArray) -> FloatArray:
     """Normalised estimation error squared ``e^T P^-1 e`` per row (Bar-Shalom 5.4.2);
     NaN where there is no estimate."""
     out = np.full(error.shape[0], np.nan)
-    ok = np.isfinite(error).all(axis=-1)
-    if ok.any():
+    ok = np.isfinite(error).all(axis=-1) & np.isfinite(covariance).all(axis=(-2, -1))
+    if not ok.any():
+        return out
+    try:
         solved = np.linalg.solve(covariance[ok], error[ok][..., None])[..., 0]
         out[ok] = np.einsum("ij,ij->i", error[ok], solved)
+    except np.linalg.LinAlgError:  # a singular P somewhere: NaN there, the rest as usual
+        for k in np.flatnonzero(ok):
+            try:
+                out[k] = float(error[k] @ np.linalg.solve(covariance[k], error[k]))
+            except np.linalg.LinAlgError:
+                out[k] = np.nan
     return out
 
 

@@ -29,6 +29,7 @@ from radar_ekf.measurements import geodetic_from_enu
 from radar_ekf.metrics import PARAMETERS, PHASES, UNITS, mean_chi2_band, parameter_sigmas
 from radar_ekf.models import DIM_Z, STATE_NAMES, process_noise
 from radar_ekf.scenario import Origin
+from radar_ekf.stats import finite_max
 
 FILTER_LABELS = {ADAPTIVE: "Adaptive Q", FIXED: "Fixed Q"}
 PHASE_LABELS = {"before_maneuver": "Before the manoeuvre", "after_maneuver": "After the manoeuvre starts"}
@@ -325,6 +326,11 @@ def summary_markdown(result: RunResult, convergence: pd.DataFrame) -> str:
     if sim.maneuvers:
         spans = ", ".join(f"{s:g} s to {e:.1f} s" for s, e in sim.maneuvers)
         lines += [f"Target manoeuvre (turn): {spans}.", ""]
+    for run in runs:
+        if run.track.failed_at >= 0:
+            lines += [f"**The {FILTER_LABELS.get(run.name, run.name)} filter failed at t = "
+                      f"{sim.t[run.track.failed_at]:g} s** (non-finite state or singular innovation covariance); "
+                      "its rows after that are empty and its times count as not converged.", ""]  # fmt: skip
     tol = {
         "course": f"{sc.convergence.course_tol_deg:g} deg",
         "speed": f"{sc.convergence.speed_tol_mps:g} m/s",
@@ -421,7 +427,7 @@ def _adaptive_vs_fixed(result: RunResult, convergence: pd.DataFrame, end: float)
     for name in (ADAPTIVE, FIXED):
         run = result.filters[name]
         err = np.linalg.norm(run.track.x[:, 3:] - result.sim.filter_truth[:, 3:], axis=1)
-        peaks.append(f"{FILTER_LABELS[name]} {np.nanmax(np.where(mask, err, np.nan)):.0f} m")
+        peaks.append(f"{FILTER_LABELS[name]} {finite_max(np.where(mask, err, np.nan)):.0f} m")
     return [
         "## Adaptive Q against fixed Q (same measurements)",
         "",

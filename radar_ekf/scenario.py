@@ -29,10 +29,19 @@ from radar_ekf.errors import InputError
 from radar_ekf.geometry import turn_sweep_deg
 
 SCHEMA_VERSION: Literal[1] = 1
+MAX_SAMPLES = 1_000_000
 
 Course = Annotated[float, Field(ge=-180.0, le=360.0, description="degrees from north, clockwise")]
 Elevation = Annotated[float, Field(gt=-90.0, lt=90.0, description="degrees above the horizontal plane")]
 Positive = Annotated[float, Field(gt=0.0)]
+# Upper bounds keep every product and square in the filter finite: far past any radar, well
+# short of float overflow (a sigma of 1e200 squares to inf).
+Distance = Annotated[float, Field(gt=0.0, le=1e8)]  # 100 000 km
+Speed = Annotated[float, Field(gt=0.0, le=1e5)]
+Rate = Annotated[float, Field(ge=-1e5, le=1e5)]
+Coordinate = Annotated[float, Field(ge=-1e9, le=1e9)]
+LargeSigma = Annotated[float, Field(gt=0.0, le=1e7)]
+AngleSigma = Annotated[float, Field(gt=0.0, le=180.0)]
 
 
 class StrictModel(BaseModel):
@@ -54,29 +63,30 @@ class Maneuver(StrictModel):
     direction: Literal["shortest", "clockwise", "counterclockwise"] = Field(
         default="shortest", description="which way to turn; clockwise = course increasing"
     )
-    speed_mps: Positive | None = Field(default=None, description="new horizontal speed from start_s")
-    climb_rate_mps: float | None = Field(default=None, description="new climb rate from start_s")
+    speed_mps: Speed | None = Field(default=None, description="new horizontal speed from start_s")
+    climb_rate_mps: Rate | None = Field(default=None, description="new climb rate from start_s")
 
 
 class Position(StrictModel):
-    x_m: float = Field(default=0.0, description="east, m")
-    y_m: float = Field(default=0.0, description="north, m")
-    z_m: float = Field(default=0.0, description="up, m")
+    x_m: Coordinate = Field(default=0.0, description="east, m")
+    y_m: Coordinate = Field(default=0.0, description="north, m")
+    z_m: Coordinate = Field(default=0.0, description="up, m")
 
 
 class Target(StrictModel):
     """Target motion: start point relative to the observer, then legs and turns (Table 1)."""
 
-    initial_range_m: Positive
+    initial_range_m: Distance
     initial_bearing_deg: Course
     initial_elevation_deg: Elevation = 0.0
     course_deg: Course
-    speed_mps: Positive = Field(description="horizontal speed, m/s")
-    climb_rate_mps: float = 0.0
+    speed_mps: Speed = Field(description="horizontal speed, m/s")
+    climb_rate_mps: Rate = 0.0
     maneuvers: list[Maneuver] = Field(default_factory=list)
     process_noise_mps2: float = Field(
         default=0.0,
         ge=0.0,
+        le=1e5,
         description="sigma of a white acceleration (held over each sample) added to the truth; "
         "0 = exact legs and turns as in the paper",
     )
@@ -88,22 +98,23 @@ class Observer(StrictModel):
 
     start: Position = Field(default_factory=Position)
     course_deg: Course = 0.0
-    speed_mps: float = Field(default=0.0, ge=0.0, description="horizontal speed, m/s")
-    climb_rate_mps: float = 0.0
+    speed_mps: float = Field(default=0.0, ge=0.0, le=1e5, description="horizontal speed, m/s")
+    climb_rate_mps: Rate = 0.0
     maneuvers: list[Maneuver] = Field(default_factory=list)
     gps_sigma_m: float = Field(
         default=0.0,
         ge=0.0,
+        le=1e7,
         description="white GPS error (per axis, per sample) in the observer position the filter is given; "
         "the measurements are taken from the true position",
     )
 
 
 class Radar(StrictModel):
-    dt_s: Positive = Field(description="sample time, s")
-    sigma_range_m: Positive
-    sigma_bearing_deg: Positive
-    sigma_elevation_deg: Positive
+    dt_s: float = Field(ge=1e-6, le=1e6, description="sample time, s")
+    sigma_range_m: LargeSigma
+    sigma_bearing_deg: AngleSigma
+    sigma_elevation_deg: AngleSigma
     p_detect: float = Field(default=1.0, gt=0.0, le=1.0, description="probability that a sample is detected")
     time_jitter_s: float = Field(
         default=0.0, ge=0.0, description="sample times moved by a uniform draw in [-j, j] (j < dt_s / 2)"
@@ -120,30 +131,31 @@ class Initialisation(StrictModel):
     """
 
     method: Literal["two_point", "assumed"] = "two_point"
-    assumed_speed_mps: Positive | None = None
+    assumed_speed_mps: Speed | None = None
     assumed_course_deg: Course | None = None
-    assumed_climb_rate_mps: float = 0.0
-    sigma_speed_mps: Positive | None = None
-    sigma_course_deg: Positive | None = None
-    sigma_climb_rate_mps: Positive = 10.0
+    assumed_climb_rate_mps: Rate = 0.0
+    sigma_speed_mps: Speed | None = None
+    sigma_course_deg: AngleSigma | None = None
+    sigma_climb_rate_mps: Speed = 10.0
 
 
 class P0Sigmas(StrictModel):
     """Explicit diagonal ``P0 = diag(sigma^2)``, replacing the one the initialisation derives."""
 
-    velocity_mps: list[Positive] = Field(min_length=3, max_length=3)
-    position_m: list[Positive] = Field(min_length=3, max_length=3)
+    velocity_mps: list[Speed] = Field(min_length=3, max_length=3)
+    position_m: list[Distance] = Field(min_length=3, max_length=3)
 
 
 class FilterConfig(StrictModel):
-    sigma_w_mps2: Positive = Field(
-        description="process noise: sigma of the white acceleration in Q = sigma_w^2 Gamma Gamma^T"
+    sigma_w_mps2: float = Field(
+        gt=0.0, le=1e4, description="process noise: sigma of the white acceleration in Q = sigma_w^2 Gamma Gamma^T"
     )
     init: Initialisation = Field(default_factory=Initialisation)
     p0_sigma: P0Sigmas | None = None
     observer_sigma_m: float = Field(
         default=0.0,
         ge=0.0,
+        le=1e7,
         description="the filter's model of white error in the observer position it is given (GPS): "
         "each update's R gets H_r sigma^2 H_r^T added",
     )
@@ -154,8 +166,8 @@ class Detector(StrictModel):
 
     enabled: bool = Field(default=True, description="scale Q while the window sum is over the threshold")
     window: int = Field(default=5, ge=1, le=1000, description="L, measurements in the window")
-    alpha: float = Field(default=0.01, gt=0.0, lt=1.0, description="false-alarm probability per step")
-    q_factor: float = Field(default=10.0, ge=1.0, description="Q multiplier while manoeuvring")
+    alpha: float = Field(default=0.01, ge=1e-12, lt=1.0, description="false-alarm probability per step")
+    q_factor: float = Field(default=10.0, ge=1.0, le=1e6, description="Q multiplier while manoeuvring")
 
 
 class Convergence(StrictModel):
@@ -202,8 +214,8 @@ class Scenario(StrictModel):
         description="results go to results/<name>/; defaults to the file's stem",
     )
     description: str = ""
-    duration_s: Positive
-    seed: int = Field(ge=0, description="root seed of every random draw")
+    duration_s: float = Field(gt=0.0, le=1e8)
+    seed: int = Field(ge=0, lt=2**63, description="root seed of every random draw")
     target: Target
     observer: Observer = Field(default_factory=Observer)
     radar: Radar
@@ -217,9 +229,9 @@ class Scenario(StrictModel):
 class RadarNoise(StrictModel):
     """The radar's measurement noise, for filtering recorded data (sample times come from the file)."""
 
-    sigma_range_m: Positive
-    sigma_bearing_deg: Positive
-    sigma_elevation_deg: Positive
+    sigma_range_m: LargeSigma
+    sigma_bearing_deg: AngleSigma
+    sigma_elevation_deg: AngleSigma
     dt_s: Positive | None = Field(default=None, description="accepted and ignored: times come from the file")
 
 
@@ -254,6 +266,11 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
     seen: set[Any] = set()
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
+        if not isinstance(key, str | int | float | bool) and key is not None:
+            mark = key_node.start_mark
+            raise yaml.constructor.ConstructorError(
+                None, None, "expected a plain key (a name), got a list or mapping", mark
+            )
         if key in seen:
             mark = key_node.start_mark
             raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", mark)
@@ -262,6 +279,12 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
 
 
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
+# YAML 1.1 (PyYAML) reads 1e-3 as a string; YAML 1.2 and every user read it as a number.
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
 
 
 def read_yaml(path: Path) -> Any:
@@ -410,6 +433,11 @@ def _semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
                 f"expected less than half the sample time "
                 f"({scenario.radar.dt_s / 2:g} s), got {scenario.radar.time_jitter_s:g}",
             )
+        )
+    samples = scenario.duration_s / scenario.radar.dt_s
+    if samples > MAX_SAMPLES:
+        problems.append(
+            ("radar.dt_s", f"expected at most {MAX_SAMPLES:,} samples per run (duration_s / dt_s), got {samples:,.0f}")
         )
     if scenario.duration_s < 2 * scenario.radar.dt_s:
         problems.append(

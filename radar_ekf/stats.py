@@ -16,3 +16,17 @@ def chi2_quantile(probability: float, dof: float) -> float:
 def chi2_quantile_array(probability: float, dof: ArrayLike) -> NDArray[np.float64]:
     """:func:`chi2_quantile` elementwise over an array of degrees of freedom."""
     return np.asarray(2.0 * gammaincinv(0.5 * np.asarray(dof, dtype=float), probability), dtype=float)
+
+
+def finite_mean(values: ArrayLike) -> float:
+    """Mean of the finite values; NaN (silently) when there are none."""
+    a = np.asarray(values, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(a.mean()) if a.size else float("nan")
+
+
+def finite_max(values: ArrayLike) -> float:
+    """Largest finite value; NaN (silently) when there are none."""
+    a = np.asarray(values, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(a.max()) if a.size else float("nan")

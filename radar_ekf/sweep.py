@@ -43,7 +43,9 @@ from radar_ekf.scenario import (
     set_checked,
     validate_data,
 )
+from radar_ekf.stats import finite_mean
 
+MAX_CELLS = 100_000
 SETTLE_STEPS = 20  # time averages and consistency shares start after the first 20 estimates
 Scalar = bool | int | float | str | None
 FilterName = Literal["adaptive_q", "fixed_q"]
@@ -166,6 +168,12 @@ def load_sweep(path: Path, runs: int | None = None) -> Sweep:
             parse_dotted_path(key)
         except ValueError:
             raise InputError(source, f"grid.{key}", "expected a dotted path like radar.dt_s") from None
+        if key == "seed":
+            raise InputError(source, "grid.seed", "cannot be swept: the sweep's `seed` is the root seed of every "
+                             "cell (cell c, run i draws from SeedSequence(seed, spawn_key=(c, i)))")  # fmt: skip
+    cell_count = math.prod(len(v) for v in spec.grid.values()) if spec.mode == "product" else 0
+    if cell_count > MAX_CELLS:
+        raise InputError(source, "grid", f"expected at most {MAX_CELLS:,} cells, got {cell_count:,}")
     rows = _grid_rows(spec, source)
     if spec.axis is not None and len(spec.axis.values) != len(rows):
         raise InputError(
@@ -186,6 +194,11 @@ def load_sweep(path: Path, runs: int | None = None) -> Sweep:
             first = problems[0]
             raise InputError(source, f"grid (cell {index}: {_describe(overrides)}) {first.path}", first.message)
         assert scenario is not None
+        if "adaptive_q" in spec.filters and not scenario.detector.enabled:
+            where = f"grid (cell {index}: {_describe(overrides)}) detector.enabled"
+            raise InputError(
+                source, where, "is false, so the cell has no adaptive-Q filter: drop adaptive_q from `filters`"
+            )
         cells.append(Cell(index, overrides, scenario, _cell_digest(scenario, index, total_runs, spec)))
     name = spec.name or path.stem
     digest = hashlib.sha256(_canonical([c.digest for c in cells]).encode()).hexdigest()
@@ -229,8 +242,8 @@ def summarise_cell(mc: MonteCarloResult) -> list[dict[str, Any]]:
         decided = sum(d.decided_before for d in fb.detector)
         flagged = sum(d.false_alarm_rate * d.decided_before for d in fb.detector if d.decided_before)
         common = {
-            "position_rmse_m": float(np.nanmean(steps["position_rmse_m"][settled])),
-            "velocity_rmse_mps": float(np.nanmean(steps["velocity_rmse_mps"][settled])),
+            "position_rmse_m": finite_mean(steps["position_rmse_m"][settled]),
+            "velocity_rmse_mps": finite_mean(steps["velocity_rmse_mps"][settled]),
             "anees_inside_fraction": float(np.mean((anees[ok] >= low[ok]) & (anees[ok] <= high[ok])))
             if ok.any()
             else None,

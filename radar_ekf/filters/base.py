@@ -45,6 +45,7 @@ class FilterTrack:
     maneuver: np.ndarray  # (T,) bool
     q_scale: FloatArray  # (T,)
     threshold: float
+    failed_at: int = -1  # sample where the filter failed (later rows stay NaN), -1 if it did not
 
     @property
     def estimated(self) -> np.ndarray:
@@ -110,7 +111,7 @@ class BatchTrack:
             maneuver=np.stack([t.maneuver for t in tracks]),
             q_scale=np.stack([t.q_scale for t in tracks]),
             nees=np.stack(nees),
-            failed_at=np.full(len(tracks), -1, dtype=np.int64),  # the reference engine raises instead
+            failed_at=np.array([t.failed_at for t in tracks], dtype=np.int64),
             threshold=tracks[0].threshold,
         )
 
@@ -123,5 +124,6 @@ class BatchTrack:
         if i >= self.P.shape[0]:
             raise IndexError(f"covariances of run {i} were not kept")
         return FilterTrack(
-            self.x[i], self.P[i], self.nis[i], self.window_sum[i], self.maneuver[i], self.q_scale[i], self.threshold
-        )
+            self.x[i], self.P[i], self.nis[i], self.window_sum[i], self.maneuver[i], self.q_scale[i], self.threshold,
+            int(self.failed_at[i]),
+        )  # fmt: skip

@@ -12,6 +12,10 @@ numba is a dependency for this reason alone: filterpy costs ~40 us per run-step 
 this kernel costs well under 1 us, which is what makes thousands of Monte Carlo runs and
 sweeps interactive (benchmarks/engine_speed.py prints the figures).
 
+``error_model="numpy"`` makes a division by zero give inf or NaN, as in NumPy, instead of
+raising inside the parallel loop (which would take the whole batch down); the finite and
+determinant checks then stop only the run concerned.
+
 ``cache=True`` keeps the compiled kernel on disk beside the module (``__pycache__``), so only
 the first call on a machine pays the compile time.
 """
@@ -26,13 +30,13 @@ from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, DIM_Z
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _wrap_pi(a: float) -> float:
     # Same expression as geometry.wrap_pi: (-pi, pi].
     return float(np.pi - np.mod(np.pi - a, 2.0 * np.pi))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _matmul(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
     """out = a @ b for small matrices, in place (numba's @ allocates and calls BLAS: slow at 6x6)."""
     for i in range(a.shape[0]):
@@ -43,7 +47,7 @@ def _matmul(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
             out[i, j] = acc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _matmul_bt(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
     """out = a @ b.T, in place."""
     for i in range(a.shape[0]):
@@ -54,7 +58,7 @@ def _matmul_bt(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
             out[i, j] = acc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _inverse3(s: FloatArray, out: FloatArray) -> float:
     """Inverse of a 3x3 matrix by cofactors, in place; returns the determinant (the inverse is
     only valid when it is finite and > 0, as it is for an innovation covariance)."""
@@ -62,6 +66,8 @@ def _inverse3(s: FloatArray, out: FloatArray) -> float:
     c01 = s[1, 2] * s[2, 0] - s[1, 0] * s[2, 2]
     c02 = s[1, 0] * s[2, 1] - s[1, 1] * s[2, 0]
     det = s[0, 0] * c00 + s[0, 1] * c01 + s[0, 2] * c02
+    if not (det > 0.0 and np.isfinite(det)):
+        return float(det)  # singular or indefinite: the caller stops this run, out is not used
     inv = 1.0 / det
     out[0, 0] = c00 * inv
     out[1, 0] = c01 * inv
@@ -75,7 +81,7 @@ def _inverse3(s: FloatArray, out: FloatArray) -> float:
     return float(det)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _mahalanobis(P: FloatArray, e: FloatArray, chol: FloatArray, w: FloatArray) -> float:
     """e^T P^-1 e by a Cholesky factorisation P = L L^T (NaN if P is not positive definite)."""
     n = e.size
@@ -100,7 +106,7 @@ def _mahalanobis(P: FloatArray, e: FloatArray, chol: FloatArray, w: FloatArray) 
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _filter_one_run(
     t: FloatArray,
     z: FloatArray,
@@ -189,6 +195,8 @@ def _filter_one_run(
         if not (np.isfinite(z[k, 0]) and np.isfinite(z[k, 1]) and np.isfinite(z[k, 2])):
             # Missed detection: the prior is the estimate; no NIS, no new decision.
             for i in range(n_x):
+                if not np.isfinite(x_prior[i]):
+                    return k
                 x[i] = x_prior[i]
                 error[i] = x[i] - truth[k, i]
                 x_out[k, i] = x[i]
@@ -310,7 +318,7 @@ def _filter_one_run(
     return -1
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _filter_runs(
     t: FloatArray,
     z: FloatArray,

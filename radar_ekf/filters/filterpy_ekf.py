@@ -14,8 +14,11 @@ used: it has no ``residual`` argument.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
+from scipy.linalg import LinAlgWarning
 
 from radar_ekf.detector import SlidingChi2Detector
 from radar_ekf.filters.base import FilterSetup, FilterTrack, empty_track
@@ -88,17 +91,41 @@ def run_filterpy_ekf(
             ekf.F = transition_matrix(dt)
             q_base = process_noise(dt, setup.sigma_w)
         ekf.Q = q_scale * q_base
-        ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
+        with np.errstate(all="ignore"):
+            ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
         track.q_scale[k] = q_scale
         if np.isfinite(z[k]).all():
             R = update_noise(setup, None if sigma_rows is None else sigma_rows[k], ekf.x[:, 0])
-            ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=_hjacobian, Hx=_hx, R=R, residual=_residual)
+            if not _innovation_covariance_ok(ekf, R):
+                track.failed_at = k  # the run stops here; later rows stay NaN (FilterTrack)
+                break
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                # An ill-conditioned but positive-definite S is filtered as it is (as the fast
+                # engine does); scipy would warn about it at every such step.
+                warnings.simplefilter("ignore", LinAlgWarning)
+                ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=_hjacobian, Hx=_hx, R=R, residual=_residual)
+            if not np.isfinite(ekf.x).all():
+                track.failed_at = k
+                break
             nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
             window_sum, manoeuvring = detector.push(nis)
             track.nis[k] = nis
             track.window_sum[k] = window_sum
             q_scale = detector.q_scale_after(manoeuvring)
+        if not np.isfinite(ekf.x).all():
+            track.failed_at = k
+            break
         track.x[k] = ekf.x[:, 0]
         track.P[k] = ekf.P
         track.maneuver[k] = manoeuvring
     return track
+
+
+def _innovation_covariance_ok(ekf: ExtendedKalmanFilter, R: FloatArray) -> bool:
+    """``S = H P H^T + R`` at the prior is finite with a positive determinant (filterpy's update
+    would otherwise raise inside scipy's inverse, or carry NaN on)."""
+    with np.errstate(all="ignore"):
+        H = _hjacobian(ekf.x)
+        S = H @ ekf.P @ H.T + R
+        det = float(np.linalg.det(S)) if np.isfinite(S).all() else float("nan")
+    return bool(np.isfinite(det) and det > 0.0)

@@ -99,7 +99,7 @@ BAD_CASES = [
     ("yaml_syntax_error", "", "YAML syntax error at line 15"),
     ("wrong_type_quoted_number", "radar.sigma_range_m", "remove the quotes"),
     ("negative_sigma", "radar.sigma_bearing_deg", "expected > 0, got -0.33"),
-    ("zero_dt", "radar.dt_s", "expected > 0, got 0"),
+    ("zero_dt", "radar.dt_s", "expected >= 0.000001, got 0"),
     ("zero_speed", "target.speed_mps", "expected > 0, got 0"),
     ("maneuver_after_end", "target.maneuvers[0].start_s", "inside the run"),
     ("bearing_out_of_range", "target.initial_bearing_deg", "expected <= 360, got 400"),
@@ -144,7 +144,7 @@ def test_missing_file_and_bad_overrides(tmp_path: Path, monkeypatch: pytest.Monk
     assert_one_line_error(
         invoke("run", s2, "--set", "radar.sigma_rang_m=3"), "--set radar.sigma_rang_m", "did you mean 'sigma_range_m'"
     )
-    assert_one_line_error(invoke("run", s2, "--set", "radar.dt_s=-1"), "radar.dt_s", "expected > 0")
+    assert_one_line_error(invoke("run", s2, "--set", "radar.dt_s=-1"), "radar.dt_s", "expected >= 0.000001")
     assert_one_line_error(invoke("run", s2, "--set", "target.maneuvers[0].start_s=801"), "inside the run")
     assert_one_line_error(invoke("run", s2, str(SCENARIOS / "s1.yaml"), "--out", "x"), "single FILE")
     # One bad file among good ones: nothing at all is run or written.

@@ -50,11 +50,13 @@ def test_committed_tables_match_a_fresh_run(regenerated: Path, name: str, table:
         np.testing.assert_allclose(a, b, rtol=0, atol=REL_OF_RANGE * scale + 1e-300, equal_nan=True, err_msg=column)
 
 
-def independent_ekf(meta: dict, track: pd.DataFrame) -> np.ndarray:
+def independent_ekf(meta: dict, track: pd.DataFrame, adapt: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """An EKF written from MODEL.md and run.json only: no radar_ekf, no filterpy.
 
-    Predict x = Phi x - [0; o(k) - o(k-1)], P = Phi P Phi^T + q_scale(k) Q; update with
-    h = [R, atan2(Rx, Ry), atan2(Rz, Rxy)], the bearing innovation wrapped, Joseph form.
+    Predict x = Phi x - [0; o(k) - o(k-1)], P = Phi P Phi^T + s(k) Q; update with
+    h = [R, atan2(Rx, Ry), atan2(Rz, Rxy)], the bearing innovation wrapped, Joseph form; its own
+    detector: the sum of the last L NIS against the threshold, s(k+1) = q_factor while it is
+    at or above it (adaptive Q), 1 otherwise. Returns the estimates, the Q scales and the flags.
     """
     f = meta["filter"]
     dt = f["dt"]
@@ -68,10 +70,15 @@ def independent_ekf(meta: dict, track: pd.DataFrame) -> np.ndarray:
     k0 = int(np.flatnonzero(np.isclose(t, f["t0"]))[0])
     assert np.allclose(obs[k0], f["observer_t0"])
     out = np.full((t.size, 6), np.nan)
+    scales = np.full(t.size, np.nan)
+    flags = np.zeros(t.size, dtype=bool)
+    nis_values: list[float] = []
+    scale = 1.0
     for k in range(k0 + 1, t.size):
         x = phi @ x
         x[3:] -= obs[k] - obs[k - 1]
-        P = phi @ P @ phi.T + track["q_scale"].iloc[k] * Q
+        P = phi @ P @ phi.T + scale * Q
+        scales[k] = scale
         rx, ry, rz = x[3:]
         rxy = np.hypot(rx, ry)
         rng = np.sqrt(rxy**2 + rz**2)
@@ -87,7 +94,10 @@ def independent_ekf(meta: dict, track: pd.DataFrame) -> np.ndarray:
         A = np.eye(6) - K @ H
         P = A @ P @ A.T + K @ R @ K.T
         out[k] = x
-    return out
+        nis_values.append(float(y @ np.linalg.solve(S, y)))
+        flags[k] = len(nis_values) >= f["window"] and sum(nis_values[-f["window"] :]) >= f["threshold"]
+        scale = f["q_factor"] if (adapt and flags[k]) else 1.0
+    return out, scales, flags
 
 
 @pytest.mark.parametrize("name", ["s1", "s2"])
@@ -96,7 +106,12 @@ def test_independent_implementation_reproduces_the_estimates(name: str, table: s
     """Agreement to 1e-6 m and m/s: floating-point order only (the issue asks for millimetres)."""
     meta = json.loads((COMMITTED / name / "run.json").read_text())
     track = pd.read_csv(COMMITTED / name / table)
-    ours = independent_ekf(meta, track)
+    adapt = table == "track.csv"
+    ours, scales, flags = independent_ekf(meta, track, adapt)
     theirs = track[["est_vx", "est_vy", "est_vz", "est_rx", "est_ry", "est_rz"]].to_numpy()
     np.testing.assert_array_equal(np.isnan(ours), np.isnan(theirs))
     np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-6, equal_nan=True)
+    # The detector and the Q policy, recomputed, agree with the file step for step.
+    np.testing.assert_array_equal(scales, track["q_scale"].to_numpy())
+    np.testing.assert_array_equal(flags[2:], track["maneuver"].to_numpy()[2:].astype(bool))
+    assert flags.any()

@@ -10,17 +10,31 @@ from radar_ekf.experiment import ADAPTIVE, FIXED, evaluate_batch, filter_batch, 
 from radar_ekf.metrics import target_parameters
 from radar_ekf.scenario import Scenario
 from radar_ekf.simulate import simulate, simulate_batch
+from tests.conftest import scenario_with
 
 SEEDS = 20
 
 
-@pytest.mark.parametrize("name", ["s1", "s2"])
+ASSUMED = {"filter.init": {"method": "assumed", "assumed_speed_mps": 350, "assumed_course_deg": 180,
+                           "sigma_speed_mps": 100, "sigma_course_deg": 30}}  # fmt: skip
+P0 = {"filter.p0_sigma": {"velocity_mps": [60, 60, 10], "position_m": [80, 80, 80]}}
+GAPS = {"radar.p_detect": 0.85, "radar.time_jitter_s": 0.3, "observer.gps_sigma_m": 15.0,
+        "filter.observer_sigma_m": 15.0}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("name", "changes"),
+    [("s1", {}), ("s2", {}), ("s2", ASSUMED), ("s2", P0), ("s2", GAPS)],
+    ids=["s1", "s2", "s2-assumed-start", "s2-p0-sigma", "s2-gaps-jitter-gps"],
+)
 @pytest.mark.parametrize("adapt", [True, False], ids=["adaptive_q", "fixed_q"])
-def test_fast_engine_equals_filterpy(name: str, adapt: bool, request: pytest.FixtureRequest) -> None:
+def test_fast_engine_equals_filterpy(name: str, changes: dict, adapt: bool) -> None:
     """20 seeds: positions within 1e-6 m and velocities within 1e-8 m/s at every step (the
     engines differ only in floating-point order: hand-written loops and a cofactor inverse
-    against numpy/LAPACK), flags, Q scales and convergence times identical."""
-    scenario: Scenario = request.getfixturevalue(name)
+    against numpy/LAPACK), flags, Q scales and convergence times identical; for the paper's
+    scenarios, the assumed-velocity start, an explicit P0, and missed detections with jittered
+    sample times and a GPS-noisy observer modelled in R."""
+    scenario: Scenario = scenario_with(name, **changes)
     batch = simulate_batch(scenario, range(SEEDS))
     truth = target_parameters(batch.true_state)
     results = {}

@@ -51,15 +51,16 @@ def test_time_averaged_nis_inside_99_percent_band(consistent_runs: list) -> None
 
 
 def test_false_alarm_rate_close_to_alpha(consistent_runs: list) -> None:
-    """Flags on a non-manoeuvring target happen at rate alpha = 0.01. Neighbouring window sums
-    share L - 1 = 4 terms, so the flags are correlated at lags below L; the variance of their
-    count is then at most (2 L - 1) times the binomial one. Bound: |rate - alpha| <=
-    4 sqrt(alpha (1 - alpha) (2 L - 1) / n)."""
-    alpha, window = 0.01, 5
-    decided = np.concatenate([np.isfinite(run.track.window_sum) for run in consistent_runs])
-    flags = np.concatenate([run.track.maneuver for run in consistent_runs])[decided]
-    bound = 4 * np.sqrt(alpha * (1 - alpha) * (2 * window - 1) / flags.size)
-    assert abs(flags.mean() - alpha) <= bound
+    """Flags on a non-manoeuvring target happen at rate alpha = 0.01. Flags at neighbouring
+    steps are correlated (successive windows share L - 1 NIS values), so the standard error
+    comes from the spread of the 50 independent runs' own rates: |rate - alpha| <= 4 SE."""
+    per_run = []
+    for run in consistent_runs:
+        decided = np.isfinite(run.track.window_sum)
+        per_run.append(run.track.maneuver[decided].mean())
+    rates = np.array(per_run)
+    standard_error = rates.std(ddof=1) / np.sqrt(rates.size)
+    assert abs(rates.mean() - 0.01) <= 4 * standard_error
 
 
 def crossing_south_scenario() -> Scenario:

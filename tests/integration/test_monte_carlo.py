@@ -42,15 +42,18 @@ def test_anees_inside_its_95_percent_bounds(consistent_batch: FilterBatch) -> No
 
 
 def test_false_alarm_rate_matches_alpha(consistent_batch: FilterBatch) -> None:
-    """Flag rate on a consistent, non-manoeuvring track against alpha = 0.01, within 4
-    binomial standard errors, the variance inflated by 2 L - 1 = 9 for the overlap of
-    successive windows (flags at lags below L are correlated)."""
+    """Flag rate on a consistent, non-manoeuvring track against alpha = 0.01, within 4 standard
+    errors. Flags at neighbouring steps are correlated (successive windows share L - 1 NIS
+    values), so the standard error is taken from the spread of the 100 runs' own rates, which
+    are independent: SE = std(rate per run) / sqrt(runs). About 0.0011 here: a threshold with
+    the wrong degrees of freedom (3 L + 3: rate 0.26 %) or twice the rate would fail."""
     track = consistent_batch.track
     decided = np.isfinite(track.window_sum)
-    flags = track.maneuver[decided]
-    alpha, window = 0.01, 5
-    bound = 4 * np.sqrt(alpha * (1 - alpha) * (2 * window - 1) / flags.size)
-    assert abs(flags.mean() - alpha) <= bound
+    per_run = (track.maneuver & decided).sum(axis=1) / decided.sum(axis=1)
+    pooled = (track.maneuver & decided).sum() / decided.sum()
+    standard_error = per_run.std(ddof=1) / np.sqrt(per_run.size)
+    assert standard_error < 0.0015
+    assert abs(pooled - 0.01) <= 4 * standard_error
 
 
 def test_run_with_runs_writes_monte_carlo_outputs(tmp_path: Path) -> None:

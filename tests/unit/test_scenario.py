@@ -97,7 +97,7 @@ def test_unknown_key_without_a_close_match_lists_the_keys() -> None:
     ("dotted", "value", "expected"),
     [
         ("radar.sigma_range_m", -1.0, "expected > 0"),
-        ("radar.dt_s", 0, "expected > 0"),
+        ("radar.dt_s", 0, "expected >= 0.000001"),
         ("target.speed_mps", 0, "expected > 0"),
         ("target.initial_bearing_deg", -200, "expected >= -180"),
         ("target.course_deg", 361, "expected <= 360"),
