@@ -7,6 +7,7 @@ and exit code 2, before anything is written.
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import time
@@ -80,9 +81,32 @@ def main() -> None:
     show_default=True,
     help="auto: filterpy for one run, the compiled fast engine for many.",
 )
+@click.option(
+    "--report",
+    "report",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Also write the track report (JSON lines) of run 0 to this file. Only with one FILE.",
+)
+@click.option(
+    "--report-every",
+    "report_every",
+    type=float,
+    default=0.0,
+    show_default=True,
+    metavar="S",
+    help="At most one report line every S seconds (0: every update).",
+)
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
 def run(
-    scenario_files: tuple[str, ...], out: Path | None, overrides: tuple[str, ...], runs: int, engine: str, quiet: bool
+    scenario_files: tuple[str, ...],
+    out: Path | None,
+    overrides: tuple[str, ...],
+    runs: int,
+    engine: str,
+    report: Path | None,
+    report_every: float,
+    quiet: bool,
 ) -> None:
     """Simulate, filter and report each scenario FILE into its results folder."""
     started = time.perf_counter()
@@ -93,6 +117,9 @@ def run(
             raise InputError("--out", "", "expected a single FILE when --out is given")
         if runs < 1 or runs > 1_000_000:
             raise InputError("--runs", "", f"expected a number of runs from 1 to 1000000, got {runs}")
+        if report is not None and len(scenario_files) > 1:
+            raise InputError("--report", "", "expected a single FILE when --report is given")
+        _check_report_options(report, report_every)
         scenarios = [(Path(f), load_scenario(Path(f), overrides)) for f in scenario_files]
         targets = [out if out is not None else Path("results") / sc.name for _, sc in scenarios]
         if len(set(map(str, targets))) != len(targets):
@@ -112,6 +139,8 @@ def run(
     command += [arg for item in overrides for arg in ("--set", item)]
     command += ["--runs", str(runs)] if runs != 1 else []
     command += ["--engine", engine] if engine != "auto" else []
+    command += ["--report", str(report)] if report is not None else []
+    command += ["--report-every", f"{report_every:g}"] if report_every else []
     command += ["--quiet"] if quiet else []
     chosen = engine if engine != "auto" else ("filterpy" if runs == 1 else "fast")
 
@@ -138,6 +167,10 @@ def run(
                 write_run_results(result, target, str(path), command, file_started, extra)
             except OSError as exc:
                 _fail(f"{target}: cannot write results ({exc.strerror or exc})")
+            if report is not None:
+                primary = next(iter(result.filters.values()))
+                _write_report(report, result.sim.t, result.sim.observer_used, primary.track, result.sim.detected,
+                              scenario.origin, report_every)  # fmt: skip
             if not quiet:
                 _print_convergence(scenario.name, target, result, time.perf_counter() - file_started)
                 if runs > 1:
@@ -145,6 +178,26 @@ def run(
     except KeyboardInterrupt:
         click.echo("interrupted: results folders already written are complete; none is half-written", err=True)
         sys.exit(EXIT_INTERRUPTED)
+
+
+def _check_report_options(report: Path | None, every: float) -> None:
+    if not (math.isfinite(every) and every >= 0.0):
+        raise InputError("--report-every", "", f"expected seconds >= 0, got {every:g}")
+    if report is not None:
+        _check_writable(report.parent if str(report.parent) else Path("."))
+        if report.exists() and report.is_dir():
+            raise InputError(str(report), "", "is a folder, expected a file name for the report")
+
+
+def _write_report(path: Path, t: Any, observer: Any, track: Any, updated: Any, origin: Any, every: float) -> None:
+    from radar_ekf.report_track import write_track_report
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with open(path, "w", encoding="utf-8") as handle:
+            write_track_report(handle, t, observer, track, updated, origin, every)
+    except OSError as exc:
+        _fail(f"{path}: cannot write the report ({exc.strerror or exc})")
 
 
 def _print_convergence(name: str, target: Path, result: Any, elapsed: float) -> None:
@@ -261,6 +314,150 @@ def sweep(sweep_file: str, runs: int | None, jobs: int, out: Path | None, resume
         click.echo(
             f"{plan.name}: {len(plan.cells)} cells ({reused} reused) x {plan.runs} runs in "
             f"{time.perf_counter() - started:.1f} s; wrote {target}{os.sep}"
+        )
+
+
+@main.command()
+@click.argument("scenario_file", metavar="FILE")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Measurement CSV (default: results/<name>/measurements.csv).",
+)
+@click.option(
+    "--truth",
+    "truth",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Truth CSV (default: beside --out, <stem>_truth.csv).",
+)
+@click.option("--geodetic", is_flag=True, help="Write the observer in WGS-84 (needs `origin` in the scenario).")
+@click.option("--run-index", "run_index", type=int, default=0, show_default=True, help="Which seeded run.")
+@click.option("--set", "overrides", multiple=True, metavar="PATH=VALUE", help="Override a scenario field.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+def simulate(
+    scenario_file: str,
+    out: Path | None,
+    truth: Path | None,
+    geodetic: bool,
+    run_index: int,
+    overrides: tuple[str, ...],
+    quiet: bool,
+) -> None:
+    """Write a scenario's measurements (and, separately, its truth) as CSV for `radar-ekf track`."""
+    from radar_ekf.scenario import load_scenario
+
+    try:
+        scenario = load_scenario(Path(scenario_file), overrides)
+        if geodetic and scenario.origin is None:
+            raise InputError(scenario_file, "origin", "required for --geodetic: give origin: {lat_deg, lon_deg, alt_m}")
+        if not 0 <= run_index < 1_000_000:
+            raise InputError("--run-index", "", f"expected 0 to 999999, got {run_index}")
+        meas_path = out if out is not None else Path("results") / scenario.name / "measurements.csv"
+        truth_path = truth if truth is not None else meas_path.with_name(f"{meas_path.stem}_truth.csv")
+        for target in (meas_path, truth_path):
+            _check_writable(target.parent)
+            if target.exists() and target.is_dir():
+                raise InputError(str(target), "", "is a folder, expected a file name")
+    except InputError as exc:
+        _fail(exc.line())
+
+    from radar_ekf.measurements import measurements_csv, truth_csv, write_simulation
+    from radar_ekf.simulate import simulate as simulate_run
+
+    sim = simulate_run(scenario, run_index)
+    texts = (
+        measurements_csv(sim.t, sim.z, sim.observer_used, scenario.origin, geodetic),
+        truth_csv(sim.t, sim.target_position, sim.target_velocity, sim.observer_position, scenario.origin),
+    )
+    try:
+        write_simulation(meas_path, truth_path, texts)
+    except OSError as exc:
+        _fail(f"{meas_path}: cannot write ({exc.strerror or exc})")
+    if not quiet:
+        missed = int(sim.t.size - sim.detected.sum())
+        click.echo(f"{scenario.name}: wrote {meas_path} ({sim.t.size} rows, {missed} missed) and {truth_path}")
+
+
+@main.command()
+@click.argument("measurement_file", metavar="MEAS.csv")
+@click.option(
+    "--config",
+    "config_file",
+    required=True,
+    metavar="FILTER.yaml",
+    help="Radar sigmas, filter, detector (and origin); a full scenario file also works.",
+)
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Results folder (default: results/<measurement file stem>-track/).",
+)
+@click.option("--engine", type=click.Choice(["filterpy", "fast"]), default="filterpy", show_default=True)
+@click.option(
+    "--report",
+    "report",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Also write the track report (JSON lines) to this file.",
+)
+@click.option(
+    "--report-every",
+    "report_every",
+    type=float,
+    default=0.0,
+    show_default=True,
+    metavar="S",
+    help="At most one report line every S seconds (0: every update).",
+)
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+def track(
+    measurement_file: str,
+    config_file: str,
+    out: Path | None,
+    engine: str,
+    report: Path | None,
+    report_every: float,
+    quiet: bool,
+) -> None:
+    """Filter recorded measurements (the CSV format in README.md) with the configured filter."""
+    started = time.perf_counter()
+    from radar_ekf.measurements import read_measurements
+    from radar_ekf.scenario import load_track_config
+
+    try:
+        config = load_track_config(Path(config_file))
+        meas = read_measurements(Path(measurement_file), config.origin, config_file)
+        target = out if out is not None else Path("results") / f"{Path(measurement_file).stem}-track"
+        _check_writable(target)
+        _check_report_options(report, report_every)
+    except InputError as exc:
+        _fail(exc.line())
+
+    from radar_ekf.experiment import track_measurements
+    from radar_ekf.report_track import write_track_results
+
+    command = ["radar-ekf", "track", measurement_file, "--config", config_file]
+    command += ["--out", str(out)] if out is not None else []
+    command += ["--engine", engine] if engine != "filterpy" else []
+    command += ["--report", str(report)] if report is not None else []
+    command += ["--report-every", f"{report_every:g}"] if report_every else []
+    result = track_measurements(config, meas, engine)
+    try:
+        write_track_results(result, target, measurement_file, config_file, command, started)
+    except OSError as exc:
+        _fail(f"{target}: cannot write results ({exc.strerror or exc})")
+    if report is not None:
+        primary = next(iter(result.filters.values()))
+        _write_report(report, meas.t, meas.observer, primary.track, meas.detected, config.origin, report_every)
+    if not quiet:
+        click.echo(
+            f"{config.name}: tracked {meas.t.size} rows ({int(meas.detected.sum())} detections) of "
+            f"{measurement_file}; wrote {target}{os.sep} in {time.perf_counter() - started:.1f} s"
         )
 
 

@@ -155,6 +155,11 @@ class Simulation:
     observer_used: FloatArray
 
     @property
+    def detected(self) -> np.ndarray:
+        """Rows with a measurement (False: a missed detection)."""
+        return np.asarray(np.isfinite(self.z).all(axis=1))
+
+    @property
     def relative_position(self) -> FloatArray:
         """Target relative to the true observer (the geometry the radar sees)."""
         rel: FloatArray = self.target_position - self.observer_position
