@@ -43,6 +43,22 @@ def _check_writable(out: Path) -> None:
         raise InputError(str(out), "", "exists and is not a folder")
 
 
+def _report_options(whose: str) -> Callable[[F], F]:
+    """--report and --report-every, shared by run and track."""
+
+    def decorate(command: F) -> F:
+        command = click.option(
+            "--report-every", "report_every", type=float, default=0.0, show_default=True, metavar="S",
+            help="At most one report line every S seconds (0: every update).",
+        )(command)  # fmt: skip
+        return click.option(
+            "--report", "report", type=click.Path(dir_okay=False, path_type=Path), default=None,
+            help=f"Also write the track report (JSON lines) {whose} to this file.",
+        )(command)  # fmt: skip
+
+    return decorate
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="radar-ekf")
 def main() -> None:
@@ -81,22 +97,7 @@ def main() -> None:
     show_default=True,
     help="auto: filterpy for one run, the compiled fast engine for many.",
 )
-@click.option(
-    "--report",
-    "report",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Also write the track report (JSON lines) of run 0 to this file. Only with one FILE.",
-)
-@click.option(
-    "--report-every",
-    "report_every",
-    type=float,
-    default=0.0,
-    show_default=True,
-    metavar="S",
-    help="At most one report line every S seconds (0: every update).",
-)
+@_report_options("of run 0 (only with one FILE)")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
 def run(
     scenario_files: tuple[str, ...],
@@ -398,22 +399,7 @@ def simulate(
     help="Results folder (default: results/<measurement file stem>-track/).",
 )
 @click.option("--engine", type=click.Choice(["filterpy", "fast"]), default="filterpy", show_default=True)
-@click.option(
-    "--report",
-    "report",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Also write the track report (JSON lines) to this file.",
-)
-@click.option(
-    "--report-every",
-    "report_every",
-    type=float,
-    default=0.0,
-    show_default=True,
-    metavar="S",
-    help="At most one report line every S seconds (0: every update).",
-)
+@_report_options("of the configured filter")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
 def track(
     measurement_file: str,

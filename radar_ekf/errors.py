@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 
 class InputError(Exception):
     """Bad user input: names the file, the dotted path of the field and what was expected.
@@ -19,3 +21,21 @@ class InputError(Exception):
     def line(self) -> str:
         where = f"{self.source}: {self.path}" if self.path else self.source
         return f"{where}: {self.message}"
+
+
+def read_input_text(path: Path, what: str, encoding: str = "utf-8") -> str:
+    """The text of a user's input file; a missing, unreadable or non-UTF-8 file is an
+    :class:`InputError` naming it (``what``: "a YAML file", "a CSV file")."""
+    source = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(source, "", "no such file") from None
+    except IsADirectoryError:
+        raise InputError(source, "", f"is a directory, expected {what}") from None
+    except OSError as exc:
+        raise InputError(source, "", f"cannot read file ({exc.strerror})") from None
+    try:
+        return raw.decode(encoding)
+    except UnicodeDecodeError as exc:
+        raise InputError(source, "", f"not UTF-8 text (bad byte at offset {exc.start})") from None

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from radar_ekf.atomic import write_text_atomic
-from radar_ekf.errors import InputError
+from radar_ekf.errors import InputError, read_input_text
 from radar_ekf.geometry import FloatArray, wrap_360
 from radar_ekf.scenario import Origin
 
@@ -126,18 +126,7 @@ def _check_header(header: list[str], source: str) -> None:
 def read_measurements(path: Path, origin: Origin | None, config_source: str = "the config") -> Measurements:
     """Read and check a measurement CSV; every problem names the row and column."""
     source = str(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(source, "", "no such file") from None
-    except IsADirectoryError:
-        raise InputError(source, "", "is a directory, expected a CSV file") from None
-    except OSError as exc:
-        raise InputError(source, "", f"cannot read file ({exc.strerror})") from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InputError(source, "", f"not UTF-8 text (bad byte at offset {exc.start})") from None
+    text = read_input_text(path, "a CSV file", encoding="utf-8-sig")  # a BOM, as spreadsheets write, is fine
     reader = csv.reader(io.StringIO(text, newline=""))
     try:
         header = next(reader)

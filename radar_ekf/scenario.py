@@ -25,7 +25,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from radar_ekf.errors import InputError
+from radar_ekf.errors import InputError, read_input_text
 from radar_ekf.geometry import turn_sweep_deg
 
 SCHEMA_VERSION: Literal[1] = 1
@@ -290,18 +290,7 @@ _UniqueKeyLoader.add_implicit_resolver(
 def read_yaml(path: Path) -> Any:
     """Read a YAML file safely; every failure is an :class:`InputError` naming the file."""
     source = str(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(source, "", "no such file") from None
-    except IsADirectoryError:
-        raise InputError(source, "", "is a directory, expected a YAML file") from None
-    except OSError as exc:
-        raise InputError(source, "", f"cannot read file ({exc.strerror})") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(source, "", f"not UTF-8 text (bad byte at offset {exc.start})") from None
+    text = read_input_text(path, "a YAML file")
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.MarkedYAMLError as exc:
