@@ -1,5 +1,5 @@
 """``python -m radar_ekf`` is the ``radar-ekf`` command."""
 
-from radar_ekf.cli import main
+from radar_ekf.entry import main
 
 main()

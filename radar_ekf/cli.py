@@ -6,11 +6,13 @@ and exit code 2, before anything is written.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
 import sys
 import time
+import typing
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -22,7 +24,7 @@ from radar_ekf.errors import InputError
 
 F = TypeVar("F", bound=Callable[..., Any])
 EXIT_BAD_INPUT = 2
-EXIT_INTERRUPTED = 130
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report it
 
 
 def _fail(message: str) -> None:
@@ -41,6 +43,43 @@ def _check_writable(out: Path) -> None:
         raise InputError(str(out), "", f"cannot create the results folder: {probe} is not writable")
     if out.exists() and not out.is_dir():
         raise InputError(str(out), "", "exists and is not a folder")
+
+
+def _check_replaceable(out: Path, kind: str, name: str, force: bool) -> None:
+    """Refuse to replace a folder that is not this run's earlier results, unless --force.
+
+    ``run`` and ``track`` replace their results folder whole: a folder holding anything else
+    (another scenario's results, or files that are not radar-ekf results at all) could be lost.
+    """
+    if force or not out.is_dir() or not any(out.iterdir()):
+        return
+    meta_path = out / "run.json"
+    held = None
+    if meta_path.is_file():
+        try:
+            meta = json.loads(meta_path.read_text(encoding="utf-8"))
+            held = (meta.get("scenario") or meta.get("config") or {}).get("name")
+            held_kind = "track" if "config" in meta else ("run" if "scenario" in meta else None)
+        except (OSError, ValueError, AttributeError):
+            held, held_kind = None, None
+        if held == name and held_kind == kind:
+            return
+    what = f"the {held_kind} results of {held!r}" if held else "files that are not radar-ekf results of this run"
+    raise InputError(str(out), "", f"holds {what}; use --force to replace the folder, or another --out")
+
+
+def _interruptible(command: F) -> F:
+    """Ctrl-C ends the command with exit code 130 and one line, not click's "Aborted!"."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return command(*args, **kwargs)
+        except KeyboardInterrupt:
+            click.echo("interrupted: nothing half-written was kept (results are written whole or not at all)", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+
+    return typing.cast(F, wrapper)
 
 
 def _report_options(whose: str) -> Callable[[F], F]:
@@ -98,7 +137,9 @@ def main() -> None:
     help="auto: filterpy for one run, the compiled fast engine for many.",
 )
 @_report_options("of run 0 (only with one FILE)")
+@click.option("--force", is_flag=True, help="Replace an output folder that holds other results or files.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+@_interruptible
 def run(
     scenario_files: tuple[str, ...],
     out: Path | None,
@@ -107,6 +148,7 @@ def run(
     engine: str,
     report: Path | None,
     report_every: float,
+    force: bool,
     quiet: bool,
 ) -> None:
     """Simulate, filter and report each scenario FILE into its results folder."""
@@ -125,8 +167,9 @@ def run(
         targets = [out if out is not None else Path("results") / sc.name for _, sc in scenarios]
         if len(set(map(str, targets))) != len(targets):
             raise InputError("run", "name", "two scenarios share a name and would write the same results folder")
-        for target in targets:
+        for (_, scenario), target in zip(scenarios, targets, strict=True):
             _check_writable(target)
+            _check_replaceable(target, "run", scenario.name, force)
     except InputError as exc:
         _fail(exc.line())
 
@@ -142,6 +185,7 @@ def run(
     command += ["--engine", engine] if engine != "auto" else []
     command += ["--report", str(report)] if report is not None else []
     command += ["--report-every", f"{report_every:g}"] if report_every else []
+    command += ["--force"] if force else []
     command += ["--quiet"] if quiet else []
     chosen = engine if engine != "auto" else ("filterpy" if runs == 1 else "fast")
 
@@ -270,6 +314,7 @@ class _ProgressBar:
 )
 @click.option("--resume", is_flag=True, help="Keep the finished cells in DIR/cells whose configuration matches.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary line.")
+@_interruptible
 def sweep(sweep_file: str, runs: int | None, jobs: int, out: Path | None, resume: bool, quiet: bool) -> None:
     """Run a grid of scenario overrides, each cell a Monte Carlo batch, into DIR."""
     started = time.perf_counter()
@@ -338,6 +383,7 @@ def sweep(sweep_file: str, runs: int | None, jobs: int, out: Path | None, resume
 @click.option("--run-index", "run_index", type=int, default=0, show_default=True, help="Which seeded run.")
 @click.option("--set", "overrides", multiple=True, metavar="PATH=VALUE", help="Override a scenario field.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+@_interruptible
 def simulate(
     scenario_file: str,
     out: Path | None,
@@ -400,7 +446,9 @@ def simulate(
 )
 @click.option("--engine", type=click.Choice(["filterpy", "fast"]), default="filterpy", show_default=True)
 @_report_options("of the configured filter")
+@click.option("--force", is_flag=True, help="Replace an output folder that holds other results or files.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+@_interruptible
 def track(
     measurement_file: str,
     config_file: str,
@@ -408,6 +456,7 @@ def track(
     engine: str,
     report: Path | None,
     report_every: float,
+    force: bool,
     quiet: bool,
 ) -> None:
     """Filter recorded measurements (the CSV format in README.md) with the configured filter."""
@@ -420,6 +469,7 @@ def track(
         meas = read_measurements(Path(measurement_file), config.origin, config_file)
         target = out if out is not None else Path("results") / f"{Path(measurement_file).stem}-track"
         _check_writable(target)
+        _check_replaceable(target, "track", config.name, force)
         _check_report_options(report, report_every)
     except InputError as exc:
         _fail(exc.line())

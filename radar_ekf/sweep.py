@@ -19,6 +19,7 @@ import itertools
 import json
 import math
 import os
+import signal
 import typing
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -271,6 +272,8 @@ def compute_cell(cell: Cell, runs: int, engine: str, filters: list[str]) -> dict
 def _worker_init() -> None:
     # One numba thread per worker process: the processes already share out the cores.
     os.environ["NUMBA_NUM_THREADS"] = "1"
+    # Ctrl-C reaches the whole process group: the parent alone handles it (and stops us).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 # ----------------------------------------------------------------------------- the sweep
@@ -354,10 +357,19 @@ def run_sweep(
             pending: set[Future[dict[str, Any]]] = {
                 pool.submit(compute_cell, cell, sweep.runs, sweep.spec.engine, filters) for cell in todo
             }
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    finish(future.result())
+            try:
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in finished:
+                        finish(future.result())
+            except BaseException:
+                # Interrupted (or a cell failed): stop the workers now rather than waiting for the
+                # cells they are on; the cells already on disk are kept for --resume.
+                for future in pending:
+                    future.cancel()
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    process.terminate()
+                raise
     return [done[c.index] for c in sweep.cells], reused
 
 

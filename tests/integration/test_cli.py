@@ -174,3 +174,21 @@ def test_failed_write_leaves_previous_results_intact(tmp_path: Path, monkeypatch
         invoke("run", str(SCENARIOS / "s2.yaml"), "--out", str(out), "--set", "radar.sigma_range_m=50")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert [p.name for p in tmp_path.iterdir()] == ["res"], "no staging folder is left behind"
+
+
+def test_output_folder_of_something_else_needs_force(tmp_path: Path) -> None:
+    """run replaces its results folder whole, so a folder holding anything but this
+    scenario's earlier results is refused unless --force."""
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("precious", encoding="utf-8")
+    refused = invoke("run", str(SCENARIOS / "s2.yaml"), "--out", str(mine))
+    assert_one_line_error(refused, "holds files that are not radar-ekf results", "--force")
+    assert (mine / "thesis.tex").read_text() == "precious"
+    out = tmp_path / "out"
+    assert invoke("run", str(SCENARIOS / "s2.yaml"), "--out", str(out), "-q").exit_code == 0
+    assert invoke("run", str(SCENARIOS / "s2.yaml"), "--out", str(out), "-q").exit_code == 0, "the same scenario again"
+    other = invoke("run", str(SCENARIOS / "s1.yaml"), "--out", str(out))
+    assert_one_line_error(other, "holds the run results of 's2'")
+    assert invoke("run", str(SCENARIOS / "s1.yaml"), "--out", str(out), "-q", "--force").exit_code == 0
+    assert json.loads((out / "run.json").read_text())["scenario"]["name"] == "s1"

@@ -1,0 +1,18 @@
+"""The ``radar-ekf`` console script: the CLI, with Ctrl-C turned into exit code 130 and one
+line even while the program is still starting (importing numpy, matplotlib, ...)."""
+
+from __future__ import annotations
+
+import sys
+
+EXIT_INTERRUPTED = 130
+
+
+def main() -> None:
+    try:
+        from radar_ekf.cli import main as cli
+
+        cli()
+    except KeyboardInterrupt:
+        sys.stderr.write("interrupted: nothing half-written was kept (results are written whole or not at all)\n")
+        sys.exit(EXIT_INTERRUPTED)
