@@ -332,6 +332,14 @@ def nees_figure(
     _save(fig, path)
 
 
+def _diverged_text(runs: pd.DataFrame, labels: dict[str, str]) -> str:
+    """'Adaptive Q 2, Fixed Q 0' when any run diverged, else ''."""
+    if "diverged" not in runs.columns or not runs["diverged"].any():
+        return ""
+    counts = runs[runs["diverged"]].groupby("filter")["run"].nunique()
+    return ", ".join(f"{labels[name]} {int(counts.get(name, 0))}" for name in labels)
+
+
 def convergence_histogram_figure(path: Path, scenario: Scenario, runs: pd.DataFrame, labels: dict[str, str]) -> None:
     """Distribution of convergence times per phase and parameter, the paper's value marked;
     non-converged runs are counted in the panel title, not drawn."""
@@ -365,7 +373,9 @@ def convergence_histogram_figure(path: Path, scenario: Scenario, runs: pd.DataFr
                 ax.legend(fontsize=7)
     fig.suptitle(
         f"{scenario.name}: convergence times over {runs['run'].nunique()} runs "
-        "('not converged' per filter, in legend order)"
+        "('not converged' per filter, in legend order"
+        + (f"; diverged runs: {diverged}" if (diverged := _diverged_text(runs, labels)) else "")
+        + ")"
     )
     _save(fig, path)
 

@@ -329,8 +329,8 @@ def summary_markdown(result: RunResult, convergence: pd.DataFrame) -> str:
     for run in runs:
         if run.track.failed_at >= 0:
             lines += [f"**The {FILTER_LABELS.get(run.name, run.name)} filter failed at t = "
-                      f"{sim.t[run.track.failed_at]:g} s** (non-finite state or singular innovation covariance); "
-                      "its rows after that are empty and its times count as not converged.", ""]  # fmt: skip
+                      f"{sim.t[run.track.failed_at]:g} s ({run.track.failure})**; its rows after that are empty "
+                      "and its times count as not converged.", ""]  # fmt: skip
     tol = {
         "course": f"{sc.convergence.course_tol_deg:g} deg",
         "speed": f"{sc.convergence.speed_tol_mps:g} m/s",

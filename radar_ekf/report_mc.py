@@ -23,6 +23,7 @@ def runs_table(mc: MonteCarloResult) -> pd.DataFrame:
     rows = []
     for fb in mc.filters.values():
         diverged = fb.diverged
+        reasons = fb.track.failure_names()
         for (phase, parameter), values in fb.convergence.items():
             for i, seed in enumerate(mc.batch.seeds):
                 failed = int(fb.track.failed_at[i])
@@ -37,6 +38,7 @@ def runs_table(mc: MonteCarloResult) -> pd.DataFrame:
                         "converged_at_s": None if np.isnan(values[i]) else float(values[i]),
                         "diverged": bool(diverged[i]),
                         "diverged_at_s": float(mc.batch.t[failed]) if failed >= 0 else None,
+                        "diverged_reason": reasons[i] or None,
                     }
                 )
     return pd.DataFrame(rows)
@@ -167,7 +169,7 @@ def mc_summary_markdown(mc: MonteCarloResult) -> str:
         lines.append(stat_row("First flag after the turn starts, median (s)", _median_delay))
     lines.append(stat_row("Position RMSE at the end (m)", lambda fb: f"{fb.steps['position_rmse_m'][-1]:.1f}"))
     lines.append(stat_row("Velocity RMSE at the end (m/s)", lambda fb: f"{fb.steps['velocity_rmse_mps'][-1]:.2f}"))
-    lines.append(stat_row("Diverged runs (filter failed)", lambda fb: f"{int(fb.diverged.sum())} of {runs}"))
+    lines.append(stat_row("Diverged runs (filter failed, counted as not converged)", _diverged_cell))
     lines += [
         "",
         "## Files",
@@ -178,6 +180,15 @@ def mc_summary_markdown(mc: MonteCarloResult) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _diverged_cell(fb: FilterBatch) -> str:
+    names = fb.track.failure_names()[fb.diverged]
+    if names.size == 0:
+        return f"0 of {fb.track.runs}"
+    kinds, counts = np.unique(names, return_counts=True)
+    detail = ", ".join(f"{c} {k}" for k, c in zip(kinds, counts, strict=True))
+    return f"{names.size} of {fb.track.runs} ({detail})"
 
 
 def _pooled_false_alarms(fb: FilterBatch) -> float:

@@ -142,7 +142,7 @@ def track_summary_markdown(result: TrackResult) -> str:
                      "(1 sigma from P).")  # fmt: skip
         if track.failed_at >= 0:
             lines.append(
-                f"- **{tracked.name} failed at t = {t[track.failed_at]:g} s** (non-finite state or singular S)."
+                f"- **{tracked.name} failed at t = {t[track.failed_at]:g} s** ({track.failure})."
             )
     lines += [
         "",

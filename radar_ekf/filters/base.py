@@ -10,6 +10,22 @@ from radar_ekf.detector import DetectorSettings
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X
 
+# Why a filter run stopped (failed_reason); 0 = it did not.
+FAILED_NON_FINITE = 1
+FAILED_SINGULAR_S = 2
+FAILED_NOT_PD = 3
+FAILED_NIS = 4
+FAILURE_REASONS = {
+    0: "",
+    FAILED_NON_FINITE: "non-finite state",
+    FAILED_SINGULAR_S: "singular innovation covariance",
+    FAILED_NOT_PD: "covariance not positive definite",
+    FAILED_NIS: "implausible NIS",
+}
+# No consistent filter reaches this: the turn of scenario 2 lifts the NIS of an untuned filter
+# to about 1e5; 1e10 means the innovation is millions of its own standard deviations away.
+NIS_IMPLAUSIBLE = 1e10
+
 
 @dataclass(frozen=True)
 class FilterSetup:
@@ -46,6 +62,12 @@ class FilterTrack:
     q_scale: FloatArray  # (T,)
     threshold: float
     failed_at: int = -1  # sample where the filter failed (later rows stay NaN), -1 if it did not
+    failed_reason: int = 0  # a FAILED_* code
+
+    @property
+    def failure(self) -> str:
+        """Why the filter stopped ("" if it did not)."""
+        return FAILURE_REASONS[self.failed_reason]
 
     @property
     def estimated(self) -> np.ndarray:
@@ -84,6 +106,11 @@ class BatchTrack:
     nees: FloatArray
     failed_at: np.ndarray
     threshold: float
+    failed_reason: np.ndarray | None = None  # FAILED_* codes, (N,)
+
+    def __post_init__(self) -> None:
+        if self.failed_reason is None:
+            self.failed_reason = np.zeros(self.failed_at.shape, dtype=np.int64)
 
     @classmethod
     def empty(cls, runs: int, steps: int, threshold: float, covariance_runs: int) -> BatchTrack:
@@ -112,6 +139,7 @@ class BatchTrack:
             q_scale=np.stack([t.q_scale for t in tracks]),
             nees=np.stack(nees),
             failed_at=np.array([t.failed_at for t in tracks], dtype=np.int64),
+            failed_reason=np.array([t.failed_reason for t in tracks], dtype=np.int64),
             threshold=tracks[0].threshold,
         )
 
@@ -119,11 +147,20 @@ class BatchTrack:
     def runs(self) -> int:
         return int(self.x.shape[0])
 
+    @property
+    def reasons(self) -> np.ndarray:
+        assert self.failed_reason is not None
+        return self.failed_reason
+
+    def failure_names(self) -> np.ndarray:
+        """Why each run stopped ("" if it did not)."""
+        return np.array([FAILURE_REASONS[int(code)] for code in self.reasons])
+
     def run(self, i: int) -> FilterTrack:
         """Run ``i`` as a single-run track (its covariance must have been kept)."""
         if i >= self.P.shape[0]:
             raise IndexError(f"covariances of run {i} were not kept")
         return FilterTrack(
             self.x[i], self.P[i], self.nis[i], self.window_sum[i], self.maneuver[i], self.q_scale[i], self.threshold,
-            int(self.failed_at[i]),
+            int(self.failed_at[i]), int(self.reasons[i]),
         )  # fmt: skip

@@ -25,7 +25,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from radar_ekf.filters.base import BatchTrack, FilterSetup
+from radar_ekf.filters.base import (
+    FAILED_NIS,
+    FAILED_NON_FINITE,
+    FAILED_NOT_PD,
+    FAILED_SINGULAR_S,
+    NIS_IMPLAUSIBLE,
+    BatchTrack,
+    FilterSetup,
+)
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, DIM_Z
 
@@ -131,9 +139,9 @@ def _filter_one_run(
     flag_out: np.ndarray,
     q_out: FloatArray,
     nees_out: FloatArray,
-) -> int:
-    """Filter one run in place into the ``*_out`` rows; return the index of the first sample
-    where the filter failed (non-finite state or a singular S), or -1.
+) -> tuple[int, int]:
+    """Filter one run in place into the ``*_out`` rows; return the first sample where the
+    filter failed and why (a ``FAILED_*`` code of filters.base), or (-1, 0).
 
     ``sigma_rows`` is (T, 3) or (1, 3): the update's sigmas (m, rad, rad), NaN = ``R``'s. A row
     of ``z`` with a NaN is a missed detection: predict only; the window, the decision and the Q
@@ -155,6 +163,7 @@ def _filter_one_run(
     error = np.zeros(n_x)
     chol = np.zeros((n_x, n_x))
     scratch = np.zeros(n_x)
+    scratch2 = np.zeros(n_x)  # a zero vector: e^T P^-1 e with e = 0 only tests the factorisation
     ring = np.zeros(window)
     R_k = np.zeros((n_z, n_z))
     count = 0
@@ -196,7 +205,7 @@ def _filter_one_run(
             # Missed detection: the prior is the estimate; no NIS, no new decision.
             for i in range(n_x):
                 if not np.isfinite(x_prior[i]):
-                    return k
+                    return k, FAILED_NON_FINITE
                 x[i] = x_prior[i]
                 error[i] = x[i] - truth[k, i]
                 x_out[k, i] = x[i]
@@ -247,7 +256,7 @@ def _filter_one_run(
                 S[i, j] += R_k[i, j]
         det = _inverse3(S, SI)
         if not (det > 0.0 and np.isfinite(det)):
-            return k
+            return k, FAILED_SINGULAR_S
         _matmul(PHT, SI, K)
         # Innovation with h(x) as geometry.cartesian_to_polar computes it, bearing wrapped.
         hxy = np.hypot(rx, ry)
@@ -286,17 +295,26 @@ def _filter_one_run(
                 for m in range(n_z):
                     acc += KR[i, m] * K[j, m]
                 P[i, j] += acc
+        for i in range(n_x):  # keep P exactly symmetric (round-off makes the two halves drift)
+            for j in range(i + 1, n_x):
+                mean = 0.5 * (P[i, j] + P[j, i])
+                P[i, j] = mean
+                P[j, i] = mean
         finite = True
         for i in range(n_x):
             finite = finite and np.isfinite(x[i])
         if not finite:
-            return k
+            return k, FAILED_NON_FINITE
+        if np.isnan(_mahalanobis(P, scratch2, chol, scratch)):  # Cholesky fails: P not positive definite
+            return k, FAILED_NOT_PD
         nis = 0.0
         for i in range(n_z):
             acc = 0.0
             for m in range(n_z):
                 acc += SI[i, m] * y[m]
             nis += y[i] * acc
+        if not nis <= NIS_IMPLAUSIBLE:
+            return k, FAILED_NIS
         ring[count % window] = nis
         count += 1
         window_sum = np.nan
@@ -315,7 +333,7 @@ def _filter_one_run(
         window_out[k] = window_sum
         flag_out[k] = manoeuvring
         q_scale = q_factor if (manoeuvring and adapt) else 1.0
-    return -1
+    return -1, 0
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -343,6 +361,7 @@ def _filter_runs(
     q_out: FloatArray,
     nees_out: FloatArray,
     failed_at: np.ndarray,
+    failed_reason: np.ndarray,
 ) -> None:
     stored = P_out.shape[0]
     for n in prange(z.shape[0]):
@@ -352,7 +371,7 @@ def _filter_runs(
         # observer and sigma_rows are (N, ...) or (1, ...): shared by all runs.
         own = np.int64(n) if observer.shape[0] > 1 else np.int64(0)
         rows = np.int64(n) if sigma_rows.shape[0] > 1 else np.int64(0)
-        failed_at[n] = _filter_one_run(
+        failed_at[n], failed_reason[n] = _filter_one_run(
             t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma, sigma_w,
             window, threshold, q_factor, adapt,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n],
@@ -406,5 +425,6 @@ def run_fast_ekf(
         track.q_scale,
         track.nees,
         track.failed_at,
+        track.reasons,
     )
     return track

@@ -21,7 +21,16 @@ from filterpy.kalman import ExtendedKalmanFilter
 from scipy.linalg import LinAlgWarning
 
 from radar_ekf.detector import SlidingChi2Detector
-from radar_ekf.filters.base import FilterSetup, FilterTrack, empty_track
+from radar_ekf.filters.base import (
+    FAILED_NIS,
+    FAILED_NON_FINITE,
+    FAILED_NOT_PD,
+    FAILED_SINGULAR_S,
+    NIS_IMPLAUSIBLE,
+    FilterSetup,
+    FilterTrack,
+    empty_track,
+)
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import (
     DIM_X,
@@ -97,7 +106,7 @@ def run_filterpy_ekf(
         if np.isfinite(z[k]).all():
             R = update_noise(setup, None if sigma_rows is None else sigma_rows[k], ekf.x[:, 0])
             if not _innovation_covariance_ok(ekf, R):
-                track.failed_at = k  # the run stops here; later rows stay NaN (FilterTrack)
+                track.failed_at, track.failed_reason = k, FAILED_SINGULAR_S  # later rows stay NaN
                 break
             with np.errstate(all="ignore"), warnings.catch_warnings():
                 # An ill-conditioned but positive-definite S is filtered as it is (as the fast
@@ -105,20 +114,36 @@ def run_filterpy_ekf(
                 warnings.simplefilter("ignore", LinAlgWarning)
                 ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=_hjacobian, Hx=_hx, R=R, residual=_residual)
             if not np.isfinite(ekf.x).all():
-                track.failed_at = k
+                track.failed_at, track.failed_reason = k, FAILED_NON_FINITE
+                break
+            ekf.P = 0.5 * (ekf.P + ekf.P.T)  # keep P exactly symmetric (round-off drifts the halves)
+            if not _positive_definite(ekf.P):
+                track.failed_at, track.failed_reason = k, FAILED_NOT_PD
                 break
             nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
+            if not nis <= NIS_IMPLAUSIBLE:
+                track.failed_at, track.failed_reason = k, FAILED_NIS
+                break
             window_sum, manoeuvring = detector.push(nis)
             track.nis[k] = nis
             track.window_sum[k] = window_sum
             q_scale = detector.q_scale_after(manoeuvring)
         if not np.isfinite(ekf.x).all():
-            track.failed_at = k
+            track.failed_at, track.failed_reason = k, FAILED_NON_FINITE
             break
         track.x[k] = ekf.x[:, 0]
         track.P[k] = ekf.P
         track.maneuver[k] = manoeuvring
     return track
+
+
+def _positive_definite(P: FloatArray) -> bool:
+    """P has a Cholesky factor (the test the fast engine makes too)."""
+    try:
+        np.linalg.cholesky(P)
+    except np.linalg.LinAlgError:
+        return False
+    return True
 
 
 def _innovation_covariance_ok(ekf: ExtendedKalmanFilter, R: FloatArray) -> bool:

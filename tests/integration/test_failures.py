@@ -32,17 +32,27 @@ def test_singular_innovation_covariance_stops_the_run(engine: str) -> None:
 
 
 def test_a_failing_run_does_not_take_the_batch_down() -> None:
-    """q_factor 1e6 with sigma_w 1e4 blows the adaptive filter up in some runs: both engines
-    agree on where, and the other filter and runs go on."""
+    """q_factor 1e6 with sigma_w 1e4 and a 1 mm range noise drive P's condition number past
+    1e17 within 50 steps, until it is no longer positive definite in floating point: that run
+    stops with that reason in both engines, the other runs and filters go on. Where cond(P)
+    exceeds 1/eps = 4.5e15 round-off decides the exact step, so the engines may stop a few
+    samples apart (51 and 53 here); anything else must agree."""
     scenario = load_scenario(SCENARIOS / "s2.yaml", ["detector.q_factor=1e6", "filter.sigma_w_mps2=1e4",
                                                       "radar.sigma_range_m=1e-3"])  # fmt: skip
     fast = run_monte_carlo(scenario, 4, "fast")
     reference = run_monte_carlo(scenario, 4, "filterpy")
     for name in fast.filters:
-        np.testing.assert_array_equal(fast.filters[name].track.failed_at, reference.filters[name].track.failed_at)
+        a, b = fast.filters[name].track, reference.filters[name].track
+        np.testing.assert_array_equal(a.failed_at >= 0, b.failed_at >= 0)
+        np.testing.assert_array_equal(a.reasons, b.reasons)
+        assert np.all(np.abs(a.failed_at - b.failed_at) <= 5)
         assert np.isnan(
             fast.filters[name].convergence[("after_maneuver", "solution")][fast.filters[name].diverged]
         ).all()
+    assert fast.filters[ADAPTIVE].diverged.sum() == 1 and not fast.filters[FIXED].diverged.any()
+    assert fast.filters[ADAPTIVE].track.failure_names()[fast.filters[ADAPTIVE].diverged][0] == (
+        "covariance not positive definite"
+    )
 
 
 def test_cli_reports_a_failed_filter_and_still_writes(tmp_path: Path) -> None:
@@ -52,7 +62,7 @@ def test_cli_reports_a_failed_filter_and_still_writes(tmp_path: Path) -> None:
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     summary = (tmp_path / "out" / "summary.md").read_text()
-    assert "**The Adaptive Q filter failed at t = 2 s**" in summary
+    assert "**The Adaptive Q filter failed at t = 2 s (singular innovation covariance)**" in summary
 
 
 @pytest.mark.parametrize(
