@@ -45,6 +45,15 @@ def _check_writable(out: Path) -> None:
         raise InputError(str(out), "", "exists and is not a folder")
 
 
+def _with_geometry_checked(scenario: Any, source: str) -> Any:
+    """The scenario, once its truth is known to stay clear of the observer (simulate.py)."""
+    from radar_ekf.simulate import geometry_problems
+
+    for path, message in geometry_problems(scenario):
+        raise InputError(source, path, message)
+    return scenario
+
+
 def _check_replaceable(out: Path, kind: str, name: str, force: bool) -> None:
     """Refuse to replace a folder that is not this run's earlier results, unless --force.
 
@@ -163,7 +172,7 @@ def run(
         if report is not None and len(scenario_files) > 1:
             raise InputError("--report", "", "expected a single FILE when --report is given")
         _check_report_options(report, report_every)
-        scenarios = [(Path(f), load_scenario(Path(f), overrides)) for f in scenario_files]
+        scenarios = [(Path(f), _with_geometry_checked(load_scenario(Path(f), overrides), f)) for f in scenario_files]
         targets = [out if out is not None else Path("results") / sc.name for _, sc in scenarios]
         if len(set(map(str, targets))) != len(targets):
             raise InputError("run", "name", "two scenarios share a name and would write the same results folder")
@@ -397,7 +406,7 @@ def simulate(
     from radar_ekf.scenario import load_scenario
 
     try:
-        scenario = load_scenario(Path(scenario_file), overrides)
+        scenario = _with_geometry_checked(load_scenario(Path(scenario_file), overrides), scenario_file)
         if geodetic and scenario.origin is None:
             raise InputError(scenario_file, "origin", "required for --geodetic: give origin: {lat_deg, lon_deg, alt_m}")
         if not 0 <= run_index < 1_000_000:
@@ -502,10 +511,11 @@ def track(
 def validate(scenario_files: tuple[str, ...]) -> None:
     """Check scenario files without running them: one line per problem, exit 2 if any."""
     from radar_ekf.scenario import check_scenario_file
+    from radar_ekf.simulate import geometry_problems
 
     bad = 0
     for name in scenario_files:
-        problems = check_scenario_file(Path(name))
+        problems = check_scenario_file(Path(name), geometry_problems)
         for problem in problems:
             click.echo(f"error: {problem.line()}", err=True)
         if problems:

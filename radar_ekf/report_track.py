@@ -141,9 +141,7 @@ def track_summary_markdown(result: TrackResult) -> str:
                      f"{sig['speed'][k]:.2f} m/s, elevation {est['elevation'][k]:.3f} +- {sig['elevation'][k]:.3f} deg "
                      "(1 sigma from P).")  # fmt: skip
         if track.failed_at >= 0:
-            lines.append(
-                f"- **{tracked.name} failed at t = {t[track.failed_at]:g} s** ({track.failure})."
-            )
+            lines.append(f"- **{tracked.name} failed at t = {t[track.failed_at]:g} s** ({track.failure}).")
     lines += [
         "",
         "## Files",

@@ -568,13 +568,18 @@ def load_scenario(path: Path, overrides: typing.Sequence[str] = ()) -> Scenario:
     return scenario_from_data(data, str(path), default_name=path.stem)
 
 
-def check_scenario_file(path: Path) -> list[InputError]:
-    """Every problem in one file (for ``radar-ekf validate``)."""
+def check_scenario_file(
+    path: Path, extra: typing.Callable[[Scenario], list[tuple[str, str]]] | None = None
+) -> list[InputError]:
+    """Every problem in one file (for ``radar-ekf validate``); ``extra`` adds checks of a valid
+    scenario that need later stages (the truth's geometry)."""
     try:
         data = read_yaml(path)
     except InputError as exc:
         return [exc]
-    problems, _ = validate_data(data, str(path), default_name=path.stem)
+    problems, scenario = validate_data(data, str(path), default_name=path.stem)
+    if scenario is not None and extra is not None:
+        problems = [InputError(str(path), where, message) for where, message in extra(scenario)]
     return problems
 
 

@@ -306,3 +306,25 @@ def simulate_batch(
 def simulate(scenario: Scenario, run_index: int = 0) -> Simulation:
     """Truth and noisy measurements of run ``run_index`` of ``scenario``."""
     return simulate_batch(scenario, [run_index]).run(0)
+
+
+MIN_SEPARATION_M = 1.0  # closer than this, range or bearing is undefined at a sample
+
+
+def geometry_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """Geometry the measurement model cannot serve, found on the sampled truth: the target
+    passing through the observer (range 0) or directly over or under it (horizontal range 0,
+    bearing undefined; H divides by it). Process noise is left out: it is not known here."""
+    t = sample_times(scenario)
+    origin = observer_start(scenario.observer)
+    obs = scenario.observer
+    observer, _ = trajectory(plan_segments(origin, obs.course_deg, obs.speed_mps, obs.climb_rate_mps, obs.maneuvers), t)
+    target, _ = trajectory(target_segments(scenario.target, origin), t)
+    relative = target - observer
+    horizontal = np.hypot(relative[:, 0], relative[:, 1])
+    k = int(np.argmin(horizontal))
+    if horizontal[k] < MIN_SEPARATION_M:
+        what = "through" if abs(relative[k, 2]) < MIN_SEPARATION_M else "directly over or under"
+        return [("target", f"expected a track that does not pass {what} the observer: at t = {t[k]:g} s it is "
+                 f"{horizontal[k]:.3g} m from it horizontally, where the bearing is undefined")]  # fmt: skip
+    return []

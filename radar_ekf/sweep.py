@@ -44,6 +44,7 @@ from radar_ekf.scenario import (
     set_checked,
     validate_data,
 )
+from radar_ekf.simulate import geometry_problems
 from radar_ekf.stats import finite_mean
 
 MAX_CELLS = 100_000
@@ -195,6 +196,8 @@ def load_sweep(path: Path, runs: int | None = None) -> Sweep:
             first = problems[0]
             raise InputError(source, f"grid (cell {index}: {_describe(overrides)}) {first.path}", first.message)
         assert scenario is not None
+        for where, message in geometry_problems(scenario):
+            raise InputError(source, f"grid (cell {index}: {_describe(overrides)}) {where}", message)
         if "adaptive_q" in spec.filters and not scenario.detector.enabled:
             where = f"grid (cell {index}: {_describe(overrides)}) detector.enabled"
             raise InputError(
