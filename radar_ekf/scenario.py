@@ -15,8 +15,8 @@ the detector's window and false-alarm probability, the convergence tolerances.
 from __future__ import annotations
 
 import difflib
-import json
 import re
+import reprlib
 import types
 import typing
 from pathlib import Path
@@ -259,7 +259,15 @@ def json_schema() -> dict[str, Any]:
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses duplicate keys (PyYAML silently keeps the last)."""
+    """``yaml.SafeLoader`` that refuses duplicate keys (PyYAML silently keeps the last) and
+    aliases (``*name``: a scenario needs none, and nested aliases are the "billion laughs"
+    bomb that expands exponentially once anything walks the data)."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.events.AliasEvent):
+            mark = self.peek_event().start_mark  # type: ignore[no-untyped-call]
+            raise yaml.composer.ComposerError(None, None, "anchors and aliases (&name, *name) are not allowed", mark)
+        return super().compose_node(parent, index)
 
 
 def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
@@ -308,6 +316,8 @@ def read_yaml(path: Path) -> Any:
         raise InputError(source, "", f"{kind} at {where}: {problem}") from None
     except yaml.YAMLError as exc:
         raise InputError(source, "", f"YAML error: {exc}") from None
+    except RecursionError:
+        raise InputError(source, "", "YAML nested too deeply to read") from None
 
 
 _INDEX = re.compile(r"^(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?P<idx>(\[\d+\])*)$")
@@ -382,8 +392,13 @@ def _unknown_key_message(loc: typing.Sequence[str | int], root: type[BaseModel] 
     return f"unknown key{hint}{listing}"
 
 
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxstring, _SHORT.maxother = 2, 4, 4, 40, 40
+
+
 def _describe_input(value: Any) -> str:
-    text = json.dumps(value, default=str) if not isinstance(value, str) else repr(value)
+    """A short, bounded rendering of a bad value (never walks a large or deep structure)."""
+    text = _SHORT.repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -525,7 +540,7 @@ def apply_overrides(data: dict[str, Any], overrides: typing.Sequence[str], sourc
             raise InputError(source, f"--set {dotted}", "expected a dotted path like radar.dt_s") from None
         try:
             value = yaml.load(text, Loader=_UniqueKeyLoader) if text.strip() else None  # noqa: S506
-        except yaml.YAMLError:
+        except (yaml.YAMLError, RecursionError):
             raise InputError(source, f"--set {dotted}", f"cannot parse value {text!r} as YAML") from None
         set_checked(data, parts, value, source, dotted)
 

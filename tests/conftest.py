@@ -8,8 +8,15 @@ from typing import Any
 
 import pytest
 import yaml
+from hypothesis import HealthCheck, settings
 
 from radar_ekf.scenario import Scenario, scenario_from_data
+
+# Hypothesis profiles: "ci" (the default) runs a bounded number of examples per property;
+# `pytest --hypothesis-profile=long` runs thousands.
+settings.register_profile("ci", max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("long", max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("ci")
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
