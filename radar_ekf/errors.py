@@ -20,7 +20,13 @@ class InputError(Exception):
 
     def line(self) -> str:
         where = f"{self.source}: {self.path}" if self.path else self.source
-        return f"{where}: {self.message}"
+        return printable(f"{where}: {self.message}")
+
+
+def printable(text: str) -> str:
+    """``text`` with every non-printable character (newlines, NEL, line separators, controls)
+    escaped, so a hostile key or value cannot break the one-line message into several."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
 
 
 def read_input_text(path: Path, what: str, encoding: str = "utf-8") -> str:

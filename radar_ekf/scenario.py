@@ -173,9 +173,9 @@ class Detector(StrictModel):
 class Convergence(StrictModel):
     """Acceptance tolerances (the paper's: course 3 deg, speed 1 m/s; elevation is not stated)."""
 
-    course_tol_deg: Positive = 3.0
-    speed_tol_mps: Positive = 1.0
-    elevation_tol_deg: Positive = 1.0
+    course_tol_deg: AngleSigma = 3.0
+    speed_tol_mps: Speed = 1.0
+    elevation_tol_deg: AngleSigma = 1.0
 
 
 NullableSeconds = Annotated[float, Field(ge=0.0)] | None
