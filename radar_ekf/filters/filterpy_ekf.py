@@ -93,47 +93,47 @@ def run_filterpy_ekf(
     manoeuvring = False
     cached_dt = np.nan
     q_base = np.zeros((DIM_X, DIM_X))
-    for k in range(setup.start_index + 1, t.size):
-        dt = float(t[k] - t[k - 1])
-        if dt != cached_dt:  # constant sampling: build Phi and Q once
-            cached_dt = dt
-            ekf.F = transition_matrix(dt)
-            q_base = process_noise(dt, setup.sigma_w)
-        ekf.Q = q_scale * q_base
-        with np.errstate(all="ignore"):
+    # Overflow and an ill-conditioned (but positive-definite) S are handled by the checks below,
+    # as in the fast engine; numpy and scipy would warn at every such step. Set once: entering
+    # these contexts at every step would cost more than the filter step itself.
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", LinAlgWarning)
+        for k in range(setup.start_index + 1, t.size):
+            dt = float(t[k] - t[k - 1])
+            if dt != cached_dt:  # constant sampling: build Phi and Q once
+                cached_dt = dt
+                ekf.F = transition_matrix(dt)
+                q_base = process_noise(dt, setup.sigma_w)
+            ekf.Q = q_scale * q_base
             ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
-        track.q_scale[k] = q_scale
-        if np.isfinite(z[k]).all():
-            R = update_noise(setup, None if sigma_rows is None else sigma_rows[k], ekf.x[:, 0])
-            if not _innovation_covariance_ok(ekf, R):
-                track.failed_at, track.failed_reason = k, FAILED_SINGULAR_S  # later rows stay NaN
-                break
-            with np.errstate(all="ignore"), warnings.catch_warnings():
-                # An ill-conditioned but positive-definite S is filtered as it is (as the fast
-                # engine does); scipy would warn about it at every such step.
-                warnings.simplefilter("ignore", LinAlgWarning)
+            track.q_scale[k] = q_scale
+            if np.isfinite(z[k]).all():
+                R = update_noise(setup, None if sigma_rows is None else sigma_rows[k], ekf.x[:, 0])
+                if not _innovation_covariance_ok(ekf, R):
+                    track.failed_at, track.failed_reason = k, FAILED_SINGULAR_S  # later rows stay NaN
+                    break
                 ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=_hjacobian, Hx=_hx, R=R, residual=_residual)
+                if not np.isfinite(ekf.x).all():
+                    track.failed_at, track.failed_reason = k, FAILED_NON_FINITE
+                    break
+                ekf.P = 0.5 * (ekf.P + ekf.P.T)  # keep P exactly symmetric (round-off drifts the halves)
+                if not _positive_definite(ekf.P):
+                    track.failed_at, track.failed_reason = k, FAILED_NOT_PD
+                    break
+                nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
+                if not nis <= NIS_IMPLAUSIBLE:
+                    track.failed_at, track.failed_reason = k, FAILED_NIS
+                    break
+                window_sum, manoeuvring = detector.push(nis)
+                track.nis[k] = nis
+                track.window_sum[k] = window_sum
+                q_scale = detector.q_scale_after(manoeuvring)
             if not np.isfinite(ekf.x).all():
                 track.failed_at, track.failed_reason = k, FAILED_NON_FINITE
                 break
-            ekf.P = 0.5 * (ekf.P + ekf.P.T)  # keep P exactly symmetric (round-off drifts the halves)
-            if not _positive_definite(ekf.P):
-                track.failed_at, track.failed_reason = k, FAILED_NOT_PD
-                break
-            nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
-            if not nis <= NIS_IMPLAUSIBLE:
-                track.failed_at, track.failed_reason = k, FAILED_NIS
-                break
-            window_sum, manoeuvring = detector.push(nis)
-            track.nis[k] = nis
-            track.window_sum[k] = window_sum
-            q_scale = detector.q_scale_after(manoeuvring)
-        if not np.isfinite(ekf.x).all():
-            track.failed_at, track.failed_reason = k, FAILED_NON_FINITE
-            break
-        track.x[k] = ekf.x[:, 0]
-        track.P[k] = ekf.P
-        track.maneuver[k] = manoeuvring
+            track.x[k] = ekf.x[:, 0]
+            track.P[k] = ekf.P
+            track.maneuver[k] = manoeuvring
     return track
 
 
@@ -149,8 +149,7 @@ def _positive_definite(P: FloatArray) -> bool:
 def _innovation_covariance_ok(ekf: ExtendedKalmanFilter, R: FloatArray) -> bool:
     """``S = H P H^T + R`` at the prior is finite with a positive determinant (filterpy's update
     would otherwise raise inside scipy's inverse, or carry NaN on)."""
-    with np.errstate(all="ignore"):
-        H = _hjacobian(ekf.x)
-        S = H @ ekf.P @ H.T + R
-        det = float(np.linalg.det(S)) if np.isfinite(S).all() else float("nan")
+    H = _hjacobian(ekf.x)
+    S = H @ ekf.P @ H.T + R
+    det = float(np.linalg.det(S)) if np.isfinite(S).all() else float("nan")
     return bool(np.isfinite(det) and det > 0.0)
