@@ -13,8 +13,9 @@ from hypothesis import HealthCheck, settings
 from radar_ekf.scenario import Scenario, scenario_from_data
 
 # Hypothesis profiles: "ci" (the default) runs a bounded number of examples per property;
-# `pytest --hypothesis-profile=long` runs thousands.
+# `pytest --hypothesis-profile=medium` runs 500, `--hypothesis-profile=long` 3000 per property.
 settings.register_profile("ci", max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("medium", max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("long", max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("ci")
 
