@@ -54,6 +54,28 @@ def _with_geometry_checked(scenario: Any, source: str) -> Any:
     return scenario
 
 
+def _command_line() -> list[str]:
+    """The command being run, rebuilt from what click parsed: the arguments, then every option
+    that differs from its default, in declaration order. run.json records it the same way
+    whether the command came from a shell or from a test runner."""
+    ctx = click.get_current_context()
+    args = ["radar-ekf", ctx.info_name or ""]
+    for param in ctx.command.params:
+        value = ctx.params.get(param.name or "")
+        if isinstance(param, click.Argument):
+            args += [str(v) for v in (value if isinstance(value, tuple) else (value,))]
+            continue
+        if value == param.default or value in (None, False, ()):
+            continue
+        flag = max(param.opts, key=len)
+        if isinstance(param, click.Option) and param.is_flag:
+            args.append(flag)
+        else:
+            for item in value if param.multiple else (value,):
+                args += [flag, f"{item:g}" if isinstance(item, float) else str(item)]
+    return args
+
+
 def _check_replaceable(out: Path, kind: str, name: str, force: bool) -> None:
     """Refuse to replace a folder that is not this run's earlier results, unless --force.
 
@@ -185,17 +207,7 @@ def run(
     from radar_ekf.experiment import run_single
     from radar_ekf.report import write_run_results
 
-    # The command as a canonical argument list (what was parsed, in a fixed order), so run.json
-    # records it the same way whether the CLI ran from a shell or from a test runner.
-    command = ["radar-ekf", "run", *scenario_files]
-    command += ["--out", str(out)] if out is not None else []
-    command += [arg for item in overrides for arg in ("--set", item)]
-    command += ["--runs", str(runs)] if runs != 1 else []
-    command += ["--engine", engine] if engine != "auto" else []
-    command += ["--report", str(report)] if report is not None else []
-    command += ["--report-every", f"{report_every:g}"] if report_every else []
-    command += ["--force"] if force else []
-    command += ["--quiet"] if quiet else []
+    command = _command_line()
     chosen = engine if engine != "auto" else ("filterpy" if runs == 1 else "fast")
 
     try:
@@ -343,12 +355,7 @@ def sweep(sweep_file: str, runs: int | None, jobs: int, out: Path | None, resume
     from radar_ekf.report_sweep import write_sweep_outputs
     from radar_ekf.sweep import run_sweep
 
-    command = ["radar-ekf", "sweep", sweep_file]
-    command += ["--runs", str(runs)] if runs is not None else []
-    command += ["--jobs", str(jobs)] if jobs != 1 else []
-    command += ["--out", str(out)] if out is not None else []
-    command += ["--resume"] if resume else []
-    command += ["--quiet"] if quiet else []
+    command = _command_line()
     progress = _ProgressBar(plan.name) if (not quiet and sys.stderr.isatty()) else None
     try:
         records, reused = run_sweep(plan, target, jobs, resume, progress)
@@ -486,11 +493,7 @@ def track(
     from radar_ekf.experiment import track_measurements
     from radar_ekf.report_track import write_track_results
 
-    command = ["radar-ekf", "track", measurement_file, "--config", config_file]
-    command += ["--out", str(out)] if out is not None else []
-    command += ["--engine", engine] if engine != "filterpy" else []
-    command += ["--report", str(report)] if report is not None else []
-    command += ["--report-every", f"{report_every:g}"] if report_every else []
+    command = _command_line()
     result = track_measurements(config, meas, engine)
     try:
         write_track_results(result, target, measurement_file, config_file, command, started)

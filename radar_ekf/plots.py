@@ -277,59 +277,54 @@ def _per_filter(table: pd.DataFrame, labels: dict[str, str]) -> list[tuple[dict[
     return [(style, name, table[table["filter"] == name]) for style, name in zip(FILTER_STYLES, labels, strict=False)]
 
 
-def rmse_figure(
+def _over_runs_figure(
     path: Path,
-    scenario: Scenario,
     consistency: pd.DataFrame,
     maneuvers: list[tuple[float, float]],
     labels: dict[str, str],
+    panels: list[tuple[str, str, int | None]],
+    title: str,
 ) -> None:
-    """Position and velocity RMSE over the runs against time (log scale), turn shaded."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    for ax, column, ylabel in (
-        (axes[0], "position_rmse_m", "Position RMSE (m)"),
-        (axes[1], "velocity_rmse_mps", "Velocity RMSE (m/s)"),
-    ):
+    """Per-step statistics over the runs against time, one log-scale panel per (column, y
+    label, degrees of freedom); with degrees of freedom the 95 % chi-square band and the
+    consistent value are drawn too. Turn shaded."""
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 3.5 * len(panels)), sharex=True, squeeze=False)
+    first = consistency[consistency["filter"] == next(iter(labels))]
+    for ax, (column, ylabel, dof) in zip(axes[:, 0], panels, strict=True):
         _shade_maneuvers(ax, maneuvers)
+        if dof is not None:
+            ax.fill_between(first["t"], first[f"{column}_low"], first[f"{column}_high"], color="tab:green",
+                            alpha=0.2, label="95 % band")  # fmt: skip
+            ax.axhline(dof, color="tab:green", linewidth=0.8)
         for style, name, part in _per_filter(consistency, labels):
             ax.semilogy(part["t"], part[column], **style | {"label": labels[name]})
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(loc="upper right", fontsize=8)
-    first = consistency[consistency["filter"] == next(iter(labels))]
-    axes[-1].set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
-    axes[-1].set_xlabel("Time (s)")
-    runs = int(first["runs"].max())
-    axes[0].set_title(f"{scenario.name}: RMSE over {runs} runs")
+    axes[-1, 0].set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
+    axes[-1, 0].set_xlabel("Time (s)")
+    axes[0, 0].set_title(f"{title} over {int(first['runs'].max())} runs")
     _save(fig, path)
 
 
-def nees_figure(
-    path: Path,
-    scenario: Scenario,
-    consistency: pd.DataFrame,
-    maneuvers: list[tuple[float, float]],
-    labels: dict[str, str],
-) -> None:
+def rmse_figure(path: Path, scenario: Scenario, consistency: pd.DataFrame, maneuvers: list[tuple[float, float]],
+                labels: dict[str, str]) -> None:  # fmt: skip
+    """Position and velocity RMSE over the runs against time (log scale), turn shaded."""
+    panels: list[tuple[str, str, int | None]] = [
+        ("position_rmse_m", "Position RMSE (m)", None),
+        ("velocity_rmse_mps", "Velocity RMSE (m/s)", None),
+    ]
+    _over_runs_figure(path, consistency, maneuvers, labels, panels, f"{scenario.name}: RMSE")
+
+
+def nees_figure(path: Path, scenario: Scenario, consistency: pd.DataFrame, maneuvers: list[tuple[float, float]],
+                labels: dict[str, str]) -> None:  # fmt: skip
     """ANEES (n = 6) and ANIS (n = 3) against their 95 % chi-square bands, turn shaded."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    for ax, label, dof in ((axes[0], "anees", 6), (axes[1], "anis", 3)):
-        _shade_maneuvers(ax, maneuvers)
-        first = consistency[consistency["filter"] == next(iter(labels))]
-        ax.fill_between(
-            first["t"], first[f"{label}_low"], first[f"{label}_high"], color="tab:green", alpha=0.2, label="95 % band"
-        )
-        ax.axhline(dof, color="tab:green", linewidth=0.8)
-        for style, name, part in _per_filter(consistency, labels):
-            ax.semilogy(part["t"], part[label], **style | {"label": labels[name]})
-        ax.set_ylabel(f"{label.upper()} (consistent: {dof})")
-        ax.grid(True, which="both", alpha=0.25)
-        ax.legend(loc="upper right", fontsize=8)
-    first = consistency[consistency["filter"] == next(iter(labels))]
-    axes[-1].set_xlim(float(first["t"].iloc[0]), float(first["t"].iloc[-1]))
-    axes[-1].set_xlabel("Time (s)")
-    axes[0].set_title(f"{scenario.name}: average NEES and NIS over {int(first['runs'].max())} runs")
-    _save(fig, path)
+    panels: list[tuple[str, str, int | None]] = [
+        ("anees", "ANEES (consistent: 6)", 6),
+        ("anis", "ANIS (consistent: 3)", 3),
+    ]
+    _over_runs_figure(path, consistency, maneuvers, labels, panels, f"{scenario.name}: average NEES and NIS")
 
 
 def _diverged_text(runs: pd.DataFrame, labels: dict[str, str]) -> str:
