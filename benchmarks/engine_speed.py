@@ -21,17 +21,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from radar_ekf.experiment import filter_batch  # noqa: E402
-from radar_ekf.scenario import load_scenario  # noqa: E402
+from radar_ekf.experiments.monte_carlo import filter_batch  # noqa: E402
+from radar_ekf.scenario.loading import load_scenario  # noqa: E402
 from radar_ekf.simulate import simulate_batch  # noqa: E402
 
 FIRST_CALL = """
 import time, numpy as np
 started = time.perf_counter()
-from radar_ekf.filters.fast_ekf import run_fast_ekf
-from radar_ekf.scenario import load_scenario
+from radar_ekf.filters.fast.ekf import run_fast_ekf
+from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.simulate import simulate_batch
-from radar_ekf.experiment import filter_setup
+from radar_ekf.experiments.single import filter_setup
 sc = load_scenario(__import__("pathlib").Path({scenario!r}))
 b = simulate_batch(sc, [0])
 ready = time.perf_counter()

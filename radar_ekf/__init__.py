@@ -16,7 +16,7 @@ from __future__ import annotations
 import importlib
 import typing
 
-__version__ = "0.1.0"
+from radar_ekf.version import __version__
 
 if typing.TYPE_CHECKING:
     from radar_ekf.api import (
@@ -31,7 +31,7 @@ if typing.TYPE_CHECKING:
         simulate_run,
     )
     from radar_ekf.errors import InputError
-    from radar_ekf.scenario import Scenario
+    from radar_ekf.scenario.schema import Scenario
 
 _EXPORTS = {
     "Comparison": "radar_ekf.api",
@@ -44,7 +44,7 @@ _EXPORTS = {
     "simulate_run": "radar_ekf.api",
     "run_sweep": "radar_ekf.api",
     "InputError": "radar_ekf.errors",
-    "Scenario": "radar_ekf.scenario",
+    "Scenario": "radar_ekf.scenario.schema",
 }
 __all__ = [
     "Comparison",

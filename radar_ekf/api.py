@@ -9,7 +9,10 @@ package's modules (``simulate``, ``compare``, ``sweep``), which ``radar_ekf.<nam
     comparison.wide("position_rmse")     # filters x phases
     comparison.figure("rmse")            # a matplotlib Figure
 
-Bad input raises :class:`radar_ekf.errors.InputError` (its ``line()`` is the CLI's message).
+Bad input raises :class:`radar_ekf.errors.InputError` (its ``line()`` is the CLI's message),
+before anything is computed: the arguments are checked with the CLI's own bounds and messages
+(:mod:`radar_ekf.arguments`), naming the keyword (``runs: expected a number of runs from 1 to
+1000000, got 0``).
 """
 
 from __future__ import annotations
@@ -22,12 +25,30 @@ from typing import Any
 
 import pandas as pd
 
-from radar_ekf.compare import CompareResult, compare_table, run_compare
-from radar_ekf.experiment import MonteCarloResult, RunResult, run_monte_carlo, run_single
-from radar_ekf.report import convergence_frame, measurement_columns, track_table
-from radar_ekf.scenario import Scenario
-from radar_ekf.scenario import load_scenario as _load_scenario
+from radar_ekf.arguments import check_cluster, check_engine, check_jobs, check_run_index, check_runs
+from radar_ekf.errors import InputError
+from radar_ekf.experiments.compare import CompareResult, run_compare
+from radar_ekf.experiments.monte_carlo import MonteCarloResult, run_monte_carlo
+from radar_ekf.experiments.scoring import compare_table
+from radar_ekf.experiments.single import RunResult, run_single
+from radar_ekf.reports.run import convergence_frame, measurement_columns, track_table
+from radar_ekf.scenario.loading import load_scenario as _load_scenario
+from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import simulate as _simulate
+
+
+def _check_scenario(scenario: Any) -> None:
+    if not isinstance(scenario, Scenario):
+        raise InputError("scenario", "", f"expected a Scenario (from load_scenario), got {type(scenario).__name__}")
+
+
+def _check_jobs_or_cluster(jobs: Any, cluster: Any) -> None:
+    """``jobs`` local processes, or the Dask cluster ``cluster`` (then ``jobs`` stays 1)."""
+    check_jobs(jobs)
+    if cluster is not None:
+        if jobs != 1:
+            raise InputError("cluster", "", "expected either jobs or cluster, not both")
+        check_cluster(cluster)
 
 
 def load_scenario(path: str | Path, overrides: typing.Sequence[str] = ()) -> Scenario:
@@ -42,7 +63,8 @@ def simulate_run(scenario: Scenario, run: int = 0) -> pd.DataFrame:
     observer position the filter is given (``obs_x/y/z``, m), the target's position and
     velocity (``tgt_x/y/z``, ``tgt_vx/vy/vz``) and the measurements (``z_range_m``,
     ``z_bearing_deg``, ``z_elevation_deg``; NaN = missed detection)."""
-    sim = _simulate(scenario, run)
+    _check_scenario(scenario)
+    sim = _simulate(scenario, check_run_index(run))
     columns: dict[str, Any] = {"t": sim.t}
     for i, axis in enumerate("xyz"):
         columns[f"obs_{axis}"] = sim.observer_used[:, i]
@@ -73,7 +95,8 @@ class Run:
 
 def run_scenario(scenario: Scenario, run: int = 0, engine: str = "filterpy") -> Run:
     """Simulate run ``run`` and filter it (the paper's experiment, one run)."""
-    return Run(run_single(scenario, run, engine))
+    _check_scenario(scenario)
+    return Run(run_single(scenario, check_run_index(run), check_engine(engine)))
 
 
 @dataclass
@@ -85,14 +108,14 @@ class MonteCarlo:
     @property
     def runs(self) -> pd.DataFrame:
         """runs.csv: run x filter x phase x parameter convergence times (NaN = not converged)."""
-        from radar_ekf.report_mc import runs_table
+        from radar_ekf.reports.monte_carlo import runs_table
 
         return runs_table(self.result)
 
     @property
     def steps(self) -> pd.DataFrame:
         """consistency.csv: per filter and step, RMSEs, ANEES and ANIS with their 95 % bands."""
-        from radar_ekf.report_mc import consistency_table
+        from radar_ekf.reports.monte_carlo import consistency_table
 
         return consistency_table(self.result)
 
@@ -112,7 +135,8 @@ class MonteCarlo:
 def monte_carlo(scenario: Scenario, runs: int = 100, engine: str = "fast") -> MonteCarlo:
     """``runs`` seeded runs (run i from ``SeedSequence(seed)`` child i) filtered with adaptive
     and fixed Q on the fast engine (or ``engine="filterpy"``)."""
-    return MonteCarlo(run_monte_carlo(scenario, runs, engine))
+    _check_scenario(scenario)
+    return MonteCarlo(run_monte_carlo(scenario, check_runs(runs), check_engine(engine)))
 
 
 FIGURES = ("rmse", "anees", "imm_modes", "detection_delay", "tradeoff")
@@ -145,21 +169,21 @@ class Comparison:
     @property
     def steps(self) -> pd.DataFrame:
         """compare_steps.csv: per filter and step, RMSEs and ANEES with its 95 % band."""
-        from radar_ekf.report_compare import steps_table
+        from radar_ekf.reports.compare import steps_table
 
         return steps_table(self.result)
 
     @property
     def modes(self) -> pd.DataFrame:
         """imm_modes.csv: per IMM filter, model and step, the mode probability over runs."""
-        from radar_ekf.report_compare import modes_table
+        from radar_ekf.reports.compare import modes_table
 
         return modes_table(self.result)
 
     @property
     def delays(self) -> pd.DataFrame:
         """detection_delays.csv: per deciding filter and run, turn start to the first flag raised after it (s)."""
-        from radar_ekf.report_compare import delays_table
+        from radar_ekf.reports.compare import delays_table
 
         return delays_table(self.result)
 
@@ -170,30 +194,30 @@ class Comparison:
 
     def figure(self, name: str) -> Any:
         """A matplotlib Figure: one of :data:`FIGURES` (the PNGs ``radar-ekf compare`` writes)."""
-        from radar_ekf import plots
+        from radar_ekf.reports.plots import compare as figures
 
         title = f"{self.result.scenario.name}, {self.result.runs} runs"
         names = list(self.result.filters)
         maneuvers = self.result.batch.maneuvers
         if name == "rmse":
-            return plots.compare_rmse_figure(None, f"RMSE: {title}", self.steps, names, maneuvers)
+            return figures.compare_rmse_figure(None, f"RMSE: {title}", self.steps, names, maneuvers)
         if name == "anees":
-            return plots.compare_anees_figure(None, f"ANEES: {title}", self.steps, names, maneuvers)
+            return figures.compare_anees_figure(None, f"ANEES: {title}", self.steps, names, maneuvers)
         if name == "imm_modes":
-            return plots.imm_modes_figure(None, f"IMM mode probabilities: {title}", self.modes, maneuvers)
+            return figures.imm_modes_figure(None, f"IMM mode probabilities: {title}", self.modes, maneuvers)
         if name == "detection_delay":
-            return plots.detection_delay_figure(None, f"Detection delay: {title}", self.delays, names)
+            return figures.detection_delay_figure(None, f"Detection delay: {title}", self.delays, names)
         if name == "tradeoff":
             if self.tradeoff is None:
                 raise ValueError("the comparison was run without the trade-off")
-            return plots.tradeoff_figure(None, f"Detector trade-off: {title}", self.tradeoff)
+            return figures.tradeoff_figure(None, f"Detector trade-off: {title}", self.tradeoff)
         raise KeyError(f"no figure {name!r}; known: {', '.join(FIGURES)}")
 
     def write(self, folder: str | Path, scenario_file: str = "") -> Path:
         """Write the results folder ``radar-ekf compare`` writes (atomically)."""
         import time
 
-        from radar_ekf.report_compare import write_compare_results
+        from radar_ekf.reports.compare import write_compare_results
 
         return write_compare_results(self.result, Path(folder), scenario_file, ["python API"], time.perf_counter())
 
@@ -210,6 +234,11 @@ def compare_filters(
     memory, IMM, UKF) on the same ``runs`` seeded runs (default ``scenario.compare.runs``);
     ``jobs`` worker processes, or the Dask cluster ``cluster`` (``"tcp://host:8786"`` or
     ``"local:N"``), for the UKF's reference engine."""
+    _check_scenario(scenario)
+    if runs is not None:
+        check_runs(runs)
+    check_engine(engine)
+    _check_jobs_or_cluster(jobs, cluster)
     return Comparison(run_compare(scenario, runs, engine, tradeoff, jobs, cluster))
 
 
@@ -224,9 +253,12 @@ def run_sweep(
     """Run a sweep file's cells (here, on ``jobs`` processes or on the Dask cluster ``cluster``;
     finished cells kept under ``out/cells`` for ``resume``) and return sweep.csv's table: one
     row per cell x filter x phase x parameter."""
-    from radar_ekf import sweep
-    from radar_ekf.report_sweep import sweep_frame
+    from radar_ekf.experiments import sweep, sweep_plan
+    from radar_ekf.reports.sweep import sweep_frame
 
-    plan = sweep.load_sweep(Path(path), runs)
+    if runs is not None:
+        check_runs(runs)
+    _check_jobs_or_cluster(jobs, cluster)
+    plan = sweep_plan.load_sweep(Path(path), runs)
     records, _ = sweep.run_sweep(plan, Path(out), jobs, resume, cluster=cluster)
     return sweep_frame(plan, records)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sys
 
-EXIT_INTERRUPTED = 130
+from radar_ekf.errors import EXIT_INTERRUPTED, INTERRUPTED
 
 
 def main() -> None:
@@ -14,5 +14,5 @@ def main() -> None:
 
         cli()
     except KeyboardInterrupt:
-        sys.stderr.write("interrupted: nothing half-written was kept (results are written whole or not at all)\n")
+        sys.stderr.write(INTERRUPTED + "\n")
         sys.exit(EXIT_INTERRUPTED)

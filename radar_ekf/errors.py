@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report it
+INTERRUPTED = "interrupted: nothing half-written was kept (results are written whole or not at all)"
+
 
 class InputError(Exception):
     """Bad user input: names the file, the dotted path of the field and what was expected.

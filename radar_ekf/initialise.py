@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from radar_ekf.geometry import FloatArray, polar_to_cartesian, polar_to_cartesian_jacobian
-from radar_ekf.scenario import Initialisation, P0Sigmas
+from radar_ekf.scenario.schema import Initialisation, P0Sigmas
 
 
 @dataclass(frozen=True)

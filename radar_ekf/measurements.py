@@ -30,7 +30,7 @@ import numpy as np
 from radar_ekf.atomic import write_text_atomic
 from radar_ekf.errors import InputError, read_input_text
 from radar_ekf.geometry import FloatArray, wrap_360
-from radar_ekf.scenario import Origin
+from radar_ekf.scenario.schema import Origin
 
 MEASURED = ("range_m", "bearing_deg", "elevation_deg")
 LOCAL = ("obs_x_m", "obs_y_m", "obs_z_m")

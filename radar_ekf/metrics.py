@@ -8,6 +8,7 @@ Parameters of the target: course ``atan2(vx, vy)`` (deg, [0, 360)), speed ``|v|`
 from __future__ import annotations
 
 import math
+import typing
 from dataclasses import dataclass
 
 import numpy as np
@@ -291,3 +292,12 @@ def step_statistics(
         out[f"{label}_high"] = np.where(runs > 0, chi2_quantile_array(1 - tail, count * dof) / count, np.nan)
     out["flag_rate"] = np.where(runs > 0, np.where(valid, maneuver, False).sum(axis=0) / safe_runs, np.nan)
     return out
+
+
+def detection_delays(rates: typing.Sequence[DetectorRates]) -> tuple[FloatArray, float]:
+    """Delays (s; NaN = never flagged) of the runs not already flagged when the turn started,
+    and the share of runs that were: a false alarm still up at the start would read as a
+    delay of 0, which says nothing of how fast the detector sees the turn."""
+    fresh = [r for r in rates if not r.flagged_at_start]
+    delays = np.array([np.nan if r.detection_delay_s is None else r.detection_delay_s for r in fresh])
+    return delays, 1.0 - len(fresh) / len(rates) if rates else float("nan")

@@ -20,7 +20,7 @@ from radar_ekf.geometry import (
     velocity_from_course,
     wrap_pi,
 )
-from radar_ekf.scenario import Maneuver, Observer, Scenario, Target
+from radar_ekf.scenario.schema import Maneuver, Observer, Scenario, Target
 
 
 @dataclass(frozen=True)

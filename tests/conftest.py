@@ -10,7 +10,8 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, settings
 
-from radar_ekf.scenario import Scenario, scenario_from_data
+from radar_ekf.scenario.loading import scenario_from_data
+from radar_ekf.scenario.schema import Scenario
 
 # Hypothesis profiles: "ci" (the default) runs a bounded number of examples per property;
 # `pytest --hypothesis-profile=medium` runs 500, `--hypothesis-profile=long` 3000 per property.

@@ -164,12 +164,12 @@ def test_failed_write_leaves_previous_results_intact(tmp_path: Path, monkeypatch
     assert invoke("run", str(SCENARIOS / "s2.yaml"), "--out", str(out), "-q").exit_code == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
 
-    import radar_ekf.plots
+    import radar_ekf.reports.plots.run
 
     def crash(*_: object, **__: object) -> None:
         raise RuntimeError("simulated crash while drawing")
 
-    monkeypatch.setattr(radar_ekf.plots, "draw_run_figures", crash)
+    monkeypatch.setattr(radar_ekf.reports.plots.run, "draw_run_figures", crash)
     with pytest.raises(RuntimeError, match="simulated crash"):
         invoke("run", str(SCENARIOS / "s2.yaml"), "--out", str(out), "--set", "radar.sigma_range_m=50")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before

@@ -123,8 +123,9 @@ def test_committed_comparison_matches_a_fresh_one() -> None:
     here; its equality with the EKF is tests/unit/test_ukf.py's subject). CPU times differ
     from machine to machine and are left out; every other figure is a deterministic function
     of the seed: equal up to floating-point order (relative 1e-7, as above)."""
-    from radar_ekf.compare import compare_table, run_compare
-    from radar_ekf.scenario import load_scenario
+    from radar_ekf.experiments.compare import run_compare
+    from radar_ekf.experiments.scoring import compare_table
+    from radar_ekf.scenario.loading import load_scenario
 
     scenario = load_scenario(ROOT / "scenarios" / "s2-compare.yaml")
     assert scenario.filters is not None

@@ -142,7 +142,7 @@ def test_a_worker_with_other_versions_is_refused_in_one_line(tmp_path: Path) -> 
     worker with another (here: the client pretends to have numpy 0.0) refuses it, and the sweep
     ends in one line, exit code 1, with the finished cells (none) kept for --resume."""
     script = (
-        "import sys, radar_ekf.executors as e\n"
+        "import sys, radar_ekf.experiments.executors as e\n"
         "real = e.numeric_versions\n"
         "e.DaskExecutor.__init__.__globals__['numeric_versions'] = lambda: {**real(), 'numpy': '0.0'}\n"
         "from radar_ekf.entry import main\n"

@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from radar_ekf.experiment import ADAPTIVE, FIXED, evaluate_batch, filter_batch, run_single
+from radar_ekf.experiments.monte_carlo import evaluate_batch, filter_batch
+from radar_ekf.experiments.single import ADAPTIVE, FIXED, run_single
 from radar_ekf.metrics import target_parameters
-from radar_ekf.scenario import Scenario
+from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import simulate, simulate_batch
 from tests.conftest import scenario_with
 

@@ -10,8 +10,9 @@ import pytest
 from click.testing import CliRunner
 
 from radar_ekf.cli import main
-from radar_ekf.experiment import ADAPTIVE, FIXED, run_monte_carlo, run_single
-from radar_ekf.scenario import load_scenario
+from radar_ekf.experiments.monte_carlo import run_monte_carlo
+from radar_ekf.experiments.single import ADAPTIVE, FIXED, run_single
+from radar_ekf.scenario.loading import load_scenario
 from tests.conftest import SCENARIOS
 
 # Sigmas of 1e-200 make S = H P H^T + R underflow to a singular matrix at the first update.

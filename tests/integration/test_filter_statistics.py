@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from radar_ekf.experiment import ADAPTIVE, FIXED, run_single
+from radar_ekf.experiments.single import ADAPTIVE, FIXED, run_single
 from radar_ekf.metrics import mean_chi2_band
-from radar_ekf.scenario import Scenario, scenario_from_data
+from radar_ekf.scenario.loading import scenario_from_data
+from radar_ekf.scenario.schema import Scenario
 from radar_ekf.stats import chi2_quantile
 
 RUNS = 50
@@ -96,7 +97,7 @@ def test_bearing_crossing_due_south_gives_no_spurious_detection() -> None:
 def test_the_wrap_test_can_fail(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without the wrap the same track raises a detection at the crossing: the test above
     is sensitive to exactly the defect it guards against."""
-    import radar_ekf.filters.filterpy_ekf as engine
+    import radar_ekf.filters.reference.ekf as engine
 
     monkeypatch.setattr(engine, "measurement_residual", lambda z, zhat: np.asarray(z) - np.asarray(zhat))
     result = run_single(crossing_south_scenario())

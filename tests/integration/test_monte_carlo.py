@@ -11,7 +11,8 @@ from click.testing import CliRunner
 from scipy.stats import binom
 
 from radar_ekf.cli import main
-from radar_ekf.experiment import FIXED, FilterBatch, run_monte_carlo
+from radar_ekf.experiments.monte_carlo import FilterBatch, run_monte_carlo
+from radar_ekf.experiments.single import FIXED
 from tests.conftest import SCENARIOS, straight_scenario
 
 RUNS = 100

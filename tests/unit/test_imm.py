@@ -6,12 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from radar_ekf.experiment import filter_setups
+from radar_ekf.experiments.single import filter_setups
 from radar_ekf.filters.base import ImmSettings
-from radar_ekf.filters.fast_ekf import run_fast_ekf, run_fast_imm
-from radar_ekf.filters.filterpy_ekf import run_filterpy_ekf
-from radar_ekf.filters.filterpy_imm import mix, mode_posterior, run_filterpy_imm
-from radar_ekf.scenario import load_scenario
+from radar_ekf.filters.fast.ekf import run_fast_ekf
+from radar_ekf.filters.fast.imm import run_fast_imm
+from radar_ekf.filters.reference.ekf import run_filterpy_ekf
+from radar_ekf.filters.reference.imm import mix, mode_posterior, run_filterpy_imm
+from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.simulate import simulate_batch
 from tests.conftest import SCENARIOS
 

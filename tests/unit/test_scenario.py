@@ -9,14 +9,9 @@ from pathlib import Path
 import pytest
 
 from radar_ekf.errors import InputError
-from radar_ekf.scenario import (
-    apply_overrides,
-    check_scenario_file,
-    json_schema,
-    load_scenario,
-    parse_dotted_path,
-    scenario_from_data,
-)
+from radar_ekf.scenario.loading import check_scenario_file, load_scenario, scenario_from_data
+from radar_ekf.scenario.overrides import apply_overrides, parse_dotted_path
+from radar_ekf.scenario.schema import json_schema
 from tests.conftest import SCENARIOS, bundled
 
 TABLE_1 = {

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from radar_ekf.geometry import cartesian_to_polar, course_of, wrap_180, wrap_pi
-from radar_ekf.scenario import Scenario
+from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import (
     observer_start,
     plan_segments,

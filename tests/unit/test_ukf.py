@@ -1,4 +1,4 @@
-"""The unscented reference engine (filters/filterpy_ukf.py) against the EKF engine.
+"""The unscented reference engine (filters/reference/ukf.py) against the EKF engine.
 
 The motion model is linear, so the two filters' predictions are the same (the unscented
 transform of a linear map is exact); they differ only in how the update treats h. Where h is
@@ -17,14 +17,14 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
-from radar_ekf.experiment import filter_setup
-from radar_ekf.filters import filterpy_ukf
+from radar_ekf.experiments.single import filter_setup
 from radar_ekf.filters.base import FAILED_NOT_PD, FAILED_SINGULAR_S, FilterSetup, FilterTrack
-from radar_ekf.filters.filterpy_ekf import run_filterpy_ekf
-from radar_ekf.filters.filterpy_ukf import SigmaPointParameters, measurement_mean, run_filterpy_ukf
+from radar_ekf.filters.reference import ukf as filterpy_ukf
+from radar_ekf.filters.reference.ekf import run_filterpy_ekf
+from radar_ekf.filters.reference.ukf import SigmaPointParameters, measurement_mean, run_filterpy_ukf
 from radar_ekf.geometry import FloatArray, wrap_pi
 from radar_ekf.models import control_matrix, measurement_function, process_noise, transition_matrix
-from radar_ekf.scenario import load_scenario
+from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.simulate import Simulation, simulate
 from radar_ekf.stats import chi2_quantile
 

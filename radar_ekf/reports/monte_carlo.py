@@ -11,9 +11,9 @@ import numpy as np
 import pandas as pd
 
 from radar_ekf.atomic import write_text_atomic
-from radar_ekf.experiment import FilterBatch, MonteCarloResult
+from radar_ekf.experiments.monte_carlo import FilterBatch, MonteCarloResult
 from radar_ekf.metrics import PARAMETERS, PHASES
-from radar_ekf.report import FILTER_LABELS, PHASE_LABELS
+from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS
 
 SETTLE_STEPS = 20  # consistency shares are counted after the first 20 estimates (initial transient)
 
@@ -205,14 +205,14 @@ def _median_delay(fb: FilterBatch) -> str:
 
 def write_monte_carlo(stage: Path, mc: MonteCarloResult) -> None:
     """Write the Monte Carlo files into the staged results folder."""
-    from radar_ekf import plots
+    from radar_ekf.reports.plots import monte_carlo as figures
 
     runs = runs_table(mc)
     consistency = consistency_table(mc)
     runs.to_csv(stage / "runs.csv", index=False)
     consistency.to_csv(stage / "consistency.csv", index=False)
     write_text_atomic(stage / "mc_summary.md", mc_summary_markdown(mc))
-    plots.draw_monte_carlo_figures(
+    figures.draw_monte_carlo_figures(
         stage, mc.scenario, consistency, runs, mc.batch.maneuvers,
         {name: FILTER_LABELS.get(name, name) for name in mc.filters},
     )  # fmt: skip

@@ -12,21 +12,16 @@ from typing import Any, TextIO
 import numpy as np
 import pandas as pd
 
-from radar_ekf import __version__
 from radar_ekf.atomic import staged_directory, write_text_atomic
-from radar_ekf.experiment import TrackedFilter, TrackResult
+from radar_ekf.experiments.single import TrackedFilter, TrackResult
 from radar_ekf.filters.base import FilterTrack
 from radar_ekf.measurements import geodetic_from_enu
 from radar_ekf.metrics import PARAMETERS, UNITS, mean_chi2_band, parameter_sigmas, target_parameters
 from radar_ekf.models import DIM_Z, STATE_NAMES, process_noise
-from radar_ekf.report import (
-    FILTER_LABELS,
-    filter_columns,
-    library_versions,
-    measurement_columns,
-    sigma_and_geodetic_columns,
-)
-from radar_ekf.scenario import Origin
+from radar_ekf.reports.common import FILTER_LABELS, library_versions
+from radar_ekf.reports.run import filter_columns, measurement_columns, sigma_and_geodetic_columns
+from radar_ekf.scenario.schema import Origin
+from radar_ekf.version import __version__
 
 
 def track_output_table(result: TrackResult, tracked: TrackedFilter) -> pd.DataFrame:
@@ -157,7 +152,7 @@ def write_track_results(
     result: TrackResult, out_dir: Path, measurement_file: str, config_file: str, command: list[str], started: float
 ) -> Path:
     """The results folder of ``radar-ekf track``, written atomically."""
-    from radar_ekf import plots
+    from radar_ekf.reports.plots import run as run_figures
 
     tables = {name: track_output_table(result, tracked) for name, tracked in result.filters.items()}
     primary = next(iter(tables))
@@ -167,14 +162,14 @@ def write_track_results(
         for name, table in tables.items():
             table.to_csv(stage / ("track.csv" if name == primary else f"track_{name}.csv"), index=False)
         write_text_atomic(stage / "summary.md", track_summary_markdown(result))
-        figures = plots.RunFigures(
+        figures = run_figures.RunFigures(
             name=result.config.name,
             detector=result.config.detector,
             tracks=tables,
             labels={name: FILTER_LABELS.get(name, name) for name in tables},
             threshold=first.detector.threshold,
         )
-        plots.draw_run_figures(stage, figures)
+        run_figures.draw_run_figures(stage, figures)
         payload = {
             "radar_ekf_version": __version__,
             "command": command,

@@ -12,10 +12,11 @@ from typing import Any
 
 import pandas as pd
 
-from radar_ekf import __version__
 from radar_ekf.atomic import write_text_atomic
-from radar_ekf.report import FILTER_LABELS, PHASE_LABELS, library_versions
-from radar_ekf.sweep import Sweep, sweep_rows
+from radar_ekf.experiments.sweep import sweep_rows
+from radar_ekf.experiments.sweep_plan import Sweep
+from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS, library_versions
+from radar_ekf.version import __version__
 
 
 def sweep_frame(sweep: Sweep, records: list[dict[str, Any]]) -> pd.DataFrame:
@@ -96,7 +97,7 @@ def write_sweep_outputs(
     cluster: str | None = None,
 ) -> pd.DataFrame:
     """Write the sweep's tables, plots and run.json (each file atomically)."""
-    from radar_ekf import plots
+    from radar_ekf.reports.plots import sweep as figures
 
     frame = sweep_frame(sweep, records)
     write_text_atomic(out / "sweep.csv", frame.to_csv(index=False))
@@ -104,7 +105,7 @@ def write_sweep_outputs(
     axis_name, axis_values = sweep.axis_values()
     # Zip: every key moves with the x axis. Product: one line per value of the other keys.
     others = [] if sweep.spec.mode == "zip" else sweep.keys[1:]
-    plots.draw_sweep_figures(
+    figures.draw_sweep_figures(
         out,
         sweep.name,
         frame,

@@ -1,6 +1,6 @@
 """A second reference engine: filterpy's ``UnscentedKalmanFilter`` driven with our model.
 
-It mirrors :func:`radar_ekf.filters.filterpy_ekf.run_filterpy_ekf` step for step (the same
+It mirrors :func:`radar_ekf.filters.reference.ekf.run_filterpy_ekf` step for step (the same
 Q policy, detector, missed-detection handling, failure checks and outputs); only the update
 differs. filterpy's UKF keeps flat ``(n,)`` vectors, like :mod:`radar_ekf.models`, so no
 column conversion is needed here (unlike its EKF).
@@ -52,7 +52,7 @@ EKF's check before its update. The UKF can also fail inside ``predict``, which f
 sigma points (the EKF's linear prediction cannot): a ``LinAlgError`` from scipy's Cholesky is
 ``FAILED_NOT_PD``, a ``ValueError`` (scipy refusing a non-finite P) ``FAILED_NON_FINITE``.
 
-This module, like :mod:`radar_ekf.filters.filterpy_ekf`, is a filter adapter and so may
+This module, like :mod:`radar_ekf.filters.reference.ekf`, is a filter adapter and so may
 import filterpy.
 """
 
@@ -76,7 +76,7 @@ from radar_ekf.filters.base import (
     FilterTrack,
     empty_track,
 )
-from radar_ekf.filters.filterpy_ekf import update_noise
+from radar_ekf.filters.reference.ekf import update_noise
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import (
     DIM_X,

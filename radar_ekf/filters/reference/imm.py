@@ -47,7 +47,7 @@ from radar_ekf.filters.base import (
     ImmSettings,
     empty_track,
 )
-from radar_ekf.filters.filterpy_ekf import (
+from radar_ekf.filters.reference.ekf import (
     _hjacobian,
     _hx,
     _innovation_covariance_ok,

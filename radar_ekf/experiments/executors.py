@@ -20,32 +20,15 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import re
 import signal
 from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from multiprocessing import get_context
 from typing import Any
 
-from radar_ekf import __version__
+from radar_ekf.arguments import LOCAL, check_cluster
 from radar_ekf.errors import InputError
-
-LOCAL = re.compile(r"^local:(?P<workers>\d+)$")
-ADDRESS = re.compile(r"^(?:(?:tcp|tls|inproc|ucx|ws|wss)://)?[A-Za-z0-9_.\-\[\]:]+:\d+$")
-DASK_EXTRA = 'pip install "radar-ekf[dask]"'
-
-
-def check_cluster(spec: str) -> None:
-    """Refuse a malformed ``--cluster`` value, or one given without the Dask extra, in one line."""
-    local = LOCAL.match(spec)
-    if local is not None and not 1 <= int(local["workers"]) <= 1024:
-        raise InputError("--cluster", "", f"expected local:N with 1 <= N <= 1024 workers, got {spec!r}")
-    if local is None and not ADDRESS.match(spec):
-        raise InputError("--cluster", "", f"expected a scheduler address (tcp://host:8786) or local:N, got {spec!r}")
-    try:
-        import distributed  # noqa: F401
-    except ImportError:
-        raise InputError("--cluster", "", f"needs Dask, which is not installed: {DASK_EXTRA}") from None
+from radar_ekf.version import __version__
 
 
 def _limit_numba_threads() -> None:

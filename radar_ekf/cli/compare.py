@@ -1,0 +1,136 @@
+"""``radar-ekf compare``: every filter of a scenario's ``filters:`` on the same seeded runs,
+and the one-screen summary printed after it."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from pathlib import Path
+
+import click
+
+from radar_ekf.arguments import check_runs, check_workers
+from radar_ekf.cli.common import (
+    check_replaceable,
+    check_writable,
+    cluster_option,
+    command_line,
+    fail,
+    fail_run,
+    force_option,
+    interruptible,
+    out_folder_option,
+    overrides_option,
+    quiet_option,
+    with_geometry_checked,
+)
+from radar_ekf.errors import InputError
+
+
+@click.command()
+@click.argument("scenario_file", metavar="FILE")
+@click.option(
+    "--runs",
+    "runs",
+    type=int,
+    default=None,
+    metavar="N",
+    help="Monte Carlo runs (default: the file's compare.runs, 100).",
+)
+@out_folder_option("Results folder (default: results/<scenario name>/).")
+@overrides_option
+@click.option(
+    "--engine",
+    type=click.Choice(["fast", "filterpy"]),
+    default="fast",
+    show_default=True,
+    help="Engine of the EKF and IMM filters (the UKF always runs on filterpy).",
+)
+@click.option(
+    "--jobs",
+    "jobs",
+    type=int,
+    default=None,
+    metavar="J",
+    help="Worker processes for the filterpy-engine filters (the UKF); default: the CPUs available.",
+)
+@cluster_option(
+    "Run the filterpy-engine filters' runs on a Dask cluster (tcp://host:8786 or local:N)."
+)
+@click.option("--no-tradeoff", "no_tradeoff", is_flag=True, help="Skip the detector trade-off grid.")
+@force_option
+@quiet_option()
+@interruptible
+def compare(
+    scenario_file: str,
+    runs: int | None,
+    out: Path | None,
+    overrides: tuple[str, ...],
+    engine: str,
+    jobs: int | None,
+    cluster: str | None,
+    no_tradeoff: bool,
+    force: bool,
+    quiet: bool,
+) -> None:
+    """Run every filter of FILE's `filters:` (default: EKF fixed / chi-square window / fading
+    memory, IMM, UKF) on the same seeded runs; write compare.md, compare.csv and figures."""
+    started = time.perf_counter()
+    from radar_ekf.scenario.loading import load_scenario
+
+    try:
+        if runs is not None:
+            check_runs(runs, "--runs")
+        check_workers(jobs, cluster, "--jobs", "--cluster")
+        scenario = with_geometry_checked(load_scenario(Path(scenario_file), overrides), scenario_file)
+        target = out if out is not None else Path("results") / scenario.name
+        check_writable(target)
+        check_replaceable(target, "compare", scenario.name, force)
+    except InputError as exc:
+        fail(exc.line())
+
+    from radar_ekf.experiments.compare import run_compare
+    from radar_ekf.experiments.scoring import compare_table, figure
+    from radar_ekf.reports.compare import write_compare_results
+
+    command = command_line()
+    workers = jobs if jobs is not None else len(os.sched_getaffinity(0))
+    from radar_ekf.experiments.executors import ClusterError
+
+    try:
+        result = run_compare(scenario, runs, engine, tradeoff=not no_tradeoff, jobs=workers, cluster=cluster)
+    except InputError as exc:  # an unreachable scheduler
+        fail(exc.line())
+    except ClusterError as exc:
+        fail_run(str(exc))
+    if cluster is not None and result.executor == "1 process":
+        click.echo("note: no filter runs on the reference engine here; --cluster was not used", err=True)
+    try:
+        write_compare_results(result, target, scenario_file, command, started)
+    except OSError as exc:
+        fail(f"{target}: cannot write results ({exc.strerror or exc})")
+    if quiet:
+        return
+    table = compare_table(result)
+    click.echo(
+        f"{scenario.name}: {len(result.filters)} filters x {result.runs} runs in "
+        f"{time.perf_counter() - started:.1f} s; wrote {target / 'compare.md'} and {target / 'compare.csv'}"
+    )
+    width = max(len(n) for n in result.filters)
+    maneuvers = bool(result.batch.maneuvers)
+    click.echo(
+        f"  {'filter':<{width}}  pos RMSE {'after turn' if maneuvers else 'settled'}  solution after turn  "
+        "detection delay  false alarms"
+    )
+    for name in result.filters:
+        rmse = figure(table, name, "position_rmse", "after" if maneuvers else "before")
+        sol = figure(table, name, "convergence_time", "after_maneuver", "solution", "median")
+        delay = figure(table, name, "detection_delay", "turn_start", statistic="median")
+        alarms = figure(table, name, "false_alarm_rate", "before")
+        click.echo(
+            f"  {name:<{width}}  {rmse:>10,.0f} m  "
+            f"{('n.c.' if not math.isfinite(sol) else f'{sol:g} s') if maneuvers else '-':>19}  "
+            f"{(f'{delay:g} s' if math.isfinite(delay) else '-'):>15}  "
+            f"{(f'{100 * alarms:.2f} %' if math.isfinite(alarms) else '-'):>12}"
+        )

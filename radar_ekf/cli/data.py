@@ -1,0 +1,151 @@
+"""``radar-ekf simulate`` (a scenario's measurements and truth as CSV) and ``radar-ekf track``
+(recorded measurements filtered with a track config): the two ends of the recorded-data path."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import click
+
+from radar_ekf.arguments import check_run_index
+from radar_ekf.cli.common import (
+    check_replaceable,
+    check_report_options,
+    check_writable,
+    command_line,
+    fail,
+    force_option,
+    interruptible,
+    out_folder_option,
+    overrides_option,
+    quiet_option,
+    report_options,
+    with_geometry_checked,
+    write_report,
+)
+from radar_ekf.errors import InputError
+
+
+@click.command()
+@click.argument("scenario_file", metavar="FILE")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Measurement CSV (default: results/<name>/measurements.csv).",
+)
+@click.option(
+    "--truth",
+    "truth",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Truth CSV (default: beside --out, <stem>_truth.csv).",
+)
+@click.option("--geodetic", is_flag=True, help="Write the observer in WGS-84 (needs `origin` in the scenario).")
+@click.option("--run-index", "run_index", type=int, default=0, show_default=True, help="Which seeded run.")
+@overrides_option
+@quiet_option()
+@interruptible
+def simulate(
+    scenario_file: str,
+    out: Path | None,
+    truth: Path | None,
+    geodetic: bool,
+    run_index: int,
+    overrides: tuple[str, ...],
+    quiet: bool,
+) -> None:
+    """Write a scenario's measurements (and, separately, its truth) as CSV for `radar-ekf track`."""
+    from radar_ekf.scenario.loading import load_scenario
+
+    try:
+        scenario = with_geometry_checked(load_scenario(Path(scenario_file), overrides), scenario_file)
+        if geodetic and scenario.origin is None:
+            raise InputError(scenario_file, "origin", "required for --geodetic: give origin: {lat_deg, lon_deg, alt_m}")
+        check_run_index(run_index, "--run-index")
+        meas_path = out if out is not None else Path("results") / scenario.name / "measurements.csv"
+        truth_path = truth if truth is not None else meas_path.with_name(f"{meas_path.stem}_truth.csv")
+        for target in (meas_path, truth_path):
+            check_writable(target.parent)
+            if target.exists() and target.is_dir():
+                raise InputError(str(target), "", "is a folder, expected a file name")
+    except InputError as exc:
+        fail(exc.line())
+
+    from radar_ekf.measurements import measurements_csv, truth_csv, write_simulation
+    from radar_ekf.simulate import simulate as simulate_run
+
+    sim = simulate_run(scenario, run_index)
+    texts = (
+        measurements_csv(sim.t, sim.z, sim.observer_used, scenario.origin, geodetic),
+        truth_csv(sim.t, sim.target_position, sim.target_velocity, sim.observer_position, scenario.origin),
+    )
+    try:
+        write_simulation(meas_path, truth_path, texts)
+    except OSError as exc:
+        fail(f"{meas_path}: cannot write ({exc.strerror or exc})")
+    if not quiet:
+        missed = int(sim.t.size - sim.detected.sum())
+        click.echo(f"{scenario.name}: wrote {meas_path} ({sim.t.size} rows, {missed} missed) and {truth_path}")
+
+
+@click.command()
+@click.argument("measurement_file", metavar="MEAS.csv")
+@click.option(
+    "--config",
+    "config_file",
+    required=True,
+    metavar="FILTER.yaml",
+    help="Radar sigmas, filter, detector (and origin); a full scenario file also works.",
+)
+@out_folder_option("Results folder (default: results/<measurement file stem>-track/).")
+@click.option("--engine", type=click.Choice(["filterpy", "fast"]), default="filterpy", show_default=True)
+@report_options("of the configured filter")
+@force_option
+@quiet_option()
+@interruptible
+def track(
+    measurement_file: str,
+    config_file: str,
+    out: Path | None,
+    engine: str,
+    report: Path | None,
+    report_every: float,
+    force: bool,
+    quiet: bool,
+) -> None:
+    """Filter recorded measurements (the CSV format in README.md) with the configured filter."""
+    started = time.perf_counter()
+    from radar_ekf.measurements import read_measurements
+    from radar_ekf.scenario.loading import load_track_config
+
+    try:
+        config = load_track_config(Path(config_file))
+        meas = read_measurements(Path(measurement_file), config.origin, config_file)
+        target = out if out is not None else Path("results") / f"{Path(measurement_file).stem}-track"
+        check_writable(target)
+        check_replaceable(target, "track", config.name, force)
+        check_report_options(report, report_every)
+    except InputError as exc:
+        fail(exc.line())
+
+    from radar_ekf.experiments.single import track_measurements
+    from radar_ekf.reports.track import write_track_results
+
+    command = command_line()
+    result = track_measurements(config, meas, engine)
+    try:
+        write_track_results(result, target, measurement_file, config_file, command, started)
+    except OSError as exc:
+        fail(f"{target}: cannot write results ({exc.strerror or exc})")
+    if report is not None:
+        primary = next(iter(result.filters.values()))
+        write_report(report, meas.t, meas.observer, primary.track, meas.detected, config.origin, report_every)
+    if not quiet:
+        click.echo(
+            f"{config.name}: tracked {meas.t.size} rows ({int(meas.detected.sum())} detections) of "
+            f"{measurement_file}; wrote {target}{os.sep} in {time.perf_counter() - started:.1f} s"
+        )

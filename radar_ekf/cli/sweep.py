@@ -1,0 +1,111 @@
+"""``radar-ekf sweep``: a grid of scenario overrides, each cell a Monte Carlo batch, with a
+progress bar on a terminal."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from radar_ekf.arguments import check_cluster, check_jobs, check_runs
+from radar_ekf.cli.common import (
+    check_writable,
+    cluster_option,
+    command_line,
+    fail,
+    fail_run,
+    interruptible,
+    out_folder_option,
+    quiet_option,
+)
+from radar_ekf.errors import EXIT_INTERRUPTED, InputError
+
+
+class _ProgressBar:
+    """A one-line progress bar on stderr (cells and runs, with an ETA), only on a terminal."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.started = time.perf_counter()
+        self.first_done: int | None = None
+
+    def __call__(self, done: int, total: int, runs: int) -> None:
+        if self.first_done is None:
+            self.first_done = done  # cells reused by --resume do not count towards the rate
+            self.started = time.perf_counter()
+        elapsed = time.perf_counter() - self.started
+        fresh = done - self.first_done
+        eta = f"{elapsed / fresh * (total - done):.0f} s" if fresh else "?"
+        width = 30
+        filled = int(width * done / total) if total else width
+        bar = "#" * filled + "." * (width - filled)
+        line = f"\r{self.name} [{bar}] cells {done}/{total}, runs {done * runs}/{total * runs}, ETA {eta} "
+        click.echo(line, err=True, nl=done == total)
+
+
+@click.command()
+@click.argument("sweep_file", metavar="SWEEP.yaml")
+@click.option("--runs", "runs", type=int, default=None, help="Runs per cell (default: the file's `runs`).")
+@click.option("--jobs", "jobs", type=int, default=1, show_default=True, help="Worker processes for the cells.")
+@cluster_option(
+    "Run the cells on a Dask cluster: a scheduler address (tcp://host:8786) or local:N "
+    '(N local worker processes). Needs pip install "radar-ekf[dask]".'
+)
+@out_folder_option("Results folder (default: results/<sweep name>/).")
+@click.option("--resume", is_flag=True, help="Keep the finished cells in DIR/cells whose configuration matches.")
+@quiet_option("No progress bar and no summary line.")
+@interruptible
+def sweep(
+    sweep_file: str, runs: int | None, jobs: int, cluster: str | None, out: Path | None, resume: bool, quiet: bool
+) -> None:
+    """Run a grid of scenario overrides, each cell a Monte Carlo batch, into DIR."""
+    started = time.perf_counter()
+    from radar_ekf.experiments.sweep_plan import load_sweep
+
+    try:
+        if runs is not None:
+            check_runs(runs, "--runs")
+        check_jobs(jobs, "--jobs")
+        if cluster is not None:
+            if jobs != 1:
+                raise InputError("--cluster", "", "expected either --jobs or --cluster, not both")
+            check_cluster(cluster, "--cluster")
+        plan = load_sweep(Path(sweep_file), runs)
+        target = out if out is not None else Path("results") / plan.name
+        check_writable(target)
+    except InputError as exc:
+        fail(exc.line())
+
+    from radar_ekf.experiments.executors import ClusterError
+    from radar_ekf.experiments.sweep import run_sweep
+    from radar_ekf.reports.sweep import write_sweep_outputs
+
+    command = command_line()
+    progress = _ProgressBar(plan.name) if (not quiet and sys.stderr.isatty()) else None
+    try:
+        records, reused = run_sweep(plan, target, jobs, resume, progress, cluster)
+        write_sweep_outputs(plan, records, target, command, time.perf_counter() - started, reused, jobs, cluster)
+    except InputError as exc:
+        fail(exc.line())
+    except ClusterError as exc:
+        kept = len(list((target / "cells").glob("cell-*.json")))
+        fail_run(f"{exc}; {kept} finished cells are kept in {target / 'cells'} for --resume")
+    except OSError as exc:
+        fail(f"{target}: cannot write results ({exc.strerror or exc})")
+    except KeyboardInterrupt:
+        kept = len(list((target / "cells").glob("cell-*.json")))
+        click.echo(
+            f"interrupted: {kept} of {len(plan.cells)} finished cells are kept in {target / 'cells'}; "
+            "run again with --resume to finish",
+            err=True,
+        )
+        sys.exit(EXIT_INTERRUPTED)
+    if not quiet:
+        click.echo(
+            f"{plan.name}: {len(plan.cells)} cells ({reused} reused) x {plan.runs} runs in "
+            f"{time.perf_counter() - started:.1f} s; wrote {target}{os.sep}"
+        )
+

@@ -1,0 +1,56 @@
+"""``radar-ekf validate`` (scenario and sweep files checked without running them) and
+``radar-ekf schema`` (the scenario JSON Schema)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from radar_ekf.cli.common import EXIT_BAD_INPUT
+from radar_ekf.errors import InputError
+
+
+@click.command()
+@click.argument("scenario_files", nargs=-1, required=True, metavar="FILE...")
+def validate(scenario_files: tuple[str, ...]) -> None:
+    """Check scenario (or sweep) files without running them: one line per problem, exit 2 if any."""
+    from radar_ekf.experiments.sweep_plan import is_sweep_data, load_sweep
+    from radar_ekf.scenario.loading import check_scenario_file
+    from radar_ekf.scenario.yaml_safe import read_yaml
+    from radar_ekf.simulate import geometry_problems
+
+    bad = 0
+    for name in scenario_files:
+        try:
+            data = read_yaml(Path(name))
+        except InputError as exc:
+            data = None
+            problems = [exc]
+        else:
+            problems = []
+        if is_sweep_data(data):
+            try:  # a sweep file: its grid, and every cell's resolved scenario
+                load_sweep(Path(name))
+            except InputError as exc:
+                problems = [exc]
+        elif not problems:
+            problems = check_scenario_file(Path(name), geometry_problems)
+        for problem in problems:
+            click.echo(f"error: {problem.line()}", err=True)
+        if problems:
+            bad += 1
+        else:
+            click.echo(f"ok: {name}")
+    if bad:
+        sys.exit(EXIT_BAD_INPUT)
+
+
+@click.command()
+def schema() -> None:
+    """Print the JSON Schema of scenario files (for editors and validators)."""
+    from radar_ekf.scenario.schema import json_schema
+
+    click.echo(json.dumps(json_schema(), indent=2))

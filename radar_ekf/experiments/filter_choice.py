@@ -1,0 +1,116 @@
+"""The filters a comparison runs: a scenario's ``filters:`` entries (or the default five)
+resolved against its ``filter`` and ``detector`` sections into complete settings, and the
+engine each runs on."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from radar_ekf.detector import DetectorSettings
+from radar_ekf.filters.base import ImmSettings
+from radar_ekf.scenario.schema import EkfFilter, FilterEntry, ImmFilter, ImmModel, Scenario, UkfFilter
+
+DEFAULT_RHO = 0.8  # Bar-Shalom et al. 2001, sec. 11.2.2: effective window 1 / (1 - rho) = 5
+
+
+def default_filters(scenario: Scenario) -> list[FilterEntry]:
+    """The comparison a user asks first: fixed Q, the paper's chi-square window, the
+    fading-memory alternative, a two-model IMM between the same two Q levels the adaptive EKF
+    switches between (``sigma_w`` and ``sqrt(q_factor) sigma_w``), and the UKF with the
+    paper's policy."""
+    sigma_w = scenario.filter.sigma_w_mps2
+    high = sigma_w * math.sqrt(scenario.detector.q_factor)
+    return [
+        EkfFilter(name="ekf-fixed", kind="ekf", q_policy="fixed"),
+        EkfFilter(name="ekf-chi2", kind="ekf", q_policy="chi2_window"),
+        EkfFilter(name="ekf-fading", kind="ekf", q_policy="fading_memory"),
+        ImmFilter(
+            name="imm",
+            kind="imm",
+            models=[ImmModel(name="quiet", sigma_w_mps2=sigma_w), ImmModel(name="manoeuvre", sigma_w_mps2=high)],
+            transition=[[0.95, 0.05], [0.05, 0.95]],
+            initial_probabilities=[0.9, 0.1],
+        ),
+        UkfFilter(name="ukf", kind="ukf", q_policy="chi2_window"),
+    ]
+
+
+@dataclass(frozen=True)
+class ResolvedFilter:
+    """A filter entry with every default filled in from the scenario."""
+
+    name: str
+    kind: str  # "ekf", "ukf" or "imm"
+    q_policy: str  # "fixed", "chi2_window", "fading_memory"; "imm" for the IMM
+    sigma_w: float
+    detector: DetectorSettings
+    imm: ImmSettings | None = None
+    sigma_points: tuple[float, float, float] | None = None  # UKF (alpha, beta, kappa)
+    model_names: tuple[str, ...] = ()
+
+    @property
+    def decides(self) -> bool:
+        """Whether the filter acts on a manoeuvre decision (detection delay and false alarms
+        are reported for these only)."""
+        return self.q_policy != "fixed"
+
+    def describe(self) -> str:
+        """One line for tables: kind, policy and its numbers."""
+        kind = self.kind.upper()
+        d = self.detector
+        if self.imm is not None:
+            levels = ", ".join(f"{n} {s:g}" for n, s in zip(self.model_names, self.imm.sigma_w, strict=True))
+            return f"IMM, sigma_w {levels} m/s^2"
+        base = f"{kind}, sigma_w {self.sigma_w:g} m/s^2"
+        if self.q_policy == "fixed":
+            return f"{base}, fixed Q"
+        if self.q_policy == "chi2_window":
+            return f"{base}, chi-square window L={d.window}, alpha={d.alpha:g}, Q x{d.q_factor:g}"
+        return f"{base}, fading memory rho={d.rho:g}, alpha={d.alpha:g}, Q x{d.q_factor:g}"
+
+
+def resolve_filter(scenario: Scenario, entry: FilterEntry) -> ResolvedFilter:
+    """Fill an entry's unset parameters from the scenario's ``filter`` and ``detector``."""
+    det = scenario.detector
+    if isinstance(entry, ImmFilter):
+        imm = ImmSettings(
+            sigma_w=tuple(m.sigma_w_mps2 for m in entry.models),
+            transition=tuple(tuple(row) for row in entry.transition),
+            initial_probability=tuple(entry.initial_probabilities),
+            flag_probability=entry.flag_probability,
+        )
+        # The setup's detector is unused by the IMM; a fixed window detector keeps it complete.
+        detector = DetectorSettings.sliding(det.window, det.alpha, 1.0, adapt=False)
+        return ResolvedFilter(
+            entry.name,
+            "imm",
+            "imm",
+            min(imm.sigma_w),
+            detector,
+            imm=imm,
+            model_names=tuple(m.name for m in entry.models),
+        )
+    alpha = det.alpha if entry.alpha is None else entry.alpha
+    q_factor = det.q_factor if entry.q_factor is None else entry.q_factor
+    if entry.q_policy == "fading_memory":
+        rho = DEFAULT_RHO if entry.rho is None else entry.rho
+        detector = DetectorSettings.fading(rho, alpha, q_factor, adapt=True)
+    else:
+        window = det.window if entry.window is None else entry.window
+        detector = DetectorSettings.sliding(window, alpha, q_factor, adapt=entry.q_policy == "chi2_window")
+    sigma_w = scenario.filter.sigma_w_mps2 if entry.sigma_w_mps2 is None else entry.sigma_w_mps2
+    points = None
+    if isinstance(entry, UkfFilter):
+        sp = entry.sigma_points
+        points = (sp.alpha, sp.beta, sp.kappa)
+    return ResolvedFilter(entry.name, entry.kind, entry.q_policy, sigma_w, detector, sigma_points=points)
+
+
+def resolved_filters(scenario: Scenario) -> list[ResolvedFilter]:
+    return [resolve_filter(scenario, e) for e in (scenario.filters or default_filters(scenario))]
+
+
+def engine_for(resolved: ResolvedFilter, engine: str) -> str:
+    """The engine a filter runs on: the UKF has only the filterpy one."""
+    return "filterpy" if resolved.kind == "ukf" else engine

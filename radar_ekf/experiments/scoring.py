@@ -1,0 +1,147 @@
+"""The figures of merit of a comparison (:func:`compare_table`), per filter: convergence
+times (Table 2 quantities over runs), position and velocity RMSE before, during and after the
+manoeuvre, the peak position error once the turn has started, the share of steps whose ANEES
+lies inside its 95 % band, detection delay and false-alarm rate (filters that act on a
+manoeuvre decision: the chi-square policies and the IMM, whose decision is "the high-noise
+model is the more probable"), and CPU time per run-step."""
+
+from __future__ import annotations
+
+import typing
+
+import numpy as np
+import pandas as pd
+
+from radar_ekf.experiments.compare import CompareResult
+from radar_ekf.geometry import FloatArray
+from radar_ekf.metrics import detection_delays, time_quantiles
+from radar_ekf.stats import finite_mean
+
+SETTLE_STEPS = 20  # RMSE and consistency start after the first 20 estimates (initial transient)
+
+
+def phase_step_masks(t: FloatArray, t0: float, maneuvers: list[tuple[float, float]]) -> dict[str, np.ndarray]:
+    """Samples of the three phases after the first ``SETTLE_STEPS`` estimates: ``before`` the
+    first manoeuvre starts, ``during`` any manoeuvre, ``after`` the first one started and
+    outside every manoeuvre. Without manoeuvres everything is ``before``."""
+    started = t > t0
+    settled = started & (np.cumsum(started) > SETTLE_STEPS)
+    inside = np.zeros(t.size, dtype=bool)
+    for start, end in maneuvers:
+        inside |= (t >= start) & (t <= end)
+    first = maneuvers[0][0] if maneuvers else np.inf
+    return {
+        "before": settled & (t < first),
+        "during": settled & inside,
+        "after": settled & ~inside & (t >= first),
+    }
+
+
+def _pooled_rmse(squared: FloatArray, mask: np.ndarray) -> float:
+    """sqrt of the mean squared error over all runs and the masked steps (failed runs' NaN
+    rows excluded: they are counted separately as diverged)."""
+    values = squared[:, mask]
+    values = values[np.isfinite(values)]
+    return float(np.sqrt(values.mean())) if values.size else float("nan")
+
+
+def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.Any]]:
+    """The long-format rows of one filter (see :func:`compare_table`)."""
+    fb = result.filters[name]
+    resolved = result.resolved[name]
+    batch = result.batch
+    t = batch.t
+    rows: list[dict[str, typing.Any]] = []
+
+    def add(quantity: str, phase: str, parameter: str, statistic: str, value: float | None, unit: str) -> None:
+        rows.append(
+            {
+                "filter": name,
+                "kind": resolved.kind,
+                "q_policy": resolved.q_policy,
+                "quantity": quantity,
+                "phase": phase,
+                "parameter": parameter,
+                "statistic": statistic,
+                "value": float("nan") if value is None else float(value),
+                "unit": unit,
+            }
+        )
+
+    for (phase, parameter), values in fb.convergence.items():
+        q = time_quantiles(values)
+        for stat in ("median", "p10", "p90"):
+            add("convergence_time", phase, parameter, stat, q[f"{stat}_s"], "s")
+        add("convergence_time", phase, parameter, "converged_fraction", q["converged_fraction"], "fraction")
+    t0 = min(s.t0 for s in fb.setups)
+    masks = phase_step_masks(t, t0, batch.maneuvers)
+    x, truth = fb.track.x, batch.filter_truth
+    position_sq = np.sum((x[..., 3:] - truth[..., 3:]) ** 2, axis=-1)
+    velocity_sq = np.sum((x[..., :3] - truth[..., :3]) ** 2, axis=-1)
+    for phase, mask in masks.items():
+        if mask.any():
+            add("position_rmse", phase, "", "value", _pooled_rmse(position_sq, mask), "m")
+            add("velocity_rmse", phase, "", "value", _pooled_rmse(velocity_sq, mask), "m/s")
+    if batch.maneuvers:
+        after_start = t >= batch.maneuvers[0][0]
+        # Each run's largest position error from the turn's start on (a run that failed before
+        # has none and is left out: it is counted among the diverged runs).
+        after = position_sq[:, after_start]
+        has = np.isfinite(after).any(axis=1)
+        peak = np.sqrt(np.max(np.where(np.isfinite(after[has]), after[has], -np.inf), axis=1))
+        for stat, p in (("median", 50), ("p90", 90)):
+            value = float(np.percentile(peak, p)) if peak.size else None
+            add("peak_position_error_after_turn_start", "after_start", "", stat, value, "m")
+    settled = masks["before"] | masks["during"] | masks["after"]
+    steps = fb.steps
+    anees, low, high = steps["anees"][settled], steps["anees_low"][settled], steps["anees_high"][settled]
+    ok = np.isfinite(anees)
+    inside = float(np.mean((anees[ok] >= low[ok]) & (anees[ok] <= high[ok]))) if ok.any() else float("nan")
+    add("anees_inside_95", "all", "", "fraction", inside, "fraction")
+    for phase, mask in masks.items():  # where the ANEES lies against its band, phase by phase
+        a, lo, hi = steps["anees"][mask], steps["anees_low"][mask], steps["anees_high"][mask]
+        good = np.isfinite(a)
+        if good.any():
+            a, lo, hi = a[good], lo[good], hi[good]
+            for side, share in (("below", a < lo), ("inside", (a >= lo) & (a <= hi)), ("above", a > hi)):
+                add("anees_band", phase, "", side, float(np.mean(share)), "fraction")
+    add("anees_mean", "all", "", "value", finite_mean(anees), "")
+    if resolved.decides and batch.maneuvers:
+        delays, already = detection_delays(fb.detector)
+        q = time_quantiles(delays)
+        for stat in ("median", "p10", "p90"):
+            add("detection_delay", "turn_start", "", stat, q[f"{stat}_s"], "s")
+        add("detection_delay", "turn_start", "", "detected_fraction", q["converged_fraction"], "fraction")
+        add("detection_delay", "turn_start", "", "flagged_at_start_fraction", already, "fraction")
+    if resolved.decides:
+        decided = sum(d.decided_before for d in fb.detector)
+        flagged = sum(d.false_alarm_rate * d.decided_before for d in fb.detector if d.decided_before)
+        add("false_alarm_rate", "before", "", "value", flagged / decided if decided else None, "per step")
+    filtered_steps = int(np.isfinite(x[..., 0]).sum())
+    cpu = result.cpu_seconds[name]
+    add("cpu_per_step", "all", "", "value", 1e6 * cpu / filtered_steps if filtered_steps else None, "us")
+    add("diverged_runs", "all", "", "count", int(fb.diverged.sum()), "runs")
+    return rows
+
+
+
+
+def compare_table(result: CompareResult) -> pd.DataFrame:
+    """Every figure of every filter, one row each: ``filter, kind, q_policy, quantity, phase,
+    parameter, statistic, value, unit`` (tidy: filter and pivot with pandas)."""
+    rows = [row for name in result.filters for row in filter_figures(result, name)]
+    return pd.DataFrame(rows)
+
+
+def figure(
+    table: pd.DataFrame, name: str, quantity: str, phase: str = "", parameter: str = "", statistic: str = "value"
+) -> float:
+    """One value of :func:`compare_table` (NaN if the filter has no such figure)."""
+    sel = table[
+        (table["filter"] == name)
+        & (table["quantity"] == quantity)
+        & (table["statistic"] == statistic)
+        & ((table["phase"] == phase) if phase else True)
+        & ((table["parameter"] == parameter) if parameter else True)
+    ]
+    return float(sel["value"].iloc[0]) if len(sel) else float("nan")

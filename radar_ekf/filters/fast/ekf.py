@@ -1,0 +1,243 @@
+"""The fast engine's EKF: the reference EKF's algorithm compiled with numba, over many runs at once.
+
+Identical algorithm to :mod:`radar_ekf.filters.reference.ekf` (same initial estimate, same
+predict ``x = F x + B u``, ``P = F P F^T + q_scale Q``, same update ``K = P H^T S^-1``, Joseph
+form, same NIS window summed oldest to newest, same Q policy); only the order of
+floating-point operations differs (hand-written small-matrix loops, a cofactor 3x3 inverse
+where filterpy uses LU), so states agree to ~1e-10 m and the detector's decisions
+are the same (tests/integration/test_engines.py checks both). Runs are independent: ``prange``
+spreads them over the cores, and a run's numbers do not depend on the others in the batch.
+
+numba is a dependency for this reason alone: filterpy costs ~40 us per run-step in Python;
+this kernel costs well under 1 us, which is what makes thousands of Monte Carlo runs and
+sweeps interactive (benchmarks/engine_speed.py prints the figures).
+
+``error_model="numpy"`` makes a division by zero give inf or NaN, as in NumPy, instead of
+raising inside the parallel loop (which would take the whole batch down); the finite and
+determinant checks then stop only the run concerned. ``cache=True`` keeps the compiled
+kernel on disk beside the module (``__pycache__``), so only the first call on a machine pays
+the compile time."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from radar_ekf.detector import FADING
+from radar_ekf.filters.base import (
+    FAILED_NIS,
+    FAILED_NON_FINITE,
+    FAILED_SINGULAR_S,
+    NIS_IMPLAUSIBLE,
+    BatchTrack,
+    FilterSetup,
+)
+from radar_ekf.filters.fast.linalg import mahalanobis, quadratic3
+from radar_ekf.filters.fast.marshal import kernel_inputs
+from radar_ekf.filters.fast.steps import innovation, predict, process_noise_into, update
+from radar_ekf.geometry import FloatArray
+from radar_ekf.models import DIM_X, DIM_Z
+
+
+@njit(cache=True, error_model="numpy")
+def _filter_one_run(
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    truth: FloatArray,
+    start: int,
+    x0: FloatArray,
+    P0: FloatArray,
+    R: FloatArray,
+    sigma_rows: FloatArray,
+    observer_sigma: float,
+    sigma_w: float,
+    window: int,
+    threshold: float,
+    q_factor: float,
+    adapt: bool,
+    fading: bool,
+    rho: float,
+    x_out: FloatArray,
+    P_out: FloatArray,
+    store_covariance: bool,
+    nis_out: FloatArray,
+    window_out: FloatArray,
+    flag_out: np.ndarray,
+    q_out: FloatArray,
+    nees_out: FloatArray,
+) -> tuple[int, int]:
+    """Filter one run in place into the ``*_out`` rows; return the first sample where the
+    filter failed and why (a ``FAILED_*`` code of filters.base), or (-1, 0).
+
+    ``sigma_rows`` is (T, 3) or (1, 3): the update's sigmas (m, rad, rad), NaN = ``R``'s. A row
+    of ``z`` with a NaN is a missed detection: predict only; the window, the decision and the Q
+    scale carry over (as in the reference engine). ``fading``: the detector is the
+    fading-memory sum ``D = rho D + eps`` (detector.FadingMemoryChi2Detector), decided once
+    ``window`` values are in; otherwise the sliding window of the last ``window`` values."""
+    n_x, n_z = DIM_X, DIM_Z
+    x = x0.copy()
+    P = P0.copy()
+    Q = np.zeros((n_x, n_x))
+    tmp = np.zeros((n_x, n_x))
+    H = np.zeros((n_z, n_x))
+    PHT = np.zeros((n_x, n_z))
+    S = np.zeros((n_z, n_z))
+    SI = np.zeros((n_z, n_z))
+    K = np.zeros((n_x, n_z))
+    KR = np.zeros((n_x, n_z))
+    IKH = np.zeros((n_x, n_x))
+    y = np.zeros(n_z)
+    x_prior = np.zeros(n_x)
+    error = np.zeros(n_x)
+    chol = np.zeros((n_x, n_x))
+    scratch = np.zeros(n_x)
+    zero = np.zeros(n_x)  # e^T P^-1 e with e = 0 only tests the factorisation
+    shift = np.zeros(3)
+    ring = np.zeros(window)
+    R_k = np.zeros((n_z, n_z))
+    count = 0
+    faded = 0.0
+    q_scale = 1.0
+    manoeuvring = False
+    cached_dt = np.nan
+    for k in range(start + 1, t.size):
+        dt = t[k] - t[k - 1]
+        if dt != cached_dt:
+            cached_dt = dt
+            process_noise_into(Q, dt, sigma_w)
+        for i in range(3):
+            shift[i] = observer[k, i] - observer[k - 1, i]
+        predict(x, P, Q, q_scale, dt, shift, x_prior, tmp)
+        q_out[k] = q_scale
+        if not (np.isfinite(z[k, 0]) and np.isfinite(z[k, 1]) and np.isfinite(z[k, 2])):
+            # Missed detection: the prior is the estimate; no NIS, no new decision.
+            for i in range(n_x):
+                if not np.isfinite(x_prior[i]):
+                    return k, FAILED_NON_FINITE
+                x[i] = x_prior[i]
+                error[i] = x[i] - truth[k, i]
+                x_out[k, i] = x[i]
+            nees_out[k] = mahalanobis(P, error, chol, scratch)
+            if store_covariance:
+                P_out[k] = P
+            flag_out[k] = manoeuvring
+            continue
+        row = k if sigma_rows.shape[0] > 1 else 0
+        det = innovation(x_prior, P, z[k], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y)
+        if not (det > 0.0 and np.isfinite(det)):
+            return k, FAILED_SINGULAR_S
+        status = update(x_prior, P, x, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero)
+        if status != 0:
+            return k, status
+        nis = quadratic3(SI, y)
+        if not nis <= NIS_IMPLAUSIBLE:
+            return k, FAILED_NIS
+        window_sum = np.nan
+        count += 1
+        if fading:
+            faded = rho * faded + nis
+            if count >= window:
+                window_sum = faded
+                manoeuvring = window_sum >= threshold
+        else:
+            ring[(count - 1) % window] = nis
+            if count >= window:
+                window_sum = 0.0
+                for j in range(window):  # oldest to newest, as detector.SlidingChi2Detector
+                    window_sum += ring[(count + j) % window]
+                manoeuvring = window_sum >= threshold
+        for i in range(n_x):
+            error[i] = x[i] - truth[k, i]
+            x_out[k, i] = x[i]
+        nees_out[k] = mahalanobis(P, error, chol, scratch)
+        if store_covariance:
+            P_out[k] = P
+        nis_out[k] = nis
+        window_out[k] = window_sum
+        flag_out[k] = manoeuvring
+        q_scale = q_factor if (manoeuvring and adapt) else 1.0
+    return -1, 0
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _filter_runs(
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    truth: FloatArray,
+    start: np.ndarray,
+    x0: FloatArray,
+    P0: FloatArray,
+    R: FloatArray,
+    sigma_rows: FloatArray,
+    observer_sigma: float,
+    sigma_w: float,
+    window: int,
+    threshold: float,
+    q_factor: float,
+    adapt: bool,
+    fading: bool,
+    rho: float,
+    x_out: FloatArray,
+    P_out: FloatArray,
+    nis_out: FloatArray,
+    window_out: FloatArray,
+    flag_out: np.ndarray,
+    q_out: FloatArray,
+    nees_out: FloatArray,
+    failed_at: np.ndarray,
+    failed_reason: np.ndarray,
+) -> None:
+    stored = P_out.shape[0]
+    for n in prange(z.shape[0]):
+        keep = n < stored
+        # prange's index is unsigned; mixing it with a signed 0 would make numba type it float.
+        slot = np.int64(n) if keep else np.int64(0)  # runs past `stored` write no covariance
+        # observer and sigma_rows are (N, ...) or (1, ...): shared by all runs.
+        own = np.int64(n) if observer.shape[0] > 1 else np.int64(0)
+        rows = np.int64(n) if sigma_rows.shape[0] > 1 else np.int64(0)
+        failed_at[n], failed_reason[n] = _filter_one_run(
+            t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma, sigma_w,
+            window, threshold, q_factor, adapt, fading, rho,
+            x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n],
+        )  # fmt: skip
+
+
+def run_fast_ekf(
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    truth: FloatArray,
+    setups: list[FilterSetup],
+    store_covariance_runs: int = 1,
+    sigma_rows: FloatArray | None = None,
+) -> BatchTrack:
+    """Filter ``N`` runs: ``z`` and ``truth`` are ``(N, T, 3)`` and ``(N, T, 6)``, ``observer``
+    ``(N, T, 3)`` or ``(T, 3)`` (shared), ``sigma_rows`` (optional) ``(N or 1, T, 3)`` per-row
+    sigmas, one :class:`FilterSetup` per run (they share R, sigma_w, the observer sigma and the
+    detector). Full covariances are kept for the first ``store_covariance_runs`` runs only."""
+    count, steps = z.shape[0], t.size
+    first = setups[0]
+    det = first.detector
+    track = BatchTrack.empty(count, steps, det.threshold, min(max(store_covariance_runs, 1), count))
+    _filter_runs(  # type: ignore[call-arg]  # numba's Dispatcher stub miscounts *args
+        *kernel_inputs(t, z, observer, truth, setups, sigma_rows),
+        float(first.sigma_w),
+        int(det.window),
+        float(det.threshold),
+        float(det.q_factor),
+        bool(det.adapt),
+        det.kind == FADING,
+        float(det.rho),
+        track.x,
+        track.P,
+        track.nis,
+        track.window_sum,
+        track.maneuver,
+        track.q_scale,
+        track.nees,
+        track.failed_at,
+        track.reasons,
+    )
+    return track

@@ -1,0 +1,266 @@
+"""The fast engine's IMM: the reference IMM (:mod:`radar_ekf.filters.reference.imm`) compiled
+with numba over many runs at once; mixing, model-matched EKF steps (:mod:`.steps`) and the
+mode-probability update in log space, with the same flag rule.
+
+``error_model="numpy"`` makes a division by zero give inf or NaN, as in NumPy, instead of
+raising inside the parallel loop (which would take the whole batch down); the finite and
+determinant checks then stop only the run concerned. ``cache=True`` keeps the compiled
+kernel on disk beside the module (``__pycache__``), so only the first call on a machine pays
+the compile time."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from radar_ekf.filters.base import (
+    FAILED_NIS,
+    FAILED_NON_FINITE,
+    FAILED_SINGULAR_S,
+    NIS_IMPLAUSIBLE,
+    BatchTrack,
+    FilterSetup,
+    ImmSettings,
+)
+from radar_ekf.filters.fast.linalg import mahalanobis, quadratic3
+from radar_ekf.filters.fast.marshal import kernel_inputs
+from radar_ekf.filters.fast.steps import innovation, predict, process_noise_into, update
+from radar_ekf.geometry import FloatArray
+from radar_ekf.models import DIM_X, DIM_Z
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _mix(xs: FloatArray, Ps: FloatArray, weights: FloatArray, x_out: FloatArray, P_out: FloatArray) -> None:
+    """x = sum_i w_i x_i, P = sum_i w_i [P_i + (x_i - x)(x_i - x)^T], summed in model order
+    from zero (reference.imm.mix)."""
+    for a in range(DIM_X):
+        acc = 0.0
+        for i in range(xs.shape[0]):
+            acc = acc + weights[i] * xs[i, a]
+        x_out[a] = acc
+    for a in range(DIM_X):
+        for b in range(DIM_X):
+            acc = 0.0
+            for i in range(xs.shape[0]):
+                acc = acc + weights[i] * (Ps[i, a, b] + (xs[i, a] - x_out[a]) * (xs[i, b] - x_out[b]))
+            P_out[a, b] = acc
+
+
+@njit(cache=True, error_model="numpy")
+def _imm_one_run(
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    truth: FloatArray,
+    start: int,
+    x0: FloatArray,
+    P0: FloatArray,
+    R: FloatArray,
+    sigma_rows: FloatArray,
+    observer_sigma: float,
+    sigma_ws: FloatArray,
+    transition: FloatArray,
+    initial_probability: FloatArray,
+    high: int,
+    flag_probability: float,
+    x_out: FloatArray,
+    P_out: FloatArray,
+    store_covariance: bool,
+    nis_out: FloatArray,
+    window_out: FloatArray,
+    flag_out: np.ndarray,
+    q_out: FloatArray,
+    nees_out: FloatArray,
+    mode_out: FloatArray,
+) -> tuple[int, int]:
+    """The IMM cycle of reference.imm.run_filterpy_imm (mixing, mode-matched EKFs with the
+    kernels above, mode probabilities from log-likelihoods, combination) for one run."""
+    n_x, n_z = DIM_X, DIM_Z
+    models = sigma_ws.size
+    log_2pi = n_z * np.log(2.0 * np.pi)
+    xs = np.zeros((models, n_x))
+    Ps = np.zeros((models, n_x, n_x))
+    for j in range(models):
+        xs[j] = x0
+        Ps[j] = P0
+    mixed_x = np.zeros((models, n_x))
+    mixed_P = np.zeros((models, n_x, n_x))
+    Qs = np.zeros((models, n_x, n_x))
+    mu = initial_probability.copy()
+    predicted = np.zeros(models)
+    weights = np.zeros(models)
+    log_likelihood = np.zeros(models)
+    x = np.zeros(n_x)
+    P = np.zeros((n_x, n_x))
+    tmp = np.zeros((n_x, n_x))
+    H = np.zeros((n_z, n_x))
+    PHT = np.zeros((n_x, n_z))
+    S = np.zeros((n_z, n_z))
+    SI = np.zeros((n_z, n_z))
+    K = np.zeros((n_x, n_z))
+    KR = np.zeros((n_x, n_z))
+    IKH = np.zeros((n_x, n_x))
+    y = np.zeros(n_z)
+    x_prior = np.zeros(n_x)
+    x_post = np.zeros(n_x)
+    error = np.zeros(n_x)
+    chol = np.zeros((n_x, n_x))
+    scratch = np.zeros(n_x)
+    zero = np.zeros(n_x)
+    shift = np.zeros(3)
+    R_k = np.zeros((n_z, n_z))
+    cached_dt = np.nan
+    for k in range(start + 1, t.size):
+        dt = t[k] - t[k - 1]
+        if dt != cached_dt:
+            cached_dt = dt
+            for j in range(models):
+                process_noise_into(Qs[j], dt, sigma_ws[j])
+        for i in range(3):
+            shift[i] = observer[k, i] - observer[k - 1, i]
+        # 1. Mixing, then 2. each model's prediction from its mixed initial condition.
+        for j in range(models):
+            acc = 0.0
+            for i in range(models):
+                acc += transition[i, j] * mu[i]
+            predicted[j] = acc
+        for j in range(models):
+            if predicted[j] > 0.0:
+                for i in range(models):
+                    weights[i] = transition[i, j] * mu[i] / predicted[j]
+                _mix(xs, Ps, weights, mixed_x[j], mixed_P[j])
+            else:
+                mixed_x[j] = xs[j]
+                mixed_P[j] = Ps[j]
+        for j in range(models):
+            Ps[j] = mixed_P[j]
+            predict(mixed_x[j], Ps[j], Qs[j], 1.0, dt, shift, xs[j], tmp)
+        q_out[k] = np.nan
+        measured = np.isfinite(z[k, 0]) and np.isfinite(z[k, 1]) and np.isfinite(z[k, 2])
+        if measured:
+            row = k if sigma_rows.shape[0] > 1 else 0
+            # The NIS of the combined prior (reference.imm.prior_nis).
+            _mix(xs, Ps, predicted, x, P)
+            det = innovation(x, P, z[k], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y)
+            nis = quadratic3(SI, y) if (det > 0.0 and np.isfinite(det)) else np.nan
+            for j in range(models):
+                for i in range(n_x):
+                    x_prior[i] = xs[j, i]
+                det = innovation(x_prior, Ps[j], z[k], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y)
+                if not (det > 0.0 and np.isfinite(det)):
+                    return k, FAILED_SINGULAR_S
+                status = update(x_prior, Ps[j], x_post, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero)
+                if status != 0:
+                    return k, status
+                xs[j] = x_post
+                log_likelihood[j] = -0.5 * (quadratic3(SI, y) + np.log(det) + log_2pi)
+            if not nis <= NIS_IMPLAUSIBLE:
+                return k, FAILED_NIS
+            nis_out[k] = nis
+            # 3. Mode probabilities, from log-likelihoods shifted by the largest among the models
+            # with c_j > 0 (reference.imm.mode_posterior): the sum cannot underflow to 0.
+            best = -np.inf
+            for j in range(models):
+                if predicted[j] > 0.0:
+                    best = max(best, log_likelihood[j])
+            total = 0.0
+            for j in range(models):
+                mu[j] = predicted[j] * np.exp(log_likelihood[j] - best) if predicted[j] > 0.0 else 0.0
+                total += mu[j]
+            for j in range(models):
+                mu[j] = mu[j] / total
+        else:
+            for j in range(models):
+                mu[j] = predicted[j]
+        # 4. Combination.
+        _mix(xs, Ps, mu, x, P)
+        for i in range(n_x):
+            if not np.isfinite(x[i]):
+                return k, FAILED_NON_FINITE
+            error[i] = x[i] - truth[k, i]
+            x_out[k, i] = x[i]
+        nees_out[k] = mahalanobis(P, error, chol, scratch)
+        if store_covariance:
+            P_out[k] = P
+        for j in range(models):
+            mode_out[k, j] = mu[j]
+        window_out[k] = mu[high]
+        flag_out[k] = mu[high] > flag_probability
+    return -1, 0
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _imm_runs(
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    truth: FloatArray,
+    start: np.ndarray,
+    x0: FloatArray,
+    P0: FloatArray,
+    R: FloatArray,
+    sigma_rows: FloatArray,
+    observer_sigma: float,
+    sigma_ws: FloatArray,
+    transition: FloatArray,
+    initial_probability: FloatArray,
+    high: int,
+    flag_probability: float,
+    x_out: FloatArray,
+    P_out: FloatArray,
+    nis_out: FloatArray,
+    window_out: FloatArray,
+    flag_out: np.ndarray,
+    q_out: FloatArray,
+    nees_out: FloatArray,
+    mode_out: FloatArray,
+    failed_at: np.ndarray,
+    failed_reason: np.ndarray,
+) -> None:
+    stored = P_out.shape[0]
+    for n in prange(z.shape[0]):
+        keep = n < stored
+        slot = np.int64(n) if keep else np.int64(0)
+        own = np.int64(n) if observer.shape[0] > 1 else np.int64(0)
+        rows = np.int64(n) if sigma_rows.shape[0] > 1 else np.int64(0)
+        failed_at[n], failed_reason[n] = _imm_one_run(
+            t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma,
+            sigma_ws, transition, initial_probability, high, flag_probability,
+            x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n], mode_out[n],
+        )  # fmt: skip
+
+
+def run_fast_imm(
+    t: FloatArray,
+    z: FloatArray,
+    observer: FloatArray,
+    truth: FloatArray,
+    setups: list[FilterSetup],
+    imm: ImmSettings,
+    store_covariance_runs: int = 1,
+    sigma_rows: FloatArray | None = None,
+) -> BatchTrack:
+    """:func:`run_fast_ekf`'s batch interface for the IMM ``imm`` (the setups' sigma_w and
+    detector are not used); the track's ``mode_probability`` is (N, T, M)."""
+    count, steps = z.shape[0], t.size
+    track = BatchTrack.empty(count, steps, imm.flag_probability, min(max(store_covariance_runs, 1), count))
+    track.mode_probability = np.full((count, steps, imm.models), np.nan)
+    _imm_runs(  # type: ignore[call-arg]  # numba's Dispatcher stub miscounts *args
+        *kernel_inputs(t, z, observer, truth, setups, sigma_rows),
+        np.asarray(imm.sigma_w, dtype=np.float64),
+        np.asarray(imm.transition, dtype=np.float64),
+        np.asarray(imm.initial_probability, dtype=np.float64),
+        int(imm.high_model),
+        float(imm.flag_probability),
+        track.x,
+        track.P,
+        track.nis,
+        track.window_sum,
+        track.maneuver,
+        track.q_scale,
+        track.nees,
+        track.mode_probability,
+        track.failed_at,
+        track.reasons,
+    )
+    return track

@@ -1,0 +1,172 @@
+"""One EKF step in compiled form, shared by the EKF and IMM kernels: the process noise
+(MODEL.md, "Process noise"), the prediction ``x = F x + B u``, ``P = F P F^T + q_scale Q``,
+the innovation with its wrapped bearing and ``S = H P H^T + R``, and the Joseph-form update.
+The same equations, in the same order of decisions, as :mod:`radar_ekf.filters.reference.ekf`.
+
+``error_model="numpy"`` makes a division by zero give inf or NaN, as in NumPy, instead of
+raising inside the parallel loop (which would take the whole batch down); the finite and
+determinant checks then stop only the run concerned. ``cache=True`` keeps the compiled
+kernel on disk beside the module (``__pycache__``), so only the first call on a machine pays
+the compile time."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from radar_ekf.filters.base import (
+    FAILED_NON_FINITE,
+    FAILED_NOT_PD,
+)
+from radar_ekf.filters.fast.linalg import inverse3, mahalanobis, matmul, wrap_pi
+from radar_ekf.geometry import FloatArray
+from radar_ekf.models import DIM_X, DIM_Z
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def process_noise_into(Q: FloatArray, dt: float, sigma_w: float) -> None:
+    """Q = sigma_w^2 Gamma Gamma^T, Gamma = [[dt I], [dt^2/2 I]] (models.process_noise), in place."""
+    Q[:, :] = 0.0
+    g1, g2 = dt, 0.5 * dt * dt
+    for i in range(3):
+        Q[i, i] = sigma_w * sigma_w * g1 * g1
+        Q[i, 3 + i] = sigma_w * sigma_w * g1 * g2
+        Q[3 + i, i] = sigma_w * sigma_w * g2 * g1
+        Q[3 + i, 3 + i] = sigma_w * sigma_w * g2 * g2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def predict(
+    x: FloatArray, P: FloatArray, Q: FloatArray, q_scale: float, dt: float, shift: FloatArray,
+    x_prior: FloatArray, tmp: FloatArray,
+) -> None:  # fmt: skip
+    """x_prior = F x + B u with B = [[0], [-I]], u = ``shift`` = o(k) - o(k-1);
+    P = F P F^T + q_scale Q in place."""
+    for i in range(3):
+        x_prior[i] = x[i]
+        x_prior[3 + i] = dt * x[i] + x[3 + i] - shift[i]
+    # F P F^T by blocks (F = [[I, 0], [dt I, I]], P = [[A, B], [B^T, C]]):
+    # [[A, dt A + B], [dt A + B^T, dt^2 A + dt (B + B^T) + C]]; then + q_scale Q.
+    for i in range(3):
+        for j in range(3):
+            a = P[i, j]
+            b = P[i, 3 + j]
+            bt = P[3 + i, j]
+            tmp[i, j] = a
+            tmp[i, 3 + j] = dt * a + b
+            tmp[3 + i, j] = dt * a + bt
+            tmp[3 + i, 3 + j] = dt * dt * a + dt * (b + bt) + P[3 + i, 3 + j]
+    for i in range(DIM_X):
+        for j in range(DIM_X):
+            P[i, j] = tmp[i, j] + q_scale * Q[i, j]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def innovation(
+    x_prior: FloatArray, P: FloatArray, z_k: FloatArray, R: FloatArray, sigma_row: FloatArray, observer_sigma: float,
+    H: FloatArray, PHT: FloatArray, S: FloatArray, SI: FloatArray, R_k: FloatArray, y: FloatArray,
+) -> float:  # fmt: skip
+    """H at the prior (models.measurement_jacobian), S = H P H^T + R_k and its inverse SI, the
+    innovation y (bearing wrapped); returns det S (SI is valid only when it is finite and > 0).
+
+    R_k: the row's sigmas (NaN: R's), plus sigma_o^2 H_r H_r^T for white error in the observer
+    position (reference.ekf.update_noise)."""
+    n_x, n_z = DIM_X, DIM_Z
+    rx, ry, rz = x_prior[3], x_prior[4], x_prior[5]
+    rxy2 = rx * rx + ry * ry
+    rxy = np.sqrt(rxy2)
+    r2 = rxy2 + rz * rz
+    r = np.sqrt(r2)
+    H[0, 3], H[0, 4], H[0, 5] = rx / r, ry / r, rz / r
+    H[1, 3], H[1, 4], H[1, 5] = ry / rxy2, -rx / rxy2, 0.0
+    H[2, 3], H[2, 4], H[2, 5] = -rx * rz / (r2 * rxy), -ry * rz / (r2 * rxy), rxy / r2
+    # H's velocity columns are zero: P H^T = P[:, 3:] H[:, 3:]^T, S = H[:, 3:] (P H^T)[3:].
+    for i in range(n_x):
+        for j in range(n_z):
+            acc = 0.0
+            for m in range(3, n_x):
+                acc += P[i, m] * H[j, m]
+            PHT[i, j] = acc
+    for i in range(n_z):
+        for j in range(n_z):
+            acc = 0.0
+            for m in range(3, n_x):
+                acc += H[i, m] * PHT[m, j]
+            S[i, j] = acc
+    for i in range(n_z):
+        for j in range(n_z):
+            R_k[i, j] = R[i, j]
+        if np.isfinite(sigma_row[i]):
+            R_k[i, i] = sigma_row[i] * sigma_row[i]
+    if observer_sigma > 0.0:
+        for i in range(n_z):
+            for j in range(n_z):
+                acc = 0.0
+                for m in range(3, n_x):
+                    acc += H[i, m] * H[j, m]
+                R_k[i, j] += observer_sigma * observer_sigma * acc
+    for i in range(n_z):
+        for j in range(n_z):
+            S[i, j] += R_k[i, j]
+    det = inverse3(S, SI)
+    # Innovation with h(x) as geometry.cartesian_to_polar computes it, bearing wrapped.
+    hxy = np.hypot(rx, ry)
+    y[0] = z_k[0] - np.sqrt(hxy * hxy + rz * rz)
+    y[1] = wrap_pi(z_k[1] - np.arctan2(rx, ry))
+    y[2] = z_k[2] - np.arctan2(rz, hxy)
+    return det
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def update(
+    x_prior: FloatArray, P: FloatArray, x: FloatArray, H: FloatArray, PHT: FloatArray, SI: FloatArray,
+    R_k: FloatArray, y: FloatArray, K: FloatArray, KR: FloatArray, IKH: FloatArray, tmp: FloatArray,
+    chol: FloatArray, scratch: FloatArray, zero: FloatArray,
+) -> int:  # fmt: skip
+    """K = P H^T S^-1, x = x_prior + K y, Joseph-form P in place (after :func:`innovation`);
+    returns 0 or a FAILED_* code (non-finite state, P not positive definite)."""
+    n_x, n_z = DIM_X, DIM_Z
+    matmul(PHT, SI, K)
+    for i in range(n_x):
+        acc = 0.0
+        for m in range(n_z):
+            acc += K[i, m] * y[m]
+        x[i] = x_prior[i] + acc
+    # Joseph form: P = (I - K H) P (I - K H)^T + K R K^T. K H has zero velocity columns,
+    # so (I - K H) M = M - (K H)[:, 3:] M[3:, :], computed as two such products.
+    for i in range(n_x):
+        for j in range(3, n_x):
+            acc = 0.0
+            for m in range(n_z):
+                acc += K[i, m] * H[m, j]
+            IKH[i, j] = acc  # holds K H (its columns 3..5; columns 0..2 are zero)
+    for i in range(n_x):
+        for j in range(n_x):
+            acc = P[i, j]
+            for m in range(3, n_x):
+                acc -= IKH[i, m] * P[m, j]
+            tmp[i, j] = acc
+    for i in range(n_x):
+        for j in range(n_x):
+            acc = tmp[i, j]
+            for m in range(3, n_x):
+                acc -= tmp[i, m] * IKH[j, m]
+            P[i, j] = acc
+    matmul(K, R_k, KR)
+    for i in range(n_x):
+        for j in range(n_x):
+            acc = 0.0
+            for m in range(n_z):
+                acc += KR[i, m] * K[j, m]
+            P[i, j] += acc
+    for i in range(n_x):  # keep P exactly symmetric (round-off makes the two halves drift)
+        for j in range(i + 1, n_x):
+            mean = 0.5 * (P[i, j] + P[j, i])
+            P[i, j] = mean
+            P[j, i] = mean
+    for i in range(n_x):
+        if not np.isfinite(x[i]):
+            return FAILED_NON_FINITE
+    if np.isnan(mahalanobis(P, zero, chol, scratch)):  # Cholesky fails: P not positive definite
+        return FAILED_NOT_PD
+    return 0

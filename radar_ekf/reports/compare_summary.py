@@ -1,0 +1,214 @@
+"""compare.md: the comparison's tables in Markdown (convergence, RMSE by phase, consistency,
+detection, cost, the detector trade-off)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import pandas as pd
+
+from radar_ekf.experiments.compare import CompareResult
+from radar_ekf.experiments.filter_choice import engine_for
+from radar_ekf.experiments.scoring import figure
+from radar_ekf.reports.common import fmt_num, fmt_pct
+from radar_ekf.reports.compare_conclusion import conclusion
+
+PHASE_TITLES = {"before_maneuver": "before", "after_maneuver": "after"}
+
+
+PARAMETER_ORDER = ("course", "speed", "elevation", "solution")
+
+
+
+
+def _time_cell(table: pd.DataFrame, name: str, phase: str, parameter: str) -> str:
+    """'median [p10–p90]' with n.c. where a quantile falls on a run that never converged."""
+    values = {
+        stat: figure(table, name, "convergence_time", phase, parameter, stat)
+        for stat in ("median", "p10", "p90", "converged_fraction")
+    }
+
+    def t(v: float) -> str:
+        return "n.c." if not math.isfinite(v) else f"{v:g}"
+
+    cell = f"{t(values['median'])} [{t(values['p10'])}–{t(values['p90'])}]"
+    if values["converged_fraction"] < 1.0:
+        cell += f" ({100 * values['converged_fraction']:.0f} %)"
+    return cell
+
+
+
+
+def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: str) -> str:
+    sc = result.scenario
+    names = list(result.filters)
+    res = result.resolved
+    turn = ""
+    if result.batch.maneuvers:
+        start, end = result.batch.maneuvers[0]
+        turn = f" The target's turn runs from {start:g} s to {end:.1f} s."
+    lines = [
+        f"# Filter comparison: {sc.name}",
+        "",
+        f"{sc.description + '. ' if sc.description else ''}{result.runs} runs of `{scenario_file}` "
+        f"(root seed {sc.seed}; run i from SeedSequence child i), and every filter below filtered the same "
+        f"{result.runs} measurement sequences.{turn} Times are seconds from the start of the run; "
+        "RMSE and ANEES start after each filter's first 20 estimates.",
+        "",
+        "## Filters",
+        "",
+        "| Filter | Configuration | Engine |",
+        "|---|---|---|",
+    ]
+    for n in names:
+        lines.append(f"| `{n}` | {res[n].describe()} | {engine_for(res[n], result.engine)} |")
+    phases = [
+        p for p in ("before_maneuver", "after_maneuver") if any(k[0] == p for k in result.filters[names[0]].convergence)
+    ]
+    lines += [
+        "",
+        "## Convergence times (median [10th–90th percentile] over runs, s)",
+        "",
+        f"Tolerances: course {sc.convergence.course_tol_deg:g} deg, speed {sc.convergence.speed_tol_mps:g} m/s, "
+        f"elevation {sc.convergence.elevation_tol_deg:g} deg; 'solution' = all three. n.c. = a run that never "
+        "converged; (x %) = the share of runs that converged when not all did.",
+        "",
+        "| Filter | " + " | ".join(f"{PHASE_TITLES[p]}: {q}" for p in phases for q in PARAMETER_ORDER) + " |",
+        "|---|" + "---|" * (len(phases) * len(PARAMETER_ORDER)),
+    ]
+    for n in names:
+        lines.append(
+            f"| `{n}` | " + " | ".join(_time_cell(table, n, p, q) for p in phases for q in PARAMETER_ORDER) + " |"
+        )
+    phase_cols = [
+        p for p in ("before", "during", "after") if math.isfinite(figure(table, names[0], "position_rmse", p))
+    ]
+    lines += [
+        "",
+        "## Accuracy and consistency",
+        "",
+        "RMSE pooled over runs and the steps of each phase (before the turn, during it, after it). Peak error: "
+        "each run's largest position error from the turn's start on, median [90th percentile] over runs. ANEES: "
+        "the share of steps at which the average NEES over runs lies inside its two-sided 95 % chi-square band.",
+        "",
+        "| Filter | "
+        + " | ".join(f"position RMSE {p} (m)" for p in phase_cols)
+        + " | "
+        + " | ".join(f"velocity RMSE {p} (m/s)" for p in phase_cols)
+        + (" | peak position error after turn start (m)" if result.batch.maneuvers else "")
+        + " | ANEES inside 95 % band |",
+        "|---|" + "---|" * (2 * len(phase_cols) + (1 if result.batch.maneuvers else 0) + 1),
+    ]
+    for n in names:
+        cells = [fmt_num(figure(table, n, "position_rmse", p)) for p in phase_cols]
+        cells += [fmt_num(figure(table, n, "velocity_rmse", p)) for p in phase_cols]
+        if result.batch.maneuvers:
+            median = figure(table, n, "peak_position_error_after_turn_start", statistic="median")
+            p90 = figure(table, n, "peak_position_error_after_turn_start", statistic="p90")
+            cells.append(f"{fmt_num(median)} [{fmt_num(p90)}]")
+        cells.append(fmt_pct(figure(table, n, "anees_inside_95", "all", statistic="fraction")))
+        lines.append(f"| `{n}` | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Manoeuvre decisions",
+        "",
+        "For the filters that act on a decision: the chi-square policies (statistic at or above its threshold) and "
+        "the IMM (its highest-noise model the more probable). Delay: from the first turn's start to the first flag "
+        "at or after it, over the runs not already flagged when the turn started (a false alarm still up would read "
+        "as 0 s); their share is in its own column. "
+        "False-alarm rate: the flagged share of the decided steps before the turn, pooled over runs, beside the "
+        "nominal alpha.",
+        "",
+        "| Filter | detection delay, median [10th–90th] (s) | runs flagged in the turn | already flagged at its "
+        "start | false-alarm rate | nominal alpha |",
+        "|---|---|---|---|---|---|",
+    ]
+    for n in names:
+        if not res[n].decides:
+            continue
+        if result.batch.maneuvers:
+            d = {
+                s: figure(table, n, "detection_delay", "turn_start", statistic=s)
+                for s in ("median", "p10", "p90", "detected_fraction", "flagged_at_start_fraction")
+            }
+
+            def t(v: float) -> str:
+                return "never" if not math.isfinite(v) else f"{v:g}"
+
+            delay = f"{t(d['median'])} [{t(d['p10'])}–{t(d['p90'])}]"
+            detected = fmt_pct(d["detected_fraction"])
+            already = fmt_pct(d["flagged_at_start_fraction"])
+        else:
+            delay = detected = already = "–"
+        nominal = "–" if res[n].imm is not None else f"{res[n].detector.alpha:g}"
+        alarms = fmt_pct(figure(table, n, "false_alarm_rate", "before"))
+        lines.append(f"| `{n}` | {delay} | {detected} | {already} | {alarms} | {nominal} |")
+    lines += [
+        "",
+        "## Cost",
+        "",
+        "CPU time of the filtering alone (all threads, compilation excluded) per run-step. The fast engine and the "
+        "reference engine are different programs: compare costs within one engine.",
+        "",
+        "| Filter | engine | CPU per run-step (µs) | diverged runs |",
+        "|---|---|---|---|",
+    ]
+    for n in names:
+        lines.append(
+            f"| `{n}` | {engine_for(res[n], result.engine)} | {fmt_num(figure(table, n, 'cpu_per_step', 'all'))} | "
+            f"{int(figure(table, n, 'diverged_runs', 'all', statistic='count'))} |"
+        )
+    if result.tradeoff is not None and not result.tradeoff.empty:
+        lines += tradeoff_lines(result.tradeoff)
+    lines += ["", "## Conclusion", ""]
+    lines += [f"- {sentence}" for sentence in conclusion(result, table)]
+    lines += [
+        "",
+        "## Files",
+        "",
+        "- `compare.csv`: every figure above, one row each "
+        "(filter, quantity, phase, parameter, statistic, value, unit)",
+        "- `compare_steps.csv`: per filter and step, RMSE and ANEES with its band; `compare_rmse.png`, "
+        "`compare_anees.png`",
+        "- `detection_delays.csv`: per deciding filter and run, the detection delay",
+    ]
+    has_imm = any(r.imm is not None for r in res.values())
+    decides = bool(result.batch.maneuvers) and any(r.decides for r in res.values())
+    if has_imm:
+        lines.append("- `imm_modes.csv`, `imm_modes.png`: the IMM mode probabilities over runs")
+    if decides:
+        lines.append("- `detection_delay.png`: the detection delays' distributions")
+    if result.tradeoff is not None and not result.tradeoff.empty:
+        lines.append("- `tradeoff.csv`, `tradeoff.png`: the detector trade-off")
+    lines += ["- `compare.json`: the command, the resolved filters, library versions and timings", ""]
+    return "\n".join(lines)
+
+
+def tradeoff_lines(tradeoff: pd.DataFrame) -> list[str]:
+    """The trade-off as a table: median delay and measured false-alarm rate per detector and alpha."""
+    alphas = sorted(tradeoff["alpha"].unique())
+    lines = [
+        "",
+        "## Detector trade-off",
+        "",
+        "Each detector on the same runs with Q left unchanged: median detection delay (s) / measured false-alarm "
+        "rate, for each alpha (tradeoff.png draws the mean delays with their standard errors).",
+        "",
+        "| Detector | " + " | ".join(f"alpha {a:g}" for a in alphas) + " |",
+        "|---|" + "---|" * len(alphas),
+    ]
+    for (detector, window, rho), rows in tradeoff.groupby(["detector", "window", "rho"], dropna=False, sort=False):
+        label = f"window L = {window}" if detector == "chi2_window" else f"fading memory rho = {rho:g}"
+        by_alpha: dict[float, dict[Any, Any]] = {float(r["alpha"]): r for r in rows.to_dict("records")}
+        cells = []
+        for a in alphas:
+            row = by_alpha.get(float(a))
+            if row is None:
+                cells.append("–")
+                continue
+            median = float(row["delay_median_s"]) if row["delay_median_s"] is not None else math.nan
+            delay = "never" if not math.isfinite(median) else f"{median:g}"
+            cells.append(f"{delay} / {fmt_pct(float(row['false_alarm_rate']))}")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines

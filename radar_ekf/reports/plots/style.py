@@ -1,0 +1,67 @@
+"""What every figure shares: line styles, the manoeuvre shading, y limits that leave out the
+initial transient, and saving (Agg backend, fixed DPI)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+
+FILTER_STYLES: list[dict[str, Any]] = [
+    {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
+    {"color": "tab:orange", "linestyle": "--", "linewidth": 1.2},
+]
+
+
+TRUTH_STYLE: dict[str, Any] = {"color": "black", "linewidth": 1.6, "label": "truth"}
+
+
+MANOEUVRE_COLOR = "#d9d9d9"
+
+
+DPI = 120
+
+
+def shade_maneuvers(ax: Axes, maneuvers: list[tuple[float, float]], label: bool = True) -> None:
+    for i, (start, end) in enumerate(maneuvers):
+        ax.axvspan(
+            start, max(end, start + 1e-9), color=MANOEUVRE_COLOR, zorder=0, label="turn" if (label and i == 0) else None
+        )
+
+
+SETTLE_S = 10.0  # the first seconds after initialisation are left out of the y range
+
+
+def settled_limits(t: np.ndarray, values: list[np.ndarray], pad: float) -> tuple[float, float] | None:
+    """Y limits spanning every curve after its first SETTLE_S seconds of estimates, so the
+    initialisation transient does not flatten the rest (it is drawn, only clipped)."""
+    pieces = []
+    for v in values:
+        finite = np.isfinite(v)
+        if finite.any():
+            start = t[finite][0] + SETTLE_S
+            pieces.append(v[finite & (t >= start)])
+    data = np.concatenate(pieces) if pieces else np.array([])
+    if data.size == 0:
+        return None
+    low, high = float(data.min()), float(data.max())
+    span = max(high - low, pad)
+    return float(low - 0.15 * span), float(high + 0.15 * span)
+
+
+def save(fig: Any, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def finish(fig: Any, path: Path | None) -> Any:
+    """Save and close (``path`` given), or hand the figure back for a notebook (``None``)."""
+    if path is None:
+        fig.tight_layout()
+        return fig
+    save(fig, path)
+    return None

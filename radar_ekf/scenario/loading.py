@@ -1,0 +1,104 @@
+"""Reading scenario, sweep and track files: safe YAML (no tags, aliases or duplicate keys),
+``--set`` overrides applied to the raw data, then the schema and the semantic checks. Every
+failure is an :class:`~radar_ekf.errors.InputError` naming the file and the field."""
+
+from __future__ import annotations
+
+import re
+import typing
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from radar_ekf.errors import InputError
+from radar_ekf.scenario.overrides import apply_overrides
+from radar_ekf.scenario.problems import pydantic_problem, semantic_problems
+from radar_ekf.scenario.schema import RadarNoise, Scenario, TrackConfig
+from radar_ekf.scenario.yaml_safe import read_yaml
+
+
+def scenario_from_data(data: Any, source: str, default_name: str = "scenario") -> Scenario:
+    """Validate already-parsed data; raise :class:`InputError` on the first problem found
+    (``validate_data`` gives all of them)."""
+    problems, scenario = validate_data(data, source, default_name)
+    if problems:
+        raise problems[0]
+    assert scenario is not None
+    return scenario
+
+
+def validate_data(data: Any, source: str, default_name: str = "scenario") -> tuple[list[InputError], Scenario | None]:
+    """All problems with ``data`` as :class:`InputError` objects, and the scenario if none."""
+    if not isinstance(data, dict):
+        kind = "an empty file" if data is None else type(data).__name__
+        return [InputError(source, "", f"expected a mapping of scenario keys at the top level, got {kind}")], None
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        # An unknown key usually explains a "missing" one beside it (a typo): report it first.
+        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
+        return [InputError(source, *pydantic_problem(err)) for err in errors], None
+    problems = [InputError(source, path, msg) for path, msg in semantic_problems(scenario)]
+    if problems:
+        return problems, None
+    if not scenario.name:
+        name = default_name if re.match(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", default_name) else "scenario"
+        scenario = scenario.model_copy(update={"name": name})
+    return [], scenario
+
+
+def load_scenario(path: Path, overrides: typing.Sequence[str] = ()) -> Scenario:
+    """Read, override and validate one scenario file."""
+    data = read_yaml(path)
+    if overrides and isinstance(data, dict):
+        apply_overrides(data, overrides, str(path))
+    return scenario_from_data(data, str(path), default_name=path.stem)
+
+
+def check_scenario_file(
+    path: Path, extra: typing.Callable[[Scenario], list[tuple[str, str]]] | None = None
+) -> list[InputError]:
+    """Every problem in one file (for ``radar-ekf validate``); ``extra`` adds checks of a valid
+    scenario that need later stages (the truth's geometry)."""
+    try:
+        data = read_yaml(path)
+    except InputError as exc:
+        return [exc]
+    problems, scenario = validate_data(data, str(path), default_name=path.stem)
+    if scenario is not None and extra is not None:
+        problems = [InputError(str(path), where, message) for where, message in extra(scenario)]
+    return problems
+
+
+def load_track_config(path: Path) -> TrackConfig:
+    """A track config file, or a full scenario file (it has ``target``) whose truth parts are ignored."""
+    data = read_yaml(path)
+    source = str(path)
+    if isinstance(data, dict) and "target" in data:
+        scenario = scenario_from_data(data, source, default_name=path.stem)
+        radar = scenario.radar
+        return TrackConfig(
+            name=scenario.name,
+            description=scenario.description,
+            radar=RadarNoise(
+                sigma_range_m=radar.sigma_range_m,
+                sigma_bearing_deg=radar.sigma_bearing_deg,
+                sigma_elevation_deg=radar.sigma_elevation_deg,
+            ),
+            filter=scenario.filter,
+            detector=scenario.detector,
+            origin=scenario.origin,
+        )
+    if not isinstance(data, dict):
+        kind = "an empty file" if data is None else type(data).__name__
+        raise InputError(source, "", f"expected a mapping of track config keys at the top level, got {kind}")
+    try:
+        config = TrackConfig.model_validate(data)
+    except ValidationError as exc:
+        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
+        raise InputError(source, *pydantic_problem(errors[0], TrackConfig)) from None
+    if not config.name:
+        name = path.stem if re.match(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", path.stem) else "track"
+        config = config.model_copy(update={"name": name})
+    return config

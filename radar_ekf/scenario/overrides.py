@@ -1,0 +1,79 @@
+"""``--set`` overrides: dotted paths into a scenario (``filters[2].models[1].sigma_w_mps2``)
+parsed, and a value set at one in the raw data, with the same checks as the file's own keys."""
+
+from __future__ import annotations
+
+import re
+import typing
+from typing import Any
+
+import yaml
+
+from radar_ekf.errors import InputError
+from radar_ekf.scenario.problems import fields_at, format_path, unknown_key_message
+from radar_ekf.scenario.yaml_safe import UniqueKeyLoader
+
+_INDEX = re.compile(r"^(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?P<idx>(\[\d+\])*)$")
+
+
+def parse_dotted_path(path: str) -> list[str | int]:
+    """``"target.maneuvers[0].start_s"`` (or ``target.maneuvers.0.start_s``) to its parts."""
+    parts: list[str | int] = []
+    for piece in path.split("."):
+        if piece.isdigit():
+            parts.append(int(piece))
+            continue
+        match = _INDEX.match(piece)
+        if not match:
+            raise ValueError(piece)
+        parts.append(match["key"])
+        parts.extend(int(i) for i in re.findall(r"\[(\d+)\]", match["idx"]))
+    return parts
+
+
+def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source: str, dotted: str) -> None:
+    """Set ``value`` at ``parts`` inside ``data``, checking the path against the schema."""
+    model_loc: list[str | int] = []
+    node: Any = data
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
+        if isinstance(part, int):
+            if not isinstance(node, list) or part >= len(node):
+                size = len(node) if isinstance(node, list) else 0
+                raise InputError(
+                    source,
+                    f"--set {dotted}",
+                    f"no list item [{part}] at {format_path(model_loc)} (the file has {size})",
+                )
+        else:
+            known = fields_at(model_loc)
+            if part not in known:
+                raise InputError(source, f"--set {dotted}", unknown_key_message([*model_loc, part]))
+            if not isinstance(node, dict):
+                raise InputError(source, f"--set {dotted}", f"{format_path(model_loc)} is not a mapping")
+        model_loc.append(part)
+        if last:
+            node[part] = value
+        else:
+            if isinstance(part, str) and part not in node:
+                node[part] = {}
+            node = node[part]
+
+
+def apply_overrides(data: dict[str, Any], overrides: typing.Sequence[str], source: str) -> None:
+    """Apply ``--set path.to.key=value`` overrides; each value is parsed as a YAML scalar
+    (``safe_load``, never evaluated) and validated with the rest of the file."""
+    for item in overrides:
+        if "=" not in item:
+            raise InputError(source, f"--set {item}", "expected path.to.key=value")
+        dotted, _, text = item.partition("=")
+        dotted = dotted.strip()
+        try:
+            parts = parse_dotted_path(dotted)
+        except ValueError:
+            raise InputError(source, f"--set {dotted}", "expected a dotted path like radar.dt_s") from None
+        try:
+            value = yaml.load(text, Loader=UniqueKeyLoader) if text.strip() else None  # noqa: S506
+        except (yaml.YAMLError, RecursionError):
+            raise InputError(source, f"--set {dotted}", f"cannot parse value {text!r} as YAML") from None
+        set_checked(data, parts, value, source, dotted)

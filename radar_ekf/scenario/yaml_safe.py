@@ -1,0 +1,77 @@
+"""Safe YAML: ``yaml.SafeLoader`` semantics only, with duplicate keys, aliases and non-scalar
+keys refused, and YAML 1.2's reading of ``1e-3`` as a number. Every failure is an
+:class:`~radar_ekf.errors.InputError` naming the file."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from radar_ekf.errors import InputError, read_input_text
+
+
+class UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses duplicate keys (PyYAML silently keeps the last) and
+    aliases (``*name``: a scenario needs none, and nested aliases are the "billion laughs"
+    bomb that expands exponentially once anything walks the data)."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.events.AliasEvent):
+            mark = self.peek_event().start_mark  # type: ignore[no-untyped-call]
+            raise yaml.composer.ComposerError(None, None, "anchors and aliases (&name, *name) are not allowed", mark)
+        return super().compose_node(parent, index)
+
+
+def _construct_unique_mapping(loader: UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
+    seen: set[Any] = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if not isinstance(key, str | int | float | bool) and key is not None:
+            mark = key_node.start_mark
+            raise yaml.constructor.ConstructorError(
+                None, None, "expected a plain key (a name), got a list or mapping", mark
+            )
+        if key in seen:
+            mark = key_node.start_mark
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", mark)
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
+
+
+# YAML 1.1 (PyYAML) reads 1e-3 as a string; YAML 1.2 and every user read it as a number.
+UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def read_yaml(path: Path) -> Any:
+    """Read a YAML file safely; every failure is an :class:`InputError` naming the file."""
+    source = str(path)
+    text = read_input_text(path, "a YAML file")
+    try:
+        return yaml.load(text, Loader=UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "somewhere"
+        problem = exc.problem or exc.context or "invalid YAML"
+        if "could not determine a constructor for the tag" in problem:
+            tag = problem.rsplit(" ", 1)[-1]
+            problem = f"tag {tag} is not allowed (files are read with yaml.safe_load: plain data only)"
+        kind = (
+            "YAML syntax error"
+            if isinstance(exc, yaml.scanner.ScannerError | yaml.parser.ParserError)
+            else "YAML error"
+        )
+        raise InputError(source, "", f"{kind} at {where}: {problem}") from None
+    except yaml.YAMLError as exc:
+        raise InputError(source, "", f"YAML error: {exc}") from None
+    except RecursionError:
+        raise InputError(source, "", "YAML nested too deeply to read") from None
