@@ -12,6 +12,8 @@ import pytest
 import radar_ekf
 from tests.conftest import ROOT
 
+pytestmark = pytest.mark.slow  # the whole docs/api.md walk-through, compare included: ~30 s
+
 DOC = ROOT / "docs" / "api.md"
 
 

@@ -266,6 +266,7 @@ def test_detection_delay_figure_raises_no_deprecation_warning(tmp_path: Path) ->
 # ----------------------------------------------------------------------------- same seed, same numbers
 
 
+@pytest.mark.slow  # process pools of 1 and 2 workers
 def test_same_seed_same_numbers_whatever_the_jobs(full_run: tuple[Path, Result], tmp_path: Path) -> None:
     """Again with the same --runs (and no trade-off, which compare.csv does not hold), then on
     two worker processes: compare.csv equal line for line apart from cpu_per_step, and the

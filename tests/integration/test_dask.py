@@ -17,6 +17,8 @@ from click.testing import CliRunner
 from radar_ekf.cli import main
 from tests.conftest import DATA, SCENARIOS
 
+pytestmark = pytest.mark.slow  # a LocalCluster per test: ~35 s
+
 distributed = pytest.importorskip("distributed", reason='the dask extra: pip install "radar-ekf[dask]"')
 
 NOISE_SWEEP = SCENARIOS / "s2-noise-sweep.yaml"

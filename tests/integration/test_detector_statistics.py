@@ -15,6 +15,8 @@ from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.simulate import simulate_batch
 from tests.conftest import SCENARIOS
 
+pytestmark = pytest.mark.slow  # statistical: thousands of decisions per bound
+
 RHO = 0.8
 ALPHA = 0.05
 # A straight target 20 km out whose truth has the filter's own process noise (0.1 m/s^2): the

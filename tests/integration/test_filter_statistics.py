@@ -12,6 +12,8 @@ from radar_ekf.scenario.loading import scenario_from_data
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.stats import chi2_quantile
 
+pytestmark = pytest.mark.slow  # statistical: NEES and NIS over many runs
+
 RUNS = 50
 
 

@@ -15,6 +15,8 @@ import pytest
 
 from tests.conftest import DATA, ROOT, SCENARIOS
 
+pytestmark = pytest.mark.slow  # real processes signalled at random moments: ~50 s
+
 SLOW = DATA / "sweeps" / "slow_filterpy.yaml"
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 KILL_TIMES = np.random.default_rng(20261212)  # where in a command's life the signals land

@@ -134,6 +134,7 @@ def test_missing_base_and_unknown_sweep_key(tmp_path: Path) -> None:
     assert result.exit_code == 2 and "run: unknown key (did you mean 'runs'?)" in result.stderr
 
 
+@pytest.mark.slow  # a real sweep killed and resumed
 def test_killed_sweep_resumes_to_identical_outputs(tmp_path: Path) -> None:
     """SIGKILL a real sweep process once a few of its eight cells are on disk, resume it, and
     compare every output byte for byte with an uninterrupted sweep."""

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from radar_ekf.cli import main
 from tests.conftest import DATA, SCENARIOS, bundled
 
-pytestmark = pytest.mark.hostile
+pytestmark = [pytest.mark.hostile, pytest.mark.slow]  # hypothesis over mutated inputs: ~50 s
 CONFIG = DATA / "track" / "filter.yaml"
 
 HOSTILE_VALUES = st.one_of(

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -27,8 +26,9 @@ from radar_ekf.models import control_matrix, measurement_function, process_noise
 from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.simulate import Simulation, simulate
 from radar_ekf.stats import chi2_quantile
+from tests.conftest import SCENARIOS
 
-S2 = Path(__file__).resolve().parents[2] / "scenarios" / "s2.yaml"
+S2 = SCENARIOS / "s2.yaml"
 
 # A straight target 60 km out, measured with 1 m and 0.01 deg noise.
 LONG_RANGE = [

@@ -1,0 +1,120 @@
+"""The layout's rules, read from the code's own import statements (every ``import`` and
+``from ... import`` in a module, at any depth, including the lazy ones inside functions):
+
+- data flows one way: a module imports only from its own stage or an earlier one
+  (ARCHITECTURE.md, "Code map");
+- each third-party engine is confined to the one package that adapts it;
+- no module is past the size that keeps it one role (shared/DESIGN.md: ~400 lines).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[2] / "radar_ekf"
+
+# The stages in the order data flows through them; a module may import from its own stage
+# or an earlier one. Keys are module paths relative to the package, or package prefixes.
+STAGES: list[tuple[str, ...]] = [
+    ("version", "errors", "atomic", "arguments", "stats", "geometry"),  # leaves
+    ("scenario",),
+    ("models", "detector", "initialise", "simulate", "measurements"),  # the maths and the data
+    ("filters",),
+    ("metrics",),
+    ("experiments",),
+    ("reports",),
+    ("api", "cli"),  # the faces
+    ("entry", "__main__", "__init__"),  # the console script and the package's face
+]
+
+# Third-party packages that only one place of the package may import.
+CONFINED: dict[str, tuple[str, ...]] = {
+    "filterpy": ("filters/reference",),
+    # executors.py sets a Dask worker's numba thread count to 1 (the workers share the cores)
+    "numba": ("filters/fast", "experiments/executors.py"),
+    "matplotlib": ("reports/plots",),
+    "click": ("cli",),
+    "distributed": ("experiments/executors.py",),
+    "dask": ("experiments/executors.py",),
+}
+MAX_LINES = 400
+
+
+def modules() -> list[Path]:
+    return sorted(p for p in PACKAGE.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+def relative(path: Path) -> str:
+    return path.relative_to(PACKAGE).as_posix()
+
+
+def stage_of(module: str) -> int:
+    """``module`` is dotted and relative to the package (``experiments.compare``)."""
+    first = module.split(".")[0]
+    for rank, names in enumerate(STAGES):
+        if first in names:
+            return rank
+    raise AssertionError(f"radar_ekf.{module} belongs to no stage: add it to STAGES and to ARCHITECTURE.md")
+
+
+def imported(path: Path) -> list[str]:
+    """Every absolute module name that ``path`` imports."""
+    return imported_by(path.read_text(encoding="utf-8"))
+
+
+def imported_by(source: str) -> list[str]:
+    names = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            names += [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module == "radar_ekf":  # from radar_ekf import x: the submodule x, or a name of the face
+                names += [f"radar_ekf.{alias.name}" for alias in node.names]
+            else:
+                names.append(node.module)
+    return names
+
+
+def own_stage(path: Path) -> int:
+    parts = path.relative_to(PACKAGE).with_suffix("").parts
+    return stage_of(".".join(parts))
+
+
+def test_imports_flow_one_way() -> None:
+    later = [
+        f"{relative(path)} (stage {own_stage(path)}) imports {name}"
+        for path in modules()
+        for name in imported(path)
+        if name.startswith("radar_ekf.") and stage_of(name.removeprefix("radar_ekf.")) > own_stage(path)
+    ]
+    assert not later, "imports that run back up the stages: " + "; ".join(later)
+
+
+def test_third_party_engines_stay_in_their_adapters() -> None:
+    outside = [
+        f"{relative(path)} imports {name} (only {' or '.join(CONFINED[name.split('.')[0]])} may)"
+        for path in modules()
+        for name in imported(path)
+        if name.split(".")[0] in CONFINED and not relative(path).startswith(CONFINED[name.split(".")[0]])
+    ]
+    assert not outside, "; ".join(outside)
+
+
+def test_modules_stay_small() -> None:
+    sizes = {relative(path): len(path.read_text(encoding="utf-8").splitlines()) for path in modules()}
+    large = [f"{name}: {lines} lines" for name, lines in sizes.items() if lines > MAX_LINES]
+    assert not large, f"split by role (at most {MAX_LINES} lines): " + "; ".join(large)
+
+
+def test_the_rules_can_fail() -> None:
+    """The checks above see what they must: a lazy import inside a function, a later stage,
+    a confined package outside its adapter, a module that belongs to no stage."""
+    source = "def f():\n    from radar_ekf.reports.run import write_run_results\n    import filterpy.kalman\n"
+    assert imported_by(source) == ["radar_ekf.reports.run", "filterpy.kalman"]
+    assert stage_of("reports.run") > stage_of("filters.base")
+    assert not "models.py".startswith(CONFINED["filterpy"])
+    with pytest.raises(AssertionError, match="no stage"):
+        stage_of("a_new_module")
