@@ -83,12 +83,6 @@ def convergence_times(t: FloatArray, errors: FloatArray, tolerance: float, phase
     return out
 
 
-def convergence_time(t: FloatArray, error: FloatArray, tolerance: float, phase: np.ndarray) -> float | None:
-    """:func:`convergence_times` of one run; ``None`` = not converged."""
-    value = float(convergence_times(t, error[None, :], tolerance, phase)[0])
-    return None if np.isnan(value) else value
-
-
 def phase_masks(t: FloatArray, t0: float, maneuvers: list[tuple[float, float]]) -> dict[str, np.ndarray]:
     """Samples after the filter's start ``t0`` and before the first manoeuvre starts, and
     from its start to the end of the run. Without manoeuvres the whole run is the "before"

@@ -13,7 +13,6 @@ import numpy as np
 from radar_ekf.geometry import FloatArray, cartesian_to_polar, wrap_pi
 
 STATE_NAMES: tuple[str, ...] = ("vx", "vy", "vz", "rx", "ry", "rz")
-MEASUREMENT_NAMES: tuple[str, ...] = ("range", "bearing", "elevation")
 DIM_X = 6
 DIM_Z = 3
 

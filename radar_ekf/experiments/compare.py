@@ -4,7 +4,7 @@ Every filter listed in a scenario's ``filters:`` (or the default five,
 :func:`~radar_ekf.experiments.filter_choice.default_filters`) runs on the same simulated runs:
 run i's truth and measurements come from the same ``SeedSequence`` child whichever filters are
 compared. The EKF policies and the IMM use the fast engine (equal to the filterpy reference to
-floating point, tests/integration/test_engines.py); the UKF runs on filterpy's reference
+floating point, tests/unit/filters/test_engines.py); the UKF runs on filterpy's reference
 implementation.
 
 The detector trade-off (:func:`detector_tradeoff`) runs the window detector for each window

@@ -120,7 +120,7 @@ def test_independent_implementation_reproduces_the_estimates(name: str, table: s
 def test_committed_comparison_matches_a_fresh_one() -> None:
     """results/s2-compare (100 runs) against a fresh comparison of every filter on the fast
     engine and the detector trade-off (the UKF's 100 reference-engine runs would cost 30 s
-    here; its equality with the EKF is tests/unit/test_ukf.py's subject). CPU times differ
+    here; its equality with the EKF is tests/unit/filters/test_ukf.py's subject). CPU times differ
     from machine to machine and are left out; every other figure is a deterministic function
     of the seed: equal up to floating-point order (relative 1e-7, as above)."""
     from radar_ekf.experiments.compare import run_compare

@@ -322,7 +322,7 @@ def test_every_filter_sees_the_same_measurements(tmp_path: Path) -> None:
     assert value(table, "ekf-a", "position_rmse", "after") != value(table, "ekf-fixed", "position_rmse", "after")
     # The same policy on the UKF and on the EKF: close (the same measurements), not equal.
     # Before the turn the UKF and the EKF agree to 1e-5 relative on s2 (100 runs: 0.002 %, and
-    # tests/unit/test_ukf.py bounds the per-step difference at 5e-3 sigma); 1 % is compare's own
+    # tests/unit/filters/test_ukf.py bounds the per-step difference at 5e-3 sigma); 1 % is compare's own
     # "the same tracker" threshold (reports/compare_conclusion.py: UKF_SAME), far above that and far below the
     # 46 % by which another Q level differs (results/s2-compare: ekf-chi2-q1e4 85.8 m, 58.8 m).
     ukf, ekf = value(table, "ukf-a", "position_rmse", "before"), value(table, "ekf-fixed", "position_rmse", "before")

@@ -5,7 +5,7 @@ predict ``x = F x + B u``, ``P = F P F^T + q_scale Q``, same update ``K = P H^T 
 form, same NIS window summed oldest to newest, same Q policy); only the order of
 floating-point operations differs (hand-written small-matrix loops, a cofactor 3x3 inverse
 where filterpy uses LU), so states agree to ~1e-10 m and the detector's decisions
-are the same (tests/integration/test_engines.py checks both). Runs are independent: ``prange``
+are the same (tests/unit/filters/test_engines.py checks both). Runs are independent: ``prange``
 spreads them over the cores, and a run's numbers do not depend on the others in the batch.
 
 numba is a dependency for this reason alone: filterpy costs ~40 us per run-step in Python;

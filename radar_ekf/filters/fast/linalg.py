@@ -35,17 +35,6 @@ def matmul(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def matmul_bt(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
-    """out = a @ b.T, in place."""
-    for i in range(a.shape[0]):
-        for j in range(b.shape[0]):
-            acc = 0.0
-            for m in range(a.shape[1]):
-                acc += a[i, m] * b[j, m]
-            out[i, j] = acc
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def inverse3(s: FloatArray, out: FloatArray) -> float:
     """Inverse of a 3x3 matrix by cofactors, in place; returns the determinant (the inverse is
     only valid when it is finite and > 0, as it is for an innovation covariance)."""

@@ -20,7 +20,7 @@ Kirubarajan 2001, sec. 11.6.6; Blom and Bar-Shalom 1988), with ``p_ij`` = P(mode
 
 With one model every weight is exactly 1.0 and every spread term exactly 0, so the IMM
 reproduces the single EKF's estimates bit for bit, and its NIS to rounding (it is computed from
-the combined prior, the same quantity by another route; tests/unit/test_imm.py checks both).
+the combined prior, the same quantity by another route; tests/unit/filters/test_imm.py checks both).
 
 The track's NIS is that of the combined prior ``x- = sum_j c_j x_j-`` (with its moment-matched
 covariance): one consistency figure per step, comparable with the single filters'. The

@@ -40,7 +40,7 @@ weights; with the central weight -3 of the defaults, at ``pi (2 k - 21) / 3`` fo
 outer points on the +180 side: -60 deg for k = 10, by coincidence 180 deg for k = 0, 3, 6, 9,
 12). The residuals about a wrong mean are large (up to pi), so S's bearing variance is
 inflated by orders of magnitude, the bearing measurement is all but ignored and the gain is
-skewed: on the crossing of tests/unit/test_ukf.py the estimate leaves
+skewed: on the crossing of tests/unit/filters/test_ukf.py the estimate leaves
 the EKF's by 0.5 to 30 standard deviations. The circular mean gives 180 deg. (Negative weights, as
 ``Wm_0`` here, are fine in it: the weights sum to 1, and for sigma points a small angle apart
 the resultant has length about 1; it agrees with the arithmetic mean, where that is valid, to
@@ -123,16 +123,6 @@ class SigmaPointParameters:
     alpha: float = 0.5
     beta: float = 2.0
     kappa: float = 0.0
-
-    @property
-    def lambda_(self) -> float:
-        """``lambda = alpha^2 (n + kappa) - n`` for the state dimension n = 6."""
-        return self.alpha**2 * (DIM_X + self.kappa) - DIM_X
-
-    @property
-    def central_weight(self) -> float:
-        """``Wm_0 = lambda / (n + lambda)`` (-3 for the defaults)."""
-        return self.lambda_ / (DIM_X + self.lambda_)
 
     def merwe(self) -> MerweScaledSigmaPoints:
         """filterpy's sigma-point generator for the n = 6 state (its ``Wm``, ``Wc`` the weights)."""
