@@ -7,8 +7,15 @@ import pytest
 from scipy.stats import chi2
 
 from radar_ekf.detector import DetectorSettings, SlidingChi2Detector, window_threshold
-from radar_ekf.metrics import convergence_table, convergence_time, mean_chi2_band, nees
+from radar_ekf.geometry import FloatArray
+from radar_ekf.metrics import convergence_table, convergence_times, mean_chi2_band, nees
 from radar_ekf.stats import chi2_quantile
+
+
+def convergence_time(t: FloatArray, error: FloatArray, tolerance: float, phase: np.ndarray) -> float | None:
+    """:func:`convergence_times` of one run; ``None`` = not converged."""
+    value = float(convergence_times(t, error[None, :], tolerance, phase)[0])
+    return None if np.isnan(value) else value
 
 
 @pytest.mark.parametrize(("alpha", "expected"), [(0.05, 25.00), (0.01, 30.58), (0.001, 37.70)])

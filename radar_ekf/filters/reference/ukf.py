@@ -124,6 +124,16 @@ class SigmaPointParameters:
     beta: float = 2.0
     kappa: float = 0.0
 
+    @property
+    def lambda_(self) -> float:
+        """``lambda = alpha^2 (n + kappa) - n`` for the state dimension n = 6."""
+        return self.alpha**2 * (DIM_X + self.kappa) - DIM_X
+
+    @property
+    def central_weight(self) -> float:
+        """``Wm_0 = lambda / (n + lambda)`` (-3 for the defaults)."""
+        return self.lambda_ / (DIM_X + self.lambda_)
+
     def merwe(self) -> MerweScaledSigmaPoints:
         """filterpy's sigma-point generator for the n = 6 state (its ``Wm``, ``Wc`` the weights)."""
         return MerweScaledSigmaPoints(DIM_X, alpha=self.alpha, beta=self.beta, kappa=self.kappa)
