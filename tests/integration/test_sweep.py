@@ -73,6 +73,7 @@ def test_sweep_writes_its_tables_and_plots(tiny_one_job: Path) -> None:
     assert "| radar.sigma_range_m | detector.alpha | duration_s | Filter |" in (tiny_one_job / "sweep.md").read_text()
 
 
+@pytest.mark.slow  # a process pool of 2 workers
 def test_jobs_do_not_change_the_numbers(tiny_one_job: Path, tmp_path: Path) -> None:
     result = invoke("sweep", str(TINY), "--out", str(tmp_path / "two"), "--jobs", "2", "-q")
     assert result.exit_code == 0, result.output

@@ -23,9 +23,20 @@ GAPS = {"radar.p_detect": 0.85, "radar.time_jitter_s": 0.3, "observer.gps_sigma_
         "filter.observer_sigma_m": 15.0}  # fmt: skip
 
 
+# The fast tier keeps s2 and the missed-detection/jitter/GPS path; the other starts run in the
+# full suite (each case is 20 reference-engine runs, ~1.3 s).
+SLOW = pytest.mark.slow
+
+
 @pytest.mark.parametrize(
     ("name", "changes"),
-    [("s1", {}), ("s2", {}), ("s2", ASSUMED), ("s2", P0), ("s2", GAPS)],
+    [
+        pytest.param("s1", {}, marks=SLOW),
+        ("s2", {}),
+        pytest.param("s2", ASSUMED, marks=SLOW),
+        pytest.param("s2", P0, marks=SLOW),
+        ("s2", GAPS),
+    ],
     ids=["s1", "s2", "s2-assumed-start", "s2-p0-sigma", "s2-gaps-jitter-gps"],
 )
 @pytest.mark.parametrize("adapt", [True, False], ids=["adaptive_q", "fixed_q"])
