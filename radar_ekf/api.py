@@ -1,7 +1,7 @@
 """The library API for notebooks and scripts: every command of the CLI as a function that
 returns pandas DataFrames (and matplotlib figures on request). The CLI is glue over the same
 calls; docs/api.md is a worked example that the test suite runs. The names avoid those of the
-package's modules (``simulate``, ``compare``, ``sweep``), which ``radar_ekf.<name>`` means.
+package's modules (``radar_ekf.simulate`` is a module).
 
     import radar_ekf as rk
     scenario = rk.load_scenario("scenarios/s2-compare.yaml")
@@ -25,7 +25,7 @@ from typing import Any
 
 import pandas as pd
 
-from radar_ekf.arguments import check_cluster, check_engine, check_jobs, check_run_index, check_runs
+from radar_ekf.arguments import check_engine, check_run_index, check_runs, check_workers
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.compare import CompareResult, run_compare
 from radar_ekf.experiments.monte_carlo import MonteCarloResult, run_monte_carlo
@@ -40,15 +40,6 @@ from radar_ekf.simulate import simulate as _simulate
 def _check_scenario(scenario: Any) -> None:
     if not isinstance(scenario, Scenario):
         raise InputError("scenario", "", f"expected a Scenario (from load_scenario), got {type(scenario).__name__}")
-
-
-def _check_jobs_or_cluster(jobs: Any, cluster: Any) -> None:
-    """``jobs`` local processes, or the Dask cluster ``cluster`` (then ``jobs`` stays 1)."""
-    check_jobs(jobs)
-    if cluster is not None:
-        if jobs != 1:
-            raise InputError("cluster", "", "expected either jobs or cluster, not both")
-        check_cluster(cluster)
 
 
 def load_scenario(path: str | Path, overrides: typing.Sequence[str] = ()) -> Scenario:
@@ -238,7 +229,7 @@ def compare_filters(
     if runs is not None:
         check_runs(runs)
     check_engine(engine)
-    _check_jobs_or_cluster(jobs, cluster)
+    check_workers(jobs, cluster, 1)
     return Comparison(run_compare(scenario, runs, engine, tradeoff, jobs, cluster))
 
 
@@ -258,7 +249,7 @@ def run_sweep(
 
     if runs is not None:
         check_runs(runs)
-    _check_jobs_or_cluster(jobs, cluster)
+    check_workers(jobs, cluster, 1)
     plan = sweep_plan.load_sweep(Path(path), runs)
     records, _ = sweep.run_sweep(plan, Path(out), jobs, resume, cluster=cluster)
     return sweep_frame(plan, records)

@@ -1,7 +1,8 @@
-"""The bounds of the arguments that every face takes (run counts, worker counts, engines, run
-indices), checked in one place before anything is computed, so the CLI and the Python API
-refuse the same values with the same one-line message (an :class:`InputError` whose source is
-the flag, ``--runs``, or the keyword argument, ``runs``)."""
+"""The bounds of the arguments that every face takes (run counts, worker counts, run indices,
+the cluster address, engine names), checked in one place before anything is computed, so the
+CLI and the Python API refuse the same values with the same one-line message (an
+:class:`InputError` whose source is the flag, ``--runs``, or the keyword argument, ``runs``).
+The CLI's engine names and integer types are click's to check; the API checks them here."""
 
 from __future__ import annotations
 
@@ -69,12 +70,17 @@ def check_engine(engine: Any, where: str = "engine", choices: typing.Sequence[st
 
 
 def check_workers(
-    jobs: int | None, cluster: str | None, jobs_where: str = "jobs", cluster_where: str = "cluster"
+    jobs: int | None,
+    cluster: str | None,
+    unset_jobs: int | None,
+    jobs_where: str = "jobs",
+    cluster_where: str = "cluster",
 ) -> None:
-    """Where the work runs: a number of local processes or a Dask cluster, not both."""
-    if jobs is not None:
+    """Where the work runs: ``jobs`` local processes or the Dask cluster ``cluster``, not both
+    (``jobs`` left at ``unset_jobs``, its default where it is given, when ``cluster`` is)."""
+    if jobs is not None or unset_jobs is not None:  # None is "not given" only where that is the default
         check_jobs(jobs, jobs_where)
     if cluster is not None:
-        if jobs is not None:
+        if jobs != unset_jobs:
             raise InputError(cluster_where, "", f"expected either {jobs_where} or {cluster_where}, not both")
         check_cluster(cluster, cluster_where)

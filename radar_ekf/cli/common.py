@@ -120,8 +120,6 @@ def interruptible(command: F) -> F:
     return typing.cast(F, wrapper)
 
 
-
-
 def report_options(whose: str) -> Callable[[F], F]:
     """--report and --report-every, shared by run and track."""
 
@@ -136,7 +134,6 @@ def report_options(whose: str) -> Callable[[F], F]:
         )(command)  # fmt: skip
 
     return decorate
-
 
 
 def check_report_options(report: Path | None, every: float) -> None:
@@ -157,7 +154,6 @@ def write_report(path: Path, t: Any, observer: Any, track: Any, updated: Any, or
             write_track_report(handle, t, observer, track, updated, origin, every)
     except OSError as exc:
         fail(f"{path}: cannot write the report ({exc.strerror or exc})")
-
 
 
 # ----------------------------------------------------------------------------- shared options

@@ -82,7 +82,7 @@ def compare(
     try:
         if runs is not None:
             check_runs(runs, "--runs")
-        check_workers(jobs, cluster, "--jobs", "--cluster")
+        check_workers(jobs, cluster, None, "--jobs", "--cluster")
         scenario = with_geometry_checked(load_scenario(Path(scenario_file), overrides), scenario_file)
         target = out if out is not None else Path("results") / scenario.name
         check_writable(target)

@@ -127,7 +127,6 @@ def run(
         sys.exit(EXIT_INTERRUPTED)
 
 
-
 def _print_convergence(name: str, target: Path, result: Any, elapsed: float) -> None:
     from radar_ekf.reports.common import FILTER_LABELS
 

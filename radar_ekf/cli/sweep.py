@@ -10,7 +10,7 @@ from pathlib import Path
 
 import click
 
-from radar_ekf.arguments import check_cluster, check_jobs, check_runs
+from radar_ekf.arguments import check_runs, check_workers
 from radar_ekf.cli.common import (
     check_writable,
     cluster_option,
@@ -68,11 +68,7 @@ def sweep(
     try:
         if runs is not None:
             check_runs(runs, "--runs")
-        check_jobs(jobs, "--jobs")
-        if cluster is not None:
-            if jobs != 1:
-                raise InputError("--cluster", "", "expected either --jobs or --cluster, not both")
-            check_cluster(cluster, "--cluster")
+        check_workers(jobs, cluster, 1, "--jobs", "--cluster")
         plan = load_sweep(Path(sweep_file), runs)
         target = out if out is not None else Path("results") / plan.name
         check_writable(target)

@@ -26,7 +26,7 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from multiprocessing import get_context
 from typing import Any
 
-from radar_ekf.arguments import LOCAL, check_cluster
+from radar_ekf.arguments import DASK_EXTRA, LOCAL, check_cluster
 from radar_ekf.errors import InputError
 from radar_ekf.version import __version__
 
@@ -119,8 +119,11 @@ class DaskExecutor(Executor):
 def dask_executor(spec: str) -> DaskExecutor:
     """Connect to the scheduler at ``spec``, or start ``local:N``: a ``LocalCluster`` of N
     single-threaded worker processes (restarted by their nannies if they die)."""
-    check_cluster(spec)
-    from distributed import Client, LocalCluster
+    check_cluster(spec, "--cluster")
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as exc:  # installed (check_cluster found it) but broken
+        raise InputError("--cluster", "", f"Dask does not import here ({exc}); reinstall it: {DASK_EXTRA}") from None
 
     local = LOCAL.match(spec)
     if local is None:

@@ -27,8 +27,6 @@ from radar_ekf.metrics import (
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import BatchSimulation, simulate_batch
 
-ENGINES: tuple[str, ...] = ("filterpy", "fast")
-
 
 @dataclass
 class FilterBatch:

@@ -31,8 +31,16 @@ def cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "radar_ekf", *args]
 
 
+def default_sigint() -> None:
+    """In the child: Ctrl-C as a terminal delivers it. A test runner started in the background
+    by a non-interactive shell inherits SIGINT ignored, and Python keeps an ignored SIGINT."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def signal_after(command: list[str], delay: float, sig: int) -> subprocess.CompletedProcess[str]:
-    process = subprocess.Popen(command, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        command, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint
+    )
     time.sleep(delay)
     if process.poll() is None:
         process.send_signal(sig)

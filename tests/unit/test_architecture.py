@@ -80,6 +80,8 @@ def imported_by(source: str) -> list[str]:
 
 def own_stage(path: Path) -> int:
     parts = path.relative_to(PACKAGE).with_suffix("").parts
+    if parts[-1] == "__main__":  # ``python -m``'s entry points stand above everything
+        return len(STAGES) - 1
     return stage_of(".".join(parts))
 
 

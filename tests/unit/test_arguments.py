@@ -31,6 +31,7 @@ CASES: list[tuple[str, dict[str, Any], str]] = [
     ("compare_filters", {"jobs": 0}, f"jobs: {JOBS} 0"),
     ("compare_filters", {"jobs": 257}, f"jobs: {JOBS} 257"),
     ("compare_filters", {"jobs": 1.5}, f"jobs: {JOBS} 1.5"),
+    ("compare_filters", {"jobs": None}, f"jobs: {JOBS} None"),
     ("compare_filters", {"engine": "x"}, f"engine: {ENGINE}"),
     ("compare_filters", {"cluster": "no address"}, "cluster: expected a scheduler address"),
     ("compare_filters", {"cluster": 8786}, "cluster: expected a scheduler address"),

@@ -44,15 +44,15 @@ from radar_ekf.models import (
 )
 
 
-def _hjacobian(x_column: FloatArray) -> FloatArray:
+def hjacobian(x_column: FloatArray) -> FloatArray:
     return measurement_jacobian(x_column[:, 0])
 
 
-def _hx(x_column: FloatArray) -> FloatArray:
+def hx(x_column: FloatArray) -> FloatArray:
     return measurement_function(x_column[:, 0]).reshape(DIM_Z, 1)
 
 
-def _residual(z_column: FloatArray, hx_column: FloatArray) -> FloatArray:
+def residual_column(z_column: FloatArray, hx_column: FloatArray) -> FloatArray:
     return measurement_residual(z_column[:, 0], hx_column[:, 0]).reshape(DIM_Z, 1)
 
 
@@ -109,15 +109,15 @@ def run_filterpy_ekf(
             track.q_scale[k] = q_scale
             if np.isfinite(z[k]).all():
                 R = update_noise(setup, None if sigma_rows is None else sigma_rows[k], ekf.x[:, 0])
-                if not _innovation_covariance_ok(ekf, R):
+                if not innovation_covariance_ok(ekf, R):
                     track.failed_at, track.failed_reason = k, FAILED_SINGULAR_S  # later rows stay NaN
                     break
-                ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=_hjacobian, Hx=_hx, R=R, residual=_residual)
+                ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=hjacobian, Hx=hx, R=R, residual=residual_column)
                 if not np.isfinite(ekf.x).all():
                     track.failed_at, track.failed_reason = k, FAILED_NON_FINITE
                     break
                 ekf.P = 0.5 * (ekf.P + ekf.P.T)  # keep P exactly symmetric (round-off drifts the halves)
-                if not _positive_definite(ekf.P):
+                if not positive_definite(ekf.P):
                     track.failed_at, track.failed_reason = k, FAILED_NOT_PD
                     break
                 nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
@@ -137,7 +137,7 @@ def run_filterpy_ekf(
     return track
 
 
-def _positive_definite(P: FloatArray) -> bool:
+def positive_definite(P: FloatArray) -> bool:
     """P has a Cholesky factor (the test the fast engine makes too)."""
     try:
         np.linalg.cholesky(P)
@@ -146,10 +146,10 @@ def _positive_definite(P: FloatArray) -> bool:
     return True
 
 
-def _innovation_covariance_ok(ekf: ExtendedKalmanFilter, R: FloatArray) -> bool:
+def innovation_covariance_ok(ekf: ExtendedKalmanFilter, R: FloatArray) -> bool:
     """``S = H P H^T + R`` at the prior is finite with a positive determinant (filterpy's update
     would otherwise raise inside scipy's inverse, or carry NaN on)."""
-    H = _hjacobian(ekf.x)
+    H = hjacobian(ekf.x)
     S = H @ ekf.P @ H.T + R
     det = float(np.linalg.det(S)) if np.isfinite(S).all() else float("nan")
     return bool(np.isfinite(det) and det > 0.0)

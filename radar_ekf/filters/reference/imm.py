@@ -48,11 +48,11 @@ from radar_ekf.filters.base import (
     empty_track,
 )
 from radar_ekf.filters.reference.ekf import (
-    _hjacobian,
-    _hx,
-    _innovation_covariance_ok,
-    _positive_definite,
-    _residual,
+    hjacobian,
+    hx,
+    innovation_covariance_ok,
+    positive_definite,
+    residual_column,
     update_noise,
 )
 from radar_ekf.geometry import FloatArray
@@ -171,15 +171,15 @@ def run_filterpy_imm(
                 log_likelihood = np.zeros(models)
                 for j, ekf in enumerate(filters):
                     R = update_noise(setup, row, ekf.x[:, 0])
-                    if not _innovation_covariance_ok(ekf, R):
+                    if not innovation_covariance_ok(ekf, R):
                         failed = FAILED_SINGULAR_S
                         break
-                    ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=_hjacobian, Hx=_hx, R=R, residual=_residual)
+                    ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=hjacobian, Hx=hx, R=R, residual=residual_column)
                     if not np.isfinite(ekf.x).all():
                         failed = FAILED_NON_FINITE
                         break
                     ekf.P = 0.5 * (ekf.P + ekf.P.T)
-                    if not _positive_definite(ekf.P):
+                    if not positive_definite(ekf.P):
                         failed = FAILED_NOT_PD
                         break
                     nis_j = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])

@@ -76,7 +76,7 @@ from radar_ekf.filters.base import (
     FilterTrack,
     empty_track,
 )
-from radar_ekf.filters.reference.ekf import update_noise
+from radar_ekf.filters.reference.ekf import positive_definite, update_noise
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import (
     DIM_X,
@@ -253,7 +253,7 @@ def run_filterpy_ukf(
                     track.failed_at, track.failed_reason = k, FAILED_NON_FINITE
                     break
                 ukf.P = 0.5 * (ukf.P + ukf.P.T)  # keep P exactly symmetric
-                if not _positive_definite(ukf.P):
+                if not positive_definite(ukf.P):
                     track.failed_at, track.failed_reason = k, FAILED_NOT_PD
                     break
                 nis = float(ukf.y @ ukf.SI @ ukf.y)
@@ -271,12 +271,3 @@ def run_filterpy_ukf(
             track.P[k] = ukf.P
             track.maneuver[k] = manoeuvring
     return track
-
-
-def _positive_definite(P: FloatArray) -> bool:
-    """P has a Cholesky factor (the EKF engine's test)."""
-    try:
-        np.linalg.cholesky(P)
-    except np.linalg.LinAlgError:
-        return False
-    return True

@@ -1,0 +1,5 @@
+"""``python -m radar_ekf.cli`` is the ``radar-ekf`` command, as ``python -m radar_ekf`` is."""
+
+from radar_ekf.entry import main
+
+main()
