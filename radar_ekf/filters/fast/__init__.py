@@ -3,6 +3,11 @@ shared compiled step (``steps``), small-matrix operations (``linalg``) and the m
 setups into arrays (``marshal``). Imported only when the fast engine is used, so numba's
 start-up is paid only then.
 
+Every kernel is compiled with ``error_model="numpy"``: a division by zero gives inf or NaN, as
+in NumPy, instead of raising inside the parallel loop (which would take the whole batch down);
+the finite and determinant checks then stop only the run concerned. ``cache=True`` keeps the
+compiled kernels on disk, so only the first call on a machine pays the compile time.
+
 numba's on-disk cache (``cache=True``, in ``__pycache__`` beside these files) is invalidated
 only when a kernel's *own* file changes, but each kernel compiles in the helpers of its sibling
 modules and the constants of ``filters/base.py`` and ``detector.py``. So, on import, a cached

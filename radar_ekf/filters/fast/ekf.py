@@ -12,11 +12,7 @@ numba is a dependency for this reason alone: filterpy costs ~40 us per run-step 
 this kernel costs well under 1 us, which is what makes thousands of Monte Carlo runs and
 sweeps interactive (benchmarks/engine_speed.py prints the figures).
 
-``error_model="numpy"`` makes a division by zero give inf or NaN, as in NumPy, instead of
-raising inside the parallel loop (which would take the whole batch down); the finite and
-determinant checks then stop only the run concerned. ``cache=True`` keeps the compiled
-kernel on disk beside the module (``__pycache__``), so only the first call on a machine pays
-the compile time."""
+Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``)."""
 
 from __future__ import annotations
 

@@ -2,11 +2,7 @@
 outputs, the cofactor 3x3 inverse, a Cholesky Mahalanobis form, angle wrapping. Written as
 loops so numba emits them without temporaries.
 
-``error_model="numpy"`` makes a division by zero give inf or NaN, as in NumPy, instead of
-raising inside the parallel loop (which would take the whole batch down); the finite and
-determinant checks then stop only the run concerned. ``cache=True`` keeps the compiled
-kernel on disk beside the module (``__pycache__``), so only the first call on a machine pays
-the compile time."""
+Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``)."""
 
 from __future__ import annotations
 

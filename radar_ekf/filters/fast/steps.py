@@ -3,11 +3,7 @@
 the innovation with its wrapped bearing and ``S = H P H^T + R``, and the Joseph-form update.
 The same equations, in the same order of decisions, as :mod:`radar_ekf.filters.reference.ekf`.
 
-``error_model="numpy"`` makes a division by zero give inf or NaN, as in NumPy, instead of
-raising inside the parallel loop (which would take the whole batch down); the finite and
-determinant checks then stop only the run concerned. ``cache=True`` keeps the compiled
-kernel on disk beside the module (``__pycache__``), so only the first call on a machine pays
-the compile time."""
+Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``)."""
 
 from __future__ import annotations
 
