@@ -8,6 +8,7 @@ and exit code 2, before anything is written.
 
 from __future__ import annotations
 
+import errno
 import functools
 import json
 import math
@@ -106,8 +107,22 @@ def check_replaceable(out: Path, kind: str, name: str, force: bool) -> None:
     raise InputError(str(out), "", f"holds {what}; use --force to replace the folder, or another --out")
 
 
-def interruptible(command: F) -> F:
-    """Ctrl-C ends the command with exit code 130 and one line, not click's "Aborted!"."""
+def disk_full(exc: OSError) -> bool:
+    return exc.errno in (errno.ENOSPC, errno.EDQUOT)
+
+
+def cannot_write(what: str, exc: OSError) -> typing.NoReturn:
+    """A failed write: the disk running full is the machine's (exit 1), anything else (a
+    read-only or vanished folder) the user's path (exit 2); one line either way."""
+    if disk_full(exc):
+        fail_run(f"{what}: the disk is full ({exc.strerror}); nothing half-written was kept")
+    fail(f"{what} ({exc.strerror or exc})")
+
+
+def guarded(command: F) -> F:
+    """Ctrl-C ends the command with exit code 130 and one line, not click's "Aborted!"; running
+    out of memory or disk anywhere in it ends in one line naming what ran out and exit code 1
+    (results folders are staged, so none is left half-written)."""
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -116,6 +131,14 @@ def interruptible(command: F) -> F:
         except KeyboardInterrupt:
             click.echo(INTERRUPTED, err=True)
             sys.exit(EXIT_INTERRUPTED)
+        except MemoryError as exc:
+            detail = str(exc) or "an allocation failed"
+            fail_run(f"out of memory ({detail}); nothing half-written was kept")
+        except OSError as exc:
+            if not disk_full(exc):
+                raise
+            where = f" writing {exc.filename}" if exc.filename else ""
+            fail_run(f"the disk is full{where} ({exc.strerror}); nothing half-written was kept")
 
     return typing.cast(F, wrapper)
 
@@ -153,7 +176,7 @@ def write_report(path: Path, t: Any, observer: Any, track: Any, updated: Any, or
         with open(path, "w", encoding="utf-8") as handle:
             write_track_report(handle, t, observer, track, updated, origin, every)
     except OSError as exc:
-        fail(f"{path}: cannot write the report ({exc.strerror or exc})")
+        cannot_write(f"{path}: cannot write the report", exc)
 
 
 # ----------------------------------------------------------------------------- shared options

@@ -12,6 +12,7 @@ import click
 
 from radar_ekf.arguments import check_runs, check_workers
 from radar_ekf.cli.common import (
+    cannot_write,
     check_replaceable,
     check_writable,
     cluster_option,
@@ -19,7 +20,7 @@ from radar_ekf.cli.common import (
     fail,
     fail_run,
     force_option,
-    interruptible,
+    guarded,
     out_folder_option,
     overrides_option,
     quiet_option,
@@ -61,7 +62,7 @@ from radar_ekf.errors import InputError
 @click.option("--no-tradeoff", "no_tradeoff", is_flag=True, help="Skip the detector trade-off grid.")
 @force_option
 @quiet_option()
-@interruptible
+@guarded
 def compare(
     scenario_file: str,
     runs: int | None,
@@ -109,7 +110,7 @@ def compare(
     try:
         write_compare_results(result, target, scenario_file, command, started)
     except OSError as exc:
-        fail(f"{target}: cannot write results ({exc.strerror or exc})")
+        cannot_write(f"{target}: cannot write results", exc)
     if quiet:
         return
     table = compare_table(result)

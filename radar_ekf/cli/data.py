@@ -11,13 +11,14 @@ import click
 
 from radar_ekf.arguments import check_run_index
 from radar_ekf.cli.common import (
+    cannot_write,
     check_replaceable,
     check_report_options,
     check_writable,
     command_line,
     fail,
     force_option,
-    interruptible,
+    guarded,
     out_folder_option,
     overrides_option,
     quiet_option,
@@ -48,7 +49,7 @@ from radar_ekf.errors import InputError
 @click.option("--run-index", "run_index", type=int, default=0, show_default=True, help="Which seeded run.")
 @overrides_option
 @quiet_option()
-@interruptible
+@guarded
 def simulate(
     scenario_file: str,
     out: Path | None,
@@ -86,7 +87,7 @@ def simulate(
     try:
         write_simulation(meas_path, truth_path, texts)
     except OSError as exc:
-        fail(f"{meas_path}: cannot write ({exc.strerror or exc})")
+        cannot_write(f"{meas_path}: cannot write", exc)
     if not quiet:
         missed = int(sim.t.size - sim.detected.sum())
         click.echo(f"{scenario.name}: wrote {meas_path} ({sim.t.size} rows, {missed} missed) and {truth_path}")
@@ -106,7 +107,7 @@ def simulate(
 @report_options("of the configured filter")
 @force_option
 @quiet_option()
-@interruptible
+@guarded
 def track(
     measurement_file: str,
     config_file: str,
@@ -140,7 +141,7 @@ def track(
     try:
         write_track_results(result, target, measurement_file, config_file, command, started)
     except OSError as exc:
-        fail(f"{target}: cannot write results ({exc.strerror or exc})")
+        cannot_write(f"{target}: cannot write results", exc)
     if report is not None:
         primary = next(iter(result.filters.values()))
         write_report(report, meas.t, meas.observer, primary.track, meas.detected, config.origin, report_every)

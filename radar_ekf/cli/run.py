@@ -13,13 +13,14 @@ import click
 
 from radar_ekf.arguments import check_runs
 from radar_ekf.cli.common import (
+    cannot_write,
     check_replaceable,
     check_report_options,
     check_writable,
     command_line,
     fail,
     force_option,
-    interruptible,
+    guarded,
     out_folder_option,
     overrides_option,
     quiet_option,
@@ -52,7 +53,7 @@ from radar_ekf.errors import EXIT_INTERRUPTED, InputError
 @report_options("of run 0 (only with one FILE)")
 @force_option
 @quiet_option()
-@interruptible
+@guarded
 def run(
     scenario_files: tuple[str, ...],
     out: Path | None,
@@ -113,7 +114,7 @@ def run(
             try:
                 write_run_results(result, target, str(path), command, file_started, extra)
             except OSError as exc:
-                fail(f"{target}: cannot write results ({exc.strerror or exc})")
+                cannot_write(f"{target}: cannot write results", exc)
             if report is not None:
                 primary = next(iter(result.filters.values()))
                 write_report(report, result.sim.t, result.sim.observer_used, primary.track, result.sim.detected,

@@ -12,12 +12,13 @@ import click
 
 from radar_ekf.arguments import check_runs, check_workers
 from radar_ekf.cli.common import (
+    cannot_write,
     check_writable,
     cluster_option,
     command_line,
     fail,
     fail_run,
-    interruptible,
+    guarded,
     out_folder_option,
     quiet_option,
 )
@@ -57,7 +58,7 @@ class _ProgressBar:
 @out_folder_option("Results folder (default: results/<sweep name>/).")
 @click.option("--resume", is_flag=True, help="Keep the finished cells in DIR/cells whose configuration matches.")
 @quiet_option("No progress bar and no summary line.")
-@interruptible
+@guarded
 def sweep(
     sweep_file: str, runs: int | None, jobs: int, cluster: str | None, out: Path | None, resume: bool, quiet: bool
 ) -> None:
@@ -90,7 +91,7 @@ def sweep(
         kept = len(list((target / "cells").glob("cell-*.json")))
         fail_run(f"{exc}; {kept} finished cells are kept in {target / 'cells'} for --resume")
     except OSError as exc:
-        fail(f"{target}: cannot write results ({exc.strerror or exc})")
+        cannot_write(f"{target}: cannot write results", exc)
     except KeyboardInterrupt:
         kept = len(list((target / "cells").glob("cell-*.json")))
         click.echo(

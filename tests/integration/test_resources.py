@@ -1,0 +1,87 @@
+"""Running out of memory or disk ends in one line naming what ran out, exit code 1, no
+traceback, and no half-written results folder. Both are real: an address-space limit the
+Monte Carlo cannot fit in, and a tmpfs too small for a run's figures, mounted in a private
+mount namespace (``unshare -m``) so it vanishes with the command."""
+
+from __future__ import annotations
+
+import errno
+import os
+import resource
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from radar_ekf.cli import main
+from tests.conftest import ROOT, SCENARIOS
+
+pytestmark = pytest.mark.slow  # real processes under resource limits
+ENV = dict(os.environ, PYTHONPATH=str(ROOT))
+ADDRESS_SPACE = 3 << 30  # 3 GiB: the program starts; 200 000 runs' histories (~30 GiB) do not fit
+
+
+def one_line(stderr: str) -> str:
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
+    assert "Traceback" not in stderr
+    return lines[0]
+
+
+def test_out_of_memory_is_one_line_and_exit_1(tmp_path: Path) -> None:
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+
+    out = tmp_path / "s2"
+    command = [sys.executable, "-m", "radar_ekf", "run", str(SCENARIOS / "s2.yaml"), "--runs", "200000"]
+    command += ["--out", str(out)]
+    done = subprocess.run(command, env=ENV, preexec_fn=limit, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 1, done.stderr
+    line = one_line(done.stderr)
+    assert line.startswith("error: out of memory (") and "nothing half-written was kept" in line, line
+    assert not out.exists() and list(tmp_path.iterdir()) == [], "nothing was written"
+
+
+@pytest.mark.skipif(shutil.which("unshare") is None, reason="needs unshare (util-linux) for a private tmpfs")
+def test_disk_full_is_one_line_exit_1_and_leaves_nothing(tmp_path: Path) -> None:
+    mount = tmp_path / "tiny"
+    mount.mkdir()
+    script = (
+        'mount -t tmpfs -o size=256k tmpfs "$1" || exit 97; '
+        '"$2" -m radar_ekf run "$3" --out "$1/s2"; code=$?; ls -A "$1"; exit $code'
+    )
+    command = ["unshare", "-m", "sh", "-c", script, "sh", str(mount), sys.executable, str(SCENARIOS / "s2.yaml")]
+    done = subprocess.run(command, env=ENV, capture_output=True, text=True, timeout=300, check=False)
+    if done.returncode == 97:
+        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
+    assert done.returncode == 1, done.stderr
+    line = one_line(done.stderr)
+    assert "the disk is full" in line and "nothing half-written was kept" in line, line
+    assert done.stdout.strip() == "", f"left on the full disk: {done.stdout}"
+
+
+def test_disk_full_during_a_sweep_keeps_the_finished_cells(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The sweep writes each finished cell; the disk filling up on the third is one line."""
+    import radar_ekf.experiments.sweep as sweep_module
+
+    real = sweep_module.write_text_atomic
+    calls = []
+
+    def fills_up(path: Path, text: str) -> None:
+        calls.append(path)
+        if len(calls) > 3:  # the marker, then two cells
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        real(path, text)
+
+    monkeypatch.setattr(sweep_module, "write_text_atomic", fills_up)
+    out = tmp_path / "sweep"
+    arguments = ["sweep", str(SCENARIOS / "s2-noise-sweep.yaml"), "--runs", "2", "--out", str(out)]
+    result = CliRunner().invoke(main, arguments)
+    assert result.exit_code == 1, result.output
+    line = one_line(result.stderr)
+    assert "the disk is full" in line, line
+    assert len(list((out / "cells").glob("cell-*.json"))) == 2, "the cells finished before stay for --resume"
+    assert not (out / "sweep.csv").exists()
