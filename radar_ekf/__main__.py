@@ -1,5 +1,5 @@
 """``python -m radar_ekf`` is the ``radar-ekf`` command."""
 
-from radar_ekf.entry import main
+from radar_ekf.entry import run_as_module
 
-main()
+run_as_module()

@@ -1,5 +1,5 @@
 """``python -m radar_ekf.cli`` is the ``radar-ekf`` command, as ``python -m radar_ekf`` is."""
 
-from radar_ekf.entry import main
+from radar_ekf.entry import run_as_module
 
-main()
+run_as_module()

@@ -13,6 +13,7 @@ import functools
 import json
 import math
 import os
+import signal
 import sys
 import typing
 from collections.abc import Callable
@@ -129,6 +130,7 @@ def guarded(command: F) -> F:
         try:
             return command(*args, **kwargs)
         except KeyboardInterrupt:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the one line, then exit 130: nothing can cut in
             click.echo(INTERRUPTED, err=True)
             sys.exit(EXIT_INTERRUPTED)
         except MemoryError as exc:

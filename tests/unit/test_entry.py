@@ -3,8 +3,10 @@ exit code 130 even while the program is still starting."""
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
+from collections.abc import Iterator
 
 import pytest
 
@@ -20,8 +22,16 @@ def test_python_m_radar_ekf_is_the_command() -> None:
     assert done.stdout.strip() == f"radar-ekf, version {radar_ekf.__version__}"
 
 
+@pytest.fixture
+def sigint_restored() -> Iterator[None]:
+    """entry.main() leaves SIGINT ignored (the process is about to exit); the test runner is not."""
+    before = signal.getsignal(signal.SIGINT)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
 def test_ctrl_c_while_starting_is_one_line_and_exit_130(
-    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], sigint_restored: None
 ) -> None:
     def interrupted() -> None:
         raise KeyboardInterrupt
@@ -31,3 +41,17 @@ def test_ctrl_c_while_starting_is_one_line_and_exit_130(
         entry.main()
     assert exited.value.code == EXIT_INTERRUPTED
     assert capsys.readouterr().err == INTERRUPTED + "\n"
+    assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN, "a second Ctrl-C cannot cut into the exit"
+
+
+def test_an_interrupted_module_run_exits_130_not_by_sigint() -> None:
+    """``python -m radar_ekf`` leaves an interrupted command by os._exit(130) (entry.run_as_module)."""
+    code = (
+        "import radar_ekf.cli, radar_ekf.entry as e\n"
+        "def interrupted(): raise KeyboardInterrupt\n"
+        "radar_ekf.cli.main = interrupted\n"
+        "e.run_as_module()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert done.returncode == EXIT_INTERRUPTED, done.stderr
+    assert done.stderr == INTERRUPTED + "\n"
