@@ -26,6 +26,7 @@ from radar_ekf.cli.common import (
     quiet_option,
     with_geometry_checked,
 )
+from radar_ekf.cli.progress import TerminalProgress
 from radar_ekf.errors import InputError
 
 
@@ -99,8 +100,15 @@ def compare(
     workers = jobs if jobs is not None else len(os.sched_getaffinity(0))
     from radar_ekf.experiments.executors import ClusterError
 
+    progress = TerminalProgress.on_terminal(f"{scenario.name}: filters", quiet)
     try:
-        result = run_compare(scenario, runs, engine, tradeoff=not no_tradeoff, jobs=workers, cluster=cluster)
+        try:
+            result = run_compare(
+                scenario, runs, engine, tradeoff=not no_tradeoff, jobs=workers, cluster=cluster, progress=progress
+            )
+        finally:
+            if progress is not None:
+                progress.close()  # the bar's line ends before any message
     except InputError as exc:  # an unreachable scheduler
         fail(exc.line())
     except ClusterError as exc:

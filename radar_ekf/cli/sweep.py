@@ -22,29 +22,8 @@ from radar_ekf.cli.common import (
     out_folder_option,
     quiet_option,
 )
+from radar_ekf.cli.progress import TerminalProgress
 from radar_ekf.errors import EXIT_INTERRUPTED, InputError
-
-
-class _ProgressBar:
-    """A one-line progress bar on stderr (cells and runs, with an ETA), only on a terminal."""
-
-    def __init__(self, name: str) -> None:
-        self.name = name
-        self.started = time.perf_counter()
-        self.first_done: int | None = None
-
-    def __call__(self, done: int, total: int, runs: int) -> None:
-        if self.first_done is None:
-            self.first_done = done  # cells reused by --resume do not count towards the rate
-            self.started = time.perf_counter()
-        elapsed = time.perf_counter() - self.started
-        fresh = done - self.first_done
-        eta = f"{elapsed / fresh * (total - done):.0f} s" if fresh else "?"
-        width = 30
-        filled = int(width * done / total) if total else width
-        bar = "#" * filled + "." * (width - filled)
-        line = f"\r{self.name} [{bar}] cells {done}/{total}, runs {done * runs}/{total * runs}, ETA {eta} "
-        click.echo(line, err=True, nl=done == total)
 
 
 @click.command()
@@ -81,9 +60,15 @@ def sweep(
     from radar_ekf.reports.sweep import write_sweep_outputs
 
     command = command_line()
-    progress = _ProgressBar(plan.name) if (not quiet and sys.stderr.isatty()) else None
+    progress = TerminalProgress.on_terminal(
+        f"{plan.name}: cells", quiet, lambda done, total: f"runs {done * plan.runs:,}/{total * plan.runs:,}"
+    )
     try:
-        records, reused = run_sweep(plan, target, jobs, resume, progress, cluster)
+        try:
+            records, reused = run_sweep(plan, target, jobs, resume, progress, cluster)
+        finally:
+            if progress is not None:
+                progress.close()  # the bar's line ends before any message
         write_sweep_outputs(plan, records, target, command, time.perf_counter() - started, reused, jobs, cluster)
     except InputError as exc:
         fail(exc.line())

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 import typing
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
@@ -146,17 +147,26 @@ def run_compare(
     tradeoff: bool = True,
     jobs: int = 1,
     cluster: str | None = None,
+    progress: Callable[[int, int, str], None] | None = None,
 ) -> CompareResult:
     """Simulate ``runs`` (default: the scenario's ``compare.runs``) seeded runs and filter them
     with every filter of the scenario (run i from ``SeedSequence(seed).spawn``'s child i, as in
     ``radar-ekf run --runs``); with ``tradeoff``, also the detector trade-off over the
     scenario's ``compare`` grid. ``jobs`` worker processes, or the Dask cluster ``cluster``
     (executors.py), take the reference-engine filters' runs (the UKF); the numbers do not depend
-    on either."""
+    on either. ``progress(done, total, now)`` hears of each filter (and the trade-off) as it starts
+    and of the end."""
     started = time.perf_counter()
     runs = scenario.compare.runs if runs is None else runs
     settings = scenario.compare
     chosen = resolved_filters(scenario)
+    with_tradeoff = tradeoff and bool(scenario.target.maneuvers)
+    units = len(chosen) + int(with_tradeoff)
+
+    def starting(done: int, now: str) -> None:
+        if progress is not None:
+            progress(done, units, now)
+
     needs_workers = any(engine_for(r, engine) == "filterpy" for r in chosen) and runs > 1
     # The executor first: a scheduler that cannot be reached fails before any work is done.
     with executor_for(jobs if needs_workers else 1, cluster if needs_workers else None) as executor:
@@ -165,15 +175,18 @@ def run_compare(
         result = CompareResult(scenario, batch, engine, {}, {}, {})
         result.executor = describe(jobs, cluster) if needs_workers else "1 process"
         workers = worker_count(executor, jobs)
-        for resolved in chosen:
+        for index, resolved in enumerate(chosen):
+            starting(index, f"{resolved.name} ({engine_for(resolved, engine)})")
             setups, track, cpu = run_filter(scenario, batch, resolved, engine, executor, workers, cluster)
             result.resolved[resolved.name] = resolved
             result.filters[resolved.name] = evaluate_batch(resolved.name, scenario, batch, setups, track, truth)
             result.cpu_seconds[resolved.name] = cpu
     if tradeoff and batch.maneuvers:
+        starting(len(chosen), "detector trade-off")
         result.tradeoff = detector_tradeoff(
             scenario, batch, settings.tradeoff_alphas, settings.tradeoff_windows, settings.tradeoff_rhos, engine
         )
+    starting(units, "done")
     result.wall_seconds = time.perf_counter() - started
     return result
 

@@ -137,7 +137,7 @@ def run_sweep(
     out: Path,
     jobs: int = 1,
     resume: bool = False,
-    progress: Callable[[int, int, int], None] | None = None,
+    progress: Callable[[int, int], None] | None = None,
     cluster: str | None = None,
 ) -> tuple[list[dict[str, Any]], int]:
     """Compute every cell not already finished, here, on ``jobs`` worker processes or on the
@@ -160,7 +160,7 @@ def _compute_cells(
     todo: list[Cell],
     done: dict[int, dict[str, Any]],
     executor: Executor | None,
-    progress: Callable[[int, int, int], None] | None,
+    progress: Callable[[int, int], None] | None,
     cluster: str | None,
 ) -> None:
     """Compute ``todo`` here (``executor`` None) or on the executor, writing each finished cell
@@ -172,10 +172,10 @@ def _compute_cells(
         write_text_atomic(out / "cells" / cell.file_name, json.dumps(record, indent=1, allow_nan=False) + "\n")
         done[cell.index] = record
         if progress is not None:
-            progress(len(done), len(sweep.cells), sweep.runs)
+            progress(len(done), len(sweep.cells))
 
     if progress is not None:
-        progress(len(done), len(sweep.cells), sweep.runs)
+        progress(len(done), len(sweep.cells))
     if executor is None or (len(todo) <= 1 and cluster is None):
         for cell in todo:
             finish(compute_cell(cell, sweep.runs, sweep.spec.engine, filters))

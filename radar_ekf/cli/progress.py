@@ -1,0 +1,54 @@
+"""Progress of long commands on stderr: click's progress bar (position, ETA, what runs now),
+shown only when stderr is a terminal and the command is not ``--quiet``. The experiments
+report ``(done, total, what)`` through a plain callback and know nothing of terminals."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import Any, TextIO
+
+import click
+
+
+class TerminalProgress:
+    """The experiments' progress callback, drawn as a bar. Units already done at the first call
+    (sweep cells kept by ``--resume``) are left out of the bar, so the ETA counts fresh work."""
+
+    def __init__(
+        self, label: str, detail: Callable[[int, int], str] | None = None, stream: TextIO | None = None
+    ) -> None:
+        self.label = label
+        self.detail = detail
+        self.stream = stream if stream is not None else sys.stderr
+        self.bar: Any = None
+        self.first_done = 0
+
+    @classmethod
+    def on_terminal(
+        cls, label: str, quiet: bool, detail: Callable[[int, int], str] | None = None, stream: TextIO | None = None
+    ) -> TerminalProgress | None:
+        """A bar on ``stream`` (stderr) if it is a terminal and the command is not quiet, else None."""
+        stream = stream if stream is not None else sys.stderr
+        return cls(label, detail, stream) if not quiet and stream.isatty() else None
+
+    def __call__(self, done: int, total: int, now: str = "") -> None:
+        if self.bar is None:
+            if done >= total:
+                return  # nothing left to do (every sweep cell reused): no bar
+            self.first_done = done
+            label = f"{self.label} ({done} reused)" if done else self.label
+            self.bar = click.progressbar(
+                length=max(total - done, 1), label=label, file=self.stream, show_pos=True, show_eta=True,
+                item_show_func=lambda item: item, width=30,
+            )  # fmt: skip
+            self.bar.__enter__()
+        shown = self.detail(done, total) if self.detail is not None else ""
+        current = " ".join(part for part in (shown, now) if part) or None
+        self.bar.update(done - self.first_done - self.bar.pos, current)
+
+    def close(self) -> None:
+        """End the bar's line (and show the cursor again): on success, failure or Ctrl-C."""
+        if self.bar is not None:
+            self.bar.__exit__(None, None, None)
+            self.bar = None
