@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import errno
 import functools
+import io
 import json
 import math
 import os
@@ -22,6 +23,7 @@ from typing import Any, TypeVar
 
 import click
 
+from radar_ekf.atomic import write_text_atomic
 from radar_ekf.errors import EXIT_INTERRUPTED, INTERRUPTED, InputError
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -120,6 +122,18 @@ def cannot_write(what: str, exc: OSError) -> typing.NoReturn:
     fail(f"{what} ({exc.strerror or exc})")
 
 
+OWN_PROCESS = False  # set by entry.main: the command is the whole process, about to exit
+
+
+def exit_interrupted(message: str = INTERRUPTED) -> typing.NoReturn:
+    """Ctrl-C: one line, exit code 130. When the command is the whole process, a second Ctrl-C
+    cannot cut in before the exit (an in-process caller, a test or a notebook, keeps its own)."""
+    if OWN_PROCESS:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    click.echo(message, err=True)
+    sys.exit(EXIT_INTERRUPTED)
+
+
 def guarded(command: F) -> F:
     """Ctrl-C ends the command with exit code 130 and one line, not click's "Aborted!"; running
     out of memory or disk anywhere in it ends in one line naming what ran out and exit code 1
@@ -130,9 +144,7 @@ def guarded(command: F) -> F:
         try:
             return command(*args, **kwargs)
         except KeyboardInterrupt:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the one line, then exit 130: nothing can cut in
-            click.echo(INTERRUPTED, err=True)
-            sys.exit(EXIT_INTERRUPTED)
+            exit_interrupted()
         except MemoryError as exc:
             detail = str(exc) or "an allocation failed"
             fail_run(f"out of memory ({detail}); nothing half-written was kept")
@@ -173,10 +185,10 @@ def check_report_options(report: Path | None, every: float) -> None:
 def write_report(path: Path, t: Any, observer: Any, track: Any, updated: Any, origin: Any, every: float) -> None:
     from radar_ekf.reports.track import write_track_report
 
-    path.parent.mkdir(parents=True, exist_ok=True)
+    lines = io.StringIO()
+    write_track_report(lines, t, observer, track, updated, origin, every)
     try:
-        with open(path, "w", encoding="utf-8") as handle:
-            write_track_report(handle, t, observer, track, updated, origin, every)
+        write_text_atomic(path, lines.getvalue())  # whole or not at all, like the results folders
     except OSError as exc:
         cannot_write(f"{path}: cannot write the report", exc)
 

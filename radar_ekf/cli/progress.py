@@ -45,7 +45,12 @@ class TerminalProgress:
             self.bar.__enter__()
         shown = self.detail(done, total) if self.detail is not None else ""
         current = " ".join(part for part in (shown, now) if part) or None
-        self.bar.update(done - self.first_done - self.bar.pos, current)
+        steps = done - self.first_done - self.bar.pos
+        if steps:
+            self.bar.update(steps, current)
+        else:  # a new unit starts: click redraws only on a step, so show its name now
+            self.bar.current_item = current
+            self.bar.render_progress()
 
     def close(self) -> None:
         """End the bar's line (and show the cursor again): on success, failure or Ctrl-C."""

@@ -4,7 +4,6 @@ Monte Carlo batch with ``--runs N``)."""
 from __future__ import annotations
 
 import os
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,7 @@ from radar_ekf.cli.common import (
     check_report_options,
     check_writable,
     command_line,
+    exit_interrupted,
     fail,
     force_option,
     guarded,
@@ -28,7 +28,7 @@ from radar_ekf.cli.common import (
     with_geometry_checked,
     write_report,
 )
-from radar_ekf.errors import EXIT_INTERRUPTED, InputError
+from radar_ekf.errors import InputError
 
 
 @click.command()
@@ -124,8 +124,7 @@ def run(
                 if runs > 1:
                     _print_monte_carlo(mc)
     except KeyboardInterrupt:
-        click.echo("interrupted: results folders already written are complete; none is half-written", err=True)
-        sys.exit(EXIT_INTERRUPTED)
+        exit_interrupted("interrupted: results folders already written are complete; none is half-written")
 
 
 def _print_convergence(name: str, target: Path, result: Any, elapsed: float) -> None:

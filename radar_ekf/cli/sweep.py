@@ -4,7 +4,6 @@ progress bar on a terminal."""
 from __future__ import annotations
 
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -16,6 +15,8 @@ from radar_ekf.cli.common import (
     check_writable,
     cluster_option,
     command_line,
+    disk_full,
+    exit_interrupted,
     fail,
     fail_run,
     guarded,
@@ -23,7 +24,7 @@ from radar_ekf.cli.common import (
     quiet_option,
 )
 from radar_ekf.cli.progress import TerminalProgress
-from radar_ekf.errors import EXIT_INTERRUPTED, InputError
+from radar_ekf.errors import InputError
 
 
 @click.command()
@@ -73,21 +74,23 @@ def sweep(
     except InputError as exc:
         fail(exc.line())
     except ClusterError as exc:
-        kept = len(list((target / "cells").glob("cell-*.json")))
-        fail_run(f"{exc}; {kept} finished cells are kept in {target / 'cells'} for --resume")
+        fail_run(f"{exc}; {kept_cells(target, len(plan.cells))} for --resume")
+    except MemoryError as exc:
+        fail_run(f"out of memory ({exc or 'an allocation failed'}); {kept_cells(target, len(plan.cells))} for --resume")
     except OSError as exc:
+        if disk_full(exc):
+            fail_run(f"{target}: the disk is full ({exc.strerror}); {kept_cells(target, len(plan.cells))} for --resume")
         cannot_write(f"{target}: cannot write results", exc)
     except KeyboardInterrupt:
-        kept = len(list((target / "cells").glob("cell-*.json")))
-        click.echo(
-            f"interrupted: {kept} of {len(plan.cells)} finished cells are kept in {target / 'cells'}; "
-            "run again with --resume to finish",
-            err=True,
-        )
-        sys.exit(EXIT_INTERRUPTED)
+        exit_interrupted(f"interrupted: {kept_cells(target, len(plan.cells))}; run again with --resume to finish")
     if not quiet:
         click.echo(
             f"{plan.name}: {len(plan.cells)} cells ({reused} reused) x {plan.runs} runs in "
             f"{time.perf_counter() - started:.1f} s; wrote {target}{os.sep}"
         )
 
+
+def kept_cells(target: Path, total: int) -> str:
+    """How many finished cells stay in ``target/cells`` (each written whole as it finished)."""
+    kept = len(list((target / "cells").glob("cell-*.json")))
+    return f"{kept} of {total} finished cells are kept in {target / 'cells'}"

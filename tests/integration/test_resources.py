@@ -45,8 +45,18 @@ def test_out_of_memory_is_one_line_and_exit_1(tmp_path: Path) -> None:
     assert not out.exists() and list(tmp_path.iterdir()) == [], "nothing was written"
 
 
-@pytest.mark.skipif(shutil.which("unshare") is None, reason="needs unshare (util-linux) for a private tmpfs")
+def private_mounts() -> str | None:
+    """Why a private tmpfs cannot be had here (no unshare, or no right to a mount namespace)."""
+    if shutil.which("unshare") is None:
+        return "needs unshare (util-linux)"
+    done = subprocess.run(["unshare", "-m", "true"], capture_output=True, text=True, check=False)
+    return None if done.returncode == 0 else f"unshare -m refused: {done.stderr.strip()}"
+
+
 def test_disk_full_is_one_line_exit_1_and_leaves_nothing(tmp_path: Path) -> None:
+    refused = private_mounts()
+    if refused is not None:
+        pytest.skip(refused)
     mount = tmp_path / "tiny"
     mount.mkdir()
     script = (
@@ -82,6 +92,6 @@ def test_disk_full_during_a_sweep_keeps_the_finished_cells(tmp_path: Path, monke
     result = CliRunner().invoke(main, arguments)
     assert result.exit_code == 1, result.output
     line = one_line(result.stderr)
-    assert "the disk is full" in line, line
+    assert "the disk is full" in line and "2 of 5 finished cells are kept" in line and "--resume" in line, line
     assert len(list((out / "cells").glob("cell-*.json"))) == 2, "the cells finished before stay for --resume"
     assert not (out / "sweep.csv").exists()

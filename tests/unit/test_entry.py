@@ -44,8 +44,10 @@ def test_ctrl_c_while_starting_is_one_line_and_exit_130(
     assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN, "a second Ctrl-C cannot cut into the exit"
 
 
-def test_an_interrupted_module_run_exits_130_not_by_sigint() -> None:
-    """``python -m radar_ekf`` leaves an interrupted command by os._exit(130) (entry.run_as_module)."""
+def test_an_interrupted_module_run_exits_130_with_one_line() -> None:
+    """``python -m radar_ekf``'s way out of an interrupted command (entry.run_as_module: atexit
+    handlers, then os._exit(130)) keeps the exit code and the one line. Why it exists is a
+    race under ``-m`` measured by many signals at random moments, not a unit test's business."""
     code = (
         "import radar_ekf.cli, radar_ekf.entry as e\n"
         "def interrupted(): raise KeyboardInterrupt\n"
