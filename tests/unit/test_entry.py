@@ -12,6 +12,7 @@ import pytest
 
 import radar_ekf
 import radar_ekf.cli
+import radar_ekf.cli.common
 from radar_ekf import entry
 from radar_ekf.errors import EXIT_INTERRUPTED, INTERRUPTED
 
@@ -23,8 +24,10 @@ def test_python_m_radar_ekf_is_the_command() -> None:
 
 
 @pytest.fixture
-def sigint_restored() -> Iterator[None]:
-    """entry.main() leaves SIGINT ignored (the process is about to exit); the test runner is not."""
+def sigint_restored(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """entry.main() marks the process as the CLI's own and leaves SIGINT ignored (the process is
+    about to exit); the test runner is neither, afterwards."""
+    monkeypatch.setattr(radar_ekf.cli.common, "OWN_PROCESS", False)  # restored to it on teardown
     before = signal.getsignal(signal.SIGINT)
     yield
     signal.signal(signal.SIGINT, before)
