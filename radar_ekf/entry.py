@@ -36,8 +36,8 @@ def run_as_module() -> None:
 
     Under ``-m``, CPython's ``Py_RunMain`` ends the process by SIGINT (exit code -2) when its
     "unhandled KeyboardInterrupt" flag is set, and the flag was set at times although our
-    handler had caught the interrupt and printed its line: 6 of 150 SIGINTs sent at random
-    moments of a sweep ended so, in the code before this function too; 0 of 100 since. The
+    handler had caught the interrupt and printed its line: 8 of 160 SIGINTs sent at random
+    moments of a sweep ended so (1 of 30 in the code before this layout); 0 of 100 since. The
     console script, a file, takes another path and never showed it."""
     try:
         main()
