@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from radar_ekf.experiments.monte_carlo import filter_batch  # noqa: E402
+from radar_ekf.experiments.monte_carlo import setups_and_track  # noqa: E402
 from radar_ekf.scenario.loading import load_scenario  # noqa: E402
 from radar_ekf.simulate import simulate_batch  # noqa: E402
 
@@ -78,13 +78,15 @@ def main() -> None:
     print(f"cores: {os.cpu_count()}; scenario {scenario.name}, adaptive Q")
     print()
     print(f"{'runs':>6} {'steps':>6} {'filterpy us/run-step':>21} {'fast us/run-step':>17} {'ratio':>8}")
-    filter_batch(scenario, simulate_batch(scenario, [0]), True, "fast")  # load the compiled kernel
+    setups_and_track(scenario, simulate_batch(scenario, [0]), "adaptive_q", "fast")  # load the compiled kernel
     for runs in args.runs:
         batch = simulate_batch(scenario, range(runs))
         run_steps = runs * (batch.t.size - 1)
-        fast = best_seconds(lambda b=batch: filter_batch(scenario, b, True, "fast"), repeat=5 if runs < 1000 else 3)
+        fast = best_seconds(
+            lambda b=batch: setups_and_track(scenario, b, "adaptive_q", "fast"), repeat=5 if runs < 1000 else 3
+        )
         reference = best_seconds(
-            lambda b=batch: filter_batch(scenario, b, True, "filterpy"), repeat=3 if runs < 100 else 1
+            lambda b=batch: setups_and_track(scenario, b, "adaptive_q", "filterpy"), repeat=3 if runs < 100 else 1
         )
         print(
             f"{runs:>6} {batch.t.size - 1:>6} {1e6 * reference / run_steps:>21.2f} "

@@ -189,7 +189,7 @@ class Comparison:
 
         title = f"{self.result.scenario.name}, {self.result.runs} runs"
         names = list(self.result.filters)
-        maneuvers = self.result.batch.maneuvers
+        maneuvers = self.result.maneuvers
         if name == "rmse":
             return figures.compare_rmse_figure(None, f"RMSE: {title}", self.steps, names, maneuvers)
         if name == "anees":

@@ -48,6 +48,15 @@ def check_runs(runs: Any, where: str = "runs") -> int:
     return int(runs)
 
 
+def check_chunk_runs(chunk: Any, where: str = "chunk_runs") -> int | None:
+    """Runs a Monte Carlo holds in memory at a time: 1 to :data:`MAX_RUNS`, or None (by memory)."""
+    if chunk is None:
+        return None
+    if not _whole_number(chunk) or not 1 <= chunk <= MAX_RUNS:
+        raise InputError(where, "", f"expected a number of runs per chunk from 1 to {MAX_RUNS}, got {chunk!r}")
+    return int(chunk)
+
+
 def check_jobs(jobs: Any, where: str = "jobs") -> int:
     """A number of worker processes, 1 to :data:`MAX_JOBS`."""
     if not _whole_number(jobs) or not 1 <= jobs <= MAX_JOBS:

@@ -141,3 +141,12 @@ def initial_estimates(
         return estimate
     P0 = np.tile(np.diag(np.square(np.concatenate((p0.velocity_mps, p0.position_m)))), (z.shape[0], 1, 1))
     return InitialEstimate(estimate.index, estimate.t0, estimate.x0, P0)
+
+
+def earliest_start(t: FloatArray, init: Initialisation) -> float:
+    """The time the filter starts when the first samples are all detected: the second sample
+    for two-point differencing, the first for an assumed velocity. No run starts earlier, so
+    Monte Carlo phases that start here hold every run's estimates and do not depend on which
+    runs a batch (or a chunk of one) happens to contain."""
+    first = 1 if init.method == "two_point" else 0
+    return float(t[min(first, t.size - 1)])

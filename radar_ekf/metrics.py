@@ -7,14 +7,15 @@ Parameters of the target: course ``atan2(vx, vy)`` (deg, [0, 360)), speed ``|v|`
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import typing
 from dataclasses import dataclass
 
 import numpy as np
 
-from radar_ekf.geometry import FloatArray, cartesian_to_polar, course_of, speed_of, wrap_180, wrap_360
-from radar_ekf.stats import chi2_quantile, chi2_quantile_array
+from radar_ekf.geometry import FloatArray, wrap_180, wrap_360
+from radar_ekf.stats import chi2_quantile
 
 PARAMETERS: tuple[str, ...] = ("course", "speed", "elevation")
 PHASES: tuple[str, ...] = ("before_maneuver", "after_maneuver")
@@ -22,11 +23,16 @@ UNITS = {"course": "deg", "speed": "m/s", "elevation": "deg"}
 
 
 def target_parameters(state: FloatArray) -> dict[str, FloatArray]:
-    """Course (deg, [0, 360)), speed (m/s) and elevation (deg) from states ``[..., 6]``."""
+    """Course (deg, [0, 360)), speed (m/s) and elevation (deg) from states ``[..., 6]``:
+    ``atan2(vx, vy)``, ``|v|`` and ``atan2(Rz, Rxy)`` written out component by component (the
+    same floats as geometry.course_of, speed_of and cartesian_to_polar, at half the cost: no
+    range or bearing is computed, no strided reductions)."""
+    vx, vy, vz = state[..., 0], state[..., 1], state[..., 2]
+    rx, ry, rz = state[..., 3], state[..., 4], state[..., 5]
     return {
-        "course": wrap_360(np.degrees(course_of(state[..., :3]))),
-        "speed": speed_of(state[..., :3]),
-        "elevation": np.degrees(cartesian_to_polar(state[..., 3:6])[..., 2]),
+        "course": wrap_360(np.degrees(np.arctan2(vx, vy))),
+        "speed": np.sqrt(vx * vx + vy * vy + vz * vz),
+        "elevation": np.degrees(np.arctan2(rz, np.hypot(rx, ry))),
     }
 
 
@@ -215,9 +221,10 @@ class DetectorRates:
     flagged_at_start: bool = False
 
 
-def detector_rates(
+def detector_columns(
     t: FloatArray, window_sum: FloatArray, maneuver: np.ndarray, maneuvers: list[tuple[float, float]]
-) -> DetectorRates:
+) -> DetectorColumns:
+    """:class:`DetectorRates` of every run of ``window_sum`` and ``maneuver`` (runs, T) at once."""
     decided = np.isfinite(window_sum)
     first_start = maneuvers[0][0] if maneuvers else np.inf
     before = decided & (t < first_start)
@@ -225,73 +232,88 @@ def detector_rates(
     for start, end in maneuvers:
         inside |= (t >= start) & (t <= end)
     after = decided & ~inside & (t >= first_start)
-    delay = None
-    flagged_at_start = False
+    runs = window_sum.shape[0]
+    delay = np.full(runs, np.nan)
+    flagged_at_start = np.zeros(runs, dtype=bool)
     if maneuvers:
-        hits = np.flatnonzero(maneuver & (t >= first_start))
-        delay = float(t[hits[0]] - first_start) if hits.size else None
+        hits = maneuver & (t >= first_start)
+        hit = hits.any(axis=1)
+        delay[hit] = t[np.argmax(hits[hit], axis=1)] - first_start
         # The decision in force when the turn starts: that of the last sample before it.
         before_start = np.flatnonzero(t < first_start)
-        flagged_at_start = bool(before_start.size and maneuver[before_start[-1]])
+        if before_start.size:
+            flagged_at_start = maneuver[:, before_start[-1]].copy()
 
-    def share(mask: np.ndarray) -> float:
-        return float(maneuver[mask].mean()) if mask.any() else float("nan")
+    def share(mask: np.ndarray) -> FloatArray:
+        count = mask.sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(count > 0, (maneuver & mask).sum(axis=1) / np.maximum(count, 1), np.nan)
 
-    flagged_before = (maneuver & before).astype(int)
-    episodes = int(np.count_nonzero(np.diff(np.concatenate(([0], flagged_before))) == 1))
-    return DetectorRates(
-        int(before.sum()), share(before), episodes, share(inside & decided), delay, share(after), flagged_at_start
+    flagged_before = maneuver & before
+    rises = np.diff(flagged_before.astype(np.int8), axis=1, prepend=0) == 1
+    return DetectorColumns(
+        decided_before=before.sum(axis=1),
+        flagged_before=flagged_before.sum(axis=1),
+        false_alarm_episodes=rises.sum(axis=1),
+        detection_rate=share(inside & decided),
+        detection_delay_s=delay,
+        after_turn_flag_rate=share(after),
+        flagged_at_start=flagged_at_start,
     )
 
 
-def _mean_over_runs(values: FloatArray, valid: np.ndarray) -> FloatArray:
-    count = valid.sum(axis=0)
-    total = np.where(valid, values, 0.0).sum(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+@dataclass(frozen=True)
+class DetectorColumns:
+    """The :class:`DetectorRates` of many runs, one array (runs,) per field; a delay of NaN
+    = never flagged."""
+
+    decided_before: np.ndarray
+    flagged_before: np.ndarray
+    false_alarm_episodes: np.ndarray
+    detection_rate: FloatArray
+    detection_delay_s: FloatArray
+    after_turn_flag_rate: FloatArray
+    flagged_at_start: np.ndarray
+
+    @property
+    def runs(self) -> int:
+        return int(self.decided_before.size)
+
+    @property
+    def false_alarm_rate(self) -> FloatArray:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.decided_before > 0, self.flagged_before / np.maximum(self.decided_before, 1), np.nan)
+
+    def pooled_false_alarm_rate(self) -> float:
+        """Flagged share of the decided steps before the first manoeuvre, pooled over runs."""
+        decided = int(self.decided_before.sum())
+        return int(self.flagged_before.sum()) / decided if decided else float("nan")
+
+    def row(self, i: int) -> DetectorRates:
+        delay = float(self.detection_delay_s[i])
+        return DetectorRates(
+            int(self.decided_before[i]), float(self.false_alarm_rate[i]), int(self.false_alarm_episodes[i]),
+            float(self.detection_rate[i]), None if math.isnan(delay) else delay, float(self.after_turn_flag_rate[i]),
+            bool(self.flagged_at_start[i]),
+        )  # fmt: skip
+
+    @classmethod
+    def concatenate(cls, parts: typing.Sequence[DetectorColumns]) -> DetectorColumns:
+        names = [f.name for f in dataclasses.fields(cls)]
+        return cls(**{n: np.concatenate([getattr(p, n) for p in parts]) for n in names})
 
 
-def step_statistics(
-    truth_state: FloatArray,
-    x: FloatArray,
-    nees_values: FloatArray,
-    nis_values: FloatArray,
-    maneuver: np.ndarray,
-    errors: dict[str, FloatArray],
-    probability: float = 0.95,
-) -> dict[str, FloatArray]:
-    """Per-step statistics over runs (axis 0 = runs, axis 1 = samples): RMSE of position,
-    velocity and of the three parameters, ANEES and ANIS with their two-sided chi-square
-    bounds for the number of runs that have an estimate at that step (Bar-Shalom 5.4.2), and
-    the share of runs the detector flags."""
-    valid = np.isfinite(x[..., 0])
-    runs = valid.sum(axis=0)
-    position = np.sum((x[..., 3:] - truth_state[..., 3:]) ** 2, axis=-1)
-    velocity = np.sum((x[..., :3] - truth_state[..., :3]) ** 2, axis=-1)
-    out: dict[str, FloatArray] = {
-        "runs": runs.astype(float),
-        "position_rmse_m": np.sqrt(_mean_over_runs(position, valid)),
-        "velocity_rmse_mps": np.sqrt(_mean_over_runs(velocity, valid)),
-    }
-    for name in PARAMETERS:
-        unit = "deg" if UNITS[name] == "deg" else "mps"
-        out[f"{name}_rmse_{unit}"] = np.sqrt(_mean_over_runs(errors[name] ** 2, valid))
-    tail = (1.0 - probability) / 2.0
-    safe_runs = np.maximum(runs, 1)
-    for label, values, dof in (("anees", nees_values, 6), ("anis", nis_values, 3)):
-        ok = valid & np.isfinite(values)
-        out[label] = _mean_over_runs(values, ok)
-        count = np.maximum(ok.sum(axis=0), 1)
-        out[f"{label}_low"] = np.where(runs > 0, chi2_quantile_array(tail, count * dof) / count, np.nan)
-        out[f"{label}_high"] = np.where(runs > 0, chi2_quantile_array(1 - tail, count * dof) / count, np.nan)
-    out["flag_rate"] = np.where(runs > 0, np.where(valid, maneuver, False).sum(axis=0) / safe_runs, np.nan)
-    return out
+def detector_rates(
+    t: FloatArray, window_sum: FloatArray, maneuver: np.ndarray, maneuvers: list[tuple[float, float]]
+) -> DetectorRates:
+    """The :class:`DetectorRates` of one run."""
+    return detector_columns(t, window_sum[None], maneuver[None], maneuvers).row(0)
 
 
-def detection_delays(rates: typing.Sequence[DetectorRates]) -> tuple[FloatArray, float]:
+def detection_delays(rates: DetectorColumns) -> tuple[FloatArray, float]:
     """Delays (s; NaN = never flagged) of the runs not already flagged when the turn started,
     and the share of runs that were: a false alarm still up at the start would read as a
     delay of 0, which says nothing of how fast the detector sees the turn."""
-    fresh = [r for r in rates if not r.flagged_at_start]
-    delays = np.array([np.nan if r.detection_delay_s is None else r.detection_delay_s for r in fresh])
-    return delays, 1.0 - len(fresh) / len(rates) if rates else float("nan")
+    fresh = ~rates.flagged_at_start
+    share = 1.0 - int(fresh.sum()) / rates.runs if rates.runs else float("nan")
+    return rates.detection_delay_s[fresh], share

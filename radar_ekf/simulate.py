@@ -7,6 +7,7 @@ depend on how many runs there are or in which order they are made.
 
 from __future__ import annotations
 
+import functools
 import typing
 from dataclasses import dataclass
 
@@ -239,14 +240,15 @@ class BatchSimulation:
     def runs(self) -> int:
         return len(self.seeds)
 
-    @property
+    @functools.cached_property
     def true_state(self) -> FloatArray:
         """Truth ``[v, r]``, (N, T, 6), r relative to the true observer."""
         return np.concatenate((self.target_velocity, self.target_position - self.observer_position), axis=-1)
 
-    @property
+    @functools.cached_property
     def filter_truth(self) -> FloatArray:
-        """Truth in the filter's frame, ``[v, target - observer_used]``, (N, T, 6)."""
+        """Truth in the filter's frame, ``[v, target - observer_used]``, (N, T, 6): made once
+        per batch (every filter's error and NEES is taken against it)."""
         return np.concatenate((self.target_velocity, self.target_position - self.observer_used), axis=-1)
 
     def select(self, indices: typing.Sequence[int]) -> BatchSimulation:

@@ -211,5 +211,12 @@ def out_folder_option(help: str) -> Callable[[F], F]:
     return click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None, help=help)
 
 
+chunk_runs_option = click.option(
+    "--chunk-runs", "chunk_runs", type=int, default=None, metavar="N",
+    help="Runs simulated and filtered at a time (memory; the results do not depend on it). "
+    "Default: as many as fit in about 100 MB.",
+)  # fmt: skip
+
+
 def cluster_option(help: str) -> Callable[[F], F]:
     return click.option("--cluster", "cluster", default=None, metavar="ADDRESS", help=help)

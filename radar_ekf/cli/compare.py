@@ -10,11 +10,12 @@ from pathlib import Path
 
 import click
 
-from radar_ekf.arguments import check_runs, check_workers
+from radar_ekf.arguments import check_chunk_runs, check_runs, check_workers
 from radar_ekf.cli.common import (
     cannot_write,
     check_replaceable,
     check_writable,
+    chunk_runs_option,
     cluster_option,
     command_line,
     fail,
@@ -57,9 +58,8 @@ from radar_ekf.errors import InputError
     metavar="J",
     help="Worker processes for the filterpy-engine filters (the UKF); default: the CPUs available.",
 )
-@cluster_option(
-    "Run the filterpy-engine filters' runs on a Dask cluster (tcp://host:8786 or local:N)."
-)
+@cluster_option("Run the filterpy-engine filters' runs on a Dask cluster (tcp://host:8786 or local:N).")
+@chunk_runs_option
 @click.option("--no-tradeoff", "no_tradeoff", is_flag=True, help="Skip the detector trade-off grid.")
 @force_option
 @quiet_option()
@@ -72,6 +72,7 @@ def compare(
     engine: str,
     jobs: int | None,
     cluster: str | None,
+    chunk_runs: int | None,
     no_tradeoff: bool,
     force: bool,
     quiet: bool,
@@ -85,6 +86,7 @@ def compare(
         if runs is not None:
             check_runs(runs, "--runs")
         check_workers(jobs, cluster, None, "--jobs", "--cluster")
+        check_chunk_runs(chunk_runs, "--chunk-runs")
         scenario = with_geometry_checked(load_scenario(Path(scenario_file), overrides), scenario_file)
         target = out if out is not None else Path("results") / scenario.name
         check_writable(target)
@@ -100,11 +102,18 @@ def compare(
     workers = jobs if jobs is not None else len(os.sched_getaffinity(0))
     from radar_ekf.experiments.executors import ClusterError
 
-    progress = TerminalProgress.on_terminal(f"{scenario.name}: filters", quiet)
+    progress = TerminalProgress.on_terminal(f"{scenario.name}: run-filter passes", quiet)
     try:
         try:
             result = run_compare(
-                scenario, runs, engine, tradeoff=not no_tradeoff, jobs=workers, cluster=cluster, progress=progress
+                scenario,
+                runs,
+                engine,
+                tradeoff=not no_tradeoff,
+                jobs=workers,
+                cluster=cluster,
+                progress=progress,
+                chunk_runs=chunk_runs,
             )
         finally:
             if progress is not None:
@@ -127,7 +136,7 @@ def compare(
         f"{time.perf_counter() - started:.1f} s; wrote {target / 'compare.md'} and {target / 'compare.csv'}"
     )
     width = max(len(n) for n in result.filters)
-    maneuvers = bool(result.batch.maneuvers)
+    maneuvers = bool(result.maneuvers)
     click.echo(
         f"  {'filter':<{width}}  pos RMSE {'after turn' if maneuvers else 'settled'}  solution after turn  "
         "detection delay  false alarms"

@@ -10,12 +10,13 @@ from typing import Any
 
 import click
 
-from radar_ekf.arguments import check_runs
+from radar_ekf.arguments import check_chunk_runs, check_runs
 from radar_ekf.cli.common import (
     cannot_write,
     check_replaceable,
     check_report_options,
     check_writable,
+    chunk_runs_option,
     command_line,
     exit_interrupted,
     fail,
@@ -28,6 +29,7 @@ from radar_ekf.cli.common import (
     with_geometry_checked,
     write_report,
 )
+from radar_ekf.cli.progress import TerminalProgress
 from radar_ekf.errors import InputError
 
 
@@ -50,6 +52,7 @@ from radar_ekf.errors import InputError
     show_default=True,
     help="auto: filterpy for one run, the compiled fast engine for many.",
 )
+@chunk_runs_option
 @report_options("of run 0 (only with one FILE)")
 @force_option
 @quiet_option()
@@ -60,6 +63,7 @@ def run(
     overrides: tuple[str, ...],
     runs: int,
     engine: str,
+    chunk_runs: int | None,
     report: Path | None,
     report_every: float,
     force: bool,
@@ -73,6 +77,7 @@ def run(
         if out is not None and len(scenario_files) > 1:
             raise InputError("--out", "", "expected a single FILE when --out is given")
         check_runs(runs, "--runs")
+        check_chunk_runs(chunk_runs, "--chunk-runs")
         if report is not None and len(scenario_files) > 1:
             raise InputError("--report", "", "expected a single FILE when --report is given")
         check_report_options(report, report_every)
@@ -103,7 +108,12 @@ def run(
                 from radar_ekf.experiments.monte_carlo import run_monte_carlo
                 from radar_ekf.reports.monte_carlo import write_monte_carlo
 
-                mc = run_monte_carlo(scenario, runs, chosen)
+                progress = TerminalProgress.on_terminal(f"{scenario.name}: run-filter passes", quiet)
+                try:
+                    mc = run_monte_carlo(scenario, runs, chosen, chunk_runs=chunk_runs, progress=progress)
+                finally:
+                    if progress is not None:
+                        progress.close()  # the bar's line ends before any message
 
                 def extra(stage: Path, mc: Any = mc) -> dict[str, Any]:
                     write_monte_carlo(stage, mc)
@@ -150,7 +160,7 @@ def _print_monte_carlo(mc: Any) -> None:
     from radar_ekf.reports.common import FILTER_LABELS
     from radar_ekf.reports.monte_carlo import quantiles
 
-    click.echo(f"  Monte Carlo, {mc.batch.runs} runs ({mc.engine} engine, {mc.filter_seconds:.2f} s filtering):")
+    click.echo(f"  Monte Carlo, {mc.runs} runs ({mc.engine} engine, {mc.filter_seconds:.2f} s filtering):")
     for fb in mc.filters.values():
         parts = []
         for (phase, parameter), values in fb.convergence.items():
@@ -159,4 +169,3 @@ def _print_monte_carlo(mc: Any) -> None:
                 text = "n.c." if median == float("inf") else f"{median:g} s"
                 parts.append(f"{phase.replace('_', ' ')} median {text} ({100 * share:.0f} % converged)")
         click.echo(f"    {FILTER_LABELS.get(fb.name, fb.name)} solution: " + "; ".join(parts))
-

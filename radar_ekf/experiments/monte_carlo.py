@@ -1,100 +1,231 @@
-"""A Monte Carlo batch: many seeded runs of a scenario (run i from ``SeedSequence(seed)``
-child i), filtered with adaptive and fixed Q on the reference or the fast engine, and
-evaluated run by run and step by step."""
+"""A streaming Monte Carlo: many seeded runs of a scenario (run i from ``SeedSequence(seed)``
+child i, or ``spawn_key = (*prefix, i)`` in a sweep cell), simulated, filtered and reduced
+chunk by chunk.
+
+Memory is bounded by the chunk, not by the number of runs: a chunk's truth, measurements and
+tracks (runs x samples arrays) are dropped once its per-step sums (reduction.py) and per-run
+summaries (convergence times, detector figures, failures) are taken. Every number is the same
+whatever the chunk size: runs draw from their own streams, per-run figures are computed run by
+run, and sums over runs are taken in run order (tests/integration/test_streaming.py writes the
+same files with chunks of 7 runs and of the default size).
+"""
 
 from __future__ import annotations
 
 import time
 import typing
-from dataclasses import dataclass
+from collections.abc import Callable
+from concurrent.futures import Executor, ThreadPoolExecutor
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from radar_ekf.experiments.single import ADAPTIVE, filter_setups, filters_to_run, tolerances_of
-from radar_ekf.filters.base import BatchTrack, FilterSetup
-from radar_ekf.filters.reference.ekf import run_filterpy_ekf
+from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for
+from radar_ekf.experiments.filter_runs import run_filter, scenario_filter
+from radar_ekf.experiments.single import filters_to_run, tolerances_of
+from radar_ekf.filters.base import FAILURE_REASONS, BatchTrack, FilterSetup
 from radar_ekf.geometry import FloatArray
+from radar_ekf.initialise import earliest_start
 from radar_ekf.metrics import (
-    DetectorRates,
+    DetectorColumns,
     convergence_arrays,
-    detector_rates,
-    nees,
+    detector_columns,
     parameter_errors,
     phase_masks,
-    step_statistics,
     target_parameters,
 )
+from radar_ekf.reduction import ProbabilityHistograms, StepSums, squared_errors
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import BatchSimulation, simulate_batch
+from radar_ekf.simulate import BatchSimulation, jittered_times, maneuver_intervals, run_seed, simulate_batch
+
+CHUNK_BYTES = 96 * 2**20  # working set of one chunk: truth, measurements, a track and its metrics
+BYTES_PER_RUN_STEP = 8 * 64  # ~64 float64 per run and sample while a chunk is evaluated (measured)
+
+
+def default_chunk_runs(steps: int) -> int:
+    """Runs per chunk: as many as fit ``CHUNK_BYTES`` at ``steps`` samples a run."""
+    return max(1, CHUNK_BYTES // (BYTES_PER_RUN_STEP * max(steps, 1)))
+
+
+REDUCERS = 2  # filters whose chunk tracks are reduced side by side (threads)
+
+Progress = Callable[[int, int, str], None]  # (run-filter passes done, in all, what is running)
 
 
 @dataclass
-class FilterBatch:
-    """One filter over the N runs of a Monte Carlo batch."""
+class FilterSummary:
+    """One filter over the N runs of a Monte Carlo batch, reduced: per-step statistics
+    (``steps``, from ``sums``) and per-run summaries, each an array (N,)."""
 
     name: str
-    setups: list[FilterSetup]
-    track: BatchTrack
-    errors: dict[str, FloatArray]  # (N, T)
+    resolved: ResolvedFilter
+    t0: float  # phases start here (initialise.earliest_start)
+    sums: StepSums
+    steps: dict[str, FloatArray]
     convergence: dict[tuple[str, str], FloatArray]  # (phase, parameter) -> (N,), NaN = not converged
-    steps: dict[str, FloatArray]  # per-step statistics over runs (metrics.step_statistics)
-    detector: list[DetectorRates]  # per run
+    detector: DetectorColumns
+    failed_at: np.ndarray  # sample where run n's filter failed, -1 if it did not
+    failed_reason: np.ndarray  # filters.base FAILED_* codes
+    peak_position_error_m: FloatArray  # largest position error from the first turn's start on (NaN: none)
+    modes: ProbabilityHistograms | None  # an IMM's mode probabilities per step
+    cpu_seconds: float = 0.0  # of the filtering (all threads and worker processes)
+    wall_seconds: float = 0.0
+
+    @property
+    def runs(self) -> int:
+        return int(self.failed_at.size)
 
     @property
     def diverged(self) -> np.ndarray:
-        return np.asarray(self.track.failed_at >= 0)
+        return np.asarray(self.failed_at >= 0)
+
+    def failure_names(self) -> np.ndarray:
+        """Why each run stopped ("" if it did not)."""
+        return np.array([FAILURE_REASONS[int(code)] for code in self.failed_reason])
+
+
+@dataclass
+class FilterAccumulator:
+    """What one filter's passes over the chunks leave: :class:`FilterSummary` in the making."""
+
+    resolved: ResolvedFilter
+    t: FloatArray
+    maneuvers: list[tuple[float, float]]
+    t0: float
+    tolerances: dict[str, float]
+    sums: StepSums = field(init=False)
+    modes: ProbabilityHistograms | None = field(init=False, default=None)
+    parts: dict[str, list[typing.Any]] = field(init=False)
+    cpu_seconds: float = 0.0
+    wall_seconds: float = 0.0
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario, resolved: ResolvedFilter, t: FloatArray) -> FilterAccumulator:
+        """Phases start at the earliest time any run's filter can start, whatever the chunk holds."""
+        t0 = earliest_start(t, scenario.filter.init)
+        return cls(resolved, t, maneuver_intervals(scenario), t0, tolerances_of(scenario))
+
+    def __post_init__(self) -> None:
+        self.sums = StepSums(self.t.size)
+        if self.resolved.imm is not None:
+            self.modes = ProbabilityHistograms(self.t.size, self.resolved.imm.models)
+        self.parts = {"convergence": [], "detector": [], "failed_at": [], "reason": [], "peak": []}
+
+    def add(self, batch: BatchSimulation, truth: dict[str, FloatArray], track: BatchTrack) -> None:
+        """Reduce one chunk's track (``truth``: the chunk's true course, speed, elevation)."""
+        errors = parameter_errors(target_parameters(track.x), truth)
+        squared = squared_errors(batch.filter_truth, track.x, errors)
+        self.sums.add(np.isfinite(track.x[..., 0]), squared, track.nees, track.nis, track.maneuver)
+        if self.modes is not None and track.mode_probability is not None:
+            self.modes.add(track.mode_probability)
+        phases = phase_masks(self.t, self.t0, self.maneuvers)
+        self.parts["convergence"].append(convergence_arrays(self.t, errors, self.tolerances, phases))
+        self.parts["detector"].append(detector_columns(self.t, track.window_sum, track.maneuver, self.maneuvers))
+        self.parts["failed_at"].append(track.failed_at.copy())
+        self.parts["reason"].append(track.reasons.copy())
+        self.parts["peak"].append(peak_position_errors(self.t, squared["position"], self.maneuvers))
+
+    def summary(self) -> FilterSummary:
+        convergence = {key: np.concatenate([part[key] for part in self.parts["convergence"]])
+                       for key in self.parts["convergence"][0]}  # fmt: skip
+        return FilterSummary(
+            self.resolved.name, self.resolved, self.t0, self.sums, self.sums.statistics(), convergence,
+            DetectorColumns.concatenate(self.parts["detector"]), np.concatenate(self.parts["failed_at"]),
+            np.concatenate(self.parts["reason"]), np.concatenate(self.parts["peak"]), self.modes,
+            self.cpu_seconds, self.wall_seconds,
+        )  # fmt: skip
+
+
+def peak_position_errors(
+    t: FloatArray, position_squared: FloatArray, maneuvers: list[tuple[float, float]]
+) -> FloatArray:
+    """Each run's largest position error (m) from the first turn's start on, from the squared
+    errors (runs, T); NaN for a run with no estimate there (it failed before: counted among
+    the diverged) or without a manoeuvre."""
+    out = np.full(position_squared.shape[0], np.nan)
+    if not maneuvers:
+        return out
+    after = position_squared[:, t >= maneuvers[0][0]]
+    has = np.isfinite(after).any(axis=1)
+    out[has] = np.sqrt(np.max(np.where(np.isfinite(after[has]), after[has], -np.inf), axis=1))
+    return out
 
 
 @dataclass
 class MonteCarloResult:
     scenario: Scenario
-    batch: BatchSimulation
+    t: FloatArray
+    maneuvers: list[tuple[float, float]]
+    runs: int
     engine: str
-    filters: dict[str, FilterBatch]
+    filters: dict[str, FilterSummary]
     filter_seconds: float
     prefix: tuple[int, ...] = ()
+    chunk_runs: int = 0
+
+    def seed(self, run: int) -> np.random.SeedSequence:
+        """Run ``run``'s seed (simulate.run_seed)."""
+        return run_seed(self.scenario.seed, run, self.prefix)
 
 
-def filter_batch(
-    scenario: Scenario, batch: BatchSimulation, adapt: bool, engine: str
-) -> tuple[list[FilterSetup], BatchTrack]:
-    """Run one filter over every run of ``batch`` with the chosen engine."""
-    setups = filter_setups(scenario, batch.t, batch.z, batch.observer_used, adapt)
-    if engine == "fast":
-        from radar_ekf.filters.fast.ekf import run_fast_ekf  # numba: imported only when used
-
-        return setups, run_fast_ekf(batch.t, batch.z, batch.observer_used, batch.filter_truth, setups)
-    if engine != "filterpy":
-        raise ValueError(f"unknown engine {engine!r}")
-    truth = batch.filter_truth
-    tracks = [run_filterpy_ekf(batch.t, batch.z[i], batch.observer_used[i], s) for i, s in enumerate(setups)]
-    return setups, BatchTrack.stack(tracks, [nees(tr.x - truth[i], tr.P) for i, tr in enumerate(tracks)])
+ChunkHook = Callable[[BatchSimulation, bool], None]  # (the chunk, whether it is the first)
 
 
-def evaluate_batch(
-    name: str,
+def stream_runs(
     scenario: Scenario,
-    batch: BatchSimulation,
-    setups: list[FilterSetup],
-    track: BatchTrack,
-    truth: dict[str, FloatArray],
-) -> FilterBatch:
-    estimate = target_parameters(track.x)
-    errors = parameter_errors(estimate, truth)
-    # Runs may start at different samples (missed detections): phases start at the earliest;
-    # a run's samples before its own start have no estimate and count as out of tolerance.
-    phases = phase_masks(batch.t, min(s.t0 for s in setups), batch.maneuvers)
-    return FilterBatch(
-        name=name,
-        setups=setups,
-        track=track,
-        errors=errors,
-        convergence=convergence_arrays(batch.t, errors, tolerances_of(scenario), phases),
-        steps=step_statistics(batch.filter_truth, track.x, track.nees, track.nis, track.maneuver, errors),
-        detector=[
-            detector_rates(batch.t, track.window_sum[i], track.maneuver[i], batch.maneuvers) for i in range(batch.runs)
-        ],
-    )
+    runs: int,
+    chosen: typing.Sequence[ResolvedFilter],
+    engine: str = "fast",
+    prefix: tuple[int, ...] = (),
+    chunk_runs: int | None = None,
+    executor: Executor | None = None,
+    workers: int = 1,
+    cluster: str | None = None,
+    progress: Progress | None = None,
+    extra: tuple[int, ChunkHook] | None = None,
+) -> dict[str, FilterSummary]:
+    """Simulate, filter with each of ``chosen`` and reduce ``runs`` runs, ``chunk_runs`` at a
+    time (default :func:`default_chunk_runs`). ``executor``/``workers``/``cluster``: where the
+    reference engine's runs go (filter_runs.run_filter). ``extra = (passes, hook)``: ``hook``
+    sees each chunk after the filters (the detector trade-off of compare), counted as
+    ``passes`` filter passes in ``progress(done, total, now)``."""
+    t = jittered_times(scenario)
+    size = default_chunk_runs(t.size) if chunk_runs is None else chunk_runs
+    accumulators = [FilterAccumulator.for_scenario(scenario, r, t) for r in chosen]
+    passes = len(chosen) + (extra[0] if extra else 0)
+    done = 0
+
+    def tell(now: str) -> None:
+        if progress is not None:
+            progress(done, passes * runs, now)
+
+    # The reductions are numpy work on one core while the kernels use them all: filters go in
+    # groups of REDUCERS, each group's tracks reduced side by side in threads (numpy releases
+    # the GIL), so the cores stay busy and at most REDUCERS tracks are held at a time. Each
+    # accumulator is fed by one thread, its chunks in order: the numbers do not change.
+    with ThreadPoolExecutor(REDUCERS) as reducers:
+        for first in range(0, runs, size):
+            batch = simulate_batch(scenario, range(first, min(first + size, runs)), prefix)
+            truth = target_parameters(batch.true_state)
+            for group in range(0, len(accumulators), REDUCERS):
+                pending = []
+                for acc in accumulators[group : group + REDUCERS]:
+                    tell(f"{acc.resolved.name} ({engine_for(acc.resolved, engine)})")
+                    started = time.perf_counter()
+                    _, track, cpu = run_filter(scenario, batch, acc.resolved, engine, executor, workers, cluster,
+                                               warm_up=first == 0)  # fmt: skip
+                    acc.wall_seconds += time.perf_counter() - started
+                    acc.cpu_seconds += cpu
+                    pending.append(reducers.submit(acc.add, batch, truth, track))
+                    done += batch.runs
+                for future in pending:
+                    future.result()
+            if extra is not None:
+                tell("detector trade-off")
+                extra[1](batch, first == 0)
+                done += extra[0] * batch.runs
+    tell("done")
+    return {acc.resolved.name: acc.summary() for acc in accumulators}
 
 
 def run_monte_carlo(
@@ -102,19 +233,34 @@ def run_monte_carlo(
     runs: int,
     engine: str = "fast",
     prefix: tuple[int, ...] = (),
-    filters_wanted: typing.Sequence[str] | None = None,
+    filters_wanted: typing.Sequence[str | ResolvedFilter] | None = None,
+    chunk_runs: int | None = None,
+    progress: Progress | None = None,
 ) -> MonteCarloResult:
-    """``runs`` seeded runs (run i from ``SeedSequence(root).spawn``'s child i, or from
-    ``spawn_key = (*prefix, i)`` in a sweep cell), each filtered by every configured filter
-    (or by ``filters_wanted``: names from ``adaptive_q``, ``fixed_q``)."""
-    batch = simulate_batch(scenario, range(runs), prefix)
-    truth = target_parameters(batch.true_state)
-    filters: dict[str, FilterBatch] = {}
-    seconds = 0.0
-    chosen = filters_to_run(scenario) if filters_wanted is None else {n: n == ADAPTIVE for n in filters_wanted}
-    for name, adapt in chosen.items():
-        started = time.perf_counter()
-        setups, track = filter_batch(scenario, batch, adapt, engine)
-        seconds += time.perf_counter() - started
-        filters[name] = evaluate_batch(name, scenario, batch, setups, track, truth)
-    return MonteCarloResult(scenario, batch, engine, filters, seconds, prefix)
+    """``runs`` seeded runs, each filtered by every configured filter of ``radar-ekf run``
+    (or by ``filters_wanted``: ``adaptive_q``, ``fixed_q`` or resolved compare filters)."""
+    wanted = list(filters_to_run(scenario)) if filters_wanted is None else list(filters_wanted)
+    chosen = [scenario_filter(scenario, f) if isinstance(f, str) else f for f in wanted]
+    filters = stream_runs(scenario, runs, chosen, engine, prefix, chunk_runs, progress=progress)
+    t = jittered_times(scenario)
+    size = default_chunk_runs(t.size) if chunk_runs is None else chunk_runs
+    seconds = sum(f.wall_seconds for f in filters.values())
+    return MonteCarloResult(scenario, t, maneuver_intervals(scenario), runs, engine, filters, seconds, prefix, size)
+
+
+def setups_and_track(
+    scenario: Scenario, batch: BatchSimulation, name: str, engine: str
+) -> tuple[list[FilterSetup], BatchTrack]:
+    """``adaptive_q`` or ``fixed_q`` over every run of ``batch``, the whole track kept (for
+    tests and notebooks that look at single runs; the Monte Carlo keeps none)."""
+    setups, track, _ = run_filter(scenario, batch, scenario_filter(scenario, name), engine)
+    return setups, track
+
+
+def summarise_track(
+    scenario: Scenario, batch: BatchSimulation, resolved: ResolvedFilter, track: BatchTrack
+) -> FilterSummary:
+    """The :class:`FilterSummary` of one track over the whole of ``batch`` (one chunk)."""
+    accumulator = FilterAccumulator.for_scenario(scenario, resolved, batch.t)
+    accumulator.add(batch, target_parameters(batch.true_state), track)
+    return accumulator.summary()

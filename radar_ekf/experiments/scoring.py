@@ -37,20 +37,11 @@ def phase_step_masks(t: FloatArray, t0: float, maneuvers: list[tuple[float, floa
     }
 
 
-def _pooled_rmse(squared: FloatArray, mask: np.ndarray) -> float:
-    """sqrt of the mean squared error over all runs and the masked steps (failed runs' NaN
-    rows excluded: they are counted separately as diverged)."""
-    values = squared[:, mask]
-    values = values[np.isfinite(values)]
-    return float(np.sqrt(values.mean())) if values.size else float("nan")
-
-
 def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.Any]]:
     """The long-format rows of one filter (see :func:`compare_table`)."""
     fb = result.filters[name]
     resolved = result.resolved[name]
-    batch = result.batch
-    t = batch.t
+    t = result.t
     rows: list[dict[str, typing.Any]] = []
 
     def add(quantity: str, phase: str, parameter: str, statistic: str, value: float | None, unit: str) -> None:
@@ -73,22 +64,15 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
         for stat in ("median", "p10", "p90"):
             add("convergence_time", phase, parameter, stat, q[f"{stat}_s"], "s")
         add("convergence_time", phase, parameter, "converged_fraction", q["converged_fraction"], "fraction")
-    t0 = min(s.t0 for s in fb.setups)
-    masks = phase_step_masks(t, t0, batch.maneuvers)
-    x, truth = fb.track.x, batch.filter_truth
-    position_sq = np.sum((x[..., 3:] - truth[..., 3:]) ** 2, axis=-1)
-    velocity_sq = np.sum((x[..., :3] - truth[..., :3]) ** 2, axis=-1)
+    masks = phase_step_masks(t, fb.t0, result.maneuvers)
     for phase, mask in masks.items():
         if mask.any():
-            add("position_rmse", phase, "", "value", _pooled_rmse(position_sq, mask), "m")
-            add("velocity_rmse", phase, "", "value", _pooled_rmse(velocity_sq, mask), "m/s")
-    if batch.maneuvers:
-        after_start = t >= batch.maneuvers[0][0]
+            add("position_rmse", phase, "", "value", fb.sums.pooled_rmse("position", mask), "m")
+            add("velocity_rmse", phase, "", "value", fb.sums.pooled_rmse("velocity", mask), "m/s")
+    if result.maneuvers:
         # Each run's largest position error from the turn's start on (a run that failed before
         # has none and is left out: it is counted among the diverged runs).
-        after = position_sq[:, after_start]
-        has = np.isfinite(after).any(axis=1)
-        peak = np.sqrt(np.max(np.where(np.isfinite(after[has]), after[has], -np.inf), axis=1))
+        peak = fb.peak_position_error_m[np.isfinite(fb.peak_position_error_m)]
         for stat, p in (("median", 50), ("p90", 90)):
             value = float(np.percentile(peak, p)) if peak.size else None
             add("peak_position_error_after_turn_start", "after_start", "", stat, value, "m")
@@ -106,7 +90,7 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
             for side, share in (("below", a < lo), ("inside", (a >= lo) & (a <= hi)), ("above", a > hi)):
                 add("anees_band", phase, "", side, float(np.mean(share)), "fraction")
     add("anees_mean", "all", "", "value", finite_mean(anees), "")
-    if resolved.decides and batch.maneuvers:
+    if resolved.decides and result.maneuvers:
         delays, already = detection_delays(fb.detector)
         q = time_quantiles(delays)
         for stat in ("median", "p10", "p90"):
@@ -114,16 +98,13 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
         add("detection_delay", "turn_start", "", "detected_fraction", q["converged_fraction"], "fraction")
         add("detection_delay", "turn_start", "", "flagged_at_start_fraction", already, "fraction")
     if resolved.decides:
-        decided = sum(d.decided_before for d in fb.detector)
-        flagged = sum(d.false_alarm_rate * d.decided_before for d in fb.detector if d.decided_before)
-        add("false_alarm_rate", "before", "", "value", flagged / decided if decided else None, "per step")
-    filtered_steps = int(np.isfinite(x[..., 0]).sum())
+        rate = fb.detector.pooled_false_alarm_rate()
+        add("false_alarm_rate", "before", "", "value", None if np.isnan(rate) else rate, "per step")
+    filtered_steps = int(fb.sums.runs.sum())
     cpu = result.cpu_seconds[name]
     add("cpu_per_step", "all", "", "value", 1e6 * cpu / filtered_steps if filtered_steps else None, "us")
     add("diverged_runs", "all", "", "count", int(fb.diverged.sum()), "runs")
     return rows
-
-
 
 
 def compare_table(result: CompareResult) -> pd.DataFrame:

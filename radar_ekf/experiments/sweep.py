@@ -21,12 +21,11 @@ import numpy as np
 
 from radar_ekf.atomic import write_text_atomic
 from radar_ekf.errors import InputError
-from radar_ekf.experiments.compare import run_filter
 from radar_ekf.experiments.executors import executor_for, result_of
 from radar_ekf.experiments.filter_choice import resolved_filters
-from radar_ekf.experiments.monte_carlo import MonteCarloResult, evaluate_batch, run_monte_carlo
+from radar_ekf.experiments.monte_carlo import MonteCarloResult, run_monte_carlo
 from radar_ekf.experiments.sweep_plan import LEGACY_FILTERS, Cell, Sweep
-from radar_ekf.metrics import target_parameters, time_quantiles
+from radar_ekf.metrics import time_quantiles
 from radar_ekf.stats import finite_mean
 
 SETTLE_STEPS = 20  # time averages and consistency shares start after the first 20 estimates
@@ -35,25 +34,24 @@ SETTLE_STEPS = 20  # time averages and consistency shares start after the first 
 def summarise_cell(mc: MonteCarloResult) -> list[dict[str, Any]]:
     """The cell's rows: one per filter x phase x parameter (Table 2 quantities over runs),
     with the filter's time-averaged RMSE, consistency and detector figures repeated."""
-    t = mc.batch.t
+    t = mc.t
     rows = []
-    start = mc.batch.maneuvers[0][0] if mc.batch.maneuvers else np.inf
+    start = mc.maneuvers[0][0] if mc.maneuvers else np.inf
     for fb in mc.filters.values():
-        started = t > fb.setups[0].t0
+        started = t > fb.t0
         settled = started & (np.cumsum(started) > SETTLE_STEPS)
         steps = fb.steps
         anees, low, high = steps["anees"][settled], steps["anees_low"][settled], steps["anees_high"][settled]
         ok = np.isfinite(anees)
-        decided = sum(d.decided_before for d in fb.detector)
-        flagged = sum(d.false_alarm_rate * d.decided_before for d in fb.detector if d.decided_before)
+        false_alarms = fb.detector.pooled_false_alarm_rate()
         common = {
             "position_rmse_m": finite_mean(steps["position_rmse_m"][settled]),
             "velocity_rmse_mps": finite_mean(steps["velocity_rmse_mps"][settled]),
             "anees_inside_fraction": float(np.mean((anees[ok] >= low[ok]) & (anees[ok] <= high[ok])))
             if ok.any()
             else None,
-            "false_alarm_rate": flagged / decided if decided else None,
-            "detection_rate": float(np.mean([d.detection_rate for d in fb.detector])) if np.isfinite(start) else None,
+            "false_alarm_rate": None if np.isnan(false_alarms) else false_alarms,
+            "detection_rate": float(np.mean(fb.detector.detection_rate)) if np.isfinite(start) else None,
             "diverged_runs": int(fb.diverged.sum()),
         }
         for (phase, parameter), values in fb.convergence.items():
@@ -67,16 +65,9 @@ def compute_cell(cell: Cell, runs: int, engine: str, filters: list[str]) -> dict
     ``adaptive_q``/``fixed_q`` are the scenario's own detector with and without adaptation;
     other names are entries of the cell scenario's ``filters:`` (radar-ekf compare's), run on
     the same runs (the UKF on the reference engine)."""
-    legacy = [n for n in filters if n in LEGACY_FILTERS]
-    mc = run_monte_carlo(cell.scenario, runs, engine, prefix=(cell.index,), filters_wanted=legacy)
-    named = [n for n in filters if n not in LEGACY_FILTERS]
-    if named:
-        entries = {r.name: r for r in resolved_filters(cell.scenario)}
-        truth = target_parameters(mc.batch.true_state)
-        for name in named:
-            setups, track, _ = run_filter(cell.scenario, mc.batch, entries[name], engine)
-            mc.filters[name] = evaluate_batch(name, cell.scenario, mc.batch, setups, track, truth)
-        mc.filters = {n: mc.filters[n] for n in filters}  # the file's order
+    entries = {r.name: r for r in resolved_filters(cell.scenario)} if set(filters) - set(LEGACY_FILTERS) else {}
+    wanted = [name if name in LEGACY_FILTERS else entries[name] for name in filters]
+    mc = run_monte_carlo(cell.scenario, runs, engine, prefix=(cell.index,), filters_wanted=wanted)
     return {
         "index": cell.index,
         "digest": cell.digest,

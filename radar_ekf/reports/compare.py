@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import time
-import warnings
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +29,7 @@ def steps_table(result: CompareResult) -> pd.DataFrame:
             pd.DataFrame(
                 {
                     "filter": name,
-                    "t": result.batch.t,
+                    "t": result.t,
                     "runs": s["runs"].astype(int),
                     "position_rmse_m": s["position_rmse_m"],
                     "velocity_rmse_mps": s["velocity_rmse_mps"],
@@ -46,31 +45,19 @@ def steps_table(result: CompareResult) -> pd.DataFrame:
 
 def modes_table(result: CompareResult) -> pd.DataFrame:
     """Per IMM filter, model and step: mean, 10th and 90th percentile over runs of the mode
-    probability (imm_modes.csv); empty without an IMM."""
+    probability (imm_modes.csv; the percentiles are read from a 1000-bin histogram per step,
+    within 0.0005 of the exact ones: reduction.ProbabilityHistograms); empty without an IMM."""
     frames = []
     for name, fb in result.filters.items():
         resolved = result.resolved[name]
-        probability = fb.track.mode_probability
-        if probability is None:
+        if fb.modes is None:
             continue
-        with np.errstate(invalid="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns before the filter starts
-            mean = np.nanmean(probability, axis=0)
-            p10 = np.nanpercentile(probability, 10, axis=0)
-            p90 = np.nanpercentile(probability, 90, axis=0)
+        mean, p10, p90 = fb.modes.mean(), fb.modes.quantile(0.1), fb.modes.quantile(0.9)
         for j, model in enumerate(resolved.model_names):
             frames.append(
-                pd.DataFrame(
-                    {
-                        "filter": name,
-                        "model": model,
-                        "t": result.batch.t,
-                        "mean": mean[:, j],
-                        "p10": p10[:, j],
-                        "p90": p90[:, j],
-                    }
-                )
-            )
+                pd.DataFrame({"filter": name, "model": model, "t": result.t, "mean": mean[:, j], "p10": p10[:, j],
+                              "p90": p90[:, j]})
+            )  # fmt: skip
     return (
         pd.concat(frames, ignore_index=True)
         if frames
@@ -82,20 +69,16 @@ def delays_table(result: CompareResult) -> pd.DataFrame:
     """Per deciding filter and run: delay from the first turn's start to the first flag at or
     after it (empty = never flagged) and whether a flag was already up at the start
     (detection_delays.csv; such runs are left out of the delay statistics)."""
-    rows = []
+    frames = []
     for name, fb in result.filters.items():
-        if not result.resolved[name].decides or not result.batch.maneuvers:
+        if not result.resolved[name].decides or not result.maneuvers:
             continue
-        for i, rates in enumerate(fb.detector):
-            rows.append(
-                {
-                    "filter": name,
-                    "run": i,
-                    "detection_delay_s": rates.detection_delay_s,
-                    "flagged_at_start": rates.flagged_at_start,
-                }
-            )
-    return pd.DataFrame(rows, columns=["filter", "run", "detection_delay_s", "flagged_at_start"])
+        frames.append(
+            pd.DataFrame({"filter": name, "run": np.arange(fb.runs), "detection_delay_s": fb.detector.detection_delay_s,
+                          "flagged_at_start": fb.detector.flagged_at_start})
+        )  # fmt: skip
+    columns = ["filter", "run", "detection_delay_s", "flagged_at_start"]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=columns)
 
 
 def compare_json(result: CompareResult, scenario_file: str, command: list[str], elapsed_s: float) -> dict[str, Any]:
@@ -144,7 +127,7 @@ def write_compare_results(
         if result.tradeoff is not None:
             result.tradeoff.to_csv(stage / "tradeoff.csv", index=False)
         write_text_atomic(stage / "compare.md", compare_markdown(result, table, scenario_file))
-        maneuvers = result.batch.maneuvers
+        maneuvers = result.maneuvers
         figures.compare_rmse_figure(
             stage / "compare_rmse.png", f"{name}: RMSE over {result.runs} runs", steps, names, maneuvers
         )

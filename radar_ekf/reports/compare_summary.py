@@ -20,8 +20,6 @@ PHASE_TITLES = {"before_maneuver": "before", "after_maneuver": "after"}
 PARAMETER_ORDER = ("course", "speed", "elevation", "solution")
 
 
-
-
 def _time_cell(table: pd.DataFrame, name: str, phase: str, parameter: str) -> str:
     """'median [p10–p90]' with n.c. where a quantile falls on a run that never converged."""
     values = {
@@ -38,15 +36,13 @@ def _time_cell(table: pd.DataFrame, name: str, phase: str, parameter: str) -> st
     return cell
 
 
-
-
 def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: str) -> str:
     sc = result.scenario
     names = list(result.filters)
     res = result.resolved
     turn = ""
-    if result.batch.maneuvers:
-        start, end = result.batch.maneuvers[0]
+    if result.maneuvers:
+        start, end = result.maneuvers[0]
         turn = f" The target's turn runs from {start:g} s to {end:.1f} s."
     lines = [
         f"# Filter comparison: {sc.name}",
@@ -96,14 +92,14 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
         + " | ".join(f"position RMSE {p} (m)" for p in phase_cols)
         + " | "
         + " | ".join(f"velocity RMSE {p} (m/s)" for p in phase_cols)
-        + (" | peak position error after turn start (m)" if result.batch.maneuvers else "")
+        + (" | peak position error after turn start (m)" if result.maneuvers else "")
         + " | ANEES inside 95 % band |",
-        "|---|" + "---|" * (2 * len(phase_cols) + (1 if result.batch.maneuvers else 0) + 1),
+        "|---|" + "---|" * (2 * len(phase_cols) + (1 if result.maneuvers else 0) + 1),
     ]
     for n in names:
         cells = [fmt_num(figure(table, n, "position_rmse", p)) for p in phase_cols]
         cells += [fmt_num(figure(table, n, "velocity_rmse", p)) for p in phase_cols]
-        if result.batch.maneuvers:
+        if result.maneuvers:
             median = figure(table, n, "peak_position_error_after_turn_start", statistic="median")
             p90 = figure(table, n, "peak_position_error_after_turn_start", statistic="p90")
             cells.append(f"{fmt_num(median)} [{fmt_num(p90)}]")
@@ -127,7 +123,7 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
     for n in names:
         if not res[n].decides:
             continue
-        if result.batch.maneuvers:
+        if result.maneuvers:
             d = {
                 s: figure(table, n, "detection_delay", "turn_start", statistic=s)
                 for s in ("median", "p10", "p90", "detected_fraction", "flagged_at_start_fraction")
@@ -174,7 +170,7 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
         "- `detection_delays.csv`: per deciding filter and run, the detection delay",
     ]
     has_imm = any(r.imm is not None for r in res.values())
-    decides = bool(result.batch.maneuvers) and any(r.decides for r in res.values())
+    decides = bool(result.maneuvers) and any(r.decides for r in res.values())
     if has_imm:
         lines.append("- `imm_modes.csv`, `imm_modes.png`: the IMM mode probabilities over runs")
     if decides:

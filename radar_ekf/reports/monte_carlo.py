@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from radar_ekf.atomic import write_text_atomic
-from radar_ekf.experiments.monte_carlo import FilterBatch, MonteCarloResult
+from radar_ekf.experiments.monte_carlo import FilterSummary, MonteCarloResult
 from radar_ekf.metrics import PARAMETERS, PHASES
 from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS
 
@@ -19,36 +19,41 @@ SETTLE_STEPS = 20  # consistency shares are counted after the first 20 estimates
 
 
 def runs_table(mc: MonteCarloResult) -> pd.DataFrame:
-    """One row per run x filter x phase x parameter (``converged_at_s`` empty = not converged)."""
-    rows = []
+    """One row per run x filter x phase x parameter (``converged_at_s`` empty = not converged),
+    built column by column (a 100 000-run batch has 1.6 million rows)."""
+    runs = np.arange(mc.runs)
+    key_text = np.array([" ".join(str(k) for k in (*mc.prefix, i)) for i in runs], dtype=object)
+    frames = []
     for fb in mc.filters.values():
         diverged = fb.diverged
-        reasons = fb.track.failure_names()
+        failed_at_s = np.where(diverged, mc.t[np.maximum(fb.failed_at, 0)], np.nan)
+        names = fb.failure_names()
+        reasons = [name or None for name in names]
         for (phase, parameter), values in fb.convergence.items():
-            for i, seed in enumerate(mc.batch.seeds):
-                failed = int(fb.track.failed_at[i])
-                rows.append(
+            frames.append(
+                pd.DataFrame(
                     {
-                        "run": i,
-                        "seed_entropy": seed.entropy,
-                        "spawn_key": " ".join(str(k) for k in seed.spawn_key),
+                        "run": runs,
+                        "seed_entropy": mc.scenario.seed,
+                        "spawn_key": key_text,
                         "filter": fb.name,
                         "phase": phase,
                         "parameter": parameter,
-                        "converged_at_s": None if np.isnan(values[i]) else float(values[i]),
-                        "diverged": bool(diverged[i]),
-                        "diverged_at_s": float(mc.batch.t[failed]) if failed >= 0 else None,
-                        "diverged_reason": reasons[i] or None,
+                        "converged_at_s": values,
+                        "diverged": diverged,
+                        "diverged_at_s": failed_at_s,
+                        "diverged_reason": reasons,
                     }
                 )
-    return pd.DataFrame(rows)
+            )
+    return pd.concat(frames, ignore_index=True)
 
 
 def consistency_table(mc: MonteCarloResult) -> pd.DataFrame:
     """Per filter and step: RMSEs, ANEES and ANIS with their 95 % bounds, detector flag rate."""
     frames = []
     for fb in mc.filters.values():
-        frame = pd.DataFrame({"filter": fb.name, "t": mc.batch.t, **fb.steps})
+        frame = pd.DataFrame({"filter": fb.name, "t": mc.t, **fb.steps})
         frame["runs"] = frame["runs"].astype(int)
         frames.append(frame)
     return pd.concat(frames, ignore_index=True)
@@ -72,7 +77,7 @@ def _cell(values: np.ndarray) -> str:
     return f"{_fmt(median)} [{_fmt(p10)}, {_fmt(p90)}] {100 * share:.0f} %"
 
 
-def _band_shares(fb: FilterBatch, label: str, mask: np.ndarray) -> str:
+def _band_shares(fb: FilterSummary, label: str, mask: np.ndarray) -> str:
     """Shares of the masked steps whose average lies below, inside and above its 95 % band:
     below = the filter's P is larger than its errors (pessimistic), above = optimistic."""
     steps = fb.steps
@@ -87,8 +92,8 @@ def _band_shares(fb: FilterBatch, label: str, mask: np.ndarray) -> str:
 
 def mc_summary_markdown(mc: MonteCarloResult) -> str:
     sc = mc.scenario
-    t = mc.batch.t
-    runs = mc.batch.runs
+    t = mc.t
+    runs = mc.runs
     filters = list(mc.filters.values())
     end = float(t[-1])
     lines = [
@@ -121,8 +126,8 @@ def mc_summary_markdown(mc: MonteCarloResult) -> str:
             row += "".join(f" {_cell(fb.convergence[(phase, parameter)])} |" for fb in filters)
             lines.append(row)
     lines.append("")
-    start = mc.batch.maneuvers[0][0] if mc.batch.maneuvers else np.inf
-    started = t > filters[0].setups[0].t0
+    start = mc.maneuvers[0][0] if mc.maneuvers else np.inf
+    started = t > filters[0].t0
     index = np.cumsum(started)
     settled = started & (index > SETTLE_STEPS)
     before = settled & (t < start)
@@ -156,14 +161,14 @@ def mc_summary_markdown(mc: MonteCarloResult) -> str:
     lines.append(
         stat_row(
             f"False-alarm rate before the manoeuvre (alpha = {sc.detector.alpha:g})",
-            lambda fb: pct(_pooled_false_alarms(fb)),
+            lambda fb: pct(fb.detector.pooled_false_alarm_rate()),
         )
     )
-    if mc.batch.maneuvers:
+    if mc.maneuvers:
         lines.append(
             stat_row(
                 "Detection rate during the turn",
-                lambda fb: pct(float(np.mean([d.detection_rate for d in fb.detector]))),
+                lambda fb: pct(float(np.mean(fb.detector.detection_rate))),
             )
         )
         lines.append(stat_row("First flag after the turn starts, median (s)", _median_delay))
@@ -182,23 +187,17 @@ def mc_summary_markdown(mc: MonteCarloResult) -> str:
     return "\n".join(lines)
 
 
-def _diverged_cell(fb: FilterBatch) -> str:
-    names = fb.track.failure_names()[fb.diverged]
+def _diverged_cell(fb: FilterSummary) -> str:
+    names = fb.failure_names()[fb.diverged]
     if names.size == 0:
-        return f"0 of {fb.track.runs}"
+        return f"0 of {fb.runs}"
     kinds, counts = np.unique(names, return_counts=True)
     detail = ", ".join(f"{c} {k}" for k, c in zip(kinds, counts, strict=True))
-    return f"{names.size} of {fb.track.runs} ({detail})"
+    return f"{names.size} of {fb.runs} ({detail})"
 
 
-def _pooled_false_alarms(fb: FilterBatch) -> float:
-    decided = sum(d.decided_before for d in fb.detector)
-    flagged = sum(d.false_alarm_rate * d.decided_before for d in fb.detector if d.decided_before)
-    return flagged / decided if decided else float("nan")
-
-
-def _median_delay(fb: FilterBatch) -> str:
-    delays = np.array([np.inf if d.detection_delay_s is None else d.detection_delay_s for d in fb.detector])
+def _median_delay(fb: FilterSummary) -> str:
+    delays = np.where(np.isnan(fb.detector.detection_delay_s), np.inf, fb.detector.detection_delay_s)
     median = float(np.quantile(delays, 0.5, method="inverted_cdf"))
     return "never" if math.isinf(median) else f"+{median:g}"
 
@@ -213,6 +212,6 @@ def write_monte_carlo(stage: Path, mc: MonteCarloResult) -> None:
     consistency.to_csv(stage / "consistency.csv", index=False)
     write_text_atomic(stage / "mc_summary.md", mc_summary_markdown(mc))
     figures.draw_monte_carlo_figures(
-        stage, mc.scenario, consistency, runs, mc.batch.maneuvers,
+        stage, mc.scenario, consistency, runs, mc.maneuvers,
         {name: FILTER_LABELS.get(name, name) for name in mc.filters},
     )  # fmt: skip

@@ -9,10 +9,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from radar_ekf.experiments.monte_carlo import run_monte_carlo
+from radar_ekf.experiments.monte_carlo import run_monte_carlo, setups_and_track
 from radar_ekf.experiments.single import FIXED
 from radar_ekf.metrics import mean_chi2_band
 from radar_ekf.scenario.loading import scenario_from_data
+from radar_ekf.simulate import simulate_batch
 
 RUNS = 30
 ALPHA = 1e-7  # with 30 runs x a few hundred decisions, a consistent filter flags with odds < 1e-3
@@ -72,17 +73,19 @@ def test_edge_case_stays_consistent_without_false_alarms(case: dict[str, Any]) -
     scenario = scenario_from_data(case, f"{case['name']} (test)")
     batch = run_monte_carlo(scenario, RUNS, "fast").filters[FIXED]
     assert not batch.diverged.any()
-    started = np.isfinite(batch.track.nis)
+    simulated = simulate_batch(scenario, range(RUNS))
+    _, track = setups_and_track(scenario, simulated, FIXED, "fast")
+    started = np.isfinite(track.nis)
     later = started & (np.cumsum(started, axis=1) > 10)
-    nis = batch.track.nis[later]
+    nis = track.nis[later]
     low, high = mean_chi2_band(3, nis.size, 0.999)
     assert low <= nis.mean() <= high, f"mean NIS {nis.mean():.3f} outside [{low:.3f}, {high:.3f}]"
     low, high = mean_chi2_band(6, RUNS, 0.999)
     final = float(batch.steps["anees"][-1])
     assert low <= final <= high, f"final ANEES {final:.3f} outside [{low:.3f}, {high:.3f}]"
-    assert not batch.track.maneuver.any(), "a false alarm at alpha = 1e-7"
+    assert not track.maneuver.any(), "a false alarm at alpha = 1e-7"
     if case["name"] == "south-wrapping":
-        z = run_monte_carlo(scenario, 1, "fast").batch.z[0, :, 1]
+        z = simulated.z[0, :, 1]
         assert np.sum(np.abs(np.diff(np.sign(z))) > 0) > 20, "the bearing really wraps, many times"
 
 

@@ -43,15 +43,15 @@ def test_a_failing_run_does_not_take_the_batch_down() -> None:
     fast = run_monte_carlo(scenario, 4, "fast")
     reference = run_monte_carlo(scenario, 4, "filterpy")
     for name in fast.filters:
-        a, b = fast.filters[name].track, reference.filters[name].track
+        a, b = fast.filters[name], reference.filters[name]
         np.testing.assert_array_equal(a.failed_at >= 0, b.failed_at >= 0)
-        np.testing.assert_array_equal(a.reasons, b.reasons)
+        np.testing.assert_array_equal(a.failed_reason, b.failed_reason)
         assert np.all(np.abs(a.failed_at - b.failed_at) <= 5)
         assert np.isnan(
             fast.filters[name].convergence[("after_maneuver", "solution")][fast.filters[name].diverged]
         ).all()
     assert fast.filters[ADAPTIVE].diverged.sum() == 1 and not fast.filters[FIXED].diverged.any()
-    assert fast.filters[ADAPTIVE].track.failure_names()[fast.filters[ADAPTIVE].diverged][0] == (
+    assert fast.filters[ADAPTIVE].failure_names()[fast.filters[ADAPTIVE].diverged][0] == (
         "covariance not positive definite"
     )
 

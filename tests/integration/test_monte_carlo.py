@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from scipy.stats import binom
 
 from radar_ekf.cli import main
-from radar_ekf.experiments.monte_carlo import FilterBatch, run_monte_carlo
+from radar_ekf.experiments.monte_carlo import FilterSummary, run_monte_carlo
 from radar_ekf.experiments.single import FIXED
 from tests.conftest import SCENARIOS, straight_scenario
 
@@ -20,7 +20,7 @@ SPACING = 25  # steps; the ANEES autocorrelation here falls below 0.1 at a lag o
 
 
 @pytest.fixture(scope="module")
-def consistent_batch() -> FilterBatch:
+def consistent_batch() -> FilterSummary:
     """100 runs, 800 s, of a manoeuvre-free track whose truth carries the filter's own process
     noise (sigma_w = 0.5 m/s^2 in both), fixed Q: the setting where the EKF is consistent."""
     scenario = straight_scenario(process_noise_mps2=0.5, sigma_w_mps2=0.5, duration_s=800.0, seed=7)
@@ -28,7 +28,7 @@ def consistent_batch() -> FilterBatch:
     return run_monte_carlo(scenario, RUNS, "fast").filters[FIXED]
 
 
-def test_anees_inside_its_95_percent_bounds(consistent_batch: FilterBatch) -> None:
+def test_anees_inside_its_95_percent_bounds(consistent_batch: FilterSummary) -> None:
     """A consistent filter's ANEES over 100 runs lies inside [chi2.ppf(0.025, 600)/100,
     chi2.ppf(0.975, 600)/100] with probability 0.95 at each step. Neighbouring steps are
     strongly correlated (lag-1 autocorrelation 0.85), so the count of inside steps is not
@@ -42,16 +42,15 @@ def test_anees_inside_its_95_percent_bounds(consistent_batch: FilterBatch) -> No
     assert inside.sum() >= 27, f"{inside.sum()} of {k.size} spaced steps inside"
 
 
-def test_false_alarm_rate_matches_alpha(consistent_batch: FilterBatch) -> None:
+def test_false_alarm_rate_matches_alpha(consistent_batch: FilterSummary) -> None:
     """Flag rate on a consistent, non-manoeuvring track against alpha = 0.01, within 4 standard
     errors. Flags at neighbouring steps are correlated (successive windows share L - 1 NIS
     values), so the standard error is taken from the spread of the 100 runs' own rates, which
     are independent: SE = std(rate per run) / sqrt(runs). About 0.0011 here: a threshold with
     the wrong degrees of freedom (3 L + 3: rate 0.26 %) or twice the rate would fail."""
-    track = consistent_batch.track
-    decided = np.isfinite(track.window_sum)
-    per_run = (track.maneuver & decided).sum(axis=1) / decided.sum(axis=1)
-    pooled = (track.maneuver & decided).sum() / decided.sum()
+    rates = consistent_batch.detector  # no manoeuvre: every decided step is "before" it
+    per_run = rates.false_alarm_rate
+    pooled = rates.pooled_false_alarm_rate()
     standard_error = per_run.std(ddof=1) / np.sqrt(per_run.size)
     assert standard_error < 0.0015
     assert abs(pooled - 0.01) <= 4 * standard_error

@@ -21,7 +21,7 @@ from tests.conftest import ROOT, SCENARIOS
 
 pytestmark = pytest.mark.slow  # real processes under resource limits
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
-ADDRESS_SPACE = 3 << 30  # 3 GiB: the program starts; 200 000 runs' histories (~30 GiB) do not fit
+ADDRESS_SPACE = 3 << 30  # 3 GiB: the program starts; one chunk of 20 000 runs (~8 GiB) does not fit
 
 
 def one_line(stderr: str) -> str:
@@ -36,13 +36,34 @@ def test_out_of_memory_is_one_line_and_exit_1(tmp_path: Path) -> None:
         resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
 
     out = tmp_path / "s2"
-    command = [sys.executable, "-m", "radar_ekf", "run", str(SCENARIOS / "s2.yaml"), "--runs", "200000"]
-    command += ["--out", str(out)]
+    command = [sys.executable, "-m", "radar_ekf", "run", str(SCENARIOS / "s2.yaml"), "--runs", "20000"]
+    command += ["--chunk-runs", "20000", "--out", str(out)]  # memory by chunk: ask for a chunk too large
     done = subprocess.run(command, env=ENV, preexec_fn=limit, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 1, done.stderr
     line = one_line(done.stderr)
     assert line.startswith("error: out of memory (") and "nothing half-written was kept" in line, line
     assert not out.exists() and list(tmp_path.iterdir()) == [], "nothing was written"
+
+
+def peak_rss_mib(*args: str) -> float:
+    """Peak resident memory (MiB) of one ``radar-ekf`` process, measured by a parent of its own
+    (RUSAGE_CHILDREN holds the largest child so far, so each measurement needs a fresh parent)."""
+    probe = (
+        "import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True); "
+        "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+    )
+    done = subprocess.run([sys.executable, "-c", probe, sys.executable, "-m", "radar_ekf", *args], env=ENV,
+                          capture_output=True, text=True, timeout=300, check=True)  # fmt: skip
+    return int(done.stdout.split()[-1]) / 1024
+
+
+def test_monte_carlo_memory_does_not_grow_with_the_runs(tmp_path: Path) -> None:
+    """Ten times the runs, the same peak memory up to the per-run summaries (a few hundred
+    bytes a run): 3000 runs of s2 kept whole would need ~1.2 GB more than 300 do."""
+    base = ["run", str(SCENARIOS / "s2.yaml"), "-q", "--force"]
+    few = peak_rss_mib(*base, "--runs", "300", "--out", str(tmp_path / "few"))
+    many = peak_rss_mib(*base, "--runs", "3000", "--out", str(tmp_path / "many"))
+    assert many - few < 60, f"peak RSS {few:.0f} MiB at 300 runs, {many:.0f} MiB at 3000"
 
 
 def private_mounts() -> str | None:

@@ -23,7 +23,7 @@ STAGES: list[tuple[str, ...]] = [
     ("scenario",),
     ("models", "detector", "initialise", "simulate", "measurements"),  # the maths and the data
     ("filters",),
-    ("metrics",),
+    ("metrics", "reduction"),
     ("experiments",),
     ("reports",),
     ("api", "cli"),  # the faces

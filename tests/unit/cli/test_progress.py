@@ -45,17 +45,24 @@ def test_nothing_is_drawn_when_everything_was_reused() -> None:
     assert terminal.getvalue() == ""
 
 
-def test_compare_reports_each_filter_then_the_end() -> None:
+def test_compare_reports_each_filter_of_each_chunk_then_the_end() -> None:
+    """Progress counts run-filter passes: each filter over a chunk of runs (here 2 chunks of
+    one run), then the detector trade-off's configurations over that chunk."""
     heard: list[tuple[int, int, str]] = []
     scenario = load_scenario(SCENARIOS / "s2-compare.yaml")
-    run_compare(scenario, 2, tradeoff=True, progress=lambda done, total, now: heard.append((done, total, now)))
+    run_compare(scenario, 2, tradeoff=True, chunk_runs=1,
+                progress=lambda done, total, now: heard.append((done, total, now)))  # fmt: skip
     assert scenario.filters, "s2-compare names its filters"
-    total = len(scenario.filters) + 1  # every filter, then the detector trade-off
-    assert [h[0] for h in heard] == list(range(total + 1))
-    assert {h[1] for h in heard} == {total}
-    expected = [f"{e.name} ({'filterpy' if e.kind == 'ukf' else 'fast'})" for e in scenario.filters]
-    assert [h[2] for h in heard[:-2]] == expected
-    assert heard[-2][2] == "detector trade-off" and heard[-1][2] == "done"
+    settings = scenario.compare
+    configs = len(settings.tradeoff_alphas) * (len(settings.tradeoff_windows) + len(settings.tradeoff_rhos))
+    per_chunk = len(scenario.filters) + configs
+    assert {h[1] for h in heard} == {2 * per_chunk}
+    names = [f"{e.name} ({'filterpy' if e.kind == 'ukf' else 'fast'})" for e in scenario.filters]
+    chunk = [*names, "detector trade-off"]
+    assert [h[2] for h in heard] == [*chunk, *chunk, "done"]
+    starts = [*range(len(names) + 1)]
+    expected_done = [*starts, *(per_chunk + d for d in starts), 2 * per_chunk]
+    assert [h[0] for h in heard] == expected_done
 
 
 def test_sweep_reports_every_cell(tmp_path: Path) -> None:

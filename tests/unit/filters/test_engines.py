@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from radar_ekf.experiments.monte_carlo import evaluate_batch, filter_batch
+from radar_ekf.experiments.filter_runs import scenario_filter
+from radar_ekf.experiments.monte_carlo import setups_and_track, summarise_track
 from radar_ekf.experiments.single import ADAPTIVE, FIXED, run_single
-from radar_ekf.metrics import target_parameters
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import simulate, simulate_batch
 from tests.conftest import scenario_with
@@ -48,12 +48,11 @@ def test_fast_engine_equals_filterpy(name: str, changes: dict, adapt: bool) -> N
     sample times and a GPS-noisy observer modelled in R."""
     scenario: Scenario = scenario_with(name, **changes)
     batch = simulate_batch(scenario, range(SEEDS))
-    truth = target_parameters(batch.true_state)
-    results = {}
-    for engine in ("filterpy", "fast"):
-        setups, track = filter_batch(scenario, batch, adapt, engine)
-        results[engine] = evaluate_batch(engine, scenario, batch, setups, track, truth)
-    ref, fast = results["filterpy"].track, results["fast"].track
+    name = ADAPTIVE if adapt else FIXED
+    tracks = {engine: setups_and_track(scenario, batch, name, engine)[1] for engine in ("filterpy", "fast")}
+    resolved = scenario_filter(scenario, name)
+    results = {engine: summarise_track(scenario, batch, resolved, track) for engine, track in tracks.items()}
+    ref, fast = tracks["filterpy"], tracks["fast"]
     assert np.array_equal(np.isnan(ref.x), np.isnan(fast.x))
     np.testing.assert_allclose(fast.x[..., 3:], ref.x[..., 3:], rtol=0, atol=1e-6, equal_nan=True)
     np.testing.assert_allclose(fast.x[..., :3], ref.x[..., :3], rtol=0, atol=1e-8, equal_nan=True)
