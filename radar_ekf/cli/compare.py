@@ -48,7 +48,8 @@ from radar_ekf.errors import InputError
     type=click.Choice(["fast", "filterpy"]),
     default="fast",
     show_default=True,
-    help="Engine of the EKF and IMM filters (the UKF always runs on filterpy).",
+    help="Engine of every filter: the compiled fast one, or the filterpy reference (slow; its runs "
+    "go to --jobs or --cluster).",
 )
 @click.option(
     "--jobs",
@@ -56,7 +57,7 @@ from radar_ekf.errors import InputError
     type=int,
     default=None,
     metavar="J",
-    help="Worker processes for the filterpy-engine filters (the UKF); default: the CPUs available.",
+    help="Worker processes for the filterpy engine's runs (--engine filterpy); default: the CPUs available.",
 )
 @cluster_option("Run the filterpy-engine filters' runs on a Dask cluster (tcp://host:8786 or local:N).")
 @chunk_runs_option

@@ -3,9 +3,9 @@
 Every filter listed in a scenario's ``filters:`` (or the default five,
 :func:`~radar_ekf.experiments.filter_choice.default_filters`) runs on the same simulated runs:
 run i's truth and measurements come from the same ``SeedSequence`` child whichever filters are
-compared. The EKF policies and the IMM use the fast engine (equal to the filterpy reference to
-floating point, tests/unit/filters/test_engines.py); the UKF runs on filterpy's reference
-implementation.
+compared. Every filter runs on the fast engine by default (equal to the filterpy reference to
+floating point: tests/unit/filters/test_engines.py, test_imm.py, test_ukf.py), or on the
+reference itself, whose runs can go to worker processes or a Dask cluster.
 
 The detector trade-off (:class:`TradeoffGrid`) runs the window detector for each window
 length and false-alarm probability (and the fading-memory detector for each rho) on the same

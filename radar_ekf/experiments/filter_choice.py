@@ -112,5 +112,5 @@ def resolved_filters(scenario: Scenario) -> list[ResolvedFilter]:
 
 
 def engine_for(resolved: ResolvedFilter, engine: str) -> str:
-    """The engine a filter runs on: the UKF has only the filterpy one."""
-    return "filterpy" if resolved.kind == "ukf" else engine
+    """The engine a filter runs on: the one asked for (every built-in filter has both)."""
+    return engine

@@ -66,13 +66,20 @@ def run_engine(
     or Dask): each run is filtered alone, so the result does not depend on where it ran."""
     t, z, obs, truth = batch.t, batch.z, batch.observer_used, batch.filter_truth
     if engine == "fast":
-        from radar_ekf.filters.fast.ekf import run_fast_ekf  # numba: imported only when used
-        from radar_ekf.filters.fast.imm import run_fast_imm
-
         started = time.process_time()  # counts every numba thread of this process
+        # numba is imported only when the fast engine is used, and each kernel only when it runs
         if resolved.imm is not None:
+            from radar_ekf.filters.fast.imm import run_fast_imm
+
             track = run_fast_imm(t, z, obs, truth, setups, resolved.imm)
+        elif resolved.kind == "ukf":
+            from radar_ekf.filters.fast.ukf import run_fast_ukf
+
+            assert resolved.sigma_points is not None
+            track = run_fast_ukf(t, z, obs, truth, setups, resolved.sigma_points)
         else:
+            from radar_ekf.filters.fast.ekf import run_fast_ekf
+
             track = run_fast_ekf(t, z, obs, truth, setups)
         return track, time.process_time() - started
     if engine != "filterpy":

@@ -199,25 +199,27 @@ def stream_runs(
         if progress is not None:
             progress(done, passes * runs, now)
 
-    # The reductions are numpy work on one core while the kernels use them all: filters go in
-    # groups of REDUCERS, each group's tracks reduced side by side in threads (numpy releases
-    # the GIL), so the cores stay busy and at most REDUCERS tracks are held at a time. Each
-    # accumulator is fed by one thread, its chunks in order: the numbers do not change.
+    # A reduction is numpy work on one core where the kernels use them all: filters go in
+    # groups of REDUCERS, whose tracks are reduced side by side in threads once the group's
+    # kernels are done (numpy releases the GIL), so the cores stay busy, at most REDUCERS
+    # tracks are held at a time and the kernels' CPU time is their own. Each accumulator is fed
+    # its chunks in order: the numbers do not change.
     with ThreadPoolExecutor(REDUCERS) as reducers:
         for first in range(0, runs, size):
             batch = simulate_batch(scenario, range(first, min(first + size, runs)), prefix)
             truth = target_parameters(batch.true_state)
             for group in range(0, len(accumulators), REDUCERS):
-                pending = []
+                tracks = []
                 for acc in accumulators[group : group + REDUCERS]:
                     tell(f"{acc.resolved.name} ({engine_for(acc.resolved, engine)})")
                     started = time.perf_counter()
                     _, track, cpu = run_filter(scenario, batch, acc.resolved, engine, executor, workers, cluster,
                                                warm_up=first == 0)  # fmt: skip
                     acc.wall_seconds += time.perf_counter() - started
-                    acc.cpu_seconds += cpu
-                    pending.append(reducers.submit(acc.add, batch, truth, track))
+                    acc.cpu_seconds += cpu  # measured with no reduction running beside it
+                    tracks.append((acc, track))
                     done += batch.runs
+                pending = [reducers.submit(acc.add, batch, truth, track) for acc, track in tracks]
                 for future in pending:
                     future.result()
             if extra is not None:

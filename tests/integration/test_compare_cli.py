@@ -4,7 +4,7 @@ contract, figures recomputed independently from the per-step tables, seeded repr
 on stderr naming the file and the field, exit code 2, nothing written), the results-folder
 guard, and a manoeuvre-free scenario.
 
-Small run counts keep the file fast: the UKF runs on filterpy at ~0.4 ms a step and s2 has
+Small run counts keep the file fast: the filterpy UKF (the --jobs test) costs ~0.4 ms a step and s2 has
 800 steps, so --runs 3 or 4, --no-tradeoff where the trade-off is not the point, and
 --jobs 1 except in the one test about --jobs.
 """
@@ -176,7 +176,7 @@ def test_compare_writes_the_contract(full_run: tuple[Path, Result]) -> None:
     assert meta["kind"] == "compare" and meta["runs"] == RUNS and meta["seed"] == 2
     assert meta["scenario"]["name"] == "s2-compare"
     assert list(meta["filters"]) == names
-    assert meta["filters"]["ukf"]["engine"] == "filterpy" and meta["filters"]["ekf-chi2"]["engine"] == "fast"
+    assert {meta["filters"][n]["engine"] for n in names} == {"fast"}, "every filter has a fast engine"
     assert meta["command"][:2] == ["radar-ekf", "compare"] and "--runs" in meta["command"]
 
     tradeoff = pd.read_csv(out / "tradeoff.csv")
@@ -274,13 +274,21 @@ def test_same_seed_same_numbers_whatever_the_jobs(full_run: tuple[Path, Result],
     out, _ = full_run
     again = tmp_path / "again"
     assert_ok(compare(S2_COMPARE, again, "--no-tradeoff", "-q"))
-    two_jobs = tmp_path / "jobs2"
-    result = compare(S2_COMPARE, two_jobs, "--no-tradeoff", "--jobs", "2", "-q")
+    assert rows_without_cpu(again / "compare.csv") == rows_without_cpu(out / "compare.csv")
+    # The reference engine's runs go to the worker processes: the UKF alone keeps it short.
+    reference = ["--no-tradeoff", "--engine", "filterpy", "--set", UKF_ONLY, "-q"]
+    one_job, two_jobs = tmp_path / "jobs1", tmp_path / "jobs2"
+    assert_ok(compare(S2_COMPARE, one_job, *reference))
+    result = compare(S2_COMPARE, two_jobs, *reference, "--jobs", "2")
     assert_ok(result)
     assert result.stdout == "", "-q prints nothing"
     command = json.loads((two_jobs / "compare.json").read_text())["command"]
     assert command[command.index("--jobs") + 1] == "2"
-    for other in (again, two_jobs):
+    assert json.loads((two_jobs / "compare.json").read_text())["reference_engine_executor"] != "1 process"
+    assert rows_without_cpu(two_jobs / "compare.csv") == rows_without_cpu(one_job / "compare.csv")
+    for name in ("compare_steps.csv", "detection_delays.csv"):
+        assert (two_jobs / name).read_bytes() == (one_job / name).read_bytes(), name
+    for other in (again,):
         assert rows_without_cpu(other / "compare.csv") == rows_without_cpu(out / "compare.csv"), other.name
         for name in ("compare_steps.csv", "detection_delays.csv", "imm_modes.csv"):
             assert (other / name).read_bytes() == (out / name).read_bytes(), (other.name, name)
@@ -288,6 +296,7 @@ def test_same_seed_same_numbers_whatever_the_jobs(full_run: tuple[Path, Result],
         assert "## Detector trade-off" not in (other / "compare.md").read_text(encoding="utf-8")
 
 
+UKF_ONLY = "filters=[{name: ukf, kind: ukf, q_policy: chi2_window}]"
 TWINS = (
     "filters=["
     "{name: ekf-a, kind: ekf, q_policy: chi2_window}, {name: ekf-b, kind: ekf, q_policy: chi2_window}, "

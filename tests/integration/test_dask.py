@@ -99,9 +99,9 @@ def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path: Path) -> None:
 
 
 def test_comparison_on_a_cluster_equals_one_process(tmp_path: Path) -> None:
-    """compare sends the UKF's runs to the cluster's workers; every figure but the CPU times is
-    the same as in one process."""
-    args = ["compare", str(SCENARIOS / "s2-compare.yaml"), "--runs", "4", "--no-tradeoff", "-q"]
+    """compare on the reference engine sends its runs to the cluster's workers; every figure but
+    the CPU times is the same as in one process."""
+    args = ["compare", str(SCENARIOS / "s2-compare.yaml"), "--runs", "4", "--no-tradeoff", "--engine", "filterpy", "-q"]
     local = subprocess.run(cli(*args, "--out", str(tmp_path / "one"), "--jobs", "1"), env=ENV, check=True)
     assert local.returncode == 0
     done = subprocess.run(

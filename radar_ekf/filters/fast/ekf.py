@@ -30,7 +30,7 @@ from radar_ekf.filters.base import (
 )
 from radar_ekf.filters.fast.linalg import mahalanobis, quadratic3
 from radar_ekf.filters.fast.marshal import kernel_inputs
-from radar_ekf.filters.fast.steps import innovation, predict, process_noise_into, update
+from radar_ekf.filters.fast.steps import detector_push, innovation, predict, process_noise_into, update
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, DIM_Z
 
@@ -92,8 +92,7 @@ def _filter_one_run(
     shift = np.zeros(3)
     ring = np.zeros(window)
     R_k = np.zeros((n_z, n_z))
-    count = 0
-    faded = 0.0
+    state = np.zeros(2)  # detector: [count of decided NIS values, fading-memory sum]
     q_scale = 1.0
     manoeuvring = False
     cached_dt = np.nan
@@ -129,20 +128,7 @@ def _filter_one_run(
         nis = quadratic3(SI, y)
         if not nis <= NIS_IMPLAUSIBLE:
             return k, FAILED_NIS
-        window_sum = np.nan
-        count += 1
-        if fading:
-            faded = rho * faded + nis
-            if count >= window:
-                window_sum = faded
-                manoeuvring = window_sum >= threshold
-        else:
-            ring[(count - 1) % window] = nis
-            if count >= window:
-                window_sum = 0.0
-                for j in range(window):  # oldest to newest, as detector.SlidingChi2Detector
-                    window_sum += ring[(count + j) % window]
-                manoeuvring = window_sum >= threshold
+        window_sum, manoeuvring = detector_push(nis, ring, state, window, threshold, fading, rho, manoeuvring)
         for i in range(n_x):
             error[i] = x[i] - truth[k, i]
             x_out[k, i] = x[i]

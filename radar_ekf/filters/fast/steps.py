@@ -166,3 +166,31 @@ def update(
     if np.isnan(mahalanobis(P, zero, chol, scratch)):  # Cholesky fails: P not positive definite
         return FAILED_NOT_PD
     return 0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def detector_push(
+    nis: float, ring: FloatArray, state: FloatArray, window: int, threshold: float, fading: bool, rho: float,
+    manoeuvring: bool,
+) -> tuple[float, bool]:  # fmt: skip
+    """One NIS value into the detector (detector.SlidingChi2Detector, FadingMemoryChi2Detector):
+    the sliding window's sum of the last ``window`` values, oldest to newest, or the fading
+    sum ``D = rho D + eps``; decided once ``window`` values are in. ``state`` holds the count
+    of values and the fading sum. Returns the sum (NaN until decided) and the decision (the
+    previous one until decided)."""
+    window_sum = np.nan
+    state[0] += 1.0
+    count = int(state[0])
+    if fading:
+        state[1] = rho * state[1] + nis
+        if count >= window:
+            window_sum = state[1]
+            manoeuvring = window_sum >= threshold
+    else:
+        ring[(count - 1) % window] = nis
+        if count >= window:
+            window_sum = 0.0
+            for j in range(window):
+                window_sum += ring[(count + j) % window]
+            manoeuvring = window_sum >= threshold
+    return window_sum, manoeuvring

@@ -57,7 +57,7 @@ def test_compare_reports_each_filter_of_each_chunk_then_the_end() -> None:
     configs = len(settings.tradeoff_alphas) * (len(settings.tradeoff_windows) + len(settings.tradeoff_rhos))
     per_chunk = len(scenario.filters) + configs
     assert {h[1] for h in heard} == {2 * per_chunk}
-    names = [f"{e.name} ({'filterpy' if e.kind == 'ukf' else 'fast'})" for e in scenario.filters]
+    names = [f"{e.name} (fast)" for e in scenario.filters]
     chunk = [*names, "detector trade-off"]
     assert [h[2] for h in heard] == [*chunk, *chunk, "done"]
     starts = [*range(len(names) + 1)]

@@ -287,3 +287,59 @@ def test_failures_are_recorded_not_raised() -> None:
     ekf = run_filterpy_ekf(case_sim.t, case_sim.z, case_sim.observer_used, bad_R)
     assert (ukf.failed_at, ukf.failed_reason) == (ekf.failed_at, ekf.failed_reason) == (first, FAILED_SINGULAR_S)
     assert ukf.q_scale[first] == ekf.q_scale[first] == 1.0
+
+
+UKF_GAPS = {"radar.p_detect": 0.85, "radar.time_jitter_s": 0.3, "observer.gps_sigma_m": 15.0,
+            "filter.observer_sigma_m": 15.0}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("changes", "points"),
+    [({}, (0.5, 2.0, 0.0)), (UKF_GAPS, (0.5, 2.0, 0.0)), ({}, (1.0, 2.0, -3.0))],
+    ids=["s2", "s2-gaps-jitter-gps", "s2-julier-kappa"],
+)
+def test_fast_ukf_equals_filterpy(changes: dict, points: tuple[float, float, float]) -> None:
+    """20 seeds of s2 with the paper's adaptive Q: the numba UKF against filterpy's, positions
+    within 1e-6 m and velocities within 1e-8 m/s at every step (only the order of
+    floating-point operations differs), flags, Q scales and failures identical; also with
+    missed detections, jittered samples and a GPS-noisy observer, and with other sigma points."""
+    from radar_ekf.experiments.filter_choice import resolve_filter
+    from radar_ekf.experiments.filter_runs import run_filter
+    from radar_ekf.scenario.schema import UkfFilter
+    from radar_ekf.simulate import simulate_batch
+    from tests.conftest import scenario_with
+
+    scenario = scenario_with("s2", **changes)
+    alpha, beta, kappa = points
+    entry = UkfFilter(name="ukf", kind="ukf", q_policy="chi2_window",
+                      sigma_points={"alpha": alpha, "beta": beta, "kappa": kappa})  # fmt: skip
+    resolved = resolve_filter(scenario, entry)
+    batch = simulate_batch(scenario, range(20))
+    _, ref, _ = run_filter(scenario, batch, resolved, "filterpy")
+    _, fast, _ = run_filter(scenario, batch, resolved, "fast")
+    np.testing.assert_array_equal(fast.failed_at, ref.failed_at)
+    assert np.array_equal(np.isnan(ref.x), np.isnan(fast.x))
+    np.testing.assert_allclose(fast.x[..., 3:], ref.x[..., 3:], rtol=0, atol=1e-6, equal_nan=True)
+    np.testing.assert_allclose(fast.x[..., :3], ref.x[..., :3], rtol=0, atol=1e-8, equal_nan=True)
+    np.testing.assert_array_equal(fast.maneuver, ref.maneuver)
+    np.testing.assert_array_equal(fast.q_scale, ref.q_scale)
+    np.testing.assert_allclose(fast.nis, ref.nis, rtol=1e-7, equal_nan=True)
+    np.testing.assert_allclose(fast.nees, ref.nees, rtol=1e-6, equal_nan=True)
+    np.testing.assert_allclose(fast.P[0], ref.P[0], rtol=1e-6, atol=1e-9, equal_nan=True)
+    assert ref.maneuver.any() and (ref.q_scale > 1).any(), "the turn raises flags that raise Q"
+
+
+def test_fast_ukf_records_the_same_failures() -> None:
+    """The reference engine's failures (test_failures_are_recorded_not_raised), on the fast one."""
+    from radar_ekf.filters.fast.ukf import run_fast_ukf
+
+    scenario = load_scenario(S2, overrides=[*CROSSING, "duration_s=20"])
+    case_sim = simulate(scenario, 0)
+    setup = filter_setup(scenario, case_sim, adapt=True)
+    first = setup.start_index + 1
+    truth = case_sim.filter_truth[None]
+    for bad in (dataclasses.replace(setup, P0=-setup.P0), dataclasses.replace(setup, R=np.full((3, 3), np.nan))):
+        ref = run_filterpy_ukf(case_sim.t, case_sim.z, case_sim.observer_used, bad)
+        fast = run_fast_ukf(case_sim.t, case_sim.z[None], case_sim.observer_used, truth, [bad])
+        assert (int(fast.failed_at[0]), int(fast.reasons[0])) == (ref.failed_at, ref.failed_reason)
+        assert ref.failed_at == first and not np.isfinite(fast.x[0, first:]).any()
