@@ -5,8 +5,9 @@ predict ``x = F x + B u``, ``P = F P F^T + q_scale Q``, same update ``K = P H^T 
 form, same NIS window summed oldest to newest, same Q policy); only the order of
 floating-point operations differs (hand-written small-matrix loops, a cofactor 3x3 inverse
 where filterpy uses LU), so states agree to ~1e-10 m and the detector's decisions
-are the same (tests/unit/filters/test_engines.py checks both). Runs are independent: ``prange``
-spreads them over the cores, and a run's numbers do not depend on the others in the batch.
+are the same (tests/unit/filters/test_engines.py checks both). Runs are independent: threads
+(marshal.run_in_threads) spread them over the cores, and a run's numbers do not depend on the
+others in the batch.
 
 numba is a dependency for this reason alone: filterpy costs ~40 us per run-step in Python;
 this kernel costs well under 1 us, which is what makes thousands of Monte Carlo runs and
@@ -17,7 +18,7 @@ Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``)
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from radar_ekf.detector import FADING
 from radar_ekf.filters.base import (
@@ -29,7 +30,7 @@ from radar_ekf.filters.base import (
     FilterSetup,
 )
 from radar_ekf.filters.fast.linalg import mahalanobis, quadratic3
-from radar_ekf.filters.fast.marshal import kernel_inputs
+from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads
 from radar_ekf.filters.fast.steps import detector_push, innovation, predict, process_noise_into, update
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, DIM_Z
@@ -142,7 +143,7 @@ def _filter_one_run(
     return -1, 0
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _filter_runs(
     t: FloatArray,
     z: FloatArray,
@@ -170,11 +171,13 @@ def _filter_runs(
     nees_out: FloatArray,
     failed_at: np.ndarray,
     failed_reason: np.ndarray,
+    first: int,
+    last: int,
 ) -> None:
+    """Runs ``first`` to ``last - 1``, one after the other (run_in_threads shares them out)."""
     stored = P_out.shape[0]
-    for n in prange(z.shape[0]):
+    for n in range(first, last):
         keep = n < stored
-        # prange's index is unsigned; mixing it with a signed 0 would make numba type it float.
         slot = np.int64(n) if keep else np.int64(0)  # runs past `stored` write no covariance
         # observer and sigma_rows are (N, ...) or (1, ...): shared by all runs.
         own = np.int64(n) if observer.shape[0] > 1 else np.int64(0)
@@ -203,7 +206,9 @@ def run_fast_ekf(
     first = setups[0]
     det = first.detector
     track = BatchTrack.empty(count, steps, det.threshold, min(max(store_covariance_runs, 1), count))
-    _filter_runs(  # type: ignore[call-arg]  # numba's Dispatcher stub miscounts *args
+    run_in_threads(
+        _filter_runs,
+        count,
         *kernel_inputs(t, z, observer, truth, setups, sigma_rows),
         float(first.sigma_w),
         int(det.window),

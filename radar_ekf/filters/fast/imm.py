@@ -7,7 +7,7 @@ Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``)
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from radar_ekf.filters.base import (
     FAILED_NIS,
@@ -19,7 +19,7 @@ from radar_ekf.filters.base import (
     ImmSettings,
 )
 from radar_ekf.filters.fast.linalg import mahalanobis, quadratic3
-from radar_ekf.filters.fast.marshal import kernel_inputs
+from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads
 from radar_ekf.filters.fast.steps import innovation, predict, process_noise_into, update
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, DIM_Z
@@ -185,7 +185,7 @@ def _imm_one_run(
     return -1, 0
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _imm_runs(
     t: FloatArray,
     z: FloatArray,
@@ -212,9 +212,12 @@ def _imm_runs(
     mode_out: FloatArray,
     failed_at: np.ndarray,
     failed_reason: np.ndarray,
+    first: int,
+    last: int,
 ) -> None:
+    """Runs ``first`` to ``last - 1``, one after the other (run_in_threads shares them out)."""
     stored = P_out.shape[0]
-    for n in prange(z.shape[0]):
+    for n in range(first, last):
         keep = n < stored
         slot = np.int64(n) if keep else np.int64(0)
         own = np.int64(n) if observer.shape[0] > 1 else np.int64(0)
@@ -241,7 +244,9 @@ def run_fast_imm(
     count, steps = z.shape[0], t.size
     track = BatchTrack.empty(count, steps, imm.flag_probability, min(max(store_covariance_runs, 1), count))
     track.mode_probability = np.full((count, steps, imm.models), np.nan)
-    _imm_runs(  # type: ignore[call-arg]  # numba's Dispatcher stub miscounts *args
+    run_in_threads(
+        _imm_runs,
+        count,
         *kernel_inputs(t, z, observer, truth, setups, sigma_rows),
         np.asarray(imm.sigma_w, dtype=np.float64),
         np.asarray(imm.transition, dtype=np.float64),

@@ -1,11 +1,15 @@
 """The batch kernels' common inputs, built once per batch from the Python-side setups:
 contiguous float64 arrays of the initial states, covariances, noise levels and detector
-settings that the compiled EKF and IMM kernels read."""
+settings that the compiled EKF, IMM and UKF kernels read; and the threads that run them."""
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
+import numba
 import numpy as np
 
 from radar_ekf.filters.base import (
@@ -44,3 +48,23 @@ def kernel_inputs(
         np.ascontiguousarray(rows, dtype=np.float64),
         float(first.observer_sigma),
     )
+
+
+def run_in_threads(kernel: Callable[..., None], runs: int, *args: Any) -> None:
+    """``kernel(*args, first, last)`` over runs ``0..runs-1`` in contiguous slices, one per numba
+    thread (``numba.get_num_threads()``: the cores, or 1 on a Dask worker), on Python threads:
+    the kernels are compiled ``nogil``, so the slices run side by side. Runs are independent and
+    each writes only its own rows, so how they are split changes no number.
+
+    Why not numba's own ``parallel=True``/``prange``: its parallel-loop passes cost about a
+    quarter of the kernels' compile time (measured: EKF 10.6 -> 7.9 s, IMM 17 -> 9 s on an
+    empty cache with this split), for the same speed on independent runs."""
+    threads = max(1, min(numba.get_num_threads(), runs))
+    if threads == 1:
+        kernel(*args, 0, runs)
+        return
+    bounds = np.linspace(0, runs, threads + 1).round().astype(np.int64)
+    with ThreadPoolExecutor(threads) as pool:
+        parts = [pool.submit(kernel, *args, int(a), int(b)) for a, b in itertools.pairwise(bounds)]
+        for part in parts:
+            part.result()

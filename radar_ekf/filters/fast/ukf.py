@@ -26,7 +26,7 @@ Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``)
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from radar_ekf.detector import FADING
 from radar_ekf.filters.base import (
@@ -39,7 +39,7 @@ from radar_ekf.filters.base import (
     FilterSetup,
 )
 from radar_ekf.filters.fast.linalg import inverse3, mahalanobis, quadratic3, wrap_pi
-from radar_ekf.filters.fast.marshal import kernel_inputs
+from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads
 from radar_ekf.filters.fast.steps import detector_push, process_noise_into
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, DIM_Z
@@ -279,16 +279,18 @@ def _update_noise(R: FloatArray, sigma_row: FloatArray, observer_sigma: float, x
                 R_k[i, j] += observer_sigma * observer_sigma * acc
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _filter_runs(
     t: FloatArray, z: FloatArray, observer: FloatArray, truth: FloatArray, start: np.ndarray, x0: FloatArray,
     P0: FloatArray, R: FloatArray, sigma_rows: FloatArray, observer_sigma: float, sigma_w: float, window: int,
     threshold: float, q_factor: float, adapt: bool, fading: bool, rho: float, wm: FloatArray, wc: FloatArray,
     scale: float, x_out: FloatArray, P_out: FloatArray, nis_out: FloatArray, window_out: FloatArray,
     flag_out: np.ndarray, q_out: FloatArray, nees_out: FloatArray, failed_at: np.ndarray, failed_reason: np.ndarray,
+    first: int, last: int,
 ) -> None:  # fmt: skip
+    """Runs ``first`` to ``last - 1``, one after the other (run_in_threads shares them out)."""
     stored = P_out.shape[0]
-    for n in prange(z.shape[0]):
+    for n in range(first, last):
         keep = n < stored
         slot = np.int64(n) if keep else np.int64(0)
         own = np.int64(n) if observer.shape[0] > 1 else np.int64(0)
@@ -317,7 +319,9 @@ def run_fast_ukf(
     det = first.detector
     wm, wc, scale = sigma_weights(*sigma_points)
     track = BatchTrack.empty(count, steps, det.threshold, min(max(store_covariance_runs, 1), count))
-    _filter_runs(  # type: ignore[call-arg]  # numba's Dispatcher stub miscounts *args
+    run_in_threads(
+        _filter_runs,
+        count,
         *kernel_inputs(t, z, observer, truth, setups, sigma_rows),
         float(first.sigma_w), int(det.window), float(det.threshold), float(det.q_factor), bool(det.adapt),
         det.kind == FADING, float(det.rho), wm, wc, scale,
