@@ -1,46 +1,78 @@
-"""Microseconds per run-step of the filterpy (reference) and the fast (numba) engine.
+"""Speed and memory of radar-ekf's engines, side by side, in one run: what the README's
+performance table shows.
 
-    python benchmarks/engine_speed.py [--runs 1 100 1000] [--scenario scenarios/s2.yaml]
+    python benchmarks/engine_speed.py [--quick]
 
-Times only the filtering of scenario 2 (800 steps, adaptive Q) for each number of runs, best
-of a few repetitions, and prints the ratio. The fast engine's first-call compile time and the
-cost of loading it from numba's cache are measured in fresh subprocesses with an empty and a
-warm NUMBA_CACHE_DIR, and printed separately.
+1. Kernel level: microseconds per run-step (one run, one sample) of one filter over a batch of
+   runs of scenario 2 (800 steps, adaptive Q), best of a few repetitions: the filterpy
+   reference against the fast (numba) engine, for the EKF, the IMM and the UKF.
+2. CLI level: the marginal cost per run-step of ``radar-ekf run scenarios/s2.yaml --runs N``
+   (both filters, simulation, reduction and files included), from two whole-process timings
+   at different N, on each engine, and their ratio.
+3. Memory: peak RSS and wall time of ``run s2 --runs N`` at 1 000, 10 000 and 100 000 runs
+   (``--quick``: up to 10 000), each in a fresh process.
+4. Cold start: each kernel's first call with an empty numba cache (compilation), and
+   ``run s2 --runs 200`` as a whole process with the cache empty and warm.
+5. ``radar-ekf compare scenarios/s2-compare.yaml`` (100 runs, trade-off grid) with the cache warm.
+
+Whole-process figures are measured by a parent of their own (peak RSS from
+``getrusage(RUSAGE_CHILDREN)``), so each number is one process's own.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import platform
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from radar_ekf.experiments.monte_carlo import setups_and_track  # noqa: E402
+from radar_ekf.experiments.filter_choice import ResolvedFilter, resolved_filters  # noqa: E402
+from radar_ekf.experiments.filter_runs import run_filter  # noqa: E402
 from radar_ekf.scenario.loading import load_scenario  # noqa: E402
 from radar_ekf.simulate import simulate_batch  # noqa: E402
 
+S2 = ROOT / "scenarios" / "s2.yaml"
+S2_COMPARE = ROOT / "scenarios" / "s2-compare.yaml"
+PROBE = (
+    "import resource, subprocess, sys, time; started = time.perf_counter(); "
+    "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); "
+    "print(time.perf_counter() - started, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+)
 FIRST_CALL = """
-import time, numpy as np
-started = time.perf_counter()
-from radar_ekf.filters.fast.ekf import run_fast_ekf
+import sys, time
+from pathlib import Path
+sys.path.insert(0, {root!r})
+from radar_ekf.experiments.filter_choice import resolved_filters
+from radar_ekf.experiments.filter_runs import run_filter
 from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.simulate import simulate_batch
-from radar_ekf.experiments.single import filter_setup
-sc = load_scenario(__import__("pathlib").Path({scenario!r}))
-b = simulate_batch(sc, [0])
-ready = time.perf_counter()
-run_fast_ekf(b.t, b.z, b.observer_position, b.true_state, [filter_setup(sc, b.run(0), True)])
-print(time.perf_counter() - ready)
+scenario = load_scenario(Path({scenario!r}))
+batch = simulate_batch(scenario, [0, 1])
+chosen = [r for r in resolved_filters(scenario) if r.name == {name!r}][0]
+import numba  # imported before the clock starts: the compilation alone is timed
+started = time.perf_counter()
+run_filter(scenario, batch, chosen, "fast", warm_up=False)
+print(time.perf_counter() - started)
 """
 
 
-def best_seconds(fn, repeat: int) -> float:  # type: ignore[no-untyped-def]
+def whole_process(args: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
+    """Wall seconds and peak RSS (MiB) of ``python -m radar_ekf ARGS`` in a parent of its own."""
+    done = subprocess.run([sys.executable, "-c", PROBE, sys.executable, "-m", "radar_ekf", *args], env=env,
+                          capture_output=True, text=True, check=True, cwd=ROOT)  # fmt: skip
+    seconds, rss = done.stdout.split()[-2:]
+    return float(seconds), int(rss) / 1024
+
+
+def best_seconds(fn: Callable[[], object], repeat: int) -> float:
     best = float("inf")
     for _ in range(repeat):
         started = time.perf_counter()
@@ -49,49 +81,82 @@ def best_seconds(fn, repeat: int) -> float:  # type: ignore[no-untyped-def]
     return best
 
 
-def first_call_seconds(scenario: Path, cache_dir: str) -> float:
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, PYTHONPATH=str(ROOT))
-    out = subprocess.run(
-        [sys.executable, "-c", FIRST_CALL.format(scenario=str(scenario))],
-        env=env,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return float(out.stdout.strip().splitlines()[-1])
+def kernel_rows() -> list[tuple[str, float, float | None]]:
+    """(filter, filterpy us/run-step, fast us/run-step) for the EKF, the IMM and the UKF."""
+    scenario = load_scenario(S2_COMPARE)
+    chosen: dict[str, ResolvedFilter] = {r.name: r for r in resolved_filters(scenario)}
+    rows = []
+    for label, name, reference_runs in (("EKF, chi-square window", "ekf-chi2", 40), ("IMM, 2 models", "imm", 10),
+                                        ("UKF, chi-square window", "ukf", 10)):  # fmt: skip
+        resolved = chosen[name]
+        batch = simulate_batch(scenario, range(2000))
+        small = simulate_batch(scenario, range(reference_runs))
+        steps = batch.t.size - 1
+        run_filter(scenario, small, resolved, "fast")  # compile or load the kernel
+        fast = best_seconds(lambda b=batch, r=resolved: run_filter(scenario, b, r, "fast", warm_up=False), 5)
+        reference = best_seconds(lambda b=small, r=resolved: run_filter(scenario, b, r, "filterpy"), 1)
+        rows.append((label, 1e6 * reference / (reference_runs * steps), 1e6 * fast / (2000 * steps)))
+    return rows
+
+
+def cli_marginal(engine: str, few: int, many: int, out: Path) -> float:
+    """us per run-step of both filters of ``run s2 --runs N`` between ``few`` and ``many`` runs."""
+    base = ["run", str(S2), "--engine", engine, "-q", "--force", "--out", str(out)]
+    t_few = min(whole_process([*base, "--runs", str(few)])[0] for _ in range(2))
+    t_many = min(whole_process([*base, "--runs", str(many)])[0] for _ in range(2))
+    return 1e6 * (t_many - t_few) / ((many - few) * 800)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--runs", type=int, nargs="+", default=[1, 100, 1000])
-    parser.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "s2.yaml")
+    parser.add_argument("--quick", action="store_true", help="memory up to 10 000 runs, not 100 000")
     args = parser.parse_args()
-    scenario = load_scenario(args.scenario)
-
-    with tempfile.TemporaryDirectory() as cache:
-        compile_s = first_call_seconds(args.scenario, cache)
-        cached_s = first_call_seconds(args.scenario, cache)
-    print(
-        f"fast engine, first call in a new process: {compile_s:.2f} s with an empty numba cache "
-        f"(compilation), {cached_s:.2f} s with the cache warm"
-    )
-    print(f"cores: {os.cpu_count()}; scenario {scenario.name}, adaptive Q")
+    cpu = platform.processor() or platform.machine()
+    usable = len(os.sched_getaffinity(0))
+    print(f"machine: {os.cpu_count()} CPUs ({usable} usable), {cpu}, Python {platform.python_version()}")
     print()
-    print(f"{'runs':>6} {'steps':>6} {'filterpy us/run-step':>21} {'fast us/run-step':>17} {'ratio':>8}")
-    setups_and_track(scenario, simulate_batch(scenario, [0]), "adaptive_q", "fast")  # load the compiled kernel
-    for runs in args.runs:
-        batch = simulate_batch(scenario, range(runs))
-        run_steps = runs * (batch.t.size - 1)
-        fast = best_seconds(
-            lambda b=batch: setups_and_track(scenario, b, "adaptive_q", "fast"), repeat=5 if runs < 1000 else 3
-        )
-        reference = best_seconds(
-            lambda b=batch: setups_and_track(scenario, b, "adaptive_q", "filterpy"), repeat=3 if runs < 100 else 1
-        )
-        print(
-            f"{runs:>6} {batch.t.size - 1:>6} {1e6 * reference / run_steps:>21.2f} "
-            f"{1e6 * fast / run_steps:>17.3f} {reference / fast:>7.0f}x"
-        )
+    print("1. Kernel level, one filter, us per run-step (fast: 2000 runs, best of 5; filterpy: 10-40 runs)")
+    print(f"   {'filter':<24} {'filterpy':>10} {'fast':>8} {'ratio':>7}")
+    for label, reference, fast in kernel_rows():
+        print(f"   {label:<24} {reference:>10.1f} {fast:>8.3f} {reference / fast:>6.0f}x")
+    with tempfile.TemporaryDirectory() as scratch:
+        out = Path(scratch) / "out"
+        print()
+        print("2. CLI level, run s2 --runs N (both filters, simulation, reduction, files), marginal us per run-step")
+        fast = cli_marginal("fast", 1000, 5000, out)
+        reference = cli_marginal("filterpy", 20, 60, out)
+        print(f"   fast engine (1000 -> 5000 runs): {fast:.3f}; filterpy (20 -> 60 runs): {reference:.1f}; "
+              f"ratio {reference / fast:.0f}x")  # fmt: skip
+        print()
+        print("3. Memory, run s2 --runs N on the fast engine (whole process)")
+        previous: tuple[int, float] | None = None
+        for runs in (1000, 10_000) if args.quick else (1000, 10_000, 100_000):
+            seconds, rss = whole_process(["run", str(S2), "--runs", str(runs), "-q", "--force", "--out", str(out)])
+            marginal = ""
+            if previous is not None:
+                marginal = f", {1e6 * (seconds - previous[1]) / ((runs - previous[0]) * 800):.3f} us per run-step since"
+            print(f"   {runs:>7} runs: {seconds:6.1f} s, peak RSS {rss:5.0f} MiB{marginal}")
+            previous = (runs, seconds)
+        print()
+        print("4. Cold start (numba cache empty)")
+        for name in ("ekf-chi2", "imm", "ukf"):
+            with tempfile.TemporaryDirectory() as cache:
+                env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+                code = FIRST_CALL.format(root=str(ROOT), scenario=str(S2_COMPARE), name=name)
+                done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+                print(f"   compile {name:<9} {float(done.stdout.split()[-1]):5.1f} s")
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            command = ["run", str(S2), "--runs", "200", "-q", "--force", "--out", str(out)]
+            cold = whole_process(command, env)[0]
+            warm = whole_process(command, env)[0]
+        print(f"   run s2 --runs 200: {cold:.1f} s with the cache empty, {warm:.1f} s warm (whole process)")
+        single = min(whole_process(["run", str(S2), "-q", "--force", "--out", str(out)])[0] for _ in range(3))
+        print(f"   run s2 (one run, filterpy, six figures): {single:.2f} s")
+        print()
+        compare = min(whole_process(["compare", str(S2_COMPARE), "-q", "--force", "--out", str(out)])[0]
+                      for _ in range(2))  # fmt: skip
+        print(f"5. compare s2-compare (7 filters x 100 runs, trade-off grid), cache warm: {compare:.1f} s")
 
 
 if __name__ == "__main__":
