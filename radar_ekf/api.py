@@ -25,7 +25,7 @@ from typing import Any
 
 import pandas as pd
 
-from radar_ekf.arguments import check_engine, check_run_index, check_runs, check_workers
+from radar_ekf.arguments import check_chunk_runs, check_engine, check_run_index, check_runs, check_workers
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.compare import CompareResult, run_compare
 from radar_ekf.experiments.monte_carlo import MonteCarloResult, run_monte_carlo
@@ -123,11 +123,13 @@ class MonteCarlo:
         return pd.DataFrame(rows)
 
 
-def monte_carlo(scenario: Scenario, runs: int = 100, engine: str = "fast") -> MonteCarlo:
+def monte_carlo(scenario: Scenario, runs: int = 100, engine: str = "fast", chunk_runs: int | None = None) -> MonteCarlo:
     """``runs`` seeded runs (run i from ``SeedSequence(seed)`` child i) filtered with adaptive
-    and fixed Q on the fast engine (or ``engine="filterpy"``)."""
+    and fixed Q on the fast engine (or ``engine="filterpy"``), ``chunk_runs`` at a time
+    (memory only: the numbers do not depend on it; default: what fits in about 100 MB)."""
     _check_scenario(scenario)
-    return MonteCarlo(run_monte_carlo(scenario, check_runs(runs), check_engine(engine)))
+    runs, engine = check_runs(runs), check_engine(engine)
+    return MonteCarlo(run_monte_carlo(scenario, runs, engine, chunk_runs=check_chunk_runs(chunk_runs)))
 
 
 FIGURES = ("rmse", "anees", "imm_modes", "detection_delay", "tradeoff")
@@ -220,17 +222,19 @@ def compare_filters(
     tradeoff: bool = True,
     jobs: int = 1,
     cluster: str | None = None,
+    chunk_runs: int | None = None,
 ) -> Comparison:
     """Every filter of ``scenario.filters`` (default: EKF fixed Q, chi-square window, fading
     memory, IMM, UKF) on the same ``runs`` seeded runs (default ``scenario.compare.runs``);
     ``jobs`` worker processes, or the Dask cluster ``cluster`` (``"tcp://host:8786"`` or
-    ``"local:N"``), for the UKF's reference engine."""
+    ``"local:N"``), for the runs of ``engine="filterpy"``; ``chunk_runs`` as :func:`monte_carlo`'s."""
     _check_scenario(scenario)
     if runs is not None:
         check_runs(runs)
     check_engine(engine)
     check_workers(jobs, cluster, 1)
-    return Comparison(run_compare(scenario, runs, engine, tradeoff, jobs, cluster))
+    chunk_runs = check_chunk_runs(chunk_runs)
+    return Comparison(run_compare(scenario, runs, engine, tradeoff, jobs, cluster, chunk_runs=chunk_runs))
 
 
 def run_sweep(

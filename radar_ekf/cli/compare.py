@@ -103,7 +103,7 @@ def compare(
     workers = jobs if jobs is not None else len(os.sched_getaffinity(0))
     from radar_ekf.experiments.executors import ClusterError
 
-    progress = TerminalProgress.on_terminal(f"{scenario.name}: run-filter passes", quiet)
+    progress = TerminalProgress.on_terminal(f"{scenario.name}: run-filter passes (trade-off included)", quiet)
     try:
         try:
             result = run_compare(

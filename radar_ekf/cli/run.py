@@ -106,9 +106,11 @@ def run(
             extra = None
             if runs > 1:
                 from radar_ekf.experiments.monte_carlo import run_monte_carlo
+                from radar_ekf.experiments.single import filters_to_run
                 from radar_ekf.reports.monte_carlo import write_monte_carlo
 
-                progress = TerminalProgress.on_terminal(f"{scenario.name}: run-filter passes", quiet)
+                passes = f"{runs} runs x {len(filters_to_run(scenario))} filters"
+                progress = TerminalProgress.on_terminal(f"{scenario.name}: {passes}", quiet)
                 try:
                     mc = run_monte_carlo(scenario, runs, chosen, chunk_runs=chunk_runs, progress=progress)
                 finally:

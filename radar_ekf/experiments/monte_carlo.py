@@ -202,23 +202,14 @@ def stream_runs(
     # A reduction is numpy work on one core where the kernels use them all: filters go in
     # groups of REDUCERS, whose tracks are reduced side by side in threads once the group's
     # kernels are done (numpy releases the GIL), so the cores stay busy, at most REDUCERS
-    # tracks are held at a time and the kernels' CPU time is their own. The next chunk is
-    # simulated beside the last group's reductions. Each accumulator is fed its chunks in
-    # order, and a run's truth and measurements depend on its seed alone: no number changes.
-    def simulated(first: int) -> tuple[BatchSimulation, dict[str, FloatArray]]:
-        batch = simulate_batch(scenario, range(first, min(first + size, runs)), prefix)
-        _ = batch.filter_truth  # made here, in this thread, once for every filter of the chunk
-        return batch, target_parameters(batch.true_state)
-
-    starts = list(range(0, runs, size))
-    with ThreadPoolExecutor(REDUCERS + 1) as pool:
-        coming = pool.submit(simulated, starts[0]) if starts else None
-        for index, first in enumerate(starts):
-            assert coming is not None
-            batch, truth = coming.result()
-            coming = None
-            groups = range(0, len(accumulators), REDUCERS)
-            for group in groups:
+    # tracks are held at a time and the kernels' CPU time is their own. (Simulating the next
+    # chunk beside the reductions was measured too: no faster, 15 % more memory.) Each
+    # accumulator is fed its chunks in order: no number changes.
+    with ThreadPoolExecutor(REDUCERS) as reducers:
+        for first in range(0, runs, size):
+            batch = simulate_batch(scenario, range(first, min(first + size, runs)), prefix)
+            truth = target_parameters(batch.true_state)
+            for group in range(0, len(accumulators), REDUCERS):
                 tracks = []
                 for acc in accumulators[group : group + REDUCERS]:
                     tell(f"{acc.resolved.name} ({engine_for(acc.resolved, engine)})")
@@ -229,9 +220,7 @@ def stream_runs(
                     acc.cpu_seconds += cpu  # measured with no reduction running beside it
                     tracks.append((acc, track))
                     done += batch.runs
-                if group == groups[-1] and index + 1 < len(starts):
-                    coming = pool.submit(simulated, starts[index + 1])
-                pending = [pool.submit(acc.add, batch, truth, track) for acc, track in tracks]
+                pending = [reducers.submit(acc.add, batch, truth, track) for acc, track in tracks]
                 for future in pending:
                     future.result()
             if extra is not None:

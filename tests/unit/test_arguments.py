@@ -18,6 +18,7 @@ RUNS = "expected a number of runs from 1 to 1000000, got"
 JOBS = "expected 1 to 256 worker processes, got"
 RUN_INDEX = "expected 0 to 999999, got"
 ENGINE = "expected one of: fast, filterpy; got 'x'"
+CHUNK = "expected a number of runs per chunk from 1 to 1000000, got"
 SWEEP = SCENARIOS / "s2-noise-sweep.yaml"
 
 CASES: list[tuple[str, dict[str, Any], str]] = [
@@ -26,6 +27,8 @@ CASES: list[tuple[str, dict[str, Any], str]] = [
     ("monte_carlo", {"runs": 2_000_000}, f"runs: {RUNS} 2000000"),
     ("monte_carlo", {"runs": True}, f"runs: {RUNS} True"),
     ("monte_carlo", {"engine": "x"}, f"engine: {ENGINE}"),
+    ("monte_carlo", {"chunk_runs": 0}, f"chunk_runs: {CHUNK} 0"),
+    ("compare_filters", {"chunk_runs": 2.5}, f"chunk_runs: {CHUNK} 2.5"),
     ("compare_filters", {"runs": 0}, f"runs: {RUNS} 0"),
     ("compare_filters", {"runs": 2.5}, f"runs: {RUNS} 2.5"),
     ("compare_filters", {"jobs": 0}, f"jobs: {JOBS} 0"),
