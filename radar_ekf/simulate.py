@@ -291,16 +291,19 @@ def simulate_batch(
     radar = scenario.radar
     sigmas = np.array([radar.sigma_range_m, np.radians(radar.sigma_bearing_deg), np.radians(radar.sigma_elevation_deg)])
     count = len(seeds)
-    target_position = np.empty((count, t.size, 3))
-    target_velocity = np.empty((count, t.size, 3))
+    target_position = np.broadcast_to(base_position, (count, t.size, 3)).copy()
+    target_velocity = np.broadcast_to(base_velocity, (count, t.size, 3)).copy()
     unit_noise = np.empty((count, t.size, 3))
     missed = np.zeros((count, t.size), dtype=bool)
     observer_used = np.broadcast_to(observer_position, (count, t.size, 3)).copy()
+    wandering = scenario.target.process_noise_mps2 > 0.0
     for n, seed in enumerate(seeds):  # one set of streams per run; the arithmetic below is batched
-        dr, dv = process_noise_offsets(_child(seed, 0), t, scenario.target.process_noise_mps2)
-        target_position[n] = base_position + dr
-        target_velocity[n] = base_velocity + dv
-        unit_noise[n] = _child(seed, 1).normal(0.0, 1.0, size=(t.size, 3))
+        if wandering:
+            dr, dv = process_noise_offsets(_child(seed, 0), t, scenario.target.process_noise_mps2)
+            target_position[n] += dr
+            target_velocity[n] += dv
+        # standard_normal into the row: the draws normal(0, 1) would make, without a copy
+        _child(seed, 1).standard_normal(out=unit_noise[n])
         if radar.p_detect < 1.0:
             missed[n] = _child(seed, 2).random(t.size) >= radar.p_detect
         if obs.gps_sigma_m > 0.0:

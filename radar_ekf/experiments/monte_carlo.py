@@ -151,6 +151,15 @@ def peak_position_errors(
     return out
 
 
+def true_parameters(scenario: Scenario, batch: BatchSimulation) -> dict[str, FloatArray]:
+    """The true course, speed and elevation of each run of ``batch``, (runs, T); without target
+    process noise every run has the same truth, computed once (T,) and broadcast."""
+    if scenario.target.process_noise_mps2 > 0.0:
+        return target_parameters(batch.true_state)
+    first = np.concatenate((batch.target_velocity[0], batch.target_position[0] - batch.observer_position), axis=-1)
+    return target_parameters(first)
+
+
 @dataclass
 class MonteCarloResult:
     scenario: Scenario
@@ -208,7 +217,7 @@ def stream_runs(
     with ThreadPoolExecutor(REDUCERS) as reducers:
         for first in range(0, runs, size):
             batch = simulate_batch(scenario, range(first, min(first + size, runs)), prefix)
-            truth = target_parameters(batch.true_state)
+            truth = true_parameters(scenario, batch)
             for group in range(0, len(accumulators), REDUCERS):
                 tracks = []
                 for acc in accumulators[group : group + REDUCERS]:
