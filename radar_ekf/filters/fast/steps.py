@@ -58,6 +58,41 @@ def predict(
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def measurement_jacobian_into(x: FloatArray, H: FloatArray) -> None:
+    """H's position columns (3..5) at the state ``x`` (models.measurement_jacobian); the
+    velocity columns are left as they are (zero)."""
+    rx, ry, rz = x[3], x[4], x[5]
+    rxy2 = rx * rx + ry * ry
+    rxy = np.sqrt(rxy2)
+    r2 = rxy2 + rz * rz
+    r = np.sqrt(r2)
+    H[0, 3], H[0, 4], H[0, 5] = rx / r, ry / r, rz / r
+    H[1, 3], H[1, 4], H[1, 5] = ry / rxy2, -rx / rxy2, 0.0
+    H[2, 3], H[2, 4], H[2, 5] = -rx * rz / (r2 * rxy), -ry * rz / (r2 * rxy), rxy / r2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def update_noise_into(
+    R: FloatArray, sigma_row: FloatArray, observer_sigma: float, H: FloatArray, R_k: FloatArray
+) -> None:
+    """R_k: the row's sigmas (NaN: R's), plus sigma_o^2 H_r H_r^T (H's position columns) for
+    white error in the observer position (reference.ekf.update_noise)."""
+    n_x, n_z = DIM_X, DIM_Z
+    for i in range(n_z):
+        for j in range(n_z):
+            R_k[i, j] = R[i, j]
+        if np.isfinite(sigma_row[i]):
+            R_k[i, i] = sigma_row[i] * sigma_row[i]
+    if observer_sigma > 0.0:
+        for i in range(n_z):
+            for j in range(n_z):
+                acc = 0.0
+                for m in range(3, n_x):
+                    acc += H[i, m] * H[j, m]
+                R_k[i, j] += observer_sigma * observer_sigma * acc
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def innovation(
     x_prior: FloatArray, P: FloatArray, z_k: FloatArray, R: FloatArray, sigma_row: FloatArray, observer_sigma: float,
     H: FloatArray, PHT: FloatArray, S: FloatArray, SI: FloatArray, R_k: FloatArray, y: FloatArray,
@@ -68,14 +103,8 @@ def innovation(
     R_k: the row's sigmas (NaN: R's), plus sigma_o^2 H_r H_r^T for white error in the observer
     position (reference.ekf.update_noise)."""
     n_x, n_z = DIM_X, DIM_Z
+    measurement_jacobian_into(x_prior, H)
     rx, ry, rz = x_prior[3], x_prior[4], x_prior[5]
-    rxy2 = rx * rx + ry * ry
-    rxy = np.sqrt(rxy2)
-    r2 = rxy2 + rz * rz
-    r = np.sqrt(r2)
-    H[0, 3], H[0, 4], H[0, 5] = rx / r, ry / r, rz / r
-    H[1, 3], H[1, 4], H[1, 5] = ry / rxy2, -rx / rxy2, 0.0
-    H[2, 3], H[2, 4], H[2, 5] = -rx * rz / (r2 * rxy), -ry * rz / (r2 * rxy), rxy / r2
     # H's velocity columns are zero: P H^T = P[:, 3:] H[:, 3:]^T, S = H[:, 3:] (P H^T)[3:].
     for i in range(n_x):
         for j in range(n_z):
@@ -89,18 +118,7 @@ def innovation(
             for m in range(3, n_x):
                 acc += H[i, m] * PHT[m, j]
             S[i, j] = acc
-    for i in range(n_z):
-        for j in range(n_z):
-            R_k[i, j] = R[i, j]
-        if np.isfinite(sigma_row[i]):
-            R_k[i, i] = sigma_row[i] * sigma_row[i]
-    if observer_sigma > 0.0:
-        for i in range(n_z):
-            for j in range(n_z):
-                acc = 0.0
-                for m in range(3, n_x):
-                    acc += H[i, m] * H[j, m]
-                R_k[i, j] += observer_sigma * observer_sigma * acc
+    update_noise_into(R, sigma_row, observer_sigma, H, R_k)
     for i in range(n_z):
         for j in range(n_z):
             S[i, j] += R_k[i, j]

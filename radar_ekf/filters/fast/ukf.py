@@ -40,7 +40,12 @@ from radar_ekf.filters.base import (
 )
 from radar_ekf.filters.fast.linalg import inverse3, mahalanobis, quadratic3, wrap_pi
 from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads
-from radar_ekf.filters.fast.steps import detector_push, process_noise_into
+from radar_ekf.filters.fast.steps import (
+    detector_push,
+    measurement_jacobian_into,
+    process_noise_into,
+    update_noise_into,
+)
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, DIM_Z
 
@@ -119,6 +124,7 @@ def _filter_one_run(
     S = np.zeros((n_z, n_z))
     SI = np.zeros((n_z, n_z))
     R_k = np.zeros((n_z, n_z))
+    H = np.zeros((n_z, n_x))
     Pxz = np.zeros((n_x, n_z))
     K = np.zeros((n_x, n_z))
     KS = np.zeros((n_x, n_z))
@@ -180,7 +186,8 @@ def _filter_one_run(
                 res[p, 1] = wrap_pi(zs[p, 1] - zp[1])
                 res[p, 2] = zs[p, 2] - zp[2]
             row = k if sigma_rows.shape[0] > 1 else 0
-            _update_noise(R, sigma_rows[row], observer_sigma, x, R_k)
+            measurement_jacobian_into(x, H)  # at the prior, for the observer's noise in R_k
+            update_noise_into(R, sigma_rows[row], observer_sigma, H, R_k)
             for i in range(n_z):
                 for j in range(n_z):
                     acc = 0.0
@@ -249,34 +256,6 @@ def _filter_one_run(
             P_out[k] = P
         flag_out[k] = manoeuvring
     return -1, 0
-
-
-@njit(cache=True, error_model="numpy")
-def _update_noise(R: FloatArray, sigma_row: FloatArray, observer_sigma: float, x: FloatArray, R_k: FloatArray) -> None:
-    """R_k: the row's sigmas (NaN: R's) plus sigma_o^2 H_r H_r^T at the prior ``x`` for white
-    error in the observer position (reference.ekf.update_noise, as the EKF kernel's innovation)."""
-    n_z = DIM_Z
-    for i in range(n_z):
-        for j in range(n_z):
-            R_k[i, j] = R[i, j]
-        if np.isfinite(sigma_row[i]):
-            R_k[i, i] = sigma_row[i] * sigma_row[i]
-    if observer_sigma > 0.0:
-        rx, ry, rz = x[3], x[4], x[5]
-        rxy2 = rx * rx + ry * ry
-        rxy = np.sqrt(rxy2)
-        r2 = rxy2 + rz * rz
-        r = np.sqrt(r2)
-        H = np.empty((3, 3))  # H's position columns (models.measurement_jacobian)
-        H[0, 0], H[0, 1], H[0, 2] = rx / r, ry / r, rz / r
-        H[1, 0], H[1, 1], H[1, 2] = ry / rxy2, -rx / rxy2, 0.0
-        H[2, 0], H[2, 1], H[2, 2] = -rx * rz / (r2 * rxy), -ry * rz / (r2 * rxy), rxy / r2
-        for i in range(n_z):
-            for j in range(n_z):
-                acc = 0.0
-                for m in range(3):
-                    acc += H[i, m] * H[j, m]
-                R_k[i, j] += observer_sigma * observer_sigma * acc
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
