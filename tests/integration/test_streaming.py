@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
 from click.testing import CliRunner
 
 from radar_ekf.cli import main
@@ -17,15 +16,15 @@ def invoke(args: list[str]) -> None:
     assert result.exit_code == 0, result.output
 
 
-@pytest.mark.parametrize("chunk", ["7", "1"])
-def test_run_tables_do_not_depend_on_the_chunk_size(tmp_path: Path, chunk: str) -> None:
+def test_run_tables_do_not_depend_on_the_chunk_size(tmp_path: Path) -> None:
     """30 runs: in one chunk (the default holds about 230 runs of s2), in 5 chunks of 7 (the
     last one short), and run by run."""
     base = ["run", str(SCENARIOS / "s2.yaml"), "--runs", "30", "-q"]
     invoke([*base, "--out", str(tmp_path / "default")])
-    invoke([*base, "--out", str(tmp_path / "chunked"), "--chunk-runs", chunk])
-    for name in ("runs.csv", "consistency.csv", "rmse.png", "nees.png", "convergence_hist.png"):
-        assert (tmp_path / "default" / name).read_bytes() == (tmp_path / "chunked" / name).read_bytes(), name
+    for chunk in ("7", "1"):
+        invoke([*base, "--out", str(tmp_path / chunk), "--chunk-runs", chunk])
+        for name in ("runs.csv", "consistency.csv", "rmse.png", "nees.png", "convergence_hist.png"):
+            assert (tmp_path / "default" / name).read_bytes() == (tmp_path / chunk / name).read_bytes(), (chunk, name)
 
 
 def test_compare_tables_do_not_depend_on_the_chunk_size(tmp_path: Path) -> None:

@@ -295,7 +295,12 @@ UKF_GAPS = {"radar.p_detect": 0.85, "radar.time_jitter_s": 0.3, "observer.gps_si
 
 @pytest.mark.parametrize(
     ("changes", "points"),
-    [({}, (0.5, 2.0, 0.0)), (UKF_GAPS, (0.5, 2.0, 0.0)), ({}, (1.0, 2.0, -3.0))],
+    [
+        ({}, (0.5, 2.0, 0.0)),
+        # each case is 20 runs of filterpy's UKF (~7 s): the fast tier keeps the first
+        pytest.param(UKF_GAPS, (0.5, 2.0, 0.0), marks=pytest.mark.slow),
+        pytest.param({}, (1.0, 2.0, -3.0), marks=pytest.mark.slow),
+    ],
     ids=["s2", "s2-gaps-jitter-gps", "s2-julier-kappa"],
 )
 def test_fast_ukf_equals_filterpy(changes: dict, points: tuple[float, float, float]) -> None:
