@@ -4,6 +4,7 @@ mc_summary.md and the distribution plots, written beside the single-run files of
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -18,34 +19,46 @@ from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS
 SETTLE_STEPS = 20  # consistency shares are counted after the first 20 estimates (initial transient)
 
 
-def runs_table(mc: MonteCarloResult) -> pd.DataFrame:
-    """One row per run x filter x phase x parameter (``converged_at_s`` empty = not converged),
-    built column by column (a 100 000-run batch has 1.6 million rows)."""
+def runs_blocks(mc: MonteCarloResult) -> Iterator[pd.DataFrame]:
+    """runs.csv block by block: one block of N rows per filter x phase x parameter
+    (``converged_at_s`` empty = not converged)."""
     runs = np.arange(mc.runs)
     key_text = np.array([" ".join(str(k) for k in (*mc.prefix, i)) for i in runs], dtype=object)
-    frames = []
     for fb in mc.filters.values():
         diverged = fb.diverged
         failed_at_s = np.where(diverged, mc.t[np.maximum(fb.failed_at, 0)], np.nan)
-        names = fb.failure_names()
-        reasons = [name or None for name in names]
+        reasons = [name or None for name in fb.failure_names()]
         for (phase, parameter), values in fb.convergence.items():
-            frames.append(
-                pd.DataFrame(
-                    {
-                        "run": runs,
-                        "seed_entropy": mc.scenario.seed,
-                        "spawn_key": key_text,
-                        "filter": fb.name,
-                        "phase": phase,
-                        "parameter": parameter,
-                        "converged_at_s": values,
-                        "diverged": diverged,
-                        "diverged_at_s": failed_at_s,
-                        "diverged_reason": reasons,
-                    }
-                )
+            yield pd.DataFrame(
+                {
+                    "run": runs,
+                    "seed_entropy": mc.scenario.seed,
+                    "spawn_key": key_text,
+                    "filter": fb.name,
+                    "phase": phase,
+                    "parameter": parameter,
+                    "converged_at_s": values,
+                    "diverged": diverged,
+                    "diverged_at_s": failed_at_s,
+                    "diverged_reason": reasons,
+                }
             )
+
+
+def runs_table(mc: MonteCarloResult) -> pd.DataFrame:
+    """One row per run x filter x phase x parameter (runs.csv)."""
+    return pd.concat(list(runs_blocks(mc)), ignore_index=True)
+
+
+def convergence_frame(mc: MonteCarloResult) -> pd.DataFrame:
+    """What the convergence histogram draws: ``run, filter, phase, parameter, converged_at_s,
+    diverged`` (runs.csv without its text columns: a third of its memory at 100 000 runs)."""
+    frames = []
+    for fb in mc.filters.values():
+        for (phase, parameter), values in fb.convergence.items():
+            columns = {"run": np.arange(mc.runs, dtype=np.int32), "filter": fb.name, "phase": phase,
+                       "parameter": parameter, "converged_at_s": values, "diverged": fb.diverged}  # fmt: skip
+            frames.append(pd.DataFrame(columns))
     return pd.concat(frames, ignore_index=True)
 
 
@@ -206,12 +219,13 @@ def write_monte_carlo(stage: Path, mc: MonteCarloResult) -> None:
     """Write the Monte Carlo files into the staged results folder."""
     from radar_ekf.reports.plots import monte_carlo as figures
 
-    runs = runs_table(mc)
+    with (stage / "runs.csv").open("w", encoding="utf-8", newline="") as out:  # the stage is renamed whole
+        for first, block in enumerate(runs_blocks(mc)):
+            block.to_csv(out, index=False, header=first == 0)
     consistency = consistency_table(mc)
-    runs.to_csv(stage / "runs.csv", index=False)
     consistency.to_csv(stage / "consistency.csv", index=False)
     write_text_atomic(stage / "mc_summary.md", mc_summary_markdown(mc))
     figures.draw_monte_carlo_figures(
-        stage, mc.scenario, consistency, runs, mc.maneuvers,
+        stage, mc.scenario, consistency, convergence_frame(mc), mc.maneuvers,
         {name: FILTER_LABELS.get(name, name) for name in mc.filters},
     )  # fmt: skip
