@@ -49,19 +49,6 @@ def velocity_from_course(speed: ArrayLike, course_rad: ArrayLike, climb: ArrayLi
     return np.stack(np.broadcast_arrays(v * np.sin(c), v * np.cos(c), h), axis=-1)
 
 
-def course_of(velocity: ArrayLike) -> FloatArray:
-    """Course in radians, (-pi, pi], of velocity vectors ``[..., 3]``: ``atan2(vx, vy)``."""
-    v = np.asarray(velocity, dtype=float)
-    course: FloatArray = np.arctan2(v[..., 0], v[..., 1])
-    return course
-
-
-def speed_of(velocity: ArrayLike) -> FloatArray:
-    """Speed (3-D magnitude) of velocity vectors ``[..., 3]``."""
-    v = np.asarray(velocity, dtype=float)
-    return np.asarray(np.linalg.norm(v, axis=-1), dtype=float)
-
-
 def polar_to_cartesian(range_m: ArrayLike, bearing_rad: ArrayLike, elevation_rad: ArrayLike) -> FloatArray:
     """Relative position ``[Rx, Ry, Rz]`` from range, bearing (from north, clockwise) and
     elevation (above the horizontal plane); the inverse of :func:`cartesian_to_polar`."""

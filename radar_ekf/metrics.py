@@ -25,7 +25,7 @@ UNITS = {"course": "deg", "speed": "m/s", "elevation": "deg"}
 def target_parameters(state: FloatArray) -> dict[str, FloatArray]:
     """Course (deg, [0, 360)), speed (m/s) and elevation (deg) from states ``[..., 6]``:
     ``atan2(vx, vy)``, ``|v|`` and ``atan2(Rz, Rxy)`` written out component by component (the
-    same floats as geometry.course_of, speed_of and cartesian_to_polar, at half the cost: no
+    same floats as ``np.linalg.norm`` and geometry.cartesian_to_polar give, at half the cost: no
     range or bearing is computed, no strided reductions)."""
     vx, vy, vz = state[..., 0], state[..., 1], state[..., 2]
     rx, ry, rz = state[..., 3], state[..., 4], state[..., 5]

@@ -120,7 +120,12 @@ def run(
                 def extra(stage: Path, mc: Any = mc) -> dict[str, Any]:
                     write_monte_carlo(stage, mc)
                     return {
-                        "monte_carlo": {"runs": runs, "engine": chosen, "filter_seconds": round(mc.filter_seconds, 3)}
+                        "monte_carlo": {
+                            "runs": runs,
+                            "engine": chosen,
+                            "chunk_runs": mc.chunk_runs,
+                            "filter_seconds": round(mc.filter_seconds, 3),
+                        }
                     }
 
             try:

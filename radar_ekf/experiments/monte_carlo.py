@@ -36,7 +36,7 @@ from radar_ekf.metrics import (
 )
 from radar_ekf.reduction import ProbabilityHistograms, StepSums, squared_errors
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import BatchSimulation, jittered_times, maneuver_intervals, run_seed, simulate_batch
+from radar_ekf.simulate import BatchSimulation, jittered_times, maneuver_intervals, simulate_batch
 
 CHUNK_BYTES = 96 * 2**20  # working set of one chunk: truth, measurements, a track and its metrics
 BYTES_PER_RUN_STEP = 8 * 64  # ~64 float64 per run and sample while a chunk is evaluated (measured)
@@ -170,11 +170,7 @@ class MonteCarloResult:
     filters: dict[str, FilterSummary]
     filter_seconds: float
     prefix: tuple[int, ...] = ()
-    chunk_runs: int = 0
-
-    def seed(self, run: int) -> np.random.SeedSequence:
-        """Run ``run``'s seed (simulate.run_seed)."""
-        return run_seed(self.scenario.seed, run, self.prefix)
+    chunk_runs: int = 0  # runs per chunk (memory only: no number depends on it)
 
 
 ChunkHook = Callable[[BatchSimulation, bool], None]  # (the chunk, whether it is the first)

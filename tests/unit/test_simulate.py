@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from radar_ekf.geometry import cartesian_to_polar, course_of, wrap_180, wrap_pi
+from radar_ekf.geometry import cartesian_to_polar, wrap_180, wrap_pi
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import (
     observer_start,
@@ -44,7 +44,7 @@ def test_turn_rate_final_course_and_timing(
     scenario: Scenario = request.getfixturevalue(name)
     step = 0.01
     t, _, _, velocity = fine_truth(scenario, step)
-    course = np.degrees(course_of(velocity))
+    course = np.degrees(np.arctan2(velocity[:, 0], velocity[:, 1]))  # from north, clockwise
     rate = wrap_180(np.diff(course)) / step
     turn_end = 300.0 + sweep / 3.0
     inside = (t[:-1] > 300.0 + step) & (t[1:] < turn_end - step)
