@@ -90,3 +90,94 @@ def measurement_residual(z: FloatArray, z_predicted: FloatArray) -> FloatArray:
 def measurement_noise(sigma_range_m: float, sigma_bearing_rad: float, sigma_elevation_rad: float) -> FloatArray:
     """``R = diag(sigma_R^2, sigma_B^2, sigma_E^2)`` (paper eqs. 11-13), angles in radians."""
     return np.diag([sigma_range_m**2, sigma_bearing_rad**2, sigma_elevation_rad**2])
+
+
+# --- The nearly-coordinated-turn (CT) model --------------------------------------------------
+# State ``X = [vx, vy, vz, Rx, Ry, Rz, omega]``: MODEL.md's six states and the horizontal turn
+# rate omega (rad/s, positive clockwise: the course c = atan2(vx, vy) grows at omega, as the
+# simulator's turns do); the vertical channel is constant velocity. Bar-Shalom, Li and
+# Kirubarajan (2001), sec. 11.7.1-11.7.2 (there with counter-clockwise omega and [x, vx, y, vy]
+# order); Li and Jilkov (2003), IEEE TAES 39(4), sec. V.B.
+
+DIM_CT = 7
+TURN_SERIES_BELOW = 0.1  # |omega dt| under which the turn coefficients come from their series
+
+
+def turn_coefficients(omega: float, dt: float) -> tuple[float, float, float, float]:
+    """``A = sin(theta)/omega``, ``B = (1 - cos theta)/omega`` (theta = omega dt) and their
+    derivatives ``dA/domega``, ``dB/domega``, finite at omega = 0 (A = dt, B = 0).
+
+    For ``|theta| >= 0.1`` the closed forms, with ``1 - cos theta = 2 sin^2(theta/2)`` (no
+    cancellation); below, the Taylor series in theta to the theta^9 term, whose first neglected
+    term is under 1e-16 of the value there, where the closed forms of the derivatives would
+    lose ``eps / theta^2`` to cancellation::
+
+        A/dt  = 1 - th^2/6 + th^4/120 - th^6/5040 + th^8/362880
+        B/dt  = th/2 - th^3/24 + th^5/720 - th^7/40320 + th^9/3628800
+        dA/domega / dt^2 = (th cos th - sin th)/th^2 = -th/3 + th^3/30 - th^5/840 + th^7/45360 - th^9/3991680
+        dB/domega / dt^2 = (th sin th - (1 - cos th))/th^2 = 1/2 - th^2/8 + th^4/144 - 7 th^6/40320 + 9 th^8/3628800
+    """
+    theta = omega * dt
+    if abs(theta) < TURN_SERIES_BELOW:
+        t2 = theta * theta
+        a = dt * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0))))
+        b = dt * theta * (0.5 - t2 / 24.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0 * (1.0 - t2 / 90.0))))
+        da = dt * dt * theta * (-1.0 / 3.0 + t2 / 30.0 - t2 * t2 / 840.0 + t2**3 / 45360.0 - t2**4 / 3991680.0)
+        db = dt * dt * (0.5 - t2 / 8.0 + t2 * t2 / 144.0 - 7.0 * t2**3 / 40320.0 + 9.0 * t2**4 / 3628800.0)
+        return a, b, da, db
+    s, c = np.sin(theta), np.cos(theta)
+    one_minus_c = 2.0 * np.sin(0.5 * theta) ** 2
+    a = s / omega
+    b = one_minus_c / omega
+    da = (dt * c - a) / omega  # (theta cos theta - sin theta) / omega^2
+    db = (dt * s - b) / omega  # (theta sin theta - (1 - cos theta)) / omega^2
+    return float(a), float(b), float(da), float(db)
+
+
+def ct_transition(x: FloatArray, dt: float) -> FloatArray:
+    """``f(X)`` over ``dt`` for a target turning at the constant rate omega (the observer's
+    displacement is added as in the CV model, ``- u`` on R):
+
+        v' = [c vx + s vy, -s vx + c vy, vz]           (s, c = sin, cos of omega dt)
+        R' = R + [A vx + B vy, -B vx + A vy, dt vz]     (turn_coefficients)
+        omega' = omega
+
+    exact for a constant-rate turn at constant speed; at omega = 0 it is ``Phi X`` of the CV
+    model (A = dt, B = 0)."""
+    vx, vy, vz, omega = float(x[0]), float(x[1]), float(x[2]), float(x[6])
+    a, b, _, _ = turn_coefficients(omega, dt)
+    s, c = np.sin(omega * dt), np.cos(omega * dt)
+    out = np.array(x, dtype=float)
+    out[0] = c * vx + s * vy
+    out[1] = -s * vx + c * vy
+    out[3] = x[3] + (a * vx + b * vy)
+    out[4] = x[4] + (-b * vx + a * vy)
+    out[5] = x[5] + dt * vz
+    return out
+
+
+def ct_jacobian(x: FloatArray, dt: float) -> FloatArray:
+    """``F = df/dX`` of :func:`ct_transition` (7 x 7), analytic: the CV blocks with the turn's
+    rotation and ``A``, ``B`` in place of ``I`` and ``dt I``, and the omega column
+    ``[dt (-s vx + c vy), dt (-c vx - s vy), 0, A' vx + B' vy, -B' vx + A' vy, 0, 1]``."""
+    vx, vy, omega = float(x[0]), float(x[1]), float(x[6])
+    a, b, da, db = turn_coefficients(omega, dt)
+    s, c = np.sin(omega * dt), np.cos(omega * dt)
+    jac = np.eye(DIM_CT)
+    jac[0, 0], jac[0, 1], jac[0, 6] = c, s, dt * (-s * vx + c * vy)
+    jac[1, 0], jac[1, 1], jac[1, 6] = -s, c, dt * (-c * vx - s * vy)
+    jac[3, 0], jac[3, 1], jac[3, 6] = a, b, da * vx + db * vy
+    jac[4, 0], jac[4, 1], jac[4, 6] = -b, a, -db * vx + da * vy
+    jac[5, 2] = dt
+    return jac
+
+
+def ct_process_noise(dt: float, sigma_w: float, sigma_omega: float) -> FloatArray:
+    """``Q = blockdiag(sigma_w^2 Gamma Gamma^T, sigma_omega^2 dt^2)``: white acceleration on
+    each axis held over the step (as the CV model's :func:`process_noise`) and a random walk of
+    the turn rate, ``omega(k+1) = omega(k) + dt w_omega`` with ``w_omega ~ N(0, sigma_omega^2)``
+    (rad/s^2): Bar-Shalom et al. (2001), eq. 11.7.2-4's noise gain, in our state order."""
+    q = np.zeros((DIM_CT, DIM_CT))
+    q[:DIM_X, :DIM_X] = process_noise(dt, sigma_w)
+    q[6, 6] = (sigma_omega * dt) ** 2
+    return q

@@ -155,3 +155,88 @@ def test_motion_model_with_observer_displacement_is_exact_for_constant_velocitie
     x_next = transition_matrix(dt) @ x + control_matrix() @ u
     expected_relative = relative + (target_velocity - observer_velocity) * dt
     np.testing.assert_allclose(x_next, np.concatenate((target_velocity, expected_relative)), rtol=1e-15)
+
+
+# --- the coordinated-turn model ------------------------------------------------------------
+
+CT_STATES = [
+    np.array([200.0, -150.0, 5.0, 30_000.0, -12_000.0, 2_000.0, w])
+    for w in (0.0, 1e-9, 1e-4, np.radians(3.0), 0.5, -np.radians(6.0))
+]
+
+
+@pytest.mark.parametrize("x", CT_STATES, ids=["0", "1e-9", "1e-4", "3dps", "0.5", "-6dps"])
+@pytest.mark.parametrize("dt", [0.1, 1.0, 5.0])
+def test_ct_jacobian_matches_central_differences(x: np.ndarray, dt: float) -> None:
+    """Each column against ``(f(x + h e_i) - f(x - h e_i)) / 2h``, h scaled to the component
+    (1e-5 of it, 1e-7 rad/s for omega): truncation h^2 |f'''| / 6 and rounding eps |f| / h stay
+    under 1e-6 of the column's scale, so rtol 1e-6 of it."""
+    from radar_ekf.models import DIM_CT, ct_jacobian, ct_transition
+
+    jac = ct_jacobian(x, dt)
+    for i in range(DIM_CT):
+        h = 1e-7 if i == 6 else 1e-5 * max(abs(x[i]), 1.0)
+        step = np.zeros(DIM_CT)
+        step[i] = h
+        numeric = (ct_transition(x + step, dt) - ct_transition(x - step, dt)) / (2 * h)
+        scale = max(np.abs(numeric).max(), 1.0)
+        np.testing.assert_allclose(jac[:, i], numeric, rtol=0, atol=1e-6 * scale, err_msg=f"column {i}")
+
+
+def test_ct_at_zero_turn_rate_is_the_cv_model() -> None:
+    """omega = 0 gives Phi X exactly (A = dt, B = 0 from the series), and the Jacobian's CV
+    block is Phi; a turn rate of 1e-12 rad/s moves the prediction by the rotation's first order
+    only: at most |omega dt| |v| on a velocity and dt |omega dt| |v| on a position (no 0/0)."""
+    from radar_ekf.models import ct_jacobian, ct_transition
+
+    x = CT_STATES[0]
+    for dt in (0.5, 1.0, 10.0):
+        np.testing.assert_array_equal(ct_transition(x, dt)[:6], transition_matrix(dt) @ x[:6])
+        np.testing.assert_array_equal(ct_jacobian(x, dt)[:6, :6], transition_matrix(dt))
+        tiny = x.copy()
+        tiny[6] = 1e-12
+        moved = ct_transition(tiny, dt)[:6] - transition_matrix(dt) @ x[:6]
+        first_order = abs(tiny[6] * dt) * np.linalg.norm(x[:2])
+        assert np.all(np.abs(moved[:3]) <= first_order * (1 + 1e-6))
+        assert np.all(np.abs(moved[3:]) <= dt * first_order * (1 + 1e-6) + 1e-11)  # + rounding of 1e4 m
+
+
+def test_turn_coefficients_series_equals_the_closed_forms(monkeypatch: pytest.MonkeyPatch) -> None:
+    """At the threshold |omega dt| = 0.1 and at 0.05, the series and the closed forms (forced
+    by moving the threshold) agree to 1e-13 relative: the neglected series term is under 1e-16
+    of the value, the closed forms' derivatives lose eps / theta^2 = 2e-14 (theta = 0.1) to
+    cancellation; at 0.05, 9e-14."""
+    import radar_ekf.models as models
+
+    for theta in (0.1, 0.05, -0.1):
+        monkeypatch.setattr(models, "TURN_SERIES_BELOW", 1.0)
+        series = models.turn_coefficients(theta, 1.0)
+        monkeypatch.setattr(models, "TURN_SERIES_BELOW", 0.0)
+        closed = models.turn_coefficients(theta, 1.0)
+        np.testing.assert_allclose(series, closed, rtol=1e-13 if abs(theta) >= 0.1 else 4e-13, err_msg=str(theta))
+
+
+def test_ct_propagates_a_noise_free_turn_exactly() -> None:
+    """Scenario 2's 3 deg/s turn (the simulator's exact arc, simulate.Segment), propagated
+    from its start with ct_transition at 1 s steps over its 41 s: position within 1e-6 m and
+    velocity within 1e-9 m/s at every step (floating point over 41 steps of 10-km positions)."""
+    from radar_ekf.models import ct_transition
+    from radar_ekf.simulate import Segment
+
+    turn = Segment(300.0, 341.0, np.array([10_000.0, 20_000.0, 1_000.0]), np.radians(120.0), 300.0, 2.0,
+                   np.radians(3.0))  # fmt: skip
+    times = np.arange(300.0, 342.0)
+    position, velocity = turn.evaluate(times)
+    x = np.concatenate((velocity[0], position[0], [turn.omega]))
+    for k in range(1, times.size):
+        x = ct_transition(x, 1.0)
+        np.testing.assert_allclose(x[3:6], position[k], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(x[:3], velocity[k], rtol=0, atol=1e-9)
+
+
+def test_ct_process_noise_adds_the_turn_rate_walk_to_the_cv_noise() -> None:
+    from radar_ekf.models import ct_process_noise
+
+    q = ct_process_noise(2.0, 0.5, 0.01)
+    np.testing.assert_array_equal(q[:6, :6], process_noise(2.0, 0.5))
+    assert q[6, 6] == pytest.approx((0.01 * 2.0) ** 2) and not q[6, :6].any() and not q[:6, 6].any()
