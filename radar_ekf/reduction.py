@@ -26,9 +26,14 @@ from radar_ekf.stats import chi2_quantile_array
 def add_in_run_order(total: FloatArray, rows: FloatArray) -> None:
     """``total += rows[0] + rows[1] + ...`` in place, the runs added one after the other:
     ``((total + r0) + r1) + ...``. ``rows`` (runs, T) is a temporary of the caller's; it is
-    overwritten. numpy reduces axis 0 of a C-ordered array run by run (no pairwise blocking
-    across rows), which tests/unit/test_reduction.py checks against an explicit loop."""
+    overwritten. numpy reduces axis 0 of a C-ordered array of two or more columns run by run
+    (no pairwise blocking across rows), which tests/unit/test_reduction.py checks against an
+    explicit loop; a single column it sums pairwise, so that case is added row by row here."""
     if rows.shape[0] == 0:
+        return
+    if rows.ndim < 2 or rows.shape[1] < 2:  # a single column is reduced pairwise: add one by one
+        for row in rows.reshape(rows.shape[0], -1):
+            total += row
         return
     rows = np.ascontiguousarray(rows)
     rows[0] += total
@@ -131,7 +136,8 @@ class ProbabilityHistograms:
     """Per step and model, the distribution over runs of a probability (an IMM's mode
     probabilities), in ``PROBABILITY_BINS`` equal bins on [0, 1], plus its running sum.
 
-    Memory is steps x models x bins counts, whatever the number of runs. A quantile is numpy's
+    Memory is steps x models x bins counts (4 kB per step and model: 6.4 MB for s2's two-model
+    IMM, 86 MB for a 3-hour run at 1 s), whatever the number of runs. A quantile is numpy's
     default linear one between two order statistics, each read as the midpoint of the bin that
     holds it: within ``0.5 / PROBABILITY_BINS`` of the exact quantile."""
 
@@ -141,7 +147,7 @@ class ProbabilityHistograms:
     total: FloatArray = field(init=False)
 
     def __post_init__(self) -> None:
-        self.counts = np.zeros((self.steps, self.models, PROBABILITY_BINS), dtype=np.int64)
+        self.counts = np.zeros((self.steps, self.models, PROBABILITY_BINS), dtype=np.int32)  # <= 1e6 runs
         self.total = np.zeros((self.steps, self.models))
 
     def add(self, probability: FloatArray) -> None:
@@ -151,7 +157,11 @@ class ProbabilityHistograms:
         bins = np.minimum((np.clip(rows, 0.0, 1.0) * PROBABILITY_BINS).astype(np.int64), PROBABILITY_BINS - 1)
         cell = np.broadcast_to(np.arange(self.steps * self.models).reshape(self.steps, self.models), ok.shape)
         flat = cell[ok] * PROBABILITY_BINS + bins[ok]
-        self.counts += np.bincount(flat, minlength=self.counts.size).reshape(self.counts.shape)
+        counts = self.counts.reshape(-1)
+        if flat.size < counts.size // 8:  # a small chunk: touch only its bins (cost per value)
+            np.add.at(counts, flat, 1)
+        else:  # a large one: one pass over every bin (cost per bin, 5x less per value)
+            counts += np.bincount(flat, minlength=counts.size).astype(np.int32)
         add_in_run_order(self.total.reshape(-1), rows.reshape(rows.shape[0], -1))  # overwrites rows
 
     @property

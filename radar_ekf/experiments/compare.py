@@ -118,6 +118,7 @@ class TradeoffGrid:
             resolved = ResolvedFilter("tradeoff", "ekf", "chi2_window", self.scenario.filter.sigma_w_mps2, detector)
             _, track, _ = run_filter(self.scenario, batch, resolved, self.engine, warm_up=first)
             parts.append(detector_columns(batch.t, track.window_sum, track.maneuver, batch.maneuvers))
+            del track  # one configuration's track at a time
 
     def table(self) -> pd.DataFrame:
         """Rows: ``detector, window, rho, alpha, threshold, false_alarm_rate`` (flagged share of

@@ -228,10 +228,13 @@ def stream_runs(
                 pending = [reducers.submit(acc.add, batch, truth, track) for acc, track in tracks]
                 for future in pending:
                     future.result()
+                tracks.clear()  # the group's tracks are reduced: held no longer than that
+                del track
             if extra is not None:
                 tell("detector trade-off")
                 extra[1](batch, first == 0)
                 done += extra[0] * batch.runs
+            del batch, truth  # the chunk's arrays go before the next one is made
     tell("done")
     return {acc.resolved.name: acc.summary() for acc in accumulators}
 
@@ -253,7 +256,9 @@ def run_monte_carlo(
     t = jittered_times(scenario)
     size = default_chunk_runs(t.size) if chunk_runs is None else chunk_runs
     seconds = sum(f.wall_seconds for f in filters.values())
-    return MonteCarloResult(scenario, t, maneuver_intervals(scenario), runs, engine, filters, seconds, prefix, size)
+    return MonteCarloResult(
+        scenario, t, maneuver_intervals(scenario), runs, engine, filters, seconds, prefix, min(size, runs)
+    )
 
 
 def setups_and_track(

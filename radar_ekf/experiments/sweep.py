@@ -64,7 +64,7 @@ def compute_cell(cell: Cell, runs: int, engine: str, filters: list[str]) -> dict
 
     ``adaptive_q``/``fixed_q`` are the scenario's own detector with and without adaptation;
     other names are entries of the cell scenario's ``filters:`` (radar-ekf compare's), run on
-    the same runs (the UKF on the reference engine)."""
+    the same runs, on the sweep's engine."""
     entries = {r.name: r for r in resolved_filters(cell.scenario)} if set(filters) - set(LEGACY_FILTERS) else {}
     wanted = [name if name in LEGACY_FILTERS else entries[name] for name in filters]
     mc = run_monte_carlo(cell.scenario, runs, engine, prefix=(cell.index,), filters_wanted=wanted)

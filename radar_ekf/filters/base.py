@@ -158,10 +158,6 @@ class BatchTrack:
         assert self.failed_reason is not None
         return self.failed_reason
 
-    def failure_names(self) -> np.ndarray:
-        """Why each run stopped ("" if it did not)."""
-        return np.array([FAILURE_REASONS[int(code)] for code in self.reasons])
-
     def run(self, i: int) -> FilterTrack:
         """Run ``i`` as a single-run track (its covariance must have been kept)."""
         if i >= self.P.shape[0]:

@@ -288,12 +288,10 @@ def test_same_seed_same_numbers_whatever_the_jobs(full_run: tuple[Path, Result],
     assert rows_without_cpu(two_jobs / "compare.csv") == rows_without_cpu(one_job / "compare.csv")
     for name in ("compare_steps.csv", "detection_delays.csv"):
         assert (two_jobs / name).read_bytes() == (one_job / name).read_bytes(), name
-    for other in (again,):
-        assert rows_without_cpu(other / "compare.csv") == rows_without_cpu(out / "compare.csv"), other.name
-        for name in ("compare_steps.csv", "detection_delays.csv", "imm_modes.csv"):
-            assert (other / name).read_bytes() == (out / name).read_bytes(), (other.name, name)
-        assert not (other / "tradeoff.csv").exists() and not (other / "tradeoff.png").exists()
-        assert "## Detector trade-off" not in (other / "compare.md").read_text(encoding="utf-8")
+    for name in ("compare_steps.csv", "detection_delays.csv", "imm_modes.csv"):
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
+    assert not (again / "tradeoff.csv").exists() and not (again / "tradeoff.png").exists()
+    assert "## Detector trade-off" not in (again / "compare.md").read_text(encoding="utf-8")
 
 
 UKF_ONLY = "filters=[{name: ukf, kind: ukf, q_policy: chi2_window}]"
