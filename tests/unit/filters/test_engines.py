@@ -12,6 +12,7 @@ from radar_ekf.experiments.single import ADAPTIVE, FIXED, run_single
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import simulate, simulate_batch
 from tests.conftest import scenario_with
+from tests.unit.filters.engine_agreement import assert_engines_agree
 
 SEEDS = 20
 
@@ -53,14 +54,7 @@ def test_fast_engine_equals_filterpy(name: str, changes: dict, adapt: bool) -> N
     resolved = scenario_filter(scenario, name)
     results = {engine: summarise_track(scenario, batch, resolved, track) for engine, track in tracks.items()}
     ref, fast = tracks["filterpy"], tracks["fast"]
-    assert np.array_equal(np.isnan(ref.x), np.isnan(fast.x))
-    np.testing.assert_allclose(fast.x[..., 3:], ref.x[..., 3:], rtol=0, atol=1e-6, equal_nan=True)
-    np.testing.assert_allclose(fast.x[..., :3], ref.x[..., :3], rtol=0, atol=1e-8, equal_nan=True)
-    np.testing.assert_array_equal(fast.maneuver, ref.maneuver)
-    np.testing.assert_array_equal(fast.q_scale, ref.q_scale)
-    np.testing.assert_allclose(fast.nis, ref.nis, rtol=1e-7, equal_nan=True)
-    np.testing.assert_allclose(fast.nees, ref.nees, rtol=1e-6, equal_nan=True)
-    np.testing.assert_allclose(fast.P[0], ref.P[0], rtol=1e-6, atol=1e-9, equal_nan=True)
+    assert_engines_agree(fast, ref)
     assert ref.maneuver.any(), "the turn raises flags (acted on or not), so the decisions are exercised"
     for key, values in results["filterpy"].convergence.items():
         np.testing.assert_array_equal(results["fast"].convergence[key], values, err_msg=str(key))

@@ -27,6 +27,7 @@ from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.simulate import Simulation, simulate
 from radar_ekf.stats import chi2_quantile
 from tests.conftest import SCENARIOS
+from tests.unit.filters.engine_agreement import assert_engines_agree
 
 S2 = SCENARIOS / "s2.yaml"
 
@@ -323,14 +324,7 @@ def test_fast_ukf_equals_filterpy(changes: dict, points: tuple[float, float, flo
     _, ref, _ = run_filter(scenario, batch, resolved, "filterpy")
     _, fast, _ = run_filter(scenario, batch, resolved, "fast")
     np.testing.assert_array_equal(fast.failed_at, ref.failed_at)
-    assert np.array_equal(np.isnan(ref.x), np.isnan(fast.x))
-    np.testing.assert_allclose(fast.x[..., 3:], ref.x[..., 3:], rtol=0, atol=1e-6, equal_nan=True)
-    np.testing.assert_allclose(fast.x[..., :3], ref.x[..., :3], rtol=0, atol=1e-8, equal_nan=True)
-    np.testing.assert_array_equal(fast.maneuver, ref.maneuver)
-    np.testing.assert_array_equal(fast.q_scale, ref.q_scale)
-    np.testing.assert_allclose(fast.nis, ref.nis, rtol=1e-7, equal_nan=True)
-    np.testing.assert_allclose(fast.nees, ref.nees, rtol=1e-6, equal_nan=True)
-    np.testing.assert_allclose(fast.P[0], ref.P[0], rtol=1e-6, atol=1e-9, equal_nan=True)
+    assert_engines_agree(fast, ref)
     assert ref.maneuver.any() and (ref.q_scale > 1).any(), "the turn raises flags that raise Q"
 
 
