@@ -28,7 +28,7 @@ import pandas as pd
 from radar_ekf.arguments import check_chunk_runs, check_engine, check_run_index, check_runs, check_workers
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.compare import CompareResult, run_compare
-from radar_ekf.experiments.monte_carlo import MonteCarloResult, first_run_bounds, run_monte_carlo
+from radar_ekf.experiments.monte_carlo import MonteCarloResult, pooled_bounds, run_monte_carlo
 from radar_ekf.experiments.scoring import compare_table
 from radar_ekf.experiments.single import RunResult, run_single
 from radar_ekf.reports.bounds import bounds_table
@@ -130,8 +130,10 @@ class MonteCarlo:
 
     @property
     def bounds(self) -> pd.DataFrame:
-        """bounds.csv: the PCRLBs ``cv`` and ``truth`` per step from run 0's start (docs/model.md)."""
-        return bounds_table(first_run_bounds(self.result.scenario, self.result.prefix))
+        """bounds.csv: the PCRLBs ``cv`` and ``truth`` per step from run 0's start (docs/model.md);
+        for a random scenario each run's own, pooled over the runs (monte_carlo.BoundSums)."""
+        result = self.result
+        return bounds_table(pooled_bounds(result.scenario, result.runs, result.prefix, result.chunk_runs or None))
 
 
 def monte_carlo(scenario: Scenario, runs: int = 100, engine: str = "fast", chunk_runs: int | None = None) -> MonteCarlo:

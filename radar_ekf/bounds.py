@@ -13,7 +13,8 @@ detected: the information reduction factor bound, valid and looser than one that
 the detection sequences (Hernandez, Ristic, Farina and Timmoneri, IEEE TSP, 2004). The bound
 is sqrt(trace) of the position and velocity blocks of J(k)^-1. ``Q(k)`` is the step's process
 noise: the filter's own model (bound ``cv``) or the truth's (bound ``truth``,
-:func:`maneuver_noise`).
+:func:`maneuver_noise`). It is computed as J(k)^-1 directly, the covariance form of the same
+recursion (:func:`_posterior`), for N runs at once (:func:`information_recursion_runs`).
 
 Pure functions of arrays: the scenario side is experiments/bounds.py.
 """
@@ -25,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_X, measurement_jacobian, transition_matrix
+from radar_ekf.models import DIM_X, transition_matrix
 
 
 @dataclass(frozen=True)
@@ -47,14 +48,6 @@ class Bound:
         return position, velocity
 
 
-def symmetric_inverse(matrix: FloatArray) -> FloatArray:
-    """The inverse of a symmetric positive-definite matrix through its Cholesky factor
-    (``A^-1 = L^-T L^-1``), symmetrised: it stays symmetric where np.linalg.inv drifts."""
-    lower_inverse = np.linalg.inv(np.linalg.cholesky(matrix))
-    inverse: FloatArray = lower_inverse.T @ lower_inverse
-    return 0.5 * (inverse + inverse.T)
-
-
 def information_recursion(
     t: FloatArray,
     truth_state: FloatArray,
@@ -64,39 +57,136 @@ def information_recursion(
     measurement_noise: FloatArray,
     p_detect: float,
 ) -> tuple[FloatArray, FloatArray]:
-    """The PCRLB recursion above from sample ``start`` (J = P0^-1) to the last sample.
+    """The PCRLB recursion above from sample ``start`` (J = P0^-1) to the last sample, for one run.
 
     ``truth_state`` (T, 6): the true [v, R] (R relative to the observer); ``step_noise`` (T, 6, 6):
     Q of the step into sample k; ``measurement_noise`` (T, 3, 3): R(k). Returns the position and
     velocity bounds (T - start,) at samples start, start + 1, ... (none if start is past the
     last sample: the filter never started; NaN from a step whose
-    matrices are not positive definite: a non-PD P0 or a singular R, where no bound exists)."""
-    count = max(t.size - start, 0)
-    position = np.empty(count)
-    velocity = np.empty(count)
-    if count == 0:  # the filter never started (fewer than two detections): no bound
-        return position, velocity
-    covariance = P0
-    position[0] = np.sqrt(np.trace(covariance[3:6, 3:6]))
-    velocity[0] = np.sqrt(np.trace(covariance[:3, :3]))
-    try:
-        symmetric_inverse(P0)  # only to test it: J(k0) = P0^-1 exists
-    except np.linalg.LinAlgError:  # a P0 that is not positive definite (the filter fails too)
-        position[1:] = velocity[1:] = np.nan
-        return position, velocity
-    for i, k in enumerate(range(start + 1, t.size), start=1):
-        F = transition_matrix(float(t[k] - t[k - 1]))
-        prior = F @ covariance @ F.T + step_noise[k]
-        H = measurement_jacobian(truth_state[k])
-        try:
-            information = symmetric_inverse(prior) + p_detect * (H.T @ np.linalg.solve(measurement_noise[k], H))
-            covariance = symmetric_inverse(information)
-        except np.linalg.LinAlgError:  # no bound from here on (NaN), rather than a wrong one
-            position[i:] = velocity[i:] = np.nan
-            break
-        position[i] = np.sqrt(np.trace(covariance[3:6, 3:6]))
-        velocity[i] = np.sqrt(np.trace(covariance[:3, :3]))
+    matrices are not positive definite: a non-PD P0 or innovation covariance S, where no bound exists)."""
+    position, velocity = information_recursion_runs(
+        t, truth_state[None], np.array([start]), P0[None], step_noise, None, measurement_noise, p_detect
+    )
+    return position[0, start:], velocity[0, start:]
+
+
+def _traces(covariance: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """sqrt(trace) of the position and the velocity blocks of covariances (..., 6, 6)."""
+    with np.errstate(invalid="ignore"):  # a P0 that is not positive definite may have a negative trace: NaN
+        position = np.sqrt(np.trace(covariance[..., 3:6, 3:6], axis1=-2, axis2=-1))
+        velocity = np.sqrt(np.trace(covariance[..., :3, :3], axis1=-2, axis2=-1))
     return position, velocity
+
+
+def _posterior(prior: FloatArray, H: FloatArray, R: FloatArray, p_detect: float) -> FloatArray:
+    """J(k)^-1 = ((prior)^-1 + p_d H^T R^-1 H)^-1 for matrices stacked on axis 0, in its
+    covariance form (the matrix inversion lemma): the Kalman update with noise R / p_d in Joseph
+    form, ``(I - K H) prior (I - K H)^T + K (R / p_d) K^T``, ``K = prior H^T S^-1``. One 3 x 3
+    solve a step where the information form takes two 6 x 6 inversions (3x the time); the two
+    agree to 1e-9 (tests/unit/test_bounds.py). LinAlgError where S is not positive definite."""
+    noise = R / p_detect
+    Ht = np.swapaxes(H, -1, -2)
+    PHt = prior @ Ht
+    S = H @ PHt + noise
+    np.linalg.cholesky(S)  # only to test it: S positive definite, else no bound from here
+    K = np.swapaxes(np.linalg.solve(S, np.swapaxes(PHt, -1, -2)), -1, -2)
+    IKH = np.eye(DIM_X) - K @ H
+    posterior = IKH @ prior @ np.swapaxes(IKH, -1, -2) + K @ noise @ np.swapaxes(K, -1, -2)
+    return 0.5 * (posterior + np.swapaxes(posterior, -1, -2))
+
+
+def information_recursion_runs(
+    t: FloatArray,
+    truth_state: FloatArray,
+    start: np.ndarray,
+    P0: FloatArray,
+    step_noise: FloatArray,
+    departures: FloatArray | None,
+    measurement_noise: FloatArray,
+    p_detect: float,
+) -> tuple[FloatArray, FloatArray]:
+    """The recursion for N runs at once, each from its own start: ``truth_state`` (N, T, 6),
+    ``start`` (N,), ``P0`` (N, 6, 6), ``step_noise`` (T, 6, 6) shared by the runs, plus each
+    run's ``departures`` (N, T, 6), whose outer products w w^T are added to it
+    (:func:`maneuver_departures`), ``measurement_noise`` (T, 3, 3) or (N, T, 3, 3). Returns the
+    position and velocity bounds (N, T): NaN before a run's start and from a step where its
+    matrices are not positive definite. The same arithmetic as one run at a time (batched
+    LAPACK calls, one matrix each)."""
+    runs, steps = truth_state.shape[:2]
+    position = np.full((runs, steps), np.nan)
+    velocity = np.full((runs, steps), np.nan)
+    covariance = np.array(P0, dtype=float, copy=True)
+    alive = np.ones(runs, dtype=bool)
+    for n in range(runs):
+        try:
+            np.linalg.cholesky(P0[n])  # only to test it: J(k0) = P0^-1 exists
+        except np.linalg.LinAlgError:  # a P0 that is not positive definite (the filter fails too)
+            alive[n] = False
+    per_run_R = measurement_noise.ndim == 4
+    for k in range(int(start.min(initial=steps)), steps):
+        starting = start == k
+        if starting.any():
+            position[starting, k], velocity[starting, k] = _traces(P0[starting])
+        idx = np.flatnonzero((start < k) & alive)
+        if idx.size == 0:
+            continue
+        F = transition_matrix(float(t[k] - t[k - 1]))
+        prior = F @ covariance[idx] @ F.T + step_noise[k]
+        if departures is not None:
+            w = departures[idx, k]
+            prior += w[:, :, None] * w[:, None, :]
+        H = measurement_jacobians(truth_state[idx, k])
+        R = measurement_noise[idx, k] if per_run_R else measurement_noise[k]
+        try:
+            updated = _posterior(prior, H, R, p_detect)
+        except np.linalg.LinAlgError:  # find the runs that fail; no bound for them from here on
+            updated = np.empty_like(prior)
+            for j, n in enumerate(idx.tolist()):
+                try:
+                    updated[j] = _posterior(prior[j : j + 1], H[j : j + 1], R[j : j + 1] if per_run_R else R,
+                                            p_detect)[0]  # fmt: skip
+                except np.linalg.LinAlgError:
+                    alive[n] = False
+            keep = alive[idx]
+            idx, updated = idx[keep], updated[keep]
+        covariance[idx] = updated
+        position[idx, k], velocity[idx, k] = _traces(updated)
+    return position, velocity
+
+
+def measurement_jacobians(x: FloatArray) -> FloatArray:
+    """models.measurement_jacobian of states (N, 6) at once: (N, 3, 6), the same floats."""
+    rx, ry, rz = x[:, 3], x[:, 4], x[:, 5]
+    rxy2 = rx * rx + ry * ry
+    rxy = np.sqrt(rxy2)
+    r2 = rxy2 + rz * rz
+    r = np.sqrt(r2)
+    jac = np.zeros((x.shape[0], 3, DIM_X))
+    jac[:, 0, 3], jac[:, 0, 4], jac[:, 0, 5] = rx / r, ry / r, rz / r
+    jac[:, 1, 3], jac[:, 1, 4] = ry / rxy2, -rx / rxy2
+    jac[:, 2, 3], jac[:, 2, 4], jac[:, 2, 5] = -rx * rz / (r2 * rxy), -ry * rz / (r2 * rxy), rxy / r2
+    return jac
+
+
+def maneuver_departures(
+    t: FloatArray,
+    target_position: FloatArray,
+    target_velocity: FloatArray,
+    maneuvers: list[tuple[float, float]],
+) -> FloatArray:
+    """Each step's departure from constant velocity (T, 6), zero but for the steps that overlap
+    a manoeuvre: ``w(k) = [v(k) - v(k-1), p(k) - p(k-1) - dt v(k-1)]`` from the noise-free
+    absolute target motion, what the CV model must take as process noise there."""
+    previous, current = t[:-1], t[1:]
+    overlaps = np.zeros(t.size - 1, dtype=bool)
+    for start, end in maneuvers:  # a turn overlaps the step; a step change (start == end) falls in it
+        overlaps |= ((previous < end) & (current > start)) | ((start == end) & (previous < start) & (start <= current))
+    w = np.zeros((t.size, DIM_X))
+    k = np.flatnonzero(overlaps) + 1
+    dt = (t[k] - t[k - 1])[:, None]
+    w[k, :3] = target_velocity[k] - target_velocity[k - 1]
+    w[k, 3:] = target_position[k] - target_position[k - 1] - dt * target_velocity[k - 1]
+    return w
 
 
 def maneuver_noise(
@@ -106,28 +196,11 @@ def maneuver_noise(
     maneuvers: list[tuple[float, float]],
 ) -> FloatArray:
     """Q(k) of the truth's manoeuvres as best-fitting Gaussians (Hernandez, Ristic and Farina,
-    Fusion 2005): (T, 6, 6), zero but for the steps that overlap a manoeuvre.
+    Fusion 2005): (T, 6, 6), ``w(k) w(k)^T`` of :func:`maneuver_departures`.
 
-    A step's departure from constant velocity, from the noise-free absolute target motion,
-    ``w(k) = [v(k) - v(k-1), p(k) - p(k-1) - dt v(k-1)]``, is what the CV model must take as
-    process noise there. A tracker that knows when and how hard the target manoeuvres but not
-    which way sees ``+w(k)`` or ``-w(k)`` with equal probability: mean 0 and covariance
-    ``w(k) w(k)^T``, the Gaussian with the same first two moments. (The sign is drawn anew
-    each step, so the bound does not credit a tracker for learning the sense of a turn.)"""
-    noise = np.zeros((t.size, DIM_X, DIM_X))
-    for k in range(1, t.size):
-        overlaps = any(
-            (t[k - 1] < end and t[k] > start) or (start == end and t[k - 1] < start <= t[k])  # a turn; a step change
-            for start, end in maneuvers
-        )
-        if not overlaps:
-            continue
-        dt = t[k] - t[k - 1]
-        w = np.concatenate(
-            (
-                target_velocity[k] - target_velocity[k - 1],
-                target_position[k] - target_position[k - 1] - dt * target_velocity[k - 1],
-            )
-        )
-        noise[k] = np.outer(w, w)
-    return noise
+    A tracker that knows when and how hard the target manoeuvres but not which way sees
+    ``+w(k)`` or ``-w(k)`` with equal probability: mean 0 and covariance ``w(k) w(k)^T``, the
+    Gaussian with the same first two moments. (The sign is drawn anew each step, so the bound
+    does not credit a tracker for learning the sense of a turn.)"""
+    w = maneuver_departures(t, target_position, target_velocity, maneuvers)
+    return w[:, :, None] * w[:, None, :]

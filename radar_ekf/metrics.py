@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from radar_ekf.geometry import FloatArray, wrap_180, wrap_360
+from radar_ekf.phases import Intervals, maneuver_groups
 from radar_ekf.stats import chi2_quantile
 
 PARAMETERS: tuple[str, ...] = ("course", "speed", "elevation")
@@ -99,6 +100,26 @@ def phase_masks(t: FloatArray, t0: float, maneuvers: list[tuple[float, float]]) 
         "before_maneuver": started & (t < first_start),
         "after_maneuver": started & (t >= first_start),
     }
+
+
+def convergence_by_run(
+    t: FloatArray,
+    errors: dict[str, FloatArray],
+    tolerances: dict[str, float],
+    t0: float,
+    run_maneuvers: typing.Sequence[Intervals],
+) -> dict[tuple[str, str], FloatArray]:
+    """:func:`convergence_arrays` with each run's phases (:func:`phase_masks`) from its own
+    manoeuvre times; NaN for a run whose phase has no sample."""
+    groups = maneuver_groups(run_maneuvers)
+    if len(groups) == 1:
+        return convergence_arrays(t, errors, tolerances, phase_masks(t, t0, groups[0][0]))
+    out: dict[tuple[str, str], FloatArray] = {}
+    for intervals, rows in groups:
+        part = convergence_arrays(t, {k: v[rows] for k, v in errors.items()}, tolerances, phase_masks(t, t0, intervals))
+        for key, values in part.items():
+            out.setdefault(key, np.full(len(run_maneuvers), np.nan))[rows] = values
+    return out
 
 
 @dataclass(frozen=True)
@@ -224,25 +245,37 @@ class DetectorRates:
 def detector_columns(
     t: FloatArray, window_sum: FloatArray, maneuver: np.ndarray, maneuvers: list[tuple[float, float]]
 ) -> DetectorColumns:
-    """:class:`DetectorRates` of every run of ``window_sum`` and ``maneuver`` (runs, T) at once."""
-    decided = np.isfinite(window_sum)
-    first_start = maneuvers[0][0] if maneuvers else np.inf
-    before = decided & (t < first_start)
-    inside = np.zeros(t.size, dtype=bool)
-    for start, end in maneuvers:
-        inside |= (t >= start) & (t <= end)
-    after = decided & ~inside & (t >= first_start)
+    """:class:`DetectorRates` of every run of ``window_sum`` and ``maneuver`` (runs, T) at once,
+    all with the manoeuvres ``maneuvers``."""
+    return detector_columns_by_run(t, window_sum, maneuver, [maneuvers] * window_sum.shape[0])
+
+
+def detector_columns_by_run(
+    t: FloatArray, window_sum: FloatArray, maneuver: np.ndarray, run_maneuvers: typing.Sequence[Intervals]
+) -> DetectorColumns:
+    """:class:`DetectorRates` of every run at once, each with its own manoeuvre times (a drawn
+    turn: the delay is from its own start): before its first turn, inside any, after them."""
     runs = window_sum.shape[0]
+    decided = np.isfinite(window_sum)
+    first_start = np.array([intervals[0][0] if intervals else np.inf for intervals in run_maneuvers])[:, None]
+    inside = np.zeros(window_sum.shape, dtype=bool)
+    for intervals, rows in maneuver_groups(run_maneuvers):
+        mask = np.zeros(t.size, dtype=bool)
+        for start, end in intervals:
+            mask |= (t >= start) & (t <= end)
+        inside[rows] = mask
+    before = decided & (t < first_start)
+    after = decided & ~inside & (t >= first_start)
     delay = np.full(runs, np.nan)
     flagged_at_start = np.zeros(runs, dtype=bool)
-    if maneuvers:
-        hits = maneuver & (t >= first_start)
-        hit = hits.any(axis=1)
-        delay[hit] = t[np.argmax(hits[hit], axis=1)] - first_start
-        # The decision in force when the turn starts: that of the last sample before it.
-        before_start = np.flatnonzero(t < first_start)
-        if before_start.size:
-            flagged_at_start = maneuver[:, before_start[-1]].copy()
+    turning = np.isfinite(first_start[:, 0])
+    hits = maneuver & (t >= first_start) & turning[:, None]
+    hit = hits.any(axis=1)
+    delay[hit] = t[np.argmax(hits[hit], axis=1)] - first_start[hit, 0]
+    # The decision in force when the turn starts: that of the last sample before it.
+    last_before = np.searchsorted(t, first_start[:, 0], side="left") - 1
+    known = turning & (last_before >= 0)
+    flagged_at_start[known] = maneuver[np.flatnonzero(known), last_before[known]]
 
     def share(mask: np.ndarray) -> FloatArray:
         count = mask.sum(axis=1)

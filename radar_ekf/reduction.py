@@ -20,6 +20,7 @@ import numpy as np
 
 from radar_ekf.geometry import FloatArray
 from radar_ekf.metrics import PARAMETERS, UNITS
+from radar_ekf.phases import PHASE_NAMES
 from radar_ekf.stats import chi2_quantile_array
 
 
@@ -194,3 +195,74 @@ class ProbabilityHistograms:
         low = self.order_statistic(j)
         high = self.order_statistic(np.minimum(j + 1, np.maximum(count - 1, 0)))
         return np.where(count > 0, low + (h - j) * (high - low), np.nan)
+
+
+@dataclass
+class PhaseSums:
+    """Per phase (before, during, after the manoeuvre) and step, running sums over the runs in
+    that phase at that step of the squared position and velocity errors, and of the same over
+    the cells a bound covers beside the bound's own square: the pooled RMSE of a phase and its
+    ratio to a bound (compare.csv) when each run has phases of its own (a drawn turn). Added in
+    run order like :class:`StepSums`; with phases shared by every run the pooled RMSE is the
+    same float as ``StepSums.pooled_rmse`` over the phase's steps."""
+
+    steps: int
+    bound_names: tuple[str, ...] = ()
+    in_phase: dict[str, np.ndarray] = field(init=False)  # steps where some run is in the phase
+    count: dict[str, np.ndarray] = field(init=False)  # runs estimated and in the phase, per step
+    squared: dict[tuple[str, str], FloatArray] = field(init=False)  # (phase, position|velocity)
+    covered: dict[tuple[str, str], np.ndarray] = field(init=False)  # (phase, bound): cells it covers
+    bounded: dict[tuple[str, str, str], FloatArray] = field(init=False)  # (phase, bound, error|bound_quantity)
+
+    QUANTITIES = ("position", "velocity")
+
+    def __post_init__(self) -> None:
+        self.in_phase = {p: np.zeros(self.steps, dtype=bool) for p in PHASE_NAMES}
+        self.count = {p: np.zeros(self.steps, dtype=np.int64) for p in PHASE_NAMES}
+        self.squared = {(p, q): np.zeros(self.steps) for p in PHASE_NAMES for q in self.QUANTITIES}
+        self.covered = {(p, b): np.zeros(self.steps, dtype=np.int64) for p in PHASE_NAMES for b in self.bound_names}
+        self.bounded = {(p, b, f"{w}_{q}"): np.zeros(self.steps) for p in PHASE_NAMES for b in self.bound_names
+                        for w in ("error", "bound") for q in self.QUANTITIES}  # fmt: skip
+
+    def add(
+        self,
+        valid: np.ndarray,
+        squared: dict[str, FloatArray],
+        phases: dict[str, np.ndarray],
+        bounds: dict[str, tuple[FloatArray, FloatArray]],
+    ) -> None:
+        """A chunk: which cells hold an estimate (runs, T), their :func:`squared_errors`, each
+        run's phase masks (runs, T) and each bound's (position, velocity) per cell (runs, T)."""
+        for phase in PHASE_NAMES:
+            cells = valid & phases[phase]
+            self.in_phase[phase] |= phases[phase].any(axis=0)
+            self.count[phase] += cells.sum(axis=0)
+            for q in self.QUANTITIES:
+                add_in_run_order(self.squared[(phase, q)], np.where(cells, squared[q], 0.0))
+            for name in self.bound_names:
+                position, velocity = bounds[name]
+                inside = cells & np.isfinite(position) & np.isfinite(velocity)
+                self.covered[(phase, name)] += inside.sum(axis=0)
+                for q, bound in zip(self.QUANTITIES, (position, velocity), strict=True):
+                    add_in_run_order(self.bounded[(phase, name, f"error_{q}")], np.where(inside, squared[q], 0.0))
+                    add_in_run_order(self.bounded[(phase, name, f"bound_{q}")], np.where(inside, bound * bound, 0.0))
+
+    def pooled_rmse(self, phase: str, quantity: str) -> float:
+        """sqrt of the mean squared error over every cell (run, step) in ``phase``; NaN if none."""
+        steps = self.in_phase[phase]
+        count = int(self.count[phase][steps].sum())
+        return math.sqrt(float(self.squared[(phase, quantity)][steps].sum()) / count) if count else float("nan")
+
+    def over_bound(self, phase: str, bound: str, quantity: str) -> float:
+        """The pooled RMSE over the pooled bound, both over the cells of ``phase`` the bound covers."""
+        steps = self.in_phase[phase]
+        if not int(self.covered[(phase, bound)][steps].sum()):
+            return float("nan")
+        error = float(self.bounded[(phase, bound, f"error_{quantity}")][steps].sum())
+        limit = float(self.bounded[(phase, bound, f"bound_{quantity}")][steps].sum())
+        return math.sqrt(error / limit) if limit > 0.0 else float("nan")
+
+    def whole_steps(self, phase: str, runs: np.ndarray) -> np.ndarray:
+        """Steps where every run estimated there is in ``phase`` (``runs``: StepSums.runs): where a
+        per-step average over the runs (the ANEES) belongs to the phase alone."""
+        return np.asarray(self.in_phase[phase] & (self.count[phase] == runs) & (runs > 0))

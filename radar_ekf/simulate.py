@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import functools
 import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,10 +17,11 @@ from radar_ekf.geometry import (
     FloatArray,
     cartesian_to_polar,
     polar_to_cartesian,
-    turn_sweep_deg,
     velocity_from_course,
     wrap_pi,
 )
+from radar_ekf.scenario.loading import with_values
+from radar_ekf.scenario.random_fields import Value, draw_values
 from radar_ekf.scenario.schema import Maneuver, Observer, Scenario, Target
 
 
@@ -73,7 +74,7 @@ def plan_segments(
         position = position[0]
         speed = man.speed_mps if man.speed_mps is not None else speed
         climb = man.climb_rate_mps if man.climb_rate_mps is not None else climb
-        sweep = np.radians(turn_sweep_deg(np.degrees(course), man.final_course_deg, man.direction))
+        sweep = np.radians(man.sweep_deg(float(np.degrees(course))))
         if sweep != 0.0:
             omega = np.sign(sweep) * np.radians(man.turn_rate_dps)
             t_end = man.start_s + sweep / omega
@@ -83,7 +84,8 @@ def plan_segments(
             t = t_end
         else:
             t = man.start_s
-        course = np.radians(man.final_course_deg)
+        # final_course_deg itself where given (not course + sweep, a rounding away from it)
+        course = course + sweep if man.final_course_deg is None else np.radians(man.final_course_deg)
     segments.append(Segment(t, np.inf, position, float(course), speed, climb, 0.0))
     return segments
 
@@ -154,6 +156,7 @@ class Simulation:
     maneuvers: list[tuple[float, float]]
     seed: np.random.SeedSequence
     observer_used: FloatArray
+    drawn: dict[str, Value] = field(default_factory=dict)  # this run's drawn fields (dotted path -> value)
 
     @property
     def detected(self) -> np.ndarray:
@@ -232,9 +235,10 @@ class BatchSimulation:
     target_position: FloatArray  # (N, T, 3)
     target_velocity: FloatArray  # (N, T, 3)
     z: FloatArray  # (N, T, 3), NaN rows = missed detections
-    maneuvers: list[tuple[float, float]]
+    run_maneuvers: list[list[tuple[float, float]]]  # each run's (start, end) of its manoeuvres
     seeds: list[np.random.SeedSequence]
     observer_used: FloatArray  # (N, T, 3)
+    drawn: dict[str, list[Value]] = field(default_factory=dict)  # dotted path -> each run's draw
 
     @property
     def runs(self) -> int:
@@ -256,7 +260,8 @@ class BatchSimulation:
         idx = np.asarray(indices, dtype=np.int64)
         return BatchSimulation(
             self.t, self.observer_position, self.target_position[idx], self.target_velocity[idx], self.z[idx],
-            self.maneuvers, [self.seeds[i] for i in idx], self.observer_used[idx],
+            [self.run_maneuvers[i] for i in idx], [self.seeds[i] for i in idx], self.observer_used[idx],
+            {path: [values[i] for i in idx] for path, values in self.drawn.items()},
         )  # fmt: skip
 
     def run(self, i: int) -> Simulation:
@@ -267,9 +272,10 @@ class BatchSimulation:
             self.target_position[i],
             self.target_velocity[i],
             self.z[i],
-            self.maneuvers,
+            self.run_maneuvers[i],
             self.seeds[i],
             self.observer_used[i],
+            {path: values[i] for path, values in self.drawn.items()},
         )
 
 
@@ -301,6 +307,18 @@ def simulate_batch(
     count = len(seeds)
     target_position = np.broadcast_to(base_position, (count, t.size, 3)).copy()
     target_velocity = np.broadcast_to(base_velocity, (count, t.size, 3)).copy()
+    run_maneuvers = [maneuver_intervals(scenario)] * count
+    drawn: dict[str, list[Value]] = {f.dotted: [] for f in scenario.random_fields}
+    if scenario.is_random:  # each run's own target, from its own draws (random_fields.py)
+        origin = observer_start(obs)
+        run_maneuvers = []
+        for n, seed in enumerate(seeds):
+            values = draw_values(scenario.random_fields, seed)
+            realised = with_values(scenario, values)  # the same as realised_scenario(scenario, seed)
+            target_position[n], target_velocity[n] = trajectory(target_segments(realised.target, origin), t)
+            run_maneuvers.append(maneuver_intervals(realised))
+            for f in scenario.random_fields:
+                drawn[f.dotted].append(values[f.path])
     unit_noise = np.empty((count, t.size, 3))
     missed = np.zeros((count, t.size), dtype=bool)
     observer_used = np.broadcast_to(observer_position, (count, t.size, 3)).copy()
@@ -320,8 +338,25 @@ def simulate_batch(
     z[..., 1] = wrap_pi(z[..., 1])
     z[missed] = np.nan
     return BatchSimulation(
-        t, observer_position, target_position, target_velocity, z, maneuver_intervals(scenario), seeds, observer_used
+        t, observer_position, target_position, target_velocity, z, run_maneuvers, seeds, observer_used, drawn
     )
+
+
+def realised_scenario(scenario: Scenario, seed: np.random.SeedSequence) -> Scenario:
+    """The scenario as run ``seed`` draws it (itself if nothing is random)."""
+    return with_values(scenario, draw_values(scenario.random_fields, seed)) if scenario.is_random else scenario
+
+
+def planned_targets(scenario: Scenario, batch: BatchSimulation) -> tuple[FloatArray, FloatArray]:
+    """Each run's planned target motion, position and velocity (N, T, 3): its drawn legs and
+    turns without the target's process noise (what the bounds follow)."""
+    origin = observer_start(scenario.observer)
+    position = np.empty((batch.runs, batch.t.size, 3))
+    velocity = np.empty_like(position)
+    for n, seed in enumerate(batch.seeds):
+        segments = target_segments(realised_scenario(scenario, seed).target, origin)
+        position[n], velocity[n] = trajectory(segments, batch.t)
+    return position, velocity
 
 
 def simulate(scenario: Scenario, run_index: int = 0) -> Simulation:

@@ -97,6 +97,7 @@ def compare(
 
     from radar_ekf.experiments.compare import run_compare
     from radar_ekf.experiments.scoring import compare_table, figure
+    from radar_ekf.reports.common import fmt_seconds
     from radar_ekf.reports.compare import write_compare_results
 
     command = command_line()
@@ -150,6 +151,6 @@ def compare(
         click.echo(
             f"  {name:<{width}}  {rmse:>10,.0f} m  "
             f"{('n.c.' if not math.isfinite(sol) else f'{sol:g} s') if maneuvers else '-':>19}  "
-            f"{(f'{delay:g} s' if math.isfinite(delay) else '-'):>15}  "
+            f"{(f'{fmt_seconds(delay)} s' if math.isfinite(delay) else '-'):>15}  "
             f"{(f'{100 * alarms:.2f} %' if math.isfinite(alarms) else '-'):>12}"
         )

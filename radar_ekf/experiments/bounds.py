@@ -5,7 +5,7 @@
 - ``truth``: the target as it is simulated: its own white acceleration
   (``target.process_noise_mps2``, none in the bundled scenarios) and, during a manoeuvre, the
   best-fitting Gaussian of the manoeuvre's departure from constant velocity
-  (bounds.maneuver_noise).
+  (bounds.maneuver_noise, from each step's departure from constant velocity).
 
 Both use R of the radar (plus ``observer.gps_sigma_m^2 H_r H_r^T`` for the observer position's
 error, the filter's own model of it), ``radar.p_detect``, and J(t0) = P0^-1 of run 0's filter
@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from radar_ekf.bounds import Bound, information_recursion, maneuver_noise
+from radar_ekf.bounds import Bound, information_recursion_runs, maneuver_departures, measurement_jacobians
 from radar_ekf.filters.base import FilterSetup
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_X, measurement_jacobian, measurement_noise, process_noise
+from radar_ekf.models import DIM_X, measurement_noise, process_noise
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import maneuver_intervals, noise_free_truth
 
@@ -34,28 +34,48 @@ def white_noise_steps(t: FloatArray, sigma: float) -> FloatArray:
 
 def scenario_bounds(scenario: Scenario, t: FloatArray, setup: FilterSetup) -> list[Bound]:
     """The ``cv`` and ``truth`` bounds of ``scenario`` at the samples ``t`` from ``setup``'s
-    start (run 0's filter setup)."""
+    start (run 0's filter setup), along its planned trajectory."""
     target_position, target_velocity, observer_position = noise_free_truth(scenario, t)
-    truth_state = np.hstack((target_velocity, target_position - observer_position))
+    bounds = run_bounds(
+        scenario, t, observer_position, target_position[None], target_velocity[None],
+        [maneuver_intervals(scenario)], [setup],
+    )  # fmt: skip
+    start = setup.start_index
+    return [Bound(name, t[start:], position[0, start:], velocity[0, start:])
+            for name, (position, velocity) in bounds.items()]  # fmt: skip
+
+
+def run_bounds(
+    scenario: Scenario,
+    t: FloatArray,
+    observer_position: FloatArray,
+    target_position: FloatArray,
+    target_velocity: FloatArray,
+    run_maneuvers: list[list[tuple[float, float]]],
+    setups: list[FilterSetup],
+) -> dict[str, tuple[FloatArray, FloatArray]]:
+    """Both bounds of N runs, each along its own planned (noise-free) target motion
+    ``target_position``/``target_velocity`` (N, T, 3) with its manoeuvres and from its own
+    filter start: name -> (position, velocity) bounds (N, T), NaN before a run's start."""
+    truth_state = np.concatenate((target_velocity, target_position - observer_position), axis=-1)
     radar = scenario.radar
     R = measurement_noise(
         radar.sigma_range_m, np.radians(radar.sigma_bearing_deg), np.radians(radar.sigma_elevation_deg)
     )
-    noise = np.broadcast_to(R, (t.size, 3, 3)).copy()
+    noise = np.broadcast_to(R, (t.size, 3, 3))
     gps = scenario.observer.gps_sigma_m
     if gps > 0.0:
-        for k in range(t.size):
-            H_r = measurement_jacobian(truth_state[k])[:, 3:6]
-            noise[k] += gps**2 * (H_r @ H_r.T)
+        H_r = measurement_jacobians(truth_state.reshape(-1, DIM_X))[:, :, 3:6]
+        noise = R + gps**2 * (H_r @ np.swapaxes(H_r, -1, -2)).reshape((*truth_state.shape[:2], 3, 3))
+    departures = np.stack([maneuver_departures(t, target_position[n], target_velocity[n], run_maneuvers[n])
+                           for n in range(len(setups))])  # fmt: skip
+    start = np.array([s.start_index for s in setups])
+    P0 = np.stack([s.P0 for s in setups])
     steps = {
-        "cv": white_noise_steps(t, scenario.filter.sigma_w_mps2),
-        "truth": white_noise_steps(t, scenario.target.process_noise_mps2)
-        + maneuver_noise(t, target_position, target_velocity, maneuver_intervals(scenario)),
+        "cv": (white_noise_steps(t, scenario.filter.sigma_w_mps2), None),
+        "truth": (white_noise_steps(t, scenario.target.process_noise_mps2), departures),
     }
-    bounds = []
-    for name, step_noise in steps.items():
-        position, velocity = information_recursion(
-            t, truth_state, setup.start_index, setup.P0, step_noise, noise, radar.p_detect
-        )
-        bounds.append(Bound(name, t[setup.start_index :], position, velocity))
-    return bounds
+    return {
+        name: information_recursion_runs(t, truth_state, start, P0, shared, drawn, noise, radar.p_detect)
+        for name, (shared, drawn) in steps.items()
+    }

@@ -27,9 +27,9 @@ from radar_ekf.detector import DetectorSettings
 from radar_ekf.experiments.executors import describe, executor_for, worker_count
 from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for, resolved_filters
 from radar_ekf.experiments.filter_runs import run_filter
-from radar_ekf.experiments.monte_carlo import FilterSummary, Progress, first_run_bounds, stream_runs
+from radar_ekf.experiments.monte_carlo import BoundSums, FilterSummary, Progress, stream_runs, summaries_envelope
 from radar_ekf.geometry import FloatArray
-from radar_ekf.metrics import DetectorColumns, detection_delays, detector_columns, time_quantiles
+from radar_ekf.metrics import DetectorColumns, detection_delays, detector_columns_by_run, time_quantiles
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import BatchSimulation, jittered_times, maneuver_intervals
 
@@ -49,7 +49,7 @@ class CompareResult:
     wall_seconds: float = 0.0
     tradeoff: pd.DataFrame | None = None
     executor: str = "1 process"  # where the reference-engine filters ran (executors.describe)
-    bounds: list[Bound] = field(default_factory=list)  # the PCRLBs from run 0's start (bounds.py)
+    bounds: list[Bound] = field(default_factory=list)  # the PCRLBs (monte_carlo.BoundSums.bounds)
 
     def bound(self, name: str) -> Bound | None:
         return next((b for b in self.bounds if b.name == name), None)
@@ -79,7 +79,7 @@ def run_compare(
     settings = scenario.compare
     chosen = resolved_filters(scenario) + list(extra_filters)
     t = jittered_times(scenario)
-    maneuvers = maneuver_intervals(scenario)
+    maneuvers = maneuver_intervals(scenario)  # the nominal turn's: whether there is one
     grid = TradeoffGrid(scenario, settings.tradeoff_alphas, settings.tradeoff_windows, settings.tradeoff_rhos, engine)
     with_tradeoff = tradeoff and bool(maneuvers)
     extra = (len(grid.configs), grid.add) if with_tradeoff and grid.configs else None
@@ -87,17 +87,18 @@ def run_compare(
     # The executor first: a scheduler that cannot be reached fails before any work is done.
     with executor_for(jobs if needs_workers else 1, cluster if needs_workers else None) as executor:
         workers = worker_count(executor, jobs)
+        bounds = BoundSums(scenario, t)
         filters = stream_runs(
-            scenario, runs, chosen, engine, (), chunk_runs, executor, workers, cluster, progress, extra
+            scenario, runs, chosen, engine, (), chunk_runs, executor, workers, cluster, progress, extra, bounds
         )
     result = CompareResult(
-        scenario, t, maneuvers, runs, engine, {r.name: r for r in chosen}, filters,
+        scenario, t, summaries_envelope(scenario, filters), runs, engine, {r.name: r for r in chosen}, filters,
         {name: summary.cpu_seconds for name, summary in filters.items()},
     )  # fmt: skip
     result.executor = describe(jobs, cluster) if needs_workers else "1 process"
     if with_tradeoff:
         result.tradeoff = grid.table()
-    result.bounds = first_run_bounds(scenario)
+    result.bounds = bounds.bounds()
     result.wall_seconds = time.perf_counter() - started
     return result
 
@@ -125,7 +126,7 @@ class TradeoffGrid:
         for detector, parts in zip(self.configs, self.parts, strict=True):
             resolved = ResolvedFilter("tradeoff", "ekf", "chi2_window", self.scenario.filter.sigma_w_mps2, detector)
             _, track, _ = run_filter(self.scenario, batch, resolved, self.engine, warm_up=first)
-            parts.append(detector_columns(batch.t, track.window_sum, track.maneuver, batch.maneuvers))
+            parts.append(detector_columns_by_run(batch.t, track.window_sum, track.maneuver, batch.run_maneuvers))
             del track  # one configuration's track at a time
 
     def table(self) -> pd.DataFrame:

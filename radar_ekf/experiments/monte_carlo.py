@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from radar_ekf.bounds import Bound
-from radar_ekf.experiments.bounds import scenario_bounds
+from radar_ekf.experiments.bounds import run_bounds, scenario_bounds
 from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for
 from radar_ekf.experiments.filter_runs import run_filter, scenario_filter
 from radar_ekf.experiments.single import filter_setups, filters_to_run, tolerances_of
@@ -30,15 +30,22 @@ from radar_ekf.geometry import FloatArray
 from radar_ekf.initialise import earliest_start
 from radar_ekf.metrics import (
     DetectorColumns,
-    convergence_arrays,
-    detector_columns,
+    convergence_by_run,
+    detector_columns_by_run,
     parameter_errors,
-    phase_masks,
     target_parameters,
 )
-from radar_ekf.reduction import ProbabilityHistograms, StepSums, squared_errors
+from radar_ekf.phases import Intervals, maneuver_groups, run_phase_masks
+from radar_ekf.reduction import PhaseSums, ProbabilityHistograms, StepSums, add_in_run_order, squared_errors
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import BatchSimulation, jittered_times, maneuver_intervals, simulate_batch
+from radar_ekf.simulate import (
+    BatchSimulation,
+    jittered_times,
+    maneuver_intervals,
+    planned_targets,
+    realised_scenario,
+    simulate_batch,
+)
 
 CHUNK_BYTES = 96 * 2**20  # working set of one chunk: truth, measurements, a track and its metrics
 BYTES_PER_RUN_STEP = 8 * 64  # ~64 float64 per run and sample while a chunk is evaluated (measured)
@@ -70,6 +77,8 @@ class FilterSummary:
     failed_reason: np.ndarray  # filters.base FAILED_* codes
     peak_position_error_m: FloatArray  # largest position error from the first turn's start on (NaN: none)
     modes: ProbabilityHistograms | None  # an IMM's mode probabilities per step
+    phases: PhaseSums  # per-phase sums with each run's own phases (compare.csv's RMSEs and ratios)
+    maneuver_spans: FloatArray  # (N, manoeuvres, 2): each run's (start, end) times, its own when drawn
     cpu_seconds: float = 0.0  # of the filtering (all threads and worker processes)
     wall_seconds: float = 0.0
 
@@ -92,40 +101,47 @@ class FilterAccumulator:
 
     resolved: ResolvedFilter
     t: FloatArray
-    maneuvers: list[tuple[float, float]]
     t0: float
     tolerances: dict[str, float]
+    bound_names: tuple[str, ...] = ()
     sums: StepSums = field(init=False)
+    phases: PhaseSums = field(init=False)
     modes: ProbabilityHistograms | None = field(init=False, default=None)
     parts: dict[str, list[typing.Any]] = field(init=False)
     cpu_seconds: float = 0.0
     wall_seconds: float = 0.0
 
     @classmethod
-    def for_scenario(cls, scenario: Scenario, resolved: ResolvedFilter, t: FloatArray) -> FilterAccumulator:
+    def for_scenario(
+        cls, scenario: Scenario, resolved: ResolvedFilter, t: FloatArray, bound_names: tuple[str, ...] = ()
+    ) -> FilterAccumulator:
         """Phases start at the earliest time any run's filter can start, whatever the chunk holds."""
-        t0 = earliest_start(t, scenario.filter.init)
-        return cls(resolved, t, maneuver_intervals(scenario), t0, tolerances_of(scenario))
+        return cls(resolved, t, earliest_start(t, scenario.filter.init), tolerances_of(scenario), bound_names)
 
     def __post_init__(self) -> None:
         self.sums = StepSums(self.t.size)
+        self.phases = PhaseSums(self.t.size, self.bound_names)
         if self.resolved.imm is not None:
             self.modes = ProbabilityHistograms(self.t.size, self.resolved.imm.models)
-        self.parts = {"convergence": [], "detector": [], "failed_at": [], "reason": [], "peak": []}
+        self.parts = {"convergence": [], "detector": [], "failed_at": [], "reason": [], "peak": [], "maneuvers": []}
 
-    def add(self, batch: BatchSimulation, truth: dict[str, FloatArray], track: BatchTrack) -> None:
-        """Reduce one chunk's track (``truth``: the chunk's true course, speed, elevation)."""
+    def add(self, batch: BatchSimulation, truth: dict[str, FloatArray], track: BatchTrack, chunk: ChunkFacts) -> None:
+        """Reduce one chunk's track (``truth``: the chunk's true course, speed, elevation;
+        ``chunk``: its runs' phases and bounds)."""
         errors = parameter_errors(target_parameters(track.x), truth)
         squared = squared_errors(batch.filter_truth, track.x, errors)
-        self.sums.add(np.isfinite(track.x[..., 0]), squared, track.nees, track.nis, track.maneuver)
+        valid = np.isfinite(track.x[..., 0])
+        self.sums.add(valid, squared, track.nees, track.nis, track.maneuver)
+        self.phases.add(valid, squared, chunk.phases, chunk.bounds)
         if self.modes is not None and track.mode_probability is not None:
             self.modes.add(track.mode_probability)
-        phases = phase_masks(self.t, self.t0, self.maneuvers)
-        self.parts["convergence"].append(convergence_arrays(self.t, errors, self.tolerances, phases))
-        self.parts["detector"].append(detector_columns(self.t, track.window_sum, track.maneuver, self.maneuvers))
+        runs = batch.run_maneuvers
+        self.parts["convergence"].append(convergence_by_run(self.t, errors, self.tolerances, self.t0, runs))
+        self.parts["detector"].append(detector_columns_by_run(self.t, track.window_sum, track.maneuver, runs))
         self.parts["failed_at"].append(track.failed_at.copy())
         self.parts["reason"].append(track.reasons.copy())
-        self.parts["peak"].append(peak_position_errors(self.t, squared["position"], self.maneuvers))
+        self.parts["peak"].append(peak_position_errors(self.t, squared["position"], runs))
+        self.parts["maneuvers"].append(np.array(runs, dtype=float).reshape(len(runs), -1, 2))
 
     def summary(self) -> FilterSummary:
         convergence = {key: np.concatenate([part[key] for part in self.parts["convergence"]])
@@ -134,29 +150,48 @@ class FilterAccumulator:
             self.resolved.name, self.resolved, self.t0, self.sums, self.sums.statistics(), convergence,
             DetectorColumns.concatenate(self.parts["detector"]), np.concatenate(self.parts["failed_at"]),
             np.concatenate(self.parts["reason"]), np.concatenate(self.parts["peak"]), self.modes,
-            self.cpu_seconds, self.wall_seconds,
+            self.phases, np.concatenate(self.parts["maneuvers"]), self.cpu_seconds, self.wall_seconds,
         )  # fmt: skip
 
 
 def peak_position_errors(
-    t: FloatArray, position_squared: FloatArray, maneuvers: list[tuple[float, float]]
+    t: FloatArray, position_squared: FloatArray, run_maneuvers: typing.Sequence[Intervals]
 ) -> FloatArray:
-    """Each run's largest position error (m) from the first turn's start on, from the squared
+    """Each run's largest position error (m) from its first turn's start on, from the squared
     errors (runs, T); NaN for a run with no estimate there (it failed before: counted among
     the diverged) or without a manoeuvre."""
     out = np.full(position_squared.shape[0], np.nan)
-    if not maneuvers:
-        return out
-    after = position_squared[:, t >= maneuvers[0][0]]
-    has = np.isfinite(after).any(axis=1)
-    out[has] = np.sqrt(np.max(np.where(np.isfinite(after[has]), after[has], -np.inf), axis=1))
+    for intervals, rows in maneuver_groups(run_maneuvers):
+        if not intervals:
+            continue
+        after = position_squared[rows][:, t >= intervals[0][0]]
+        has = np.isfinite(after).any(axis=1)
+        out[rows[has]] = np.sqrt(np.max(np.where(np.isfinite(after[has]), after[has], -np.inf), axis=1))
     return out
+
+
+def summaries_envelope(scenario: Scenario, filters: dict[str, FilterSummary]) -> Intervals:
+    """The manoeuvre times a result reports: the scenario's, or with a drawn turn the envelope
+    of the runs' (metrics.maneuver_envelope)."""
+    if not scenario.is_random or not filters:
+        return maneuver_intervals(scenario)
+    spans = next(iter(filters.values())).maneuver_spans
+    return [(float(spans[:, i, 0].min()), float(spans[:, i, 1].max())) for i in range(spans.shape[1])]
+
+
+@dataclass(frozen=True)
+class ChunkFacts:
+    """What every filter's reduction of a chunk shares: each run's phase masks (runs, T), and
+    each bound's position and velocity per run and step (runs, T), NaN where it has none."""
+
+    phases: dict[str, np.ndarray]
+    bounds: dict[str, tuple[FloatArray, FloatArray]]
 
 
 def true_parameters(scenario: Scenario, batch: BatchSimulation) -> dict[str, FloatArray]:
     """The true course, speed and elevation of each run of ``batch``, (runs, T); without target
-    process noise every run has the same truth, computed once (T,) and broadcast."""
-    if scenario.target.process_noise_mps2 > 0.0:
+    process noise or drawn fields every run has the same truth, computed once (T,) and broadcast."""
+    if scenario.target.process_noise_mps2 > 0.0 or scenario.is_random:
         return target_parameters(batch.true_state)
     first = np.concatenate((batch.target_velocity[0], batch.target_position[0] - batch.observer_position), axis=-1)
     return target_parameters(first)
@@ -190,15 +225,19 @@ def stream_runs(
     cluster: str | None = None,
     progress: Progress | None = None,
     extra: tuple[int, ChunkHook] | None = None,
+    bounds: BoundSums | None = None,
 ) -> dict[str, FilterSummary]:
     """Simulate, filter with each of ``chosen`` and reduce ``runs`` runs, ``chunk_runs`` at a
     time (default :func:`default_chunk_runs`). ``executor``/``workers``/``cluster``: where the
     reference engine's runs go (filter_runs.run_filter). ``extra = (passes, hook)``: ``hook``
     sees each chunk after the filters (the detector trade-off of compare), counted as
-    ``passes`` filter passes in ``progress(done, total, now)``."""
+    ``passes`` filter passes in ``progress(done, total, now)``; ``bounds`` gathers each chunk's
+    bounds, and each filter's errors are pooled against its ``truth`` bound per phase."""
     t = jittered_times(scenario)
     size = default_chunk_runs(t.size) if chunk_runs is None else chunk_runs
-    accumulators = [FilterAccumulator.for_scenario(scenario, r, t) for r in chosen]
+    bound_names = ("truth",) if bounds is not None else ()
+    accumulators = [FilterAccumulator.for_scenario(scenario, r, t, bound_names) for r in chosen]
+    t0 = earliest_start(t, scenario.filter.init)
     passes = len(chosen) + (extra[0] if extra else 0)
     done = 0
 
@@ -216,6 +255,8 @@ def stream_runs(
         for first in range(0, runs, size):
             batch = simulate_batch(scenario, range(first, min(first + size, runs)), prefix)
             truth = true_parameters(scenario, batch)
+            facts = ChunkFacts(run_phase_masks(t, t0, batch.run_maneuvers),
+                               bounds.chunk(batch) if bounds is not None else {})  # fmt: skip
             for group in range(0, len(accumulators), REDUCERS):
                 tracks = []
                 for acc in accumulators[group : group + REDUCERS]:
@@ -227,7 +268,7 @@ def stream_runs(
                     acc.cpu_seconds += cpu  # measured with no reduction running beside it
                     tracks.append((acc, track))
                     done += batch.runs
-                pending = [reducers.submit(acc.add, batch, truth, track) for acc, track in tracks]
+                pending = [reducers.submit(acc.add, batch, truth, track, facts) for acc, track in tracks]
                 for future in pending:
                     future.result()
                 tracks.clear()  # the group's tracks are reduced: held no longer than that
@@ -236,7 +277,7 @@ def stream_runs(
                 tell("detector trade-off")
                 extra[1](batch, first == 0)
                 done += extra[0] * batch.runs
-            del batch, truth  # the chunk's arrays go before the next one is made
+            del batch, truth, facts  # the chunk's arrays go before the next one is made
     tell("done")
     return {acc.resolved.name: acc.summary() for acc in accumulators}
 
@@ -259,7 +300,7 @@ def run_monte_carlo(
     size = default_chunk_runs(t.size) if chunk_runs is None else chunk_runs
     seconds = sum(f.wall_seconds for f in filters.values())
     return MonteCarloResult(
-        scenario, t, maneuver_intervals(scenario), runs, engine, filters, seconds, prefix, min(size, runs)
+        scenario, t, summaries_envelope(scenario, filters), runs, engine, filters, seconds, prefix, min(size, runs)
     )
 
 
@@ -277,13 +318,79 @@ def summarise_track(
 ) -> FilterSummary:
     """The :class:`FilterSummary` of one track over the whole of ``batch`` (one chunk)."""
     accumulator = FilterAccumulator.for_scenario(scenario, resolved, batch.t)
-    accumulator.add(batch, target_parameters(batch.true_state), track)
+    facts = ChunkFacts(run_phase_masks(batch.t, accumulator.t0, batch.run_maneuvers), {})
+    accumulator.add(batch, target_parameters(batch.true_state), track, facts)
     return accumulator.summary()
 
 
 def first_run_bounds(scenario: Scenario, prefix: tuple[int, ...] = ()) -> list[Bound]:
     """experiments.bounds.scenario_bounds from run 0's start sample and P0 (its initialisation,
-    which no filter choice changes), as run.json records them."""
+    which no filter choice changes), as run.json records them; along run 0's drawn target."""
     batch = simulate_batch(scenario, [0], prefix)
     setup = filter_setups(scenario, batch.t, batch.z, batch.observer_used, adapt=True)[0]
-    return scenario_bounds(scenario, batch.t, setup)
+    return scenario_bounds(realised_scenario(scenario, batch.seeds[0]), batch.t, setup)
+
+
+@dataclass
+class BoundSums:
+    """The bounds over a Monte Carlo's runs, chunk by chunk (:meth:`chunk`).
+
+    A fixed target has one planned trajectory: its bounds are run 0's (:func:`first_run_bounds`),
+    and every run's errors are set against them. A drawn target (random_fields.py): each run
+    has its own bounds, along its own planned trajectory from its own filter start, and
+    :meth:`bounds` pools them per step as the RMSE pools errors, sqrt of the mean over the runs
+    of bound^2 (bounds.csv), with sums in run order."""
+
+    scenario: Scenario
+    t: FloatArray
+    prefix: tuple[int, ...] = ()
+    fixed: list[Bound] | None = field(init=False)
+    totals: dict[str, tuple[FloatArray, FloatArray]] = field(init=False)
+    counts: dict[str, np.ndarray] = field(init=False)
+
+    NAMES = ("cv", "truth")
+
+    def __post_init__(self) -> None:
+        self.fixed = None if self.scenario.is_random else first_run_bounds(self.scenario, self.prefix)
+        self.totals = {name: (np.zeros(self.t.size), np.zeros(self.t.size)) for name in self.NAMES}
+        self.counts = {name: np.zeros(self.t.size, dtype=np.int64) for name in self.NAMES}
+
+    def chunk(self, batch: BatchSimulation) -> dict[str, tuple[FloatArray, FloatArray]]:
+        """Each bound's (position, velocity) per run and step of ``batch`` (runs, T), NaN where none."""
+        shape = (batch.runs, self.t.size)
+        if self.fixed is not None:
+            return {b.name: tuple(np.broadcast_to(a, shape) for a in b.on(self.t)) for b in self.fixed}  # type: ignore[misc]
+        setups = filter_setups(self.scenario, batch.t, batch.z, batch.observer_used, adapt=True)
+        position, velocity = planned_targets(self.scenario, batch)
+        bounds = run_bounds(self.scenario, batch.t, batch.observer_position, position, velocity,
+                            batch.run_maneuvers, setups)  # fmt: skip
+        for name, (pos, vel) in bounds.items():
+            covered = np.isfinite(pos) & np.isfinite(vel)
+            self.counts[name] += covered.sum(axis=0)
+            for total, values in zip(self.totals[name], (pos, vel), strict=True):
+                add_in_run_order(total, np.where(covered, values * values, 0.0))
+        return bounds
+
+    def bounds(self) -> list[Bound]:
+        if self.fixed is not None:
+            return self.fixed
+        out = []
+        for name in self.NAMES:
+            count = self.counts[name]
+            has = count > 0
+            position, velocity = (np.sqrt(total[has] / count[has]) for total in self.totals[name])
+            out.append(Bound(name, self.t[has], position, velocity))
+        return out
+
+
+def pooled_bounds(
+    scenario: Scenario, runs: int, prefix: tuple[int, ...] = (), chunk_runs: int | None = None
+) -> list[Bound]:
+    """:class:`BoundSums` over ``runs`` runs without filtering them (the API's Monte Carlo bounds)."""
+    t = jittered_times(scenario)
+    sums = BoundSums(scenario, t, prefix)
+    if sums.fixed is None:
+        size = default_chunk_runs(t.size) if chunk_runs is None else chunk_runs
+        for first in range(0, runs, size):
+            sums.chunk(simulate_batch(scenario, range(first, min(first + size, runs)), prefix))
+    return sums.bounds()

@@ -14,28 +14,9 @@ import numpy as np
 import pandas as pd
 
 from radar_ekf.experiments.compare import CompareResult
-from radar_ekf.geometry import FloatArray
 from radar_ekf.metrics import detection_delays, time_quantiles
+from radar_ekf.phases import PHASE_NAMES, settled_steps
 from radar_ekf.stats import finite_mean
-
-SETTLE_STEPS = 20  # RMSE and consistency start after the first 20 estimates (initial transient)
-
-
-def phase_step_masks(t: FloatArray, t0: float, maneuvers: list[tuple[float, float]]) -> dict[str, np.ndarray]:
-    """Samples of the three phases after the first ``SETTLE_STEPS`` estimates: ``before`` the
-    first manoeuvre starts, ``during`` any manoeuvre, ``after`` the first one started and
-    outside every manoeuvre. Without manoeuvres everything is ``before``."""
-    started = t > t0
-    settled = started & (np.cumsum(started) > SETTLE_STEPS)
-    inside = np.zeros(t.size, dtype=bool)
-    for start, end in maneuvers:
-        inside |= (t >= start) & (t <= end)
-    first = maneuvers[0][0] if maneuvers else np.inf
-    return {
-        "before": settled & (t < first),
-        "during": settled & inside,
-        "after": settled & ~inside & (t >= first),
-    }
 
 
 def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.Any]]:
@@ -65,22 +46,18 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
         for stat in ("median", "p10", "p90"):
             add("convergence_time", phase, parameter, stat, q[f"{stat}_s"], "s")
         add("convergence_time", phase, parameter, "converged_fraction", q["converged_fraction"], "fraction")
-    masks = phase_step_masks(t, fb.t0, result.maneuvers)
-    truth_bound = result.bound("truth")
-    bound_position, bound_velocity = truth_bound.on(t) if truth_bound else (None, None)
-    for phase, mask in masks.items():
-        if mask.any():
-            add("position_rmse", phase, "", "value", fb.sums.pooled_rmse("position", mask), "m")
-            add("velocity_rmse", phase, "", "value", fb.sums.pooled_rmse("velocity", mask), "m/s")
-            if bound_position is not None and bound_velocity is not None:
+    phases = fb.phases
+    for phase in PHASE_NAMES:
+        if phases.in_phase[phase].any():
+            add("position_rmse", phase, "", "value", phases.pooled_rmse(phase, "position"), "m")
+            add("velocity_rmse", phase, "", "value", phases.pooled_rmse(phase, "velocity"), "m/s")
+            if "truth" in phases.bound_names and result.bound("truth") is not None:
                 # RMSE over the truth bound pooled the same way (runs x steps of the phase), over
-                # the steps the bound covers: it starts at run 0's t0, which may be later than others'
-                both = mask & np.isfinite(bound_position)
-                if both.any():
-                    ratio = fb.sums.pooled_rmse("position", both) / fb.sums.pooled_like_rmse(bound_position, both)
-                    add("position_rmse_over_bound", phase, "truth", "value", ratio, "ratio")
-                    ratio = fb.sums.pooled_rmse("velocity", both) / fb.sums.pooled_like_rmse(bound_velocity, both)
-                    add("velocity_rmse_over_bound", phase, "truth", "value", ratio, "ratio")
+                # the cells the bound covers (run 0's from its t0, or each run's own from its own)
+                for quantity in ("position", "velocity"):
+                    ratio = phases.over_bound(phase, "truth", quantity)
+                    if not np.isnan(ratio):
+                        add(f"{quantity}_rmse_over_bound", phase, "truth", "value", ratio, "ratio")
     if result.maneuvers:
         # Each run's largest position error from the turn's start on (a run that failed before
         # has none and is left out: it is counted among the diverged runs).
@@ -88,13 +65,14 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
         for stat, p in (("median", 50), ("p90", 90)):
             value = float(np.percentile(peak, p)) if peak.size else None
             add("peak_position_error_after_turn_start", "after_start", "", stat, value, "m")
-    settled = masks["before"] | masks["during"] | masks["after"]
+    settled = settled_steps(t, fb.t0)
     steps = fb.steps
     anees, low, high = steps["anees"][settled], steps["anees_low"][settled], steps["anees_high"][settled]
     ok = np.isfinite(anees)
     inside = float(np.mean((anees[ok] >= low[ok]) & (anees[ok] <= high[ok]))) if ok.any() else float("nan")
     add("anees_inside_95", "all", "", "fraction", inside, "fraction")
-    for phase, mask in masks.items():  # where the ANEES lies against its band, phase by phase
+    for phase in PHASE_NAMES:  # where the ANEES lies against its band, phase by phase (steps wholly in it)
+        mask = phases.whole_steps(phase, fb.sums.runs)
         a, lo, hi = steps["anees"][mask], steps["anees_low"][mask], steps["anees_high"][mask]
         good = np.isfinite(a)
         if good.any():

@@ -7,7 +7,12 @@ import math
 import platform
 from importlib import metadata
 
+import pandas as pd
+
 from radar_ekf.experiments.single import ADAPTIVE, FIXED
+from radar_ekf.scenario.random_fields import Value, draw_values
+from radar_ekf.scenario.schema import Scenario
+from radar_ekf.simulate import run_seed
 
 FILTER_LABELS = {ADAPTIVE: "Adaptive Q", FIXED: "Fixed Q"}
 
@@ -42,3 +47,38 @@ def fmt_pct(x: float) -> str:
     if not math.isfinite(x):
         return "–"
     return f"{100 * x:.2g} %" if 0 < 100 * x < 1 else f"{100 * x:.1f} %"
+
+
+def fmt_seconds(x: float) -> str:
+    """A time in s: whole seconds as they are (``5``, ``787``), others to 3 significant digits
+    below 100 s (``5.74``) and to the second above (``271``)."""
+    if float(x).is_integer():
+        return f"{x:g}"
+    return f"{x:.3g}" if abs(x) < 100 else f"{x:.0f}"
+
+
+def randomness_sentence(scenario: Scenario) -> str:
+    """What a random scenario draws for each run (empty for a fixed one), for a report's opening."""
+    if not scenario.is_random:
+        return ""
+    drawn = "; ".join(f"`{f.dotted}` ~ {f.describe()}" for f in scenario.random_fields)
+    return (f" **The scenario is random:** each run draws {drawn} (from a stream of its own seed; runs.csv or "
+            "draws.csv lists the values). Phases, convergence times, detection delays and bounds are each "
+            "run's own, from its own turn.")  # fmt: skip
+
+
+def fmt_drawn(values: dict[str, Value]) -> str:
+    """``target.maneuvers[0].start_s = 274.5, ...``: one run's draws."""
+    return ", ".join(f"`{path}` = {v:.4g}" if isinstance(v, float) else f"`{path}` = {v}" for path, v in values.items())
+
+
+def draws_frame(scenario: Scenario, runs: int, prefix: tuple[int, ...] = ()) -> pd.DataFrame:
+    """One row per run, one column per drawn field (its dotted path): each run's draws, made
+    again from its seed (random_fields.draw_values: the values its simulation used)."""
+    fields = scenario.random_fields
+    columns: dict[str, list[Value]] = {f.dotted: [] for f in fields}
+    for i in range(runs):
+        values = draw_values(fields, run_seed(scenario.seed, i, prefix))
+        for f in fields:
+            columns[f.dotted].append(values[f.path])
+    return pd.DataFrame({"run": range(runs), **columns})

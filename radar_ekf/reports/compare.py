@@ -17,7 +17,7 @@ from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import compare_table
 from radar_ekf.reports.bounds import bound_columns, bounds_table
-from radar_ekf.reports.common import library_versions
+from radar_ekf.reports.common import draws_frame, library_versions
 from radar_ekf.reports.compare_summary import compare_markdown
 
 
@@ -115,6 +115,7 @@ def write_compare_results(
 ) -> Path:
     """Write the whole compare folder atomically (staged, then renamed into place)."""
     from radar_ekf.reports.plots import compare as figures
+    from radar_ekf.reports.plots.style import SPAN_LABEL, TURN_LABEL
 
     table = compare_table(result)
     steps = steps_table(result)
@@ -127,22 +128,24 @@ def write_compare_results(
         steps.to_csv(stage / "compare_steps.csv", index=False, float_format="%.7g")
         bounds_table(result.bounds).to_csv(stage / "bounds.csv", index=False, float_format="%.7g")
         delays.to_csv(stage / "detection_delays.csv", index=False)
+        if result.scenario.is_random:
+            draws_frame(result.scenario, result.runs).to_csv(stage / "draws.csv", index=False)
         if not modes.empty:
             modes.to_csv(stage / "imm_modes.csv", index=False, float_format="%.7g")
         if result.tradeoff is not None:
             result.tradeoff.to_csv(stage / "tradeoff.csv", index=False)
         write_text_atomic(stage / "compare.md", compare_markdown(result, table, scenario_file))
         maneuvers = result.maneuvers
+        label = SPAN_LABEL if result.scenario.is_random else TURN_LABEL
         figures.compare_rmse_figure(
-            stage / "compare_rmse.png", f"{name}: RMSE over {result.runs} runs", steps, names, maneuvers
+            stage / "compare_rmse.png", f"{name}: RMSE over {result.runs} runs", steps, names, maneuvers, label
         )
         figures.compare_anees_figure(
-            stage / "compare_anees.png", f"{name}: ANEES over {result.runs} runs", steps, names, maneuvers
+            stage / "compare_anees.png", f"{name}: ANEES over {result.runs} runs", steps, names, maneuvers, label
         )
         if not modes.empty:
-            figures.imm_modes_figure(
-                stage / "imm_modes.png", f"{name}: IMM mode probabilities over {result.runs} runs", modes, maneuvers
-            )
+            title = f"{name}: IMM mode probabilities over {result.runs} runs"
+            figures.imm_modes_figure(stage / "imm_modes.png", title, modes, maneuvers, label)
         if not delays.empty and delays["detection_delay_s"].notna().any():
             figures.detection_delay_figure(
                 stage / "detection_delay.png", f"{name}: detection delay over {result.runs} runs", delays, names

@@ -11,7 +11,7 @@ import pandas as pd
 from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import figure
-from radar_ekf.reports.common import fmt_num, fmt_pct
+from radar_ekf.reports.common import fmt_num, fmt_pct, fmt_seconds, randomness_sentence
 from radar_ekf.reports.compare_conclusion import conclusion
 
 PHASE_TITLES = {"before_maneuver": "before", "after_maneuver": "after"}
@@ -28,7 +28,7 @@ def _time_cell(table: pd.DataFrame, name: str, phase: str, parameter: str) -> st
     }
 
     def t(v: float) -> str:
-        return "n.c." if not math.isfinite(v) else f"{v:g}"
+        return "n.c." if not math.isfinite(v) else fmt_seconds(v)
 
     cell = f"{t(values['median'])} [{t(values['p10'])}–{t(values['p90'])}]"
     if values["converged_fraction"] < 1.0:
@@ -36,14 +36,23 @@ def _time_cell(table: pd.DataFrame, name: str, phase: str, parameter: str) -> st
     return cell
 
 
+def turn_sentence(result: CompareResult) -> str:
+    """When the turn happens: the scenario's, or the span of the runs' drawn turns."""
+    if not result.maneuvers:
+        return ""
+    start, end = result.maneuvers[0]
+    if not result.scenario.is_random:
+        return f" The target's turn runs from {start:g} s to {end:.1f} s."
+    latest = float(next(iter(result.filters.values())).maneuver_spans[:, 0, 0].max())
+    return (f" Over these runs the first turn started between {fmt_seconds(start)} s and {fmt_seconds(latest)} s "
+            f"and had ended by {end:.1f} s.{randomness_sentence(result.scenario)}")  # fmt: skip
+
+
 def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: str) -> str:
     sc = result.scenario
     names = list(result.filters)
     res = result.resolved
-    turn = ""
-    if result.maneuvers:
-        start, end = result.maneuvers[0]
-        turn = f" The target's turn runs from {start:g} s to {end:.1f} s."
+    turn = turn_sentence(result)
     lines = [
         f"# Filter comparison: {sc.name}",
         "",
@@ -169,9 +178,12 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
         "(filter, quantity, phase, parameter, statistic, value, unit)",
         "- `compare_steps.csv`: per filter and step, RMSE and ANEES with its band, and the bounds; "
         "`compare_rmse.png`, `compare_anees.png`",
-        "- `bounds.csv`: the PCRLBs `cv` and `truth` per step",
+        "- `bounds.csv`: the PCRLBs `cv` and `truth` per step"
+        + (" (each run's own, pooled over the runs as the RMSE is)" if result.scenario.is_random else ""),
         "- `detection_delays.csv`: per deciding filter and run, the detection delay",
     ]
+    if result.scenario.is_random:
+        lines.append("- `draws.csv`: each run's drawn values, one column per field (its dotted path)")
     has_imm = any(r.imm is not None for r in res.values())
     decides = bool(result.maneuvers) and any(r.decides for r in res.values())
     if has_imm:
@@ -194,7 +206,9 @@ def bound_lines(result: CompareResult, table: pd.DataFrame, names: list[str], ph
         "## Against the bound",
         "",
         "RMSE over the posterior Cramér-Rao lower bound of the target as it is simulated (`truth` in bounds.csv, "
-        "from run 0's start), both pooled over the runs and steps of each phase. "
+        + ("each run's own, along its own turn from its own start" if result.scenario.is_random
+           else "from run 0's start")
+        + "), both pooled over the runs and steps of each phase. "
         + ("The bound takes a manoeuvre as noise of known timing and size whose sense is drawn anew at each step "
            "(its best-fitting Gaussian), so a tracker that models the turn could come below it during and just "
            "after one (docs/model.md, \"Bounds\"). " if result.maneuvers else "")
@@ -245,7 +259,7 @@ def tradeoff_lines(tradeoff: pd.DataFrame) -> list[str]:
                 cells.append("–")
                 continue
             median = float(row["delay_median_s"]) if row["delay_median_s"] is not None else math.nan
-            delay = "never" if not math.isfinite(median) else f"{median:g}"
+            delay = "never" if not math.isfinite(median) else fmt_seconds(median)
             cells.append(f"{delay} / {fmt_pct(float(row['false_alarm_rate']))}")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return lines

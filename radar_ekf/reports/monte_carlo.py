@@ -14,7 +14,7 @@ import pandas as pd
 from radar_ekf.atomic import write_text_atomic
 from radar_ekf.experiments.monte_carlo import FilterSummary, MonteCarloResult
 from radar_ekf.metrics import PARAMETERS, PHASES
-from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS
+from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS, draws_frame, randomness_sentence
 
 SETTLE_STEPS = 20  # consistency shares are counted after the first 20 estimates (initial transient)
 
@@ -24,12 +24,13 @@ def runs_blocks(mc: MonteCarloResult) -> Iterator[pd.DataFrame]:
     (``converged_at_s`` empty = not converged)."""
     runs = np.arange(mc.runs)
     key_text = np.array([" ".join(str(k) for k in (*mc.prefix, i)) for i in runs], dtype=object)
+    drawn = draws_frame(mc.scenario, mc.runs, mc.prefix).drop(columns="run") if mc.scenario.is_random else None
     for fb in mc.filters.values():
         diverged = fb.diverged
         failed_at_s = np.where(diverged, mc.t[np.maximum(fb.failed_at, 0)], np.nan)
         reasons = [name or None for name in fb.failure_names()]
         for (phase, parameter), values in fb.convergence.items():
-            yield pd.DataFrame(
+            block = pd.DataFrame(
                 {
                     "run": runs,
                     "seed_entropy": mc.scenario.seed,
@@ -43,6 +44,8 @@ def runs_blocks(mc: MonteCarloResult) -> Iterator[pd.DataFrame]:
                     "diverged_reason": reasons,
                 }
             )
+            # one column per drawn field, named by its dotted path (a random scenario)
+            yield block if drawn is None else pd.concat([block, drawn], axis=1)
 
 
 def runs_table(mc: MonteCarloResult) -> pd.DataFrame:
@@ -116,7 +119,8 @@ def mc_summary_markdown(mc: MonteCarloResult) -> str:
         f"{t.size} measurements over {end:g} s each, engine `{mc.engine}` "
         f"({mc.filter_seconds:.2f} s of filtering for {len(filters)} filter(s)). sigma_w = "
         f"{sc.filter.sigma_w_mps2:g} m/s^2, initialisation `{sc.filter.init.method}`, detector L = "
-        f"{sc.detector.window}, alpha = {sc.detector.alpha:g}, Q factor {sc.detector.q_factor:g}.",
+        f"{sc.detector.window}, alpha = {sc.detector.alpha:g}, Q factor {sc.detector.q_factor:g}."
+        + randomness_sentence(sc),
         "",
         "## Convergence time, seconds from the start of the run (the paper's Table 2)",
         "",

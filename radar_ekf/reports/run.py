@@ -173,8 +173,9 @@ def run_json(result: RunResult, scenario_file: str, command: list[str], elapsed_
         "seed": {
             "root": result.scenario.seed,
             "spawn_key": list(result.sim.seed.spawn_key),
-            "run_index": int(result.sim.seed.spawn_key[0]),
+            "run_index": int(result.sim.seed.spawn_key[-1]),
         },
+        "drawn": result.sim.drawn,  # this run's values of the scenario's random fields (dotted path)
         "library_versions": library_versions(),
         "platform": platform.platform(),
         "elapsed_s": round(elapsed_s, 3),

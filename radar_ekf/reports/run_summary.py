@@ -13,7 +13,7 @@ import pandas as pd
 from radar_ekf.experiments.single import ADAPTIVE, FIXED, FilterRun, RunResult, tolerances_of
 from radar_ekf.metrics import PARAMETERS, PHASES, UNITS, mean_chi2_band
 from radar_ekf.models import DIM_Z
-from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS
+from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS, fmt_drawn, randomness_sentence
 from radar_ekf.stats import finite_max
 
 
@@ -148,8 +148,11 @@ def summary_markdown(result: RunResult, convergence: pd.DataFrame) -> str:
         "",
     ]
     if sim.maneuvers:
-        spans = ", ".join(f"{s:g} s to {e:.1f} s" for s, e in sim.maneuvers)
+        spans = ", ".join(f"{s:g} s to {e:.1f} s" if s.is_integer() else f"{s:.1f} s to {e:.1f} s"
+                          for s, e in sim.maneuvers)  # fmt: skip
         lines += [f"Target manoeuvre (turn): {spans}.", ""]
+    if sc.is_random:
+        lines += [f"{randomness_sentence(sc).strip()} This run drew {fmt_drawn(sim.drawn)}.", ""]
     for run in runs:
         if run.track.failed_at >= 0:
             lines += [f"**The {FILTER_LABELS.get(run.name, run.name)} filter failed at t = "

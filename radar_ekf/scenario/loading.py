@@ -4,6 +4,7 @@ failure is an :class:`~radar_ekf.errors.InputError` naming the file and the fiel
 
 from __future__ import annotations
 
+import copy
 import re
 import typing
 from pathlib import Path
@@ -12,9 +13,10 @@ from typing import Any
 from pydantic import ValidationError
 
 from radar_ekf.errors import InputError
+from radar_ekf.scenario import random_fields
 from radar_ekf.scenario.overrides import apply_overrides
-from radar_ekf.scenario.problems import pydantic_problem, semantic_problems
-from radar_ekf.scenario.schema import RadarNoise, Scenario, TrackConfig
+from radar_ekf.scenario.problems import mover_problems, pydantic_problem, semantic_problems
+from radar_ekf.scenario.schema import RadarNoise, Scenario, Target, TrackConfig
 from radar_ekf.scenario.yaml_safe import read_yaml
 
 
@@ -33,19 +35,86 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
     if not isinstance(data, dict):
         kind = "an empty file" if data is None else type(data).__name__
         return [InputError(source, "", f"expected a mapping of scenario keys at the top level, got {kind}")], None
+    data = copy.deepcopy(data)  # the distributions are replaced by nominal values in the copy
+    fields, found = random_fields.extract(data)
+    if found:
+        return [InputError(source, path, msg) for path, msg in found], None
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         # An unknown key usually explains a "missing" one beside it (a typo): report it first.
         errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
-        return [InputError(source, *pydantic_problem(err)) for err in errors], None
+        drawn = {f.dotted: f for f in fields}
+        problems = []
+        for err in errors:
+            path, message = pydantic_problem(err)
+            if path in drawn:  # the nominal value of a distribution: say which
+                message = f"{drawn[path].describe()} at its nominal value: {message}"
+            problems.append(InputError(source, path, message))
+        return problems, None
     problems = [InputError(source, path, msg) for path, msg in semantic_problems(scenario)]
+    if not problems and fields:
+        problems = [InputError(source, path, msg) for path, msg in random_field_problems(scenario, fields)]
+        scenario = scenario.model_copy(update={"random_fields": tuple(fields)})
     if problems:
         return problems, None
     if not scenario.name:
         name = default_name if re.match(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", default_name) else "scenario"
         scenario = scenario.model_copy(update={"name": name})
     return [], scenario
+
+
+def with_values(scenario: Scenario, values: dict[random_fields.Path, random_fields.Value]) -> Scenario:
+    """``scenario`` with its target's drawn fields set to ``values`` (a run's draws, or range
+    ends); an :class:`InputError` (source: the scenario's name) if the result is not valid."""
+    problems, target = _target_with(scenario, values)
+    if problems:
+        path, message = problems[0]
+        raise InputError(scenario.name, path, f"{message} (drawn: {random_fields.describe_assignment(values)})")
+    return scenario.model_copy(update={"target": target})
+
+
+def _target_with(
+    scenario: Scenario, values: dict[random_fields.Path, random_fields.Value]
+) -> tuple[list[tuple[str, str]], Target | None]:
+    data = {"target": scenario.target.model_dump()}
+    for parts, value in values.items():
+        random_fields.set_at(data, parts, value)
+    try:
+        target = Target.model_validate(data["target"])
+    except ValidationError as exc:
+        return [(f"target.{path}", message) for path, message in
+                (pydantic_problem(err, Target) for err in exc.errors())], None  # fmt: skip
+    return mover_problems("target", target, scenario.duration_s), target
+
+
+UNBOUNDED = 1e300  # a normal's tail, as a value: refused by every bounded field
+
+
+def random_field_problems(scenario: Scenario, fields: list[random_fields.RandomField]) -> list[tuple[str, str]]:
+    """Each drawn field checked over its whole range: a normal's tails against the field's
+    bounds, each range end alone, then the ends together (random_fields.corner_assignments)."""
+    for field in fields:
+        if field.distribution == "normal" and field.truncate is None:
+            for tail in (-UNBOUNDED, UNBOUNDED):
+                problems, _ = _target_with(scenario, {field.path: tail})
+                if problems:
+                    return [(field.dotted, f"{field.describe()}: its tails leave this field's bounds; "
+                             "add truncate: [a, b] inside them")]  # fmt: skip
+        for value in field.extremes():
+            problems, _ = _target_with(scenario, {field.path: value})
+            for path, message in problems:
+                shown = f"{value:g}" if isinstance(value, float) else str(value)
+                if path == field.dotted:
+                    reach = f"option {shown} of the choice" if field.distribution == "choice" else (
+                        f"{field.describe()} reaches {shown}")  # fmt: skip
+                    return [(path, f"{reach}: {message}")]
+                return [(path, f"{message} when {field.dotted} = {shown} ({field.describe()})")]
+    for corner in random_fields.corner_assignments(fields):
+        problems, _ = _target_with(scenario, corner)
+        for path, message in problems:
+            return [(path, f"{message} when {random_fields.describe_assignment(corner)} (ends of their ranges)")]
+    return []
 
 
 def load_scenario(path: Path, overrides: typing.Sequence[str] = ()) -> Scenario:

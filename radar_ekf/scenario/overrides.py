@@ -1,5 +1,6 @@
 """``--set`` overrides: dotted paths into a scenario (``filters[2].models[1].sigma_w_mps2``)
-parsed, and a value set at one in the raw data, with the same checks as the file's own keys."""
+parsed, and a value set at one in the raw data, with the same checks as the file's own keys;
+a path may go on into a distribution's parameters (``target.maneuvers[0].start_s.uniform[1]``)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import yaml
 
 from radar_ekf.errors import InputError
 from radar_ekf.scenario.problems import fields_at, format_path, unknown_key_message
+from radar_ekf.scenario.random_fields import DISTRIBUTION_KEYS, is_distribution
 from radar_ekf.scenario.yaml_safe import UniqueKeyLoader
 
 _INDEX = re.compile(r"^(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?P<idx>(\[\d+\])*)$")
@@ -35,6 +37,7 @@ def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source
     """Set ``value`` at ``parts`` inside ``data``, checking the path against the schema."""
     model_loc: list[str | int] = []
     node: Any = data
+    in_distribution = False
     for depth, part in enumerate(parts):
         last = depth == len(parts) - 1
         if isinstance(part, int):
@@ -45,6 +48,13 @@ def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source
                     f"--set {dotted}",
                     f"no list item [{part}] at {format_path(model_loc)} (the file has {size})",
                 )
+        elif is_distribution(node) or in_distribution:
+            # a distribution's parameters (target.maneuvers[0].start_s.uniform[1]): checked with
+            # the distribution once the file is loaded (random_fields.parse_distribution)
+            if in_distribution or part not in DISTRIBUTION_KEYS:
+                raise InputError(source, f"--set {dotted}", f"expected one of {', '.join(DISTRIBUTION_KEYS)} "
+                                 f"after {format_path(model_loc)} (a distribution)")  # fmt: skip
+            in_distribution = True
         else:
             known = fields_at(model_loc)
             if part not in known:

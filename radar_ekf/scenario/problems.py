@@ -11,9 +11,8 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from radar_ekf.geometry import turn_sweep_deg
 from radar_ekf.scenario.filter_entries import FILTER_KINDS, EkfFilter, ImmFilter, ImmModel, PluginFilter, UkfFilter
-from radar_ekf.scenario.schema import MAX_SAMPLES, Scenario
+from radar_ekf.scenario.schema import MAX_SAMPLES, Observer, Scenario, Target
 
 FILTER_MODELS: dict[str, type[BaseModel]] = {
     "ekf": EkfFilter,
@@ -151,50 +150,63 @@ def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
                 f"{2 * scenario.radar.dt_s:g} s), got {scenario.duration_s:g}",
             )
         )
-    for mover_name, mover in (("target", scenario.target), ("observer", scenario.observer)):
-        course = mover.course_deg
-        busy_until = 0.0
-        for i, man in enumerate(mover.maneuvers):
-            here = f"{mover_name}.maneuvers[{i}]"
-            if man.start_s >= scenario.duration_s:
-                problems.append(
-                    (
-                        f"{here}.start_s",
-                        f"expected a start time inside the run "
-                        f"(< duration_s = {scenario.duration_s:g}), got {man.start_s:g}",
-                    )
-                )
-            if i > 0 and man.start_s < busy_until:
-                problems.append(
-                    (
-                        f"{here}.start_s",
-                        f"expected a start after the previous turn ends ({busy_until:g} s), got {man.start_s:g}",
-                    )
-                )
-            sweep = turn_sweep_deg(course, man.final_course_deg, man.direction)
-            if sweep != 0.0 and man.turn_rate_dps == 0.0:
-                problems.append(
-                    (f"{here}.turn_rate_dps", f"expected a turn rate > 0 for a course change of {sweep:+g} deg, got 0")
-                )
-                duration = 0.0
-            else:
-                duration = abs(sweep) / man.turn_rate_dps if sweep != 0.0 else 0.0
-            if mover_name == "target" and man.speed_mps is None and sweep == 0.0 and man.climb_rate_mps is None:
-                problems.append(
-                    (
-                        f"{here}.final_course_deg",
-                        "expected a change of course, speed or climb "
-                        f"rate; this manoeuvre changes nothing (course is already {course:g})",
-                    )
-                )
-            busy_until = man.start_s + duration
-            course = man.final_course_deg
+    problems += mover_problems("target", scenario.target, scenario.duration_s)
+    problems += mover_problems("observer", scenario.observer, scenario.duration_s)
     problems += _filter_problems(scenario)
     init = scenario.filter.init
     if init.method == "assumed":
         for key in ("assumed_speed_mps", "assumed_course_deg", "sigma_speed_mps", "sigma_course_deg"):
             if getattr(init, key) is None:
                 problems.append((f"filter.init.{key}", "required when filter.init.method is 'assumed'"))
+    return problems
+
+
+def mover_problems(mover_name: str, mover: Target | Observer, duration_s: float) -> list[tuple[str, str]]:
+    """A mover's manoeuvres: inside the run, one after the other, each changing something, a
+    turn with a rate; ``final_course_deg`` or ``course_change_deg`` (with a direction)."""
+    problems: list[tuple[str, str]] = []
+    course = mover.course_deg
+    busy_until = 0.0
+    for i, man in enumerate(mover.maneuvers):
+        here = f"{mover_name}.maneuvers[{i}]"
+        if man.start_s >= duration_s:
+            problems.append(
+                (
+                    f"{here}.start_s",
+                    f"expected a start time inside the run (< duration_s = {duration_s:g}), got {man.start_s:g}",
+                )
+            )
+        if i > 0 and man.start_s < busy_until:
+            problems.append(
+                (
+                    f"{here}.start_s",
+                    f"expected a start after the previous turn ends ({busy_until:g} s), got {man.start_s:g}",
+                )
+            )
+        if (man.final_course_deg is None) == (man.course_change_deg is None):
+            problems.append((f"{here}.final_course_deg", "expected exactly one of final_course_deg and "
+                             "course_change_deg"))  # fmt: skip
+        elif man.course_change_deg is not None and man.direction == "shortest":
+            problems.append((f"{here}.direction", "expected clockwise or counterclockwise with "
+                             "course_change_deg (a change has no shortest way)"))  # fmt: skip
+        sweep = man.sweep_deg(course)
+        if sweep != 0.0 and man.turn_rate_dps == 0.0:
+            problems.append(
+                (f"{here}.turn_rate_dps", f"expected a turn rate > 0 for a course change of {sweep:+g} deg, got 0")
+            )
+            duration = 0.0
+        else:
+            duration = abs(sweep) / man.turn_rate_dps if sweep != 0.0 else 0.0
+        if mover_name == "target" and man.speed_mps is None and sweep == 0.0 and man.climb_rate_mps is None:
+            problems.append(
+                (
+                    f"{here}.final_course_deg",
+                    "expected a change of course, speed or climb "
+                    f"rate; this manoeuvre changes nothing (course is already {course:g})",
+                )
+            )
+        busy_until = man.start_s + duration
+        course = course + sweep if man.final_course_deg is None else man.final_course_deg
     return problems
 
 

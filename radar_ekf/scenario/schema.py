@@ -19,6 +19,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field
 
+from radar_ekf.geometry import turn_sweep_deg
 from radar_ekf.scenario.fields import (
     AngleSigma,
     Coordinate,
@@ -32,6 +33,7 @@ from radar_ekf.scenario.fields import (
     StrictModel,
 )
 from radar_ekf.scenario.filter_entries import FilterEntry
+from radar_ekf.scenario.random_fields import RandomField
 
 SCHEMA_VERSION: Literal[1] = 1
 
@@ -47,13 +49,28 @@ class Maneuver(StrictModel):
     """
 
     start_s: float = Field(ge=0.0, description="time the turn starts, s from the start of the run")
-    final_course_deg: Course
+    final_course_deg: Course | None = Field(default=None, description="the course after the turn")
+    course_change_deg: float | None = Field(
+        default=None,
+        gt=0.0,
+        le=360.0,
+        description="instead of final_course_deg: the size of the turn, deg, with direction clockwise or "
+        "counterclockwise",
+    )
     turn_rate_dps: float = Field(ge=0.0, le=180.0, description="magnitude of the turn rate, deg/s")
     direction: Literal["shortest", "clockwise", "counterclockwise"] = Field(
         default="shortest", description="which way to turn; clockwise = course increasing"
     )
     speed_mps: Speed | None = Field(default=None, description="new horizontal speed from start_s")
     climb_rate_mps: Rate | None = Field(default=None, description="new climb rate from start_s")
+
+    def sweep_deg(self, course_deg: float) -> float:
+        """The signed course change (deg, + clockwise) from ``course_deg``: ``course_change_deg``
+        with the sign of ``direction``, or the turn to ``final_course_deg`` (geometry.turn_sweep_deg)."""
+        if self.course_change_deg is not None:
+            return -self.course_change_deg if self.direction == "counterclockwise" else self.course_change_deg
+        return turn_sweep_deg(course_deg, course_deg if self.final_course_deg is None else self.final_course_deg,
+                              self.direction)  # fmt: skip
 
 
 class Position(StrictModel):
@@ -234,6 +251,16 @@ class Scenario(StrictModel):
         description="named filters for radar-ekf compare (default: ekf fixed, chi2_window, fading_memory, imm, ukf)",
     )
     compare: CompareSettings = Field(default_factory=CompareSettings)
+    random_fields: tuple[RandomField, ...] = Field(
+        default=(),
+        description="filled by the loader from the target fields written as {uniform|normal|choice} "
+        "(scenario/random_fields.py); not written by hand",
+    )
+
+    @property
+    def is_random(self) -> bool:
+        """Whether each run draws some target fields anew (``random_fields``)."""
+        return bool(self.random_fields)
 
 
 class RadarNoise(StrictModel):
@@ -262,4 +289,19 @@ def json_schema() -> dict[str, Any]:
     schema = Scenario.model_json_schema()
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "radar-ekf scenario"
+    schema["properties"].pop("random_fields", None)  # the loader's, from distributions written at their fields
+    schema["$defs"].pop("RandomField", None)
+    pair = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
+    schema["$defs"]["Distribution"] = {
+        "type": "object",
+        "description": "a value drawn anew for each run (scenario/random_fields.py): one of uniform: [lo, hi], "
+        "normal: [mean, sd] (with truncate: [a, b] on a bounded field), choice: [a, b, ...]",
+        "properties": {"uniform": pair, "normal": pair, "truncate": pair, "choice": {"type": "array", "minItems": 1}},
+        "additionalProperties": False,
+    }
+    for model in ("Target", "Maneuver"):  # the fields a distribution may take the place of
+        properties = schema["$defs"][model]["properties"]
+        for key, field in properties.items():
+            if key != "maneuvers":
+                properties[key] = {"anyOf": [field, {"$ref": "#/$defs/Distribution"}]}
     return schema

@@ -122,6 +122,12 @@ BAD_CASES = [
     ("nan_value", "radar.sigma_range_m", "finite number"),
     ("not_a_mapping", "", "expected a mapping"),
     ("empty", "", "empty file"),
+    ("random_lo_above_hi", "target.maneuvers[0].start_s", "expected uniform: [lo, hi] with lo < hi, got [400, 200]"),
+    ("random_below_field_bound", "target.maneuvers[0].start_s", "U(-50, 100) reaches -50: expected >= 0"),
+    ("random_normal_untruncated", "target.maneuvers[0].turn_rate_dps", "add truncate: [a, b] inside them"),
+    ("random_bad_choice", "target.maneuvers[0].direction", "option sideways of the choice: expected 'shortest'"),
+    ("random_outside_target", "radar.sigma_range_m", "for target fields only; radar is shared by every run"),
+    ("random_turns_overlap_at_an_end", "target.maneuvers[1].start_s", "when target.maneuvers[0].turn_rate_dps = 1"),
 ]
 
 

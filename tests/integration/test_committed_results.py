@@ -117,9 +117,10 @@ def test_independent_implementation_reproduces_the_estimates(name: str, table: s
     assert flags.any()
 
 
-def test_committed_comparison_matches_a_fresh_one() -> None:
-    """results/s2-compare (100 runs) against a fresh comparison of every filter on the fast
-    engine and the detector trade-off (the UKF's 100 reference-engine runs would cost 30 s
+@pytest.mark.parametrize("name", ["s2-compare", "s2-random-turn"])
+def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
+    """results/s2-compare and results/s2-random-turn (100 runs each) against a fresh comparison
+    of every filter on the fast engine and the detector trade-off (the UKF's 100 reference-engine runs would cost 30 s
     here; its equality with the EKF is tests/unit/filters/test_ukf.py's subject). CPU times differ
     from machine to machine and are left out; every other figure is a deterministic function
     of the seed: equal up to floating-point order (relative 1e-7, as above)."""
@@ -127,12 +128,12 @@ def test_committed_comparison_matches_a_fresh_one() -> None:
     from radar_ekf.experiments.scoring import compare_table
     from radar_ekf.scenario.loading import load_scenario
 
-    scenario = load_scenario(ROOT / "scenarios" / "s2-compare.yaml")
+    scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
     assert scenario.filters is not None
     fast_only = scenario.model_copy(update={"filters": [f for f in scenario.filters if f.kind != "ukf"]})
     result = run_compare(fast_only, 100)
     fresh = compare_table(result)
-    committed = pd.read_csv(COMMITTED / "s2-compare" / "compare.csv", keep_default_na=False, na_values=[""])
+    committed = pd.read_csv(COMMITTED / name / "compare.csv", keep_default_na=False, na_values=[""])
     committed = committed[committed["filter"].isin(set(fresh["filter"]))]
     fresh = fresh[fresh["quantity"] != "cpu_per_step"].reset_index(drop=True)
     committed = committed[committed["quantity"] != "cpu_per_step"].reset_index(drop=True)
@@ -142,7 +143,7 @@ def test_committed_comparison_matches_a_fresh_one() -> None:
     np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
     np.testing.assert_allclose(a, b, rtol=REL_OF_RANGE, atol=1e-300, equal_nan=True)
     assert result.tradeoff is not None
-    tradeoff = pd.read_csv(COMMITTED / "s2-compare" / "tradeoff.csv")
+    tradeoff = pd.read_csv(COMMITTED / name / "tradeoff.csv")
     np.testing.assert_allclose(
         result.tradeoff.select_dtypes("number").to_numpy(dtype=float),
         tradeoff.select_dtypes("number").to_numpy(dtype=float),

@@ -23,7 +23,7 @@ STAGES: list[tuple[str, ...]] = [
     ("scenario",),
     ("models", "detector", "initialise", "simulate", "measurements"),  # the maths and the data
     ("filters",),
-    ("metrics", "reduction", "bounds"),
+    ("metrics", "phases", "reduction", "bounds"),
     ("experiments",),
     ("reports",),
     ("api", "cli"),  # the faces

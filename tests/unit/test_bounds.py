@@ -8,7 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from radar_ekf.bounds import information_recursion, maneuver_noise
+from radar_ekf.bounds import (
+    information_recursion,
+    information_recursion_runs,
+    maneuver_departures,
+    maneuver_noise,
+    measurement_jacobians,
+)
 from radar_ekf.experiments.bounds import scenario_bounds, white_noise_steps
 from radar_ekf.experiments.single import filter_setups
 from radar_ekf.models import measurement_jacobian, measurement_noise
@@ -145,3 +151,35 @@ def test_more_detections_tighten_the_bound() -> None:
     tight = information_recursion(t, truth, setup.start_index, setup.P0, Q, R, 1.0)[0]
     loose = information_recursion(t, truth, setup.start_index, setup.P0, Q, R, 0.5)[0]
     assert (tight[1:] < loose[1:]).all()
+
+
+def test_runs_at_once_equal_one_run_at_a_time() -> None:
+    """information_recursion_runs over runs with their own starts, P0, departures (a turn each)
+    and R per run equals the covariance form run by run, NaN before each start; a run whose P0
+    is not positive definite has no bound after its start and leaves the others alone."""
+    scenario, t, _, truth, R, position, velocity = scenario_inputs("s2.yaml", ("observer.gps_sigma_m=5",))
+    batch = simulate_batch(scenario, range(4))
+    setups = filter_setups(scenario, batch.t, batch.z, batch.observer_used, True)
+    starts = np.array([s.start_index for s in setups]) + np.array([0, 3, 7, 0])
+    P0 = np.stack([s.P0 for s in setups])
+    P0[3] = -P0[3]  # not positive definite
+    shifted = [[(300.0 + 10 * n, 340.0 + 10 * n)] for n in range(4)]
+    departures = np.stack([maneuver_departures(t, position, velocity, m) for m in shifted])
+    per_run_R = np.broadcast_to(R, (4, *R.shape)) * np.array([1.0, 2.0, 0.5, 1.0])[:, None, None, None]
+    shared = white_noise_steps(t, 0.05)
+    truths = np.broadcast_to(truth, (4, *truth.shape))
+    got = information_recursion_runs(t, truths, starts, P0, shared, departures, per_run_R, 0.9)
+    for n in range(3):
+        Q = shared + departures[n][:, :, None] * departures[n][:, None, :]
+        want = covariance_form(t, truth, int(starts[n]), P0[n], Q, per_run_R[n], 0.9)
+        for g, w in zip(got, want, strict=True):
+            assert np.isnan(g[n, : starts[n]]).all()
+            np.testing.assert_allclose(g[n, starts[n] :], w, rtol=AGREEMENT, atol=0.0)
+    assert np.isnan(got[0][3, starts[3] + 1 :]).all()
+
+
+def test_measurement_jacobians_are_the_same_floats() -> None:
+    _, _, _, truth, _, _, _ = scenario_inputs("s2.yaml")
+    stacked = measurement_jacobians(truth)
+    for k in range(0, truth.shape[0], 37):
+        np.testing.assert_array_equal(stacked[k], measurement_jacobian(truth[k]))

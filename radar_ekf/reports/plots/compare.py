@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 
-from radar_ekf.reports.plots.style import finish, shade_maneuvers
+from radar_ekf.reports.plots.style import TURN_LABEL, finish, shade_maneuvers
 
 COMPARE_LINESTYLES = ("-", "--", "-.", ":")
 BOUND_STYLES = (("truth", "black"), ("cv", "0.6"))
@@ -30,7 +30,12 @@ def _compare_time_axes(ax: Axes, steps: pd.DataFrame) -> None:
 
 
 def compare_rmse_figure(
-    path: Path | None, title: str, steps: pd.DataFrame, names: list[str], maneuvers: list[tuple[float, float]]
+    path: Path | None,
+    title: str,
+    steps: pd.DataFrame,
+    names: list[str],
+    maneuvers: list[tuple[float, float]],
+    turn_label: str = TURN_LABEL,
 ) -> Any:
     """Position and velocity RMSE over the runs against time, one line per filter (log y),
     with the PCRLBs where the table has them (black: ``truth``, grey: ``cv``)."""
@@ -43,7 +48,7 @@ def compare_rmse_figure(
         ("Position RMSE (m)", "Velocity RMSE (m/s)"),
         strict=True,
     ):
-        shade_maneuvers(ax, maneuvers)
+        shade_maneuvers(ax, maneuvers, text=turn_label)
         for i, name in enumerate(names):
             part = steps[steps["filter"] == name]
             ax.semilogy(part["t"], part[column], **compare_style(i) | {"label": name})
@@ -61,11 +66,16 @@ def compare_rmse_figure(
 
 
 def compare_anees_figure(
-    path: Path | None, title: str, steps: pd.DataFrame, names: list[str], maneuvers: list[tuple[float, float]]
+    path: Path | None,
+    title: str,
+    steps: pd.DataFrame,
+    names: list[str],
+    maneuvers: list[tuple[float, float]],
+    turn_label: str = TURN_LABEL,
 ) -> Any:
     """ANEES per filter against time with its two-sided 95 % chi-square band (6 dof)."""
     fig, ax = plt.subplots(figsize=(10, 5))
-    shade_maneuvers(ax, maneuvers)
+    shade_maneuvers(ax, maneuvers, text=turn_label)
     band = steps[steps["filter"] == names[0]]
     ax.fill_between(band["t"], band["anees_low"], band["anees_high"], color="tab:green", alpha=0.25, label="95 % band")
     ax.axhline(6.0, color="tab:green", linewidth=0.8)
@@ -81,13 +91,19 @@ def compare_anees_figure(
     return finish(fig, path)
 
 
-def imm_modes_figure(path: Path | None, title: str, modes: pd.DataFrame, maneuvers: list[tuple[float, float]]) -> Any:
+def imm_modes_figure(
+    path: Path | None,
+    title: str,
+    modes: pd.DataFrame,
+    maneuvers: list[tuple[float, float]],
+    turn_label: str = TURN_LABEL,
+) -> Any:
     """Mean mode probability of each IMM model over the runs (band: 10th to 90th percentile
     over runs), one panel per IMM filter."""
     filters = list(dict.fromkeys(modes["filter"]))
     fig, axes = plt.subplots(len(filters), 1, figsize=(10, 3.2 * len(filters) + 0.6), sharex=True, squeeze=False)
     for ax, name in zip(axes[:, 0], filters, strict=True):
-        shade_maneuvers(ax, maneuvers)
+        shade_maneuvers(ax, maneuvers, text=turn_label)
         part = modes[modes["filter"] == name]
         for i, model in enumerate(dict.fromkeys(part["model"])):
             rows = part[part["model"] == model]

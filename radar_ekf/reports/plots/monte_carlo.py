@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from radar_ekf.reports.plots.style import FILTER_STYLES, save, shade_maneuvers
+from radar_ekf.reports.plots.style import FILTER_STYLES, SPAN_LABEL, TURN_LABEL, save, shade_maneuvers
 from radar_ekf.scenario.schema import Scenario
 
 
@@ -25,6 +25,7 @@ def _over_runs_figure(
     labels: dict[str, str],
     panels: list[tuple[str, str, int | None]],
     title: str,
+    turn_label: str = TURN_LABEL,
 ) -> None:
     """Per-step statistics over the runs against time, one log-scale panel per (column, y
     label, degrees of freedom); with degrees of freedom the 95 % chi-square band and the
@@ -32,7 +33,7 @@ def _over_runs_figure(
     fig, axes = plt.subplots(len(panels), 1, figsize=(9, 3.5 * len(panels)), sharex=True, squeeze=False)
     first = consistency[consistency["filter"] == next(iter(labels))]
     for ax, (column, ylabel, dof) in zip(axes[:, 0], panels, strict=True):
-        shade_maneuvers(ax, maneuvers)
+        shade_maneuvers(ax, maneuvers, text=turn_label)
         if dof is not None:
             ax.fill_between(first["t"], first[f"{column}_low"], first[f"{column}_high"], color="tab:green",
                             alpha=0.2, label="95 % band")  # fmt: skip
@@ -55,7 +56,7 @@ def rmse_figure(path: Path, scenario: Scenario, consistency: pd.DataFrame, maneu
         ("position_rmse_m", "Position RMSE (m)", None),
         ("velocity_rmse_mps", "Velocity RMSE (m/s)", None),
     ]
-    _over_runs_figure(path, consistency, maneuvers, labels, panels, f"{scenario.name}: RMSE")
+    _over_runs_figure(path, consistency, maneuvers, labels, panels, f"{scenario.name}: RMSE", turn_text(scenario))
 
 
 def nees_figure(path: Path, scenario: Scenario, consistency: pd.DataFrame, maneuvers: list[tuple[float, float]],
@@ -65,7 +66,13 @@ def nees_figure(path: Path, scenario: Scenario, consistency: pd.DataFrame, maneu
         ("anees", "ANEES (consistent: 6)", 6),
         ("anis", "ANIS (consistent: 3)", 3),
     ]
-    _over_runs_figure(path, consistency, maneuvers, labels, panels, f"{scenario.name}: average NEES and NIS")
+    title = f"{scenario.name}: average NEES and NIS"
+    _over_runs_figure(path, consistency, maneuvers, labels, panels, title, turn_text(scenario))
+
+
+def turn_text(scenario: Scenario) -> str:
+    """The shading's legend: the turn, or the span of the runs' drawn turns."""
+    return SPAN_LABEL if scenario.is_random else TURN_LABEL
 
 
 def _diverged_text(runs: pd.DataFrame, labels: dict[str, str]) -> str:

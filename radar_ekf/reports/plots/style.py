@@ -25,10 +25,16 @@ MANOEUVRE_COLOR = "#d9d9d9"
 DPI = 120
 
 
-def shade_maneuvers(ax: Axes, maneuvers: list[tuple[float, float]], label: bool = True) -> None:
+TURN_LABEL = "turn"
+
+
+SPAN_LABEL = "turns (span over the runs)"  # a drawn turn: from the earliest start to the latest end
+
+
+def shade_maneuvers(ax: Axes, maneuvers: list[tuple[float, float]], label: bool = True, text: str = TURN_LABEL) -> None:
     for i, (start, end) in enumerate(maneuvers):
         ax.axvspan(
-            start, max(end, start + 1e-9), color=MANOEUVRE_COLOR, zorder=0, label="turn" if (label and i == 0) else None
+            start, max(end, start + 1e-9), color=MANOEUVRE_COLOR, zorder=0, label=text if (label and i == 0) else None
         )
 
 

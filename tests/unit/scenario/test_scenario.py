@@ -206,4 +206,8 @@ def test_json_schema_describes_the_file() -> None:
     assert schema["title"] == "radar-ekf scenario"
     assert set(schema["required"]) >= {"duration_s", "seed", "target", "radar", "filter"}
     assert "sigma_range_m" in schema["$defs"]["Radar"]["properties"]
+    # a target field may be written as a distribution (random_fields.py); the loader's record is not a key
+    start = schema["$defs"]["Maneuver"]["properties"]["start_s"]["anyOf"]
+    assert start[0]["minimum"] == 0.0 and start[1] == {"$ref": "#/$defs/Distribution"}
+    assert "random_fields" not in schema["properties"] and "RandomField" not in schema["$defs"]
     json.dumps(schema)

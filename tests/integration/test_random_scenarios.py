@@ -1,0 +1,161 @@
+"""A random scenario end to end: compare's per-phase figures, bounds and detection delays are
+each run's own (recomputed here from the tracks and each run's drawn turn), no number depends
+on the chunking, and the files say what was drawn."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from radar_ekf.cli import main
+from radar_ekf.experiments.bounds import scenario_bounds
+from radar_ekf.experiments.compare import CompareResult, run_compare
+from radar_ekf.experiments.filter_choice import resolved_filters
+from radar_ekf.experiments.filter_runs import run_filter
+from radar_ekf.experiments.scoring import compare_table, figure
+from radar_ekf.experiments.single import filter_setups
+from radar_ekf.scenario.loading import load_scenario
+from radar_ekf.scenario.schema import Scenario
+from radar_ekf.simulate import realised_scenario, simulate_batch
+from tests.conftest import SCENARIOS
+
+RUNS = 8
+RANDOM = SCENARIOS / "s2-random-turn.yaml"
+START = "target.maneuvers[0].start_s"
+# Sums of the same squares in another order: relative 1e-12 is floating point, far below any
+# change of a phase's cells (one cell more or less moves a pooled RMSE by ~1e-3).
+SUM_ORDER = 1e-12
+
+
+@pytest.fixture(scope="module")
+def scenario() -> Scenario:
+    full = load_scenario(RANDOM)
+    assert full.filters is not None
+    keep = {"ekf-chi2", "imm-cv-ct"}
+    return full.model_copy(update={"filters": [f for f in full.filters if f.name in keep]})
+
+
+@pytest.fixture(scope="module")
+def result(scenario: Scenario) -> CompareResult:
+    return run_compare(scenario, RUNS, tradeoff=False)
+
+
+def own_phases(t: np.ndarray, t0: float, start: float, end: float) -> dict[str, np.ndarray]:
+    """compare.csv's phases for one run, written out from their definition: after the first 20
+    estimates; before the run's turn, inside it, after it."""
+    started = t > t0
+    settled = started & (np.cumsum(started) > 20)
+    inside = (t >= start) & (t <= end)
+    return {"before": settled & (t < start), "during": settled & inside, "after": settled & ~inside & (t >= start)}
+
+
+def test_phase_rmse_and_delays_are_each_runs_own(scenario: Scenario, result: CompareResult) -> None:
+    batch = simulate_batch(scenario, range(RUNS))
+    table = compare_table(result)
+    for resolved in resolved_filters(scenario):
+        _, track, _ = run_filter(scenario, batch, resolved, "fast")
+        d = track.x - batch.filter_truth
+        squared = (d[..., 3:6] ** 2).sum(axis=-1)
+        valid = np.isfinite(squared)
+        t0 = result.filters[resolved.name].t0
+        phases = [own_phases(batch.t, t0, *batch.run_maneuvers[n][0]) for n in range(RUNS)]
+        for phase in ("before", "during", "after"):
+            cells = np.array([p[phase] for p in phases]) & valid
+            want = np.sqrt(squared[cells].sum() / cells.sum())
+            got = figure(table, resolved.name, "position_rmse", phase)
+            assert got == pytest.approx(want, rel=SUM_ORDER), (resolved.name, phase)
+        # detection delay: from each run's own turn start to its first flag at or after it
+        starts = np.array(batch.drawn[START])
+        delays = np.array([batch.t[(batch.t >= s) & track.maneuver[n]][0] - s for n, s in enumerate(starts)])
+        np.testing.assert_allclose(result.filters[resolved.name].detector.detection_delay_s, delays, rtol=1e-15)
+
+
+def test_bounds_are_each_runs_own_pooled_as_the_rmse(scenario: Scenario, result: CompareResult) -> None:
+    """bounds.csv pools the runs' bounds (each along its own turn, from its own start) per step:
+    sqrt(mean of bound^2) over the runs with one. Recomputed with the one-run scenario_bounds."""
+    batch = simulate_batch(scenario, range(RUNS))
+    setups = filter_setups(scenario, batch.t, batch.z, batch.observer_used, adapt=True)
+    per_run = [scenario_bounds(realised_scenario(scenario, batch.seeds[n]), batch.t, setups[n]) for n in range(RUNS)]
+    for index, name in enumerate(("cv", "truth")):
+        on = np.array([per_run[n][index].on(batch.t)[0] for n in range(RUNS)])
+        has = np.isfinite(on)
+        want = np.sqrt(np.where(has, on**2, 0.0).sum(axis=0)[has.any(axis=0)] / has.sum(axis=0)[has.any(axis=0)])
+        bound = result.bound(name)
+        assert bound is not None
+        np.testing.assert_allclose(bound.position_rmse_m, want, rtol=1e-9)
+    # Before the earliest turn every run is on its straight leg, where the truth has no process
+    # noise: its pooled bound lies below the filter model's (cv); the turns lift it above.
+    truth, cv = result.bound("truth"), result.bound("cv")
+    assert truth is not None and cv is not None
+    before = (truth.t > truth.t[0]) & (truth.t < min(batch.drawn[START]))
+    assert (truth.position_rmse_m[before] < cv.position_rmse_m[before]).all()
+    turns = truth.t >= min(batch.drawn[START])
+    assert truth.velocity_rmse_mps[turns].max() > 2 * cv.velocity_rmse_mps[turns].max()
+
+
+def test_no_number_depends_on_the_chunking(scenario: Scenario, result: CompareResult) -> None:
+    chunked = run_compare(scenario, RUNS, tradeoff=False, chunk_runs=3)
+    a, b = compare_table(result), compare_table(chunked)
+    keep = a["quantity"] != "cpu_per_step"
+    pd.testing.assert_frame_equal(a[keep].reset_index(drop=True), b[keep].reset_index(drop=True))
+    for x, y in zip(result.bounds, chunked.bounds, strict=True):
+        np.testing.assert_array_equal(x.position_rmse_m, y.position_rmse_m)
+
+
+def invoke(*args: str) -> Any:
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def test_compare_and_run_files_say_what_was_drawn(tmp_path: Path) -> None:
+    out = tmp_path / "compare"
+    done = invoke("compare", str(RANDOM), "--runs", "3", "--no-tradeoff", "--out", str(out), "-q")
+    assert done.exit_code == 0, done.output
+    draws = pd.read_csv(out / "draws.csv")
+    batch = simulate_batch(load_scenario(RANDOM), range(3))
+    assert list(draws.columns) == ["run", *batch.drawn]
+    for path, values in batch.drawn.items():
+        assert draws[path].tolist() == values
+    md = (out / "compare.md").read_text(encoding="utf-8")
+    assert "**The scenario is random:** each run draws `target.maneuvers[0].start_s` ~ U(200, 400)" in md
+    assert "`draws.csv`" in md
+    runs = tmp_path / "run"
+    done = invoke("run", str(RANDOM), "--runs", "3", "--out", str(runs), "-q")
+    assert done.exit_code == 0, done.output
+    frame = pd.read_csv(runs / "runs.csv")
+    first = frame[
+        (frame["filter"] == "adaptive_q") & (frame["phase"] == "after_maneuver") & (frame["parameter"] == "course")
+    ]
+    assert first[START].tolist() == batch.drawn[START]
+    assert "This run drew `target.maneuvers[0].start_s` = " in (runs / "summary.md").read_text(encoding="utf-8")
+
+
+def test_a_bad_distribution_from_the_command_line_is_one_line(tmp_path: Path) -> None:
+    out = tmp_path / "x"
+    result = CliRunner().invoke(
+        main, ["compare", str(RANDOM), "--set", f"{START}.uniform=[300, 100]", "--out", str(out)]
+    )
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert lines == [f"error: {RANDOM}: {START}: expected uniform: [lo, hi] with lo < hi, got [300, 100]"]
+    assert not out.exists()
+
+
+def test_a_sweep_over_a_distributions_parameter(tmp_path: Path) -> None:
+    sweep = tmp_path / "rate.yaml"
+    sweep.write_text(
+        f"name: rate\nbase: {RANDOM}\ngrid:\n  target.maneuvers[0].turn_rate_dps.uniform[1]: [2, 6]\n"
+        "  duration_s: [600]\nruns: 3\nseed: 5\nfilters: [ekf-chi2]\n",
+        encoding="utf-8",
+    )
+    out = tmp_path / "out"
+    done = invoke("sweep", str(sweep), "--out", str(out))
+    assert done.exit_code == 0, done.output
+    frame = pd.read_csv(out / "sweep.csv")
+    assert sorted(set(frame["target.maneuvers[0].turn_rate_dps.uniform[1]"])) == [2, 6]
+    after = frame[(frame["phase"] == "after_maneuver") & (frame["parameter"] == "course")]
+    assert after["median_s"].nunique() == 2  # the faster turns move the course convergence

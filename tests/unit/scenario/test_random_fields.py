@@ -1,0 +1,194 @@
+"""Random scenario fields: parsed and checked over their whole range, drawn per run from a
+stream of the run's own, and a run's draws and noise independent of the batch it is made in."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+import pytest
+
+from radar_ekf.errors import InputError
+from radar_ekf.geometry import cartesian_to_polar, wrap_pi
+from radar_ekf.scenario.loading import load_scenario, scenario_from_data
+from radar_ekf.scenario.overrides import apply_overrides
+from radar_ekf.scenario.random_fields import RandomField, draw_values, normal_mass
+from radar_ekf.simulate import maneuver_intervals, realised_scenario, run_seed, simulate_batch
+from tests.conftest import SCENARIOS, bundled
+
+START = "target.maneuvers[0].start_s"
+
+
+def s2_with_turn(**turn: Any) -> dict[str, Any]:
+    """s2's raw data with its turn's keys replaced (``None`` drops a key)."""
+    data = copy.deepcopy(bundled("s2"))
+    for key, value in turn.items():
+        if value is None:
+            data["target"]["maneuvers"][0].pop(key, None)
+        else:
+            data["target"]["maneuvers"][0][key] = value
+    return data
+
+
+def problem(data: dict[str, Any]) -> InputError:
+    with pytest.raises(InputError) as caught:
+        scenario_from_data(data, "s2.yaml (test)")
+    return caught.value
+
+
+def test_a_fixed_scenario_has_no_random_fields() -> None:
+    scenario = load_scenario(SCENARIOS / "s2.yaml")
+    assert not scenario.is_random and scenario.random_fields == ()
+
+
+def test_distributions_are_taken_out_and_the_scenario_holds_their_nominal_values() -> None:
+    scenario = load_scenario(SCENARIOS / "s2-random-turn.yaml")
+    assert [f.dotted for f in scenario.random_fields] == [
+        START,
+        "target.maneuvers[0].turn_rate_dps",
+        "target.maneuvers[0].course_change_deg",
+        "target.maneuvers[0].direction",
+    ]
+    turn = scenario.target.maneuvers[0]
+    # uniform: the midpoint; choice: the first option
+    assert (turn.start_s, turn.turn_rate_dps, turn.course_change_deg, turn.direction) == (
+        300.0,
+        3.5,
+        105.0,
+        "clockwise",
+    )
+    # recorded in the scenario's dump (run.json, compare.json, sweep cell digests)
+    assert scenario.model_dump(mode="json")["random_fields"][0]["values"] == [200.0, 400.0]
+
+
+@pytest.mark.parametrize(
+    ("value", "where", "message"),
+    [
+        ({"uniform": [300, 300]}, START, "a fixed value: write it"),
+        ({"uniform": [300]}, START, "expected uniform: [lo, hi] (two numbers)"),
+        ({"normal": [300, 0]}, START, "expected normal: [mean, sd] with sd > 0"),
+        ({"normal": [300, 10]}, START, "its tails leave this field's bounds; add truncate"),
+        ({"normal": [300, 10], "truncate": [400, 500]}, START, "keeps at least 1% of the normal"),
+        ({"normal": [300, 10], "truncate": [320, 310]}, START, "truncate: [a, b] with a < b"),
+        ({"uniform": [200, 400], "truncate": [0, 500]}, START, "truncate is for a normal"),
+        ({"uniform": [200, 400], "normal": [300, 10]}, START, "expected one distribution, got uniform and normal"),
+        ({"choice": []}, START, "expected choice: [a, b, ...]"),
+        ({"choice": [[1, 2]]}, START, "expected numbers or names as the options"),
+        ({"uniform": [200, 900]}, START, "U(200, 900) reaches 900: expected a start time inside the run"),
+        ({"choice": [100, "late"]}, START, "option late of the choice: expected a valid number"),
+    ],
+)
+def test_bad_distributions_name_the_field(value: dict[str, Any], where: str, message: str) -> None:
+    error = problem(s2_with_turn(start_s=value))
+    assert error.path == where
+    assert message in error.message
+
+
+def test_a_normal_inside_its_truncation_is_accepted_and_drawn_inside_it() -> None:
+    scenario = scenario_from_data(s2_with_turn(start_s={"normal": [300, 50], "truncate": [250, 320]}), "t")
+    field = scenario.random_fields[0]
+    draws = np.array([field.draw(np.random.default_rng(i)) for i in range(2000)])
+    assert draws.min() >= 250 and draws.max() <= 320
+    # The truncated normal's mean, against the sample mean within 4 standard errors.
+    grid = np.linspace(250, 320, 20001)
+    density = np.exp(-0.5 * ((grid - 300) / 50) ** 2)
+    mean = float((grid * density).sum() / density.sum())
+    assert abs(draws.mean() - mean) < 4 * draws.std(ddof=1) / np.sqrt(draws.size)
+    assert normal_mass(0.0, 1.0, -1.959964, 1.959964) == pytest.approx(0.95, abs=1e-6)
+
+
+def test_random_values_outside_the_target_are_refused() -> None:
+    data = copy.deepcopy(bundled("s2"))
+    data["filter"]["sigma_w_mps2"] = {"uniform": [0.1, 1]}
+    error = problem(data)
+    assert (error.path, "for target fields only; filter is shared" in error.message) == ("filter.sigma_w_mps2", True)
+    data = copy.deepcopy(bundled("s2"))
+    data["random_fields"] = []
+    assert problem(data).path == "random_fields"
+
+
+def test_the_ends_of_the_ranges_are_checked_together() -> None:
+    """Each range alone is valid; a late start with a slow, large turn is too (turns may run past
+    the end), but a second turn must start after the first ends at every combination of ends."""
+    data = s2_with_turn(start_s={"uniform": [200, 300]}, turn_rate_dps={"uniform": [1, 6]})
+    data["target"]["maneuvers"].append({"start_s": 410, "final_course_deg": 200, "turn_rate_dps": 3})
+    error = problem(data)
+    assert error.path == "target.maneuvers[1].start_s"
+    assert f"when {START} = 300, target.maneuvers[0].turn_rate_dps = 1 (ends of their ranges)" in error.message
+
+
+def test_course_change_is_a_signed_turn_of_that_size() -> None:
+    """course_change_deg 125 clockwise is s2's turn to 295 deg: the same truth; counterclockwise
+    mirrors it; a change needs a direction, and only one of the two keys may be given."""
+    fixed = scenario_from_data(bundled("s2"), "t")
+    change = scenario_from_data(s2_with_turn(final_course_deg=None, course_change_deg=125, direction="clockwise"), "t")
+    a, b = simulate_batch(fixed, [0]), simulate_batch(change, [0])
+    np.testing.assert_allclose(b.target_position, a.target_position, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(maneuver_intervals(change), maneuver_intervals(fixed), rtol=1e-15)
+    left = scenario_from_data(
+        s2_with_turn(final_course_deg=None, course_change_deg=125, direction="counterclockwise"), "t"
+    )
+    velocity = simulate_batch(left, [0]).target_velocity[0, -1]
+    assert np.degrees(np.arctan2(velocity[0], velocity[1])) % 360 == pytest.approx((170 - 125) % 360, abs=1e-9)
+    assert "no shortest way" in problem(s2_with_turn(final_course_deg=None, course_change_deg=125)).message
+    assert "exactly one of" in problem(s2_with_turn(course_change_deg=125, direction="clockwise")).message
+
+
+def test_overrides_set_a_distribution_or_its_parameters() -> None:
+    data = copy.deepcopy(bundled("s2-random-turn"))
+    apply_overrides(data, [f"{START}.uniform[1]=350", "target.maneuvers[0].turn_rate_dps={uniform: [2, 3]}"], "t")
+    scenario = scenario_from_data(data, "t")
+    assert scenario.random_fields[0].values == (200.0, 350.0)
+    assert scenario.random_fields[1].values == (2.0, 3.0)
+    with pytest.raises(InputError, match=r"expected one of uniform, normal, choice, truncate"):
+        apply_overrides(copy.deepcopy(bundled("s2-random-turn")), [f"{START}.unifrom=[1, 2]"], "t")
+    bad = copy.deepcopy(bundled("s2-random-turn"))
+    apply_overrides(bad, [f"{START}.uniform[0]=-5"], "t")
+    assert "reaches -5: expected >= 0" in problem(bad).message
+
+
+def test_each_run_draws_from_its_own_stream_whatever_the_batch() -> None:
+    scenario = load_scenario(SCENARIOS / "s2-random-turn.yaml")
+    alone = simulate_batch(scenario, [7])
+    among = simulate_batch(scenario, range(3, 10))
+    k = 7 - 3
+    assert {p: v[0] for p, v in alone.drawn.items()} == {p: v[k] for p, v in among.drawn.items()}
+    assert alone.run_maneuvers[0] == among.run_maneuvers[k]
+    np.testing.assert_array_equal(alone.z[0], among.z[k])
+    # the run's turn is its own: it starts at its drawn time, as its realised scenario says
+    realised = realised_scenario(scenario, run_seed(scenario.seed, 7))
+    assert alone.run_maneuvers[0] == maneuver_intervals(realised)
+    assert alone.run_maneuvers[0][0][0] == alone.drawn[START][0]
+    assert len({tuple(m) for m in among.run_maneuvers}) == among.runs
+
+
+def test_draws_leave_the_measurement_noise_streams_as_they_are() -> None:
+    """Run i of the random scenario has the same measurement noise (z - h(truth)) as run i of
+    the fixed one: the draws come from a stream no other draw uses."""
+    fixed = simulate_batch(load_scenario(SCENARIOS / "s2-compare.yaml"), range(4))
+    drawn = simulate_batch(load_scenario(SCENARIOS / "s2-random-turn.yaml"), range(4))
+
+    def noise(batch: Any) -> np.ndarray:
+        z = batch.z - cartesian_to_polar(batch.target_position - batch.observer_position)
+        z[..., 1] = wrap_pi(z[..., 1])
+        return np.asarray(z)
+
+    np.testing.assert_allclose(noise(drawn), noise(fixed), rtol=0, atol=1e-9)
+    assert not np.allclose(drawn.target_position, fixed.target_position)
+
+
+def test_draws_follow_their_distributions() -> None:
+    """Over 4000 runs: a uniform's mean within 4 standard errors of (lo + hi) / 2 and all inside;
+    each of two options drawn 50 % of the time within 4 binomial standard errors."""
+    fields = [
+        RandomField(path=("target", "a"), distribution="uniform", values=(1.0, 6.0)),
+        RandomField(path=("target", "b"), distribution="choice", values=("clockwise", "counterclockwise")),
+    ]
+    runs = 4000
+    draws = [draw_values(fields, run_seed(2, i)) for i in range(runs)]
+    a = np.array([d[("target", "a")] for d in draws])
+    assert a.min() >= 1.0 and a.max() <= 6.0
+    assert abs(a.mean() - 3.5) < 4 * (5.0 / np.sqrt(12)) / np.sqrt(runs)
+    share = np.mean([d[("target", "b")] == "clockwise" for d in draws])
+    assert abs(share - 0.5) < 4 * np.sqrt(0.25 / runs)
