@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_X, transition_matrix
+from radar_ekf.models import DIM_X
 
 
 @dataclass(frozen=True)
@@ -78,20 +78,31 @@ def _traces(covariance: FloatArray) -> tuple[FloatArray, FloatArray]:
     return position, velocity
 
 
+def _predicted(covariance: FloatArray, dt: float) -> FloatArray:
+    """F P F^T for F = Phi(dt) = [[I, 0], [dt I, I]] (models.transition_matrix), by blocks: the
+    position rows and then columns gain dt times the velocity ones (the same sums as the
+    matrix products, without the multiplications by 0 and 1)."""
+    out = covariance.copy()
+    out[:, 3:, :] += dt * out[:, :3, :]
+    out[:, :, 3:] += dt * out[:, :, :3]
+    return out
+
+
 def _posterior(prior: FloatArray, H: FloatArray, R: FloatArray, p_detect: float) -> FloatArray:
     """J(k)^-1 = ((prior)^-1 + p_d H^T R^-1 H)^-1 for matrices stacked on axis 0, in its
-    covariance form (the matrix inversion lemma): the Kalman update with noise R / p_d in Joseph
-    form, ``(I - K H) prior (I - K H)^T + K (R / p_d) K^T``, ``K = prior H^T S^-1``. One 3 x 3
-    solve a step where the information form takes two 6 x 6 inversions (3x the time); the two
-    agree to 1e-9 (tests/unit/test_bounds.py). LinAlgError where S is not positive definite."""
-    noise = R / p_detect
-    Ht = np.swapaxes(H, -1, -2)
-    PHt = prior @ Ht
-    S = H @ PHt + noise
-    np.linalg.cholesky(S)  # only to test it: S positive definite, else no bound from here
-    K = np.swapaxes(np.linalg.solve(S, np.swapaxes(PHt, -1, -2)), -1, -2)
-    IKH = np.eye(DIM_X) - K @ H
-    posterior = IKH @ prior @ np.swapaxes(IKH, -1, -2) + K @ noise @ np.swapaxes(K, -1, -2)
+    covariance form (the matrix inversion lemma): ``prior - W^T W`` with ``W = L^-1 H prior``,
+    ``L L^T = S = H prior H^T + R / p_d`` (the Kalman update with noise R / p_d), symmetrised.
+    One 3 x 3 Cholesky factor and substitution a step where the information form takes two
+    6 x 6 inversions (3x the time in numpy); the two agree to 1e-9
+    (tests/unit/test_bounds.py). LinAlgError where S is not positive definite."""
+    PHt = prior @ np.swapaxes(H, -1, -2)
+    lower = np.linalg.cholesky(H @ PHt + R / p_detect)
+    HP = np.swapaxes(PHt, -1, -2)
+    W = np.empty_like(HP)  # L W = H prior by forward substitution (3 rows; np.linalg.solve is 4x slower)
+    W[:, 0] = HP[:, 0] / lower[:, 0, 0, None]
+    W[:, 1] = (HP[:, 1] - lower[:, 1, 0, None] * W[:, 0]) / lower[:, 1, 1, None]
+    W[:, 2] = (HP[:, 2] - lower[:, 2, 0, None] * W[:, 0] - lower[:, 2, 1, None] * W[:, 1]) / lower[:, 2, 2, None]
+    posterior = prior - np.swapaxes(W, -1, -2) @ W
     return 0.5 * (posterior + np.swapaxes(posterior, -1, -2))
 
 
@@ -130,8 +141,7 @@ def information_recursion_runs(
         idx = np.flatnonzero((start < k) & alive)
         if idx.size == 0:
             continue
-        F = transition_matrix(float(t[k] - t[k - 1]))
-        prior = F @ covariance[idx] @ F.T + step_noise[k]
+        prior = _predicted(covariance[idx], float(t[k] - t[k - 1])) + step_noise[k]
         if departures is not None:
             w = departures[idx, k]
             prior += w[:, :, None] * w[:, None, :]

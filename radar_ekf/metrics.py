@@ -75,19 +75,21 @@ def convergence_times(t: FloatArray, errors: FloatArray, tolerance: float, phase
     If the error never leaves tolerance in the phase the answer is the phase's first sample
     (for the phase after the manoeuvre: the turn's start, MODEL.md); if it is out of tolerance
     at the phase's last sample the parameter has not converged: NaN. A NaN error (no
-    estimate, a failed filter) counts as out of tolerance.
+    estimate, a failed filter) counts as out of tolerance. ``phase`` (T,) marks the same
+    samples for every run, (runs, T) each run's own (a drawn turn).
     """
-    idx = np.flatnonzero(phase)
-    out = np.full(errors.shape[0], np.nan)
-    if idx.size == 0:
-        return out
-    outside = ~(np.abs(errors[:, idx]) <= tolerance)
-    any_outside = outside.any(axis=1)
-    last_bad = idx.size - 1 - np.argmax(outside[:, ::-1], axis=1)
-    after_last_bad = t[idx[np.minimum(last_bad + 1, idx.size - 1)]]
-    out[:] = np.where(any_outside, after_last_bad, t[idx[0]])
-    out[any_outside & (last_bad == idx.size - 1)] = np.nan
-    return out
+    mask = np.broadcast_to(phase, errors.shape)
+    steps = np.arange(t.size)
+    has = mask.any(axis=1)
+    bad = mask & ~(np.abs(errors) <= tolerance)
+    any_bad = bad.any(axis=1)
+    last_bad = t.size - 1 - np.argmax(bad[:, ::-1], axis=1)
+    last_in = t.size - 1 - np.argmax(mask[:, ::-1], axis=1)
+    # the first sample of the phase after its last out-of-tolerance one, else the phase's first
+    after_bad = np.argmax(mask & (steps > last_bad[:, None]), axis=1)
+    out = np.where(any_bad, t[after_bad], t[np.argmax(mask, axis=1)])
+    out[(any_bad & (last_bad == last_in)) | ~has] = np.nan
+    return np.asarray(out, dtype=float)
 
 
 def phase_masks(t: FloatArray, t0: float, maneuvers: list[tuple[float, float]]) -> dict[str, np.ndarray]:
@@ -114,12 +116,12 @@ def convergence_by_run(
     groups = maneuver_groups(run_maneuvers)
     if len(groups) == 1:
         return convergence_arrays(t, errors, tolerances, phase_masks(t, t0, groups[0][0]))
-    out: dict[tuple[str, str], FloatArray] = {}
+    runs = len(run_maneuvers)
+    phases = {name: np.zeros((runs, t.size), dtype=bool) for name in PHASES}
     for intervals, rows in groups:
-        part = convergence_arrays(t, {k: v[rows] for k, v in errors.items()}, tolerances, phase_masks(t, t0, intervals))
-        for key, values in part.items():
-            out.setdefault(key, np.full(len(run_maneuvers), np.nan))[rows] = values
-    return out
+        for name, mask in phase_masks(t, t0, intervals).items():
+            phases[name][rows] = mask
+    return convergence_arrays(t, errors, tolerances, phases)
 
 
 @dataclass(frozen=True)
