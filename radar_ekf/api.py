@@ -68,6 +68,12 @@ def simulate_run(scenario: Scenario, run: int = 0) -> pd.DataFrame:
     return pd.DataFrame(columns)
 
 
+def _draws(scenario: Scenario, runs: int, prefix: tuple[int, ...] = ()) -> pd.DataFrame:
+    from radar_ekf.reports.common import draws_frame
+
+    return draws_frame(scenario, runs if scenario.is_random else 0, prefix)
+
+
 @dataclass
 class Run:
     """One seeded run filtered with adaptive and fixed Q (``radar-ekf run``)."""
@@ -108,6 +114,11 @@ class MonteCarlo:
         from radar_ekf.reports.monte_carlo import runs_table
 
         return runs_table(self.result)
+
+    @property
+    def draws(self) -> pd.DataFrame:
+        """draws.csv: each run's values of the scenario's random fields (empty without any)."""
+        return _draws(self.result.scenario, self.result.runs, self.result.prefix)
 
     @property
     def steps(self) -> pd.DataFrame:
@@ -176,6 +187,11 @@ class Comparison:
     def bounds(self) -> pd.DataFrame:
         """bounds.csv: the PCRLBs ``cv`` and ``truth`` per step from run 0's start (docs/model.md)."""
         return bounds_table(self.result.bounds)
+
+    @property
+    def draws(self) -> pd.DataFrame:
+        """draws.csv: each run's values of the scenario's random fields (empty without any)."""
+        return _draws(self.result.scenario, self.result.runs)
 
     @property
     def steps(self) -> pd.DataFrame:

@@ -120,6 +120,10 @@ def test_compare_and_run_files_say_what_was_drawn(tmp_path: Path) -> None:
     assert list(draws.columns) == ["run", *batch.drawn]
     for path, values in batch.drawn.items():
         assert draws[path].tolist() == values
+    from radar_ekf.api import compare_filters
+
+    api = compare_filters(load_scenario(RANDOM), runs=3, tradeoff=False).draws
+    pd.testing.assert_frame_equal(api, draws)
     md = (out / "compare.md").read_text(encoding="utf-8")
     assert "**The scenario is random:** each run draws `target.maneuvers[0].start_s` ~ U(200, 400)" in md
     assert "`draws.csv`" in md
