@@ -1,4 +1,5 @@
-"""Frames, angle conventions and wrapping (MODEL.md, "Frames and angles").
+"""Frames, angle conventions and wrapping (MODEL.md, "Frames and angles"), and the relative
+geometry the measurement model cannot serve (`separation_problem`).
 
 Local frame: x east, y north, z up (metres). Bearing and course are measured from +y
 (north) clockwise, so ``vx = v sin(course)``, ``vy = v cos(course)`` and the bearing of a
@@ -98,3 +99,17 @@ def turn_sweep_deg(current_course_deg: float, final_course_deg: float, direction
     if direction == "shortest":
         return clockwise if clockwise <= 180.0 else clockwise - 360.0
     raise ValueError(f"unknown turn direction {direction!r}")
+
+
+MIN_SEPARATION_M = 1.0  # closer than this, range or bearing is undefined at a sample
+
+
+def separation_problem(t: FloatArray, relative: FloatArray) -> str | None:
+    """Why a relative track (T, 3) cannot be measured (through or right over the observer), or None."""
+    horizontal = np.hypot(relative[:, 0], relative[:, 1])
+    k = int(np.argmin(horizontal))
+    if horizontal[k] >= MIN_SEPARATION_M:
+        return None
+    what = "through" if abs(relative[k, 2]) < MIN_SEPARATION_M else "directly over or under"
+    return (f"expected a track that does not pass {what} the observer: at t = {t[k]:g} s it is "
+            f"{horizontal[k]:.3g} m from it horizontally, where the bearing is undefined")  # fmt: skip

@@ -13,15 +13,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from radar_ekf.errors import InputError
 from radar_ekf.geometry import (
     FloatArray,
     cartesian_to_polar,
     polar_to_cartesian,
+    separation_problem,
     velocity_from_course,
     wrap_pi,
 )
-from radar_ekf.scenario.loading import with_values
-from radar_ekf.scenario.random_fields import Value, draw_values
+from radar_ekf.scenario.loading import drawn_source, with_values
+from radar_ekf.scenario.random_fields import Path, Value, check_assignments, describe_assignment, draw_values
 from radar_ekf.scenario.schema import Maneuver, Observer, Scenario, Target
 
 
@@ -314,8 +316,12 @@ def simulate_batch(
         run_maneuvers = []
         for n, seed in enumerate(seeds):
             values = draw_values(scenario.random_fields, seed)
-            realised = with_values(scenario, values)  # the same as realised_scenario(scenario, seed)
+            realised = with_values(scenario, values, f"run {seed.spawn_key[-1]}")  # = realised_scenario(...)
             target_position[n], target_velocity[n] = trajectory(target_segments(realised.target, origin), t)
+            problem = separation_problem(t, target_position[n] - observer_position)
+            if problem is not None:  # a rare draw the file's check missed: the run cannot be measured
+                where = f"run {seed.spawn_key[-1]} drew {describe_assignment(values)}"
+                raise InputError(drawn_source(scenario), "target", f"{problem} ({where})")
             run_maneuvers.append(maneuver_intervals(realised))
             for f in scenario.random_fields:
                 drawn[f.dotted].append(values[f.path])
@@ -350,6 +356,8 @@ def realised_scenario(scenario: Scenario, seed: np.random.SeedSequence) -> Scena
 def planned_targets(scenario: Scenario, batch: BatchSimulation) -> tuple[FloatArray, FloatArray]:
     """Each run's planned target motion, position and velocity (N, T, 3): its drawn legs and
     turns without the target's process noise (what the bounds follow)."""
+    if scenario.target.process_noise_mps2 == 0.0:  # the truth is the plan: no need to draw and plan again
+        return batch.target_position, batch.target_velocity
     origin = observer_start(scenario.observer)
     position = np.empty((batch.runs, batch.t.size, 3))
     velocity = np.empty_like(position)
@@ -364,23 +372,24 @@ def simulate(scenario: Scenario, run_index: int = 0) -> Simulation:
     return simulate_batch(scenario, [run_index]).run(0)
 
 
-MIN_SEPARATION_M = 1.0  # closer than this, range or bearing is undefined at a sample
-
-
 def geometry_problems(scenario: Scenario) -> list[tuple[str, str]]:
     """Geometry the measurement model cannot serve, found on the sampled truth: the target
     passing through the observer (range 0) or directly over or under it (horizontal range 0,
-    bearing undefined; H divides by it). Process noise is left out: it is not known here."""
+    bearing undefined; H divides by it). Process noise is left out: it is not known here. A
+    random target is checked at the ends of its ranges and at the draws made to check the file
+    (random_fields.check_assignments); simulate_batch checks each run's own."""
     t = sample_times(scenario)
     origin = observer_start(scenario.observer)
     obs = scenario.observer
     observer, _ = trajectory(plan_segments(origin, obs.course_deg, obs.speed_mps, obs.climb_rate_mps, obs.maneuvers), t)
-    target, _ = trajectory(target_segments(scenario.target, origin), t)
-    relative = target - observer
-    horizontal = np.hypot(relative[:, 0], relative[:, 1])
-    k = int(np.argmin(horizontal))
-    if horizontal[k] < MIN_SEPARATION_M:
-        what = "through" if abs(relative[k, 2]) < MIN_SEPARATION_M else "directly over or under"
-        return [("target", f"expected a track that does not pass {what} the observer: at t = {t[k]:g} s it is "
-                 f"{horizontal[k]:.3g} m from it horizontally, where the bearing is undefined")]  # fmt: skip
+    checks: list[dict[Path, Value]] = [{}]
+    if scenario.is_random:
+        checks += check_assignments(scenario.random_fields, scenario.seed)
+    for values in checks:
+        target, _ = trajectory(target_segments(with_values(scenario, values).target if values else scenario.target,
+                                               origin), t)  # fmt: skip
+        problem = separation_problem(t, target - observer)
+        if problem is not None:
+            drawn = f" (when {describe_assignment(values)})" if values else ""
+            return [("target", problem + drawn)]
     return []

@@ -140,17 +140,20 @@ def compare(
     width = max(len(n) for n in result.filters)
     maneuvers = bool(result.maneuvers)
     click.echo(
-        f"  {'filter':<{width}}  pos RMSE {'after turn' if maneuvers else 'settled'}  solution after turn  "
+        f"  {'filter':<{width}}  pos RMSE {'after turn' if maneuvers else 'settled'}  "
+        f"{'solution from turn' if scenario.is_random else 'solution after turn':>19}  "
         "detection delay  false alarms"
     )
     for name in result.filters:
         rmse = figure(table, name, "position_rmse", "after" if maneuvers else "before")
-        sol = figure(table, name, "convergence_time", "after_maneuver", "solution", "median")
+        # with a drawn turn, from each run's own turn start (else the start's spread dominates)
+        since = "convergence_time_from_turn_start" if scenario.is_random else "convergence_time"
+        sol = figure(table, name, since, "after_maneuver", "solution", "median")
         delay = figure(table, name, "detection_delay", "turn_start", statistic="median")
         alarms = figure(table, name, "false_alarm_rate", "before")
         click.echo(
             f"  {name:<{width}}  {rmse:>10,.0f} m  "
-            f"{('n.c.' if not math.isfinite(sol) else f'{sol:g} s') if maneuvers else '-':>19}  "
+            f"{('n.c.' if not math.isfinite(sol) else f'{fmt_seconds(sol)} s') if maneuvers else '-':>19}  "
             f"{(f'{fmt_seconds(delay)} s' if math.isfinite(delay) else '-'):>15}  "
             f"{(f'{100 * alarms:.2f} %' if math.isfinite(alarms) else '-'):>12}"
         )

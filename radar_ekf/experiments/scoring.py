@@ -42,10 +42,15 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
         )
 
     for (phase, parameter), values in fb.convergence.items():
-        q = time_quantiles(values)
-        for stat in ("median", "p10", "p90"):
-            add("convergence_time", phase, parameter, stat, q[f"{stat}_s"], "s")
-        add("convergence_time", phase, parameter, "converged_fraction", q["converged_fraction"], "fraction")
+        # after the turn, also from each run's own turn start (a drawn start would dominate the spread)
+        from_start = phase == "after_maneuver" and fb.maneuver_spans.shape[1] > 0
+        for quantity, shift in (("convergence_time", 0.0), ("convergence_time_from_turn_start", 1.0)):
+            if quantity != "convergence_time" and not from_start:
+                continue
+            q = time_quantiles(values - shift * fb.maneuver_spans[:, 0, 0] if shift else values)
+            for stat in ("median", "p10", "p90"):
+                add(quantity, phase, parameter, stat, q[f"{stat}_s"], "s")
+            add(quantity, phase, parameter, "converged_fraction", q["converged_fraction"], "fraction")
     phases = fb.phases
     for phase in PHASE_NAMES:
         if phases.in_phase[phase].any():

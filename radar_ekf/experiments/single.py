@@ -30,7 +30,7 @@ from radar_ekf.metrics import (
 )
 from radar_ekf.models import measurement_noise
 from radar_ekf.scenario.schema import Scenario, TrackConfig
-from radar_ekf.simulate import Simulation, simulate
+from radar_ekf.simulate import Simulation, realised_scenario, simulate
 
 ADAPTIVE = "adaptive_q"
 
@@ -170,7 +170,8 @@ def run_single(scenario: Scenario, run_index: int = 0, engine: str = "filterpy",
         else:
             raise ValueError(f"unknown engine {engine!r}")
         result.filters[name] = evaluate_track(name, scenario, sim, setup, track, result.truth)
-    result.bounds = scenario_bounds(scenario, sim.t, setup)  # the initialisation is the same for every filter
+    # the initialisation is the same for every filter; a random target: the run's own draw
+    result.bounds = scenario_bounds(realised_scenario(scenario, sim.seed), sim.t, setup)
     return result
 
 

@@ -20,10 +20,10 @@ PHASE_TITLES = {"before_maneuver": "before", "after_maneuver": "after"}
 PARAMETER_ORDER = ("course", "speed", "elevation", "solution")
 
 
-def _time_cell(table: pd.DataFrame, name: str, phase: str, parameter: str) -> str:
+def _time_cell(table: pd.DataFrame, name: str, phase: str, parameter: str, quantity: str = "convergence_time") -> str:
     """'median [p10–p90]' with n.c. where a quantile falls on a run that never converged."""
     values = {
-        stat: figure(table, name, "convergence_time", phase, parameter, stat)
+        stat: figure(table, name, quantity, phase, parameter, stat)
         for stat in ("median", "p10", "p90", "converged_fraction")
     }
 
@@ -39,7 +39,7 @@ def _time_cell(table: pd.DataFrame, name: str, phase: str, parameter: str) -> st
 def turn_sentence(result: CompareResult) -> str:
     """When the turn happens: the scenario's, or the span of the runs' drawn turns."""
     if not result.maneuvers:
-        return ""
+        return randomness_sentence(result.scenario)
     start, end = result.maneuvers[0]
     if not result.scenario.is_random:
         return f" The target's turn runs from {start:g} s to {end:.1f} s."
@@ -77,15 +77,24 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
         "",
         f"Tolerances: course {sc.convergence.course_tol_deg:g} deg, speed {sc.convergence.speed_tol_mps:g} m/s, "
         f"elevation {sc.convergence.elevation_tol_deg:g} deg; 'solution' = all three. n.c. = a run that never "
-        "converged; (x %) = the share of runs that converged when not all did.",
+        "converged; (x %) = the share of runs that converged when not all did."
+        + (
+            " With the turn drawn, the times after it are from each run's own turn start (compare.csv: "
+            "`convergence_time_from_turn_start`; `convergence_time` is from the run's start)."
+            if sc.is_random
+            else ""
+        ),
         "",
         "| Filter | " + " | ".join(f"{PHASE_TITLES[p]}: {q}" for p in phases for q in PARAMETER_ORDER) + " |",
         "|---|" + "---|" * (len(phases) * len(PARAMETER_ORDER)),
     ]
+
+    def quantity(phase: str) -> str:
+        return "convergence_time_from_turn_start" if sc.is_random and phase == "after_maneuver" else "convergence_time"
+
     for n in names:
-        lines.append(
-            f"| `{n}` | " + " | ".join(_time_cell(table, n, p, q) for p in phases for q in PARAMETER_ORDER) + " |"
-        )
+        cells = [_time_cell(table, n, p, q, quantity(p)) for p in phases for q in PARAMETER_ORDER]
+        lines.append(f"| `{n}` | " + " | ".join(cells) + " |")
     phase_cols = [
         p for p in ("before", "during", "after") if math.isfinite(figure(table, names[0], "position_rmse", p))
     ]

@@ -45,16 +45,21 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
         # An unknown key usually explains a "missing" one beside it (a typo): report it first.
         errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
         drawn = {f.dotted: f for f in fields}
-        problems = []
+        problems: list[InputError] = []
         for err in errors:
             path, message = pydantic_problem(err)
             if path in drawn:  # the nominal value of a distribution: say which
                 message = f"{drawn[path].describe()} at its nominal value: {message}"
             problems.append(InputError(source, path, message))
         return problems, None
-    problems = [InputError(source, path, msg) for path, msg in semantic_problems(scenario)]
+    drawn = {f.dotted: f for f in fields}
+    problems = [
+        InputError(source, path, f"{drawn[path].describe()} at its nominal value: {msg}" if path in drawn else msg)
+        for path, msg in semantic_problems(scenario)
+    ]
     if not problems and fields:
         problems = [InputError(source, path, msg) for path, msg in random_field_problems(scenario, fields)]
+        fields = [f.model_copy(update={"source": source}) for f in fields]
         scenario = scenario.model_copy(update={"random_fields": tuple(fields)})
     if problems:
         return problems, None
@@ -64,14 +69,21 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
     return [], scenario
 
 
-def with_values(scenario: Scenario, values: dict[random_fields.Path, random_fields.Value]) -> Scenario:
+def with_values(scenario: Scenario, values: dict[random_fields.Path, random_fields.Value], where: str = "") -> Scenario:
     """``scenario`` with its target's drawn fields set to ``values`` (a run's draws, or range
-    ends); an :class:`InputError` (source: the scenario's name) if the result is not valid."""
+    ends); an :class:`InputError` naming the file, ``where`` (``run 62``) and the values if
+    the result is not valid."""
     problems, target = _target_with(scenario, values)
     if problems:
         path, message = problems[0]
-        raise InputError(scenario.name, path, f"{message} (drawn: {random_fields.describe_assignment(values)})")
+        drawn = random_fields.describe_assignment(values)
+        raise InputError(drawn_source(scenario), path, f"{message} ({where + ' ' if where else ''}drew {drawn})")
     return scenario.model_copy(update={"target": target})
+
+
+def drawn_source(scenario: Scenario) -> str:
+    """The file a random scenario was read from (for a run's message), else its name."""
+    return next((f.source for f in scenario.random_fields if f.source), scenario.name)
 
 
 def _target_with(
@@ -110,11 +122,21 @@ def random_field_problems(scenario: Scenario, fields: list[random_fields.RandomF
                         f"{field.describe()} reaches {shown}")  # fmt: skip
                     return [(path, f"{reach}: {message}")]
                 return [(path, f"{message} when {field.dotted} = {shown} ({field.describe()})")]
-    for corner in random_fields.corner_assignments(fields):
-        problems, _ = _target_with(scenario, corner)
-        for path, message in problems:
-            return [(path, f"{message} when {random_fields.describe_assignment(corner)} (ends of their ranges)")]
-    return []
+    checks = random_fields.check_assignments(fields, scenario.seed)
+    corners = len(checks) - random_fields.CHECK_DRAWS
+    failing = [(i, problems) for i, values in enumerate(checks) for problems in [_target_with(scenario, values)[0]]
+               if problems]  # fmt: skip
+    if not failing:
+        return []
+    i, problems = failing[0]
+    path, message = problems[0]
+    values = random_fields.describe_assignment(checks[i])
+    if i < corners:
+        return [(path, f"{message} when {values} (ends of their ranges)")]
+    share = sum(1 for j, _ in failing if j >= corners)
+    return [
+        (path, f"{message} when {values} ({share} of {random_fields.CHECK_DRAWS} draws made to check the file fail)")
+    ]
 
 
 def load_scenario(path: Path, overrides: typing.Sequence[str] = ()) -> Scenario:

@@ -51,7 +51,9 @@ def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source
         elif is_distribution(node) or in_distribution:
             # a distribution's parameters (target.maneuvers[0].start_s.uniform[1]): checked with
             # the distribution once the file is loaded (random_fields.parse_distribution)
-            if in_distribution or part not in DISTRIBUTION_KEYS:
+            if in_distribution:
+                raise InputError(source, f"--set {dotted}", f"expected an index [i] after {format_path(model_loc)}")
+            if part not in DISTRIBUTION_KEYS:
                 raise InputError(source, f"--set {dotted}", f"expected one of {', '.join(DISTRIBUTION_KEYS)} "
                                  f"after {format_path(model_loc)} (a distribution)")  # fmt: skip
             in_distribution = True

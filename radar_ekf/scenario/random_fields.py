@@ -39,6 +39,10 @@ RANDOM_FIELDS_STREAM = 4  # a run's seed's children 0-3 are truth noise, measure
 MIN_TRUNCATED_MASS = 0.01  # a truncation keeping less of the normal than this is refused (rejection cost)
 MAX_CORNERS = 256  # combinations of range ends checked together; more fields are checked one by one
 MAX_CHOICES = 100
+CHECK_DRAWS = 500  # draws made when a file is read, beside the range ends, to find values that break it
+CHECK_STREAM = 0x7E57  # their stream: SeedSequence([seed, CHECK_STREAM]), apart from every run's
+# Fields that stay one value per scenario: the truth's white noise is also the bounds' model of it.
+NOT_RANDOM = {("target", "process_noise_mps2"): "the truth's white noise is one per scenario (sweep it instead)"}
 
 Value = float | str
 Path = tuple[str | int, ...]
@@ -51,6 +55,7 @@ class RandomField(StrictModel):
     distribution: Literal["uniform", "normal", "choice"]
     values: tuple[float | str, ...] = Field(min_length=1)  # (lo, hi), (mean, sd) or the options
     truncate: tuple[float, float] | None = None
+    source: str = Field(default="", exclude=True)  # the file, for a run's message (not in dumps or hashes)
 
     @property
     def dotted(self) -> str:
@@ -190,10 +195,15 @@ def extract(data: Any) -> tuple[list[RandomField], list[tuple[str, str]]]:
             return
         for key, child in items:
             here = (*parts, key)
+            if len(here) == 3 and here[0] == "filters" and key == "params":
+                continue  # a plugin's own parameters: free-form, never a scenario field
             if not is_distribution(child):
                 walk(child, here)
                 continue
             dotted = format_parts(here)
+            if here in NOT_RANDOM:
+                problems.append((dotted, f"cannot be random: {NOT_RANDOM[here]}"))
+                continue
             if here[0] not in RANDOM_SECTIONS:
                 problems.append((dotted, f"a random value is drawn per run for target fields only; "
                                  f"{here[0]} is shared by every run (sweep it instead)"))  # fmt: skip
@@ -226,6 +236,17 @@ def corner_assignments(fields: typing.Sequence[RandomField]) -> list[dict[Path, 
     if math.prod(len(e) for e in ends) <= MAX_CORNERS:
         return [dict(zip([f.path for f in fields], combo, strict=True)) for combo in itertools.product(*ends)]
     return [{f.path: value} for f, values in zip(fields, ends, strict=True) for value in values]
+
+
+def check_assignments(fields: typing.Sequence[RandomField], seed: int) -> list[dict[Path, Value]]:
+    """What a file is checked at when it is read: every combination of the range ends
+    (:func:`corner_assignments`), then :data:`CHECK_DRAWS` draws of all the fields from a
+    stream of the scenario's seed that no run uses. A value that breaks the scenario only
+    inside a range (a turn's length is not monotone in its final course) is found by the
+    draws when it is not rare; a run that still draws one stops with a one-line error."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, CHECK_STREAM]))
+    drawn = [{f.path: f.draw(rng) for f in fields} for _ in range(CHECK_DRAWS)]
+    return corner_assignments(fields) + drawn
 
 
 def draw_values(fields: typing.Sequence[RandomField], seed: np.random.SeedSequence) -> dict[Path, Value]:

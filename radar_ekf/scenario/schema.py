@@ -295,7 +295,8 @@ def json_schema() -> dict[str, Any]:
     schema["$defs"]["Distribution"] = {
         "type": "object",
         "description": "a value drawn anew for each run (scenario/random_fields.py): one of uniform: [lo, hi], "
-        "normal: [mean, sd] (with truncate: [a, b] on a bounded field), choice: [a, b, ...]",
+        "normal: [mean, sd] (with truncate: [a, b] on a bounded field), choice: [a, b, ...]; target fields only "
+        "(the observer's manoeuvres share this schema's Maneuver, and the loader refuses one there)",
         "properties": {"uniform": pair, "normal": pair, "truncate": pair, "choice": {"type": "array", "minItems": 1}},
         "additionalProperties": False,
     }

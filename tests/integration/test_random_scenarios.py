@@ -19,6 +19,7 @@ from radar_ekf.experiments.filter_choice import resolved_filters
 from radar_ekf.experiments.filter_runs import run_filter
 from radar_ekf.experiments.scoring import compare_table, figure
 from radar_ekf.experiments.single import filter_setups
+from radar_ekf.metrics import time_quantiles
 from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import realised_scenario, simulate_batch
@@ -163,3 +164,40 @@ def test_a_sweep_over_a_distributions_parameter(tmp_path: Path) -> None:
     assert sorted(set(frame["target.maneuvers[0].turn_rate_dps.uniform[1]"])) == [2, 6]
     after = frame[(frame["phase"] == "after_maneuver") & (frame["parameter"] == "course")]
     assert after["median_s"].nunique() == 2  # the faster turns move the course convergence
+
+
+def test_convergence_after_the_turn_is_also_counted_from_each_runs_own_start(
+    scenario: Scenario, result: CompareResult
+) -> None:
+    table = compare_table(result)
+    batch = simulate_batch(scenario, range(RUNS))
+    starts = np.array(batch.drawn[START])
+    for name, summary in result.filters.items():
+        values = summary.convergence[("after_maneuver", "course")]
+        np.testing.assert_array_equal(summary.maneuver_spans[:, 0, 0], starts)
+        want = time_quantiles(values - starts)
+        for stat in ("median", "p10", "p90"):
+            got = figure(table, name, "convergence_time_from_turn_start", "after_maneuver", "course", stat)
+            np.testing.assert_equal(got, want[f"{stat}_s"])
+        # from the run's start, the same runs converge, each later by its own start
+        assert (
+            figure(table, name, "convergence_time", "after_maneuver", "course", "converged_fraction")
+            == (want["converged_fraction"])
+        )
+        assert (values[np.isfinite(values)] >= starts[np.isfinite(values)]).all()
+
+
+def test_a_single_runs_bounds_follow_its_own_draw(tmp_path: Path) -> None:
+    """`run` on a random scenario: bounds.csv is run 0's bound along run 0's drawn turn."""
+    from radar_ekf.experiments.monte_carlo import first_run_bounds
+    from radar_ekf.experiments.single import run_single
+
+    scenario = load_scenario(RANDOM)
+    single = run_single(scenario)
+    for got, want in zip(single.bounds, first_run_bounds(scenario), strict=True):
+        np.testing.assert_array_equal(got.position_rmse_m, want.position_rmse_m)
+    start = single.sim.drawn[START]
+    truth = single.bounds[1]
+    assert truth.name == "truth" and start != 300.0
+    rising = truth.t[1:][np.diff(truth.velocity_rmse_mps) > 1.0]  # the turn's departure lifts it at once
+    assert rising.min() == pytest.approx(np.ceil(start), abs=1.0)

@@ -65,11 +65,11 @@ def trajectory_figure(path: Path, run: RunFigures) -> None:
         ax.plot(first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3, "o", color="black")
         ax.annotate("start", (first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3), textcoords="offset points",
                     xytext=(6, 6))  # fmt: skip
-    for man in run.scenario.target.maneuvers if run.scenario is not None else []:
-        k = int(np.argmin(np.abs(first["t"].to_numpy() - man.start_s)))
+    for start, _ in run.maneuvers:  # the run's own (drawn, for a random target)
+        k = int(np.argmin(np.abs(first["t"].to_numpy() - start)))
         ax.plot(first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3, "^", color="tab:red", markersize=8)
         ax.annotate(
-            f"turn starts, {man.start_s:g} s",
+            f"turn starts, {start:g} s" if float(start).is_integer() else f"turn starts, {start:.1f} s",
             (first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3),
             textcoords="offset points",
             xytext=(-8, 10),

@@ -13,8 +13,8 @@ from radar_ekf.errors import InputError
 from radar_ekf.geometry import cartesian_to_polar, wrap_pi
 from radar_ekf.scenario.loading import load_scenario, scenario_from_data
 from radar_ekf.scenario.overrides import apply_overrides
-from radar_ekf.scenario.random_fields import RandomField, draw_values, normal_mass
-from radar_ekf.simulate import maneuver_intervals, realised_scenario, run_seed, simulate_batch
+from radar_ekf.scenario.random_fields import RandomField, draw_values, extract, normal_mass
+from radar_ekf.simulate import geometry_problems, maneuver_intervals, realised_scenario, run_seed, simulate_batch
 from tests.conftest import SCENARIOS, bundled
 
 START = "target.maneuvers[0].start_s"
@@ -192,3 +192,47 @@ def test_draws_follow_their_distributions() -> None:
     assert abs(a.mean() - 3.5) < 4 * (5.0 / np.sqrt(12)) / np.sqrt(runs)
     share = np.mean([d[("target", "b")] == "clockwise" for d in draws])
     assert abs(share - 0.5) < 4 * np.sqrt(0.25 / runs)
+
+
+def test_the_truths_white_noise_cannot_be_random() -> None:
+    data = copy.deepcopy(bundled("s2"))
+    data["target"]["process_noise_mps2"] = {"uniform": [0, 1]}
+    error = problem(data)
+    assert (error.path, error.message.startswith("cannot be random")) == ("target.process_noise_mps2", True)
+
+
+def test_values_that_break_the_file_inside_a_range_are_found_by_the_check_draws() -> None:
+    """A shortest turn's length is not monotone in its final course (180 deg is the longest):
+    from 170 deg, finals of 345 and 356 give 175 and 174 deg (turns ending by 275 s at 1 deg/s
+    from 100 s), 350 gives 180 deg (280 s), past the next turn's start at 279.7 s. The range
+    ends pass; the draws made to check the file find it."""
+    data = s2_with_turn(start_s=100, turn_rate_dps=1, final_course_deg={"uniform": [345, 356]})
+    data["target"]["maneuvers"].append({"start_s": 279.7, "final_course_deg": 90, "turn_rate_dps": 3})
+    error = problem(data)
+    assert error.path == "target.maneuvers[1].start_s"
+    assert "draws made to check the file fail" in error.message
+
+
+def test_geometry_is_checked_over_the_draws_and_in_every_run() -> None:
+    """A stationary radar, a target flying straight at it from one of two ranges: from 3000 m
+    it passes through the radar at t = 10 s (refused, with the values named); a run that draws
+    such a value despite the checks stops with one line naming the file, the run and its draw."""
+    data = copy.deepcopy(bundled("s2"))
+    data["observer"]["speed_mps"] = 0
+    data["target"].update(course_deg=180, speed_mps=300, maneuvers=[])
+    data["target"]["initial_range_m"] = {"choice": [3100, 3000]}
+    scenario = scenario_from_data(data, "s2.yaml (test)")
+    problems = geometry_problems(scenario)
+    assert "expected a track that does not pass through the observer" in problems[0][1]
+    assert "when target.initial_range_m = 3000" in problems[0][1]
+    with pytest.raises(InputError) as caught:
+        simulate_batch(scenario, range(6))
+    assert caught.value.source == "s2.yaml (test)"
+    assert "(run " in caught.value.message and "drew target.initial_range_m = 3000" in caught.value.message
+
+
+def test_plugin_parameters_are_never_taken_for_distributions() -> None:
+    data = {"filters": [{"name": "p", "kind": "plugin", "plugin": "x", "params": {"normal": 3, "choice": [1]}}]}
+    fields, problems = extract(data)
+    assert (fields, problems) == ([], [])
+    assert data["filters"][0]["params"] == {"normal": 3, "choice": [1]}
