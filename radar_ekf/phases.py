@@ -52,7 +52,7 @@ def maneuver_groups(run_maneuvers: typing.Sequence[Intervals]) -> list[tuple[Int
 
 def run_phase_masks(t: FloatArray, t0: float, run_maneuvers: typing.Sequence[Intervals]) -> dict[str, np.ndarray]:
     """:func:`phase_step_masks` of each run (runs, T), from its own manoeuvre times."""
-    out = {name: np.zeros((len(run_maneuvers), t.size), dtype=bool) for name in ("before", "during", "after")}
+    out = {name: np.zeros((len(run_maneuvers), t.size), dtype=bool) for name in PHASE_NAMES}
     for intervals, rows in maneuver_groups(run_maneuvers):
         for name, mask in phase_step_masks(t, t0, intervals).items():
             out[name][rows] = mask

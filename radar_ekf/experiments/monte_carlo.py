@@ -35,7 +35,7 @@ from radar_ekf.metrics import (
     parameter_errors,
     target_parameters,
 )
-from radar_ekf.phases import Intervals, maneuver_groups, run_phase_masks
+from radar_ekf.phases import Intervals, run_phase_masks
 from radar_ekf.reduction import PhaseSums, ProbabilityHistograms, StepSums, add_in_run_order, squared_errors
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import (
@@ -161,18 +161,16 @@ def peak_position_errors(
     errors (runs, T); NaN for a run with no estimate there (it failed before: counted among
     the diverged) or without a manoeuvre."""
     out = np.full(position_squared.shape[0], np.nan)
-    for intervals, rows in maneuver_groups(run_maneuvers):
-        if not intervals:
-            continue
-        after = position_squared[rows][:, t >= intervals[0][0]]
-        has = np.isfinite(after).any(axis=1)
-        out[rows[has]] = np.sqrt(np.max(np.where(np.isfinite(after[has]), after[has], -np.inf), axis=1))
+    first_start = np.array([intervals[0][0] if intervals else np.inf for intervals in run_maneuvers])
+    after = (t >= first_start[:, None]) & np.isfinite(position_squared)
+    has = after.any(axis=1)
+    out[has] = np.sqrt(np.max(np.where(after[has], position_squared[has], -np.inf), axis=1))
     return out
 
 
 def summaries_envelope(scenario: Scenario, filters: dict[str, FilterSummary]) -> Intervals:
-    """The manoeuvre times a result reports: the scenario's, or with a drawn turn the envelope
-    of the runs' (metrics.maneuver_envelope)."""
+    """The manoeuvre times a result reports: the scenario's, or with a drawn turn the span of
+    the runs' (per manoeuvre, the earliest start and the latest end)."""
     if not scenario.is_random or not filters:
         return maneuver_intervals(scenario)
     spans = next(iter(filters.values())).maneuver_spans
