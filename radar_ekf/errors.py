@@ -21,6 +21,11 @@ class InputError(Exception):
         self.message = message
         super().__init__(self.line())
 
+    def __reduce__(self) -> tuple[type[InputError], tuple[str, str, str]]:
+        """Pickled by its three parts: an error raised in a worker process (a sweep cell's run)
+        reaches the CLI whole, to be printed as its one line."""
+        return (InputError, (self.source, self.path, self.message))
+
     def line(self) -> str:
         where = f"{self.source}: {self.path}" if self.path else self.source
         return printable(f"{where}: {self.message}")

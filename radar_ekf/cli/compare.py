@@ -99,6 +99,7 @@ def compare(
     from radar_ekf.experiments.scoring import compare_table, figure
     from radar_ekf.reports.common import fmt_seconds
     from radar_ekf.reports.compare import write_compare_results
+    from radar_ekf.reports.compare_summary import turn_start_drawn
 
     command = command_line()
     workers = jobs if jobs is not None else len(os.sched_getaffinity(0))
@@ -138,16 +139,17 @@ def compare(
         f"{time.perf_counter() - started:.1f} s; wrote {target / 'compare.md'} and {target / 'compare.csv'}"
     )
     width = max(len(n) for n in result.filters)
+    drawn_start = turn_start_drawn(result)  # times after a drawn turn: from each run's own start
     maneuvers = bool(result.maneuvers)
     click.echo(
         f"  {'filter':<{width}}  pos RMSE {'after turn' if maneuvers else 'settled'}  "
-        f"{'solution from turn' if scenario.is_random else 'solution after turn':>19}  "
+        f"{'solution from turn' if drawn_start else 'solution after turn':>19}  "
         "detection delay  false alarms"
     )
     for name in result.filters:
         rmse = figure(table, name, "position_rmse", "after" if maneuvers else "before")
         # with a drawn turn, from each run's own turn start (else the start's spread dominates)
-        since = "convergence_time_from_turn_start" if scenario.is_random else "convergence_time"
+        since = "convergence_time_from_turn_start" if drawn_start else "convergence_time"
         sol = figure(table, name, since, "after_maneuver", "solution", "median")
         delay = figure(table, name, "detection_delay", "turn_start", statistic="median")
         alarms = figure(table, name, "false_alarm_rate", "before")

@@ -21,14 +21,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from radar_ekf.bounds import Bound
-from radar_ekf.experiments.bounds import run_bounds, scenario_bounds
+from radar_ekf.experiments.bound_sums import BoundSums
 from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for
 from radar_ekf.experiments.filter_runs import run_filter, scenario_filter
-from radar_ekf.experiments.single import filter_setups, filters_to_run, tolerances_of
+from radar_ekf.experiments.single import filters_to_run, tolerances_of
 from radar_ekf.filters.base import FAILURE_REASONS, BatchTrack, FilterSetup
 from radar_ekf.geometry import FloatArray
 from radar_ekf.initialise import earliest_start
 from radar_ekf.metrics import (
+    PARAMETERS,
+    PHASES,
     DetectorColumns,
     convergence_by_run,
     detector_columns_by_run,
@@ -36,14 +38,12 @@ from radar_ekf.metrics import (
     target_parameters,
 )
 from radar_ekf.phases import Intervals, run_phase_masks
-from radar_ekf.reduction import PhaseSums, ProbabilityHistograms, StepSums, add_in_run_order, squared_errors
+from radar_ekf.reduction import PhaseSums, ProbabilityHistograms, StepSums, squared_errors
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import (
     BatchSimulation,
     jittered_times,
     maneuver_intervals,
-    planned_targets,
-    realised_scenario,
     simulate_batch,
 )
 
@@ -144,8 +144,18 @@ class FilterAccumulator:
         self.parts["maneuvers"].append(np.array(runs, dtype=float).reshape(len(runs), -1, 2))
 
     def summary(self) -> FilterSummary:
-        convergence = {key: np.concatenate([part[key] for part in self.parts["convergence"]])
-                       for key in self.parts["convergence"][0]}  # fmt: skip
+        # A phase with no sample in a chunk is missing from that chunk's part (all its runs turned
+        # before the filter started, say): its runs get NaN there, and a phase is left out only
+        # when no run of any chunk has it, so the keys and their order never depend on chunking.
+        parts = self.parts["convergence"]
+        sizes = [part.size for part in self.parts["failed_at"]]
+        present = {key for part in parts for key in part}
+        order = [(phase, name) for phase in PHASES for name in (*PARAMETERS, "solution")]
+        convergence = {
+            key: np.concatenate([part.get(key, np.full(size, np.nan)) for part, size in zip(parts, sizes, strict=True)])
+            for key in order
+            if key in present
+        }
         return FilterSummary(
             self.resolved.name, self.resolved, self.t0, self.sums, self.sums.statistics(), convergence,
             DetectorColumns.concatenate(self.parts["detector"]), np.concatenate(self.parts["failed_at"]),
@@ -319,66 +329,6 @@ def summarise_track(
     facts = ChunkFacts(run_phase_masks(batch.t, accumulator.t0, batch.run_maneuvers), {})
     accumulator.add(batch, target_parameters(batch.true_state), track, facts)
     return accumulator.summary()
-
-
-def first_run_bounds(scenario: Scenario, prefix: tuple[int, ...] = ()) -> list[Bound]:
-    """experiments.bounds.scenario_bounds from run 0's start sample and P0 (its initialisation,
-    which no filter choice changes), as run.json records them; along run 0's drawn target."""
-    batch = simulate_batch(scenario, [0], prefix)
-    setup = filter_setups(scenario, batch.t, batch.z, batch.observer_used, adapt=True)[0]
-    return scenario_bounds(realised_scenario(scenario, batch.seeds[0]), batch.t, setup)
-
-
-@dataclass
-class BoundSums:
-    """The bounds over a Monte Carlo's runs, chunk by chunk (:meth:`chunk`).
-
-    A fixed target has one planned trajectory: its bounds are run 0's (:func:`first_run_bounds`),
-    and every run's errors are set against them. A drawn target (random_fields.py): each run
-    has its own bounds, along its own planned trajectory from its own filter start, and
-    :meth:`bounds` pools them per step as the RMSE pools errors, sqrt of the mean over the runs
-    of bound^2 (bounds.csv), with sums in run order."""
-
-    scenario: Scenario
-    t: FloatArray
-    prefix: tuple[int, ...] = ()
-    fixed: list[Bound] | None = field(init=False)
-    totals: dict[str, tuple[FloatArray, FloatArray]] = field(init=False)
-    counts: dict[str, np.ndarray] = field(init=False)
-
-    NAMES = ("cv", "truth")
-
-    def __post_init__(self) -> None:
-        self.fixed = None if self.scenario.is_random else first_run_bounds(self.scenario, self.prefix)
-        self.totals = {name: (np.zeros(self.t.size), np.zeros(self.t.size)) for name in self.NAMES}
-        self.counts = {name: np.zeros(self.t.size, dtype=np.int64) for name in self.NAMES}
-
-    def chunk(self, batch: BatchSimulation) -> dict[str, tuple[FloatArray, FloatArray]]:
-        """Each bound's (position, velocity) per run and step of ``batch`` (runs, T), NaN where none."""
-        shape = (batch.runs, self.t.size)
-        if self.fixed is not None:
-            return {b.name: tuple(np.broadcast_to(a, shape) for a in b.on(self.t)) for b in self.fixed}  # type: ignore[misc]
-        setups = filter_setups(self.scenario, batch.t, batch.z, batch.observer_used, adapt=True)
-        position, velocity = planned_targets(self.scenario, batch)
-        bounds = run_bounds(self.scenario, batch.t, batch.observer_position, position, velocity,
-                            batch.run_maneuvers, setups)  # fmt: skip
-        for name, (pos, vel) in bounds.items():
-            covered = np.isfinite(pos) & np.isfinite(vel)
-            self.counts[name] += covered.sum(axis=0)
-            for total, values in zip(self.totals[name], (pos, vel), strict=True):
-                add_in_run_order(total, np.where(covered, values * values, 0.0))
-        return bounds
-
-    def bounds(self) -> list[Bound]:
-        if self.fixed is not None:
-            return self.fixed
-        out = []
-        for name in self.NAMES:
-            count = self.counts[name]
-            has = count > 0
-            position, velocity = (np.sqrt(total[has] / count[has]) for total in self.totals[name])
-            out.append(Bound(name, self.t[has], position, velocity))
-        return out
 
 
 def pooled_bounds(

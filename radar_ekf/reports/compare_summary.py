@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from radar_ekf.experiments.compare import CompareResult
@@ -36,6 +37,13 @@ def _time_cell(table: pd.DataFrame, name: str, phase: str, parameter: str, quant
     return cell
 
 
+def turn_start_drawn(result: CompareResult) -> bool:
+    """Whether the runs' first turns start at different times (a drawn start): their times
+    after the turn are then also given from each run's own turn start."""
+    spans = next(iter(result.filters.values())).maneuver_spans
+    return bool(spans.shape[1] > 0 and np.ptp(spans[:, 0, 0]) > 0)
+
+
 def turn_sentence(result: CompareResult) -> str:
     """When the turn happens: the scenario's, or the span of the runs' drawn turns."""
     if not result.maneuvers:
@@ -43,6 +51,9 @@ def turn_sentence(result: CompareResult) -> str:
     start, end = result.maneuvers[0]
     if not result.scenario.is_random:
         return f" The target's turn runs from {start:g} s to {end:.1f} s."
+    if not turn_start_drawn(result):
+        return f" The target's turn starts at {fmt_seconds(start)} s and has ended by {end:.1f} s in every run." + (
+            randomness_sentence(result.scenario))  # fmt: skip
     latest = float(next(iter(result.filters.values())).maneuver_spans[:, 0, 0].max())
     return (f" Over these runs the first turn started between {fmt_seconds(start)} s and {fmt_seconds(latest)} s "
             f"and had ended by {end:.1f} s.{randomness_sentence(result.scenario)}")  # fmt: skip
@@ -53,12 +64,14 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
     names = list(result.filters)
     res = result.resolved
     turn = turn_sentence(result)
+    drawn_start = turn_start_drawn(result)
     lines = [
         f"# Filter comparison: {sc.name}",
         "",
         f"{sc.description + '. ' if sc.description else ''}{result.runs} runs of `{scenario_file}` "
         f"(root seed {sc.seed}; run i from SeedSequence child i), and every filter below filtered the same "
-        f"{result.runs} measurement sequences.{turn} Times are seconds from the start of the run; "
+        f"{result.runs} measurement sequences.{turn} Times are seconds from the start of the run"
+        f"{' (after the turn: from its start, below)' if drawn_start else ''}; "
         "RMSE and ANEES start after each filter's first 20 estimates.",
         "",
         "## Filters",
@@ -81,7 +94,7 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
         + (
             " With the turn drawn, the times after it are from each run's own turn start (compare.csv: "
             "`convergence_time_from_turn_start`; `convergence_time` is from the run's start)."
-            if sc.is_random
+            if drawn_start
             else ""
         ),
         "",
@@ -90,7 +103,7 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
     ]
 
     def quantity(phase: str) -> str:
-        return "convergence_time_from_turn_start" if sc.is_random and phase == "after_maneuver" else "convergence_time"
+        return "convergence_time_from_turn_start" if drawn_start and phase == "after_maneuver" else "convergence_time"
 
     for n in names:
         cells = [_time_cell(table, n, p, q, quantity(p)) for p in phases for q in PARAMETER_ORDER]

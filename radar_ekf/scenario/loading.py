@@ -105,7 +105,8 @@ UNBOUNDED = 1e300  # a normal's tail, as a value: refused by every bounded field
 
 def random_field_problems(scenario: Scenario, fields: list[random_fields.RandomField]) -> list[tuple[str, str]]:
     """Each drawn field checked over its whole range: a normal's tails against the field's
-    bounds, each range end alone, then the ends together (random_fields.corner_assignments)."""
+    bounds, each range end alone, then the ends together and 500 draws of all the fields
+    (random_fields.check_assignments); the first problem found, with the values that make it."""
     for field in fields:
         if field.distribution == "normal" and field.truncate is None:
             for tail in (-UNBOUNDED, UNBOUNDED):

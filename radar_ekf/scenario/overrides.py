@@ -37,7 +37,7 @@ def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source
     """Set ``value`` at ``parts`` inside ``data``, checking the path against the schema."""
     model_loc: list[str | int] = []
     node: Any = data
-    in_distribution = False
+    in_distribution = plugin_params = False
     for depth, part in enumerate(parts):
         last = depth == len(parts) - 1
         if isinstance(part, int):
@@ -48,11 +48,12 @@ def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source
                     f"--set {dotted}",
                     f"no list item [{part}] at {format_path(model_loc)} (the file has {size})",
                 )
-        elif is_distribution(node) or in_distribution:
+        elif (is_distribution(node) or in_distribution) and not plugin_params:
             # a distribution's parameters (target.maneuvers[0].start_s.uniform[1]): checked with
             # the distribution once the file is loaded (random_fields.parse_distribution)
             if in_distribution:
-                raise InputError(source, f"--set {dotted}", f"expected an index [i] after {format_path(model_loc)}")
+                after = "nothing after" if isinstance(model_loc[-1], int) else "an index [i] after"
+                raise InputError(source, f"--set {dotted}", f"expected {after} {format_path(model_loc)}")
             if part not in DISTRIBUTION_KEYS:
                 raise InputError(source, f"--set {dotted}", f"expected one of {', '.join(DISTRIBUTION_KEYS)} "
                                  f"after {format_path(model_loc)} (a distribution)")  # fmt: skip
@@ -64,6 +65,8 @@ def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source
             if not isinstance(node, dict):
                 raise InputError(source, f"--set {dotted}", f"{format_path(model_loc)} is not a mapping")
         model_loc.append(part)
+        # a plugin's own params: free-form data, never a distribution (random_fields.extract)
+        plugin_params = len(model_loc) >= 3 and model_loc[0] == "filters" and model_loc[2] == "params"
         if last:
             node[part] = value
         else:

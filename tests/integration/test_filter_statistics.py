@@ -134,7 +134,8 @@ def test_a_matched_ekf_reaches_the_pcrlb() -> None:
     sqrt(2 / N) = 7.1 % on the MSE (one dominant component, every step of the phase fully
     correlated: the worst case), 3.5 % on the RMSE: 3 sigma is 10.6 %. Both bounds (cv and
     truth) are the same recursion here."""
-    from radar_ekf.experiments.monte_carlo import first_run_bounds, run_monte_carlo
+    from radar_ekf.experiments.bound_sums import first_run_bounds
+    from radar_ekf.experiments.monte_carlo import run_monte_carlo
     from tests.conftest import straight_scenario
 
     runs = 400

@@ -189,7 +189,7 @@ def test_convergence_after_the_turn_is_also_counted_from_each_runs_own_start(
 
 def test_a_single_runs_bounds_follow_its_own_draw(tmp_path: Path) -> None:
     """`run` on a random scenario: bounds.csv is run 0's bound along run 0's drawn turn."""
-    from radar_ekf.experiments.monte_carlo import first_run_bounds
+    from radar_ekf.experiments.bound_sums import first_run_bounds
     from radar_ekf.experiments.single import run_single
 
     scenario = load_scenario(RANDOM)
@@ -201,3 +201,19 @@ def test_a_single_runs_bounds_follow_its_own_draw(tmp_path: Path) -> None:
     assert truth.name == "truth" and start != 300.0
     rising = truth.t[1:][np.diff(truth.velocity_rmse_mps) > 1.0]  # the turn's departure lifts it at once
     assert rising.min() == pytest.approx(np.ceil(start), abs=1.0)
+
+
+def test_runs_whose_turn_comes_before_the_filter_starts_in_any_chunk() -> None:
+    """Turns drawn to start at 0-4 s: some runs turn before the filter's first estimate and have
+    no sample before their turn. Chunks of one run, whichever has the phase, give the same table
+    as one chunk; those runs count as not converged before the turn (NaN), the others converge."""
+    scenario = load_scenario(RANDOM, [f"{START}={{uniform: [0, 4]}}"])
+    single = run_compare(scenario, 4, tradeoff=False, chunk_runs=1)
+    whole = run_compare(scenario, 4, tradeoff=False)
+    a, b = compare_table(single), compare_table(whole)
+    keep = a["quantity"] != "cpu_per_step"
+    pd.testing.assert_frame_equal(a[keep].reset_index(drop=True), b[keep].reset_index(drop=True))
+    before = single.filters["ekf-chi2"].convergence[("before_maneuver", "elevation")]
+    starts = np.array(simulate_batch(scenario, range(4)).drawn[START])
+    t0 = single.filters["ekf-chi2"].t0
+    assert np.isnan(before[starts <= t0]).all() and (starts <= t0).any() and (starts > t0).any()

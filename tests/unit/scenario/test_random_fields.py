@@ -236,3 +236,21 @@ def test_plugin_parameters_are_never_taken_for_distributions() -> None:
     fields, problems = extract(data)
     assert (fields, problems) == ([], [])
     assert data["filters"][0]["params"] == {"normal": 3, "choice": [1]}
+
+
+def test_an_input_error_survives_pickling() -> None:
+    """A run's error raised in a worker process (a sweep cell) reaches the CLI whole."""
+    import pickle
+
+    error = InputError("s.yaml", START, "expected a start after the previous turn ends (run 3 drew ...)")
+    again = pickle.loads(pickle.dumps(error))
+    assert (again.source, again.path, again.message, str(again)) == (error.source, error.path, error.message,
+                                                                   str(error))  # fmt: skip
+
+
+def test_overrides_past_a_distributions_value_are_refused() -> None:
+    data = copy.deepcopy(bundled("s2-random-turn"))
+    with pytest.raises(InputError, match=r"expected nothing after target\.maneuvers\[0\]\.start_s\.uniform\[0\]"):
+        apply_overrides(data, [f"{START}.uniform[0].x=1"], "t")
+    with pytest.raises(InputError, match=r"expected an index \[i\] after target\.maneuvers\[0\]\.start_s\.uniform"):
+        apply_overrides(data, [f"{START}.uniform.x=1"], "t")
