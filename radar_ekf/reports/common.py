@@ -62,7 +62,7 @@ def randomness_sentence(scenario: Scenario) -> str:
     if not scenario.is_random:
         return ""
     drawn = "; ".join(f"`{f.dotted}` ~ {f.describe()}" for f in scenario.random_fields)
-    turns = " from its own turn" if scenario.target.maneuvers else ""
+    turns = ", from its own turn" if scenario.target.maneuvers else ""
     return (f" **The scenario is random:** each run draws {drawn} (from a stream of its own seed; runs.csv or "
             f"draws.csv lists the values). Phases, convergence times, detection delays and bounds are each "
             f"run's own{turns}.")  # fmt: skip
