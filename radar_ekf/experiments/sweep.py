@@ -12,6 +12,7 @@ rest, so a sweep killed at any moment and resumed ends with the same outputs.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from pathlib import Path
@@ -19,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from radar_ekf.atomic import write_text_atomic
+from radar_ekf.atomic import remove_stale_temporaries, write_text_atomic
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.executors import executor_for, result_of
 from radar_ekf.experiments.filter_choice import resolved_filters
@@ -29,6 +30,10 @@ from radar_ekf.metrics import time_quantiles
 from radar_ekf.stats import finite_mean
 
 SETTLE_STEPS = 20  # time averages and consistency shares start after the first 20 estimates
+
+# What a sweep writes in place: its outputs in DIR, its cells and marker in DIR/cells.
+SWEEP_FILES = re.compile(r"sweep\.(csv|md)|run\.json|sweep_\w+\.png")
+CELL_FILES = re.compile(r"cell-\d+-\w+\.json|sweep\.json")
 
 
 def summarise_cell(mc: MonteCarloResult) -> list[dict[str, Any]]:
@@ -85,9 +90,12 @@ def prepare_folder(sweep: Sweep, out: Path, resume: bool) -> dict[int, dict[str,
     """Create ``out/cells`` and return the finished cells to keep (``--resume`` only).
 
     Resuming into a folder another sweep made is refused; without ``--resume`` earlier cells
-    are discarded and every cell is computed again.
+    are discarded and every cell is computed again. Either way the temporary files of a sweep
+    SIGKILLed while writing are removed first: a resumed folder holds what a clean one does.
     """
     cells_dir = out / "cells"
+    remove_stale_temporaries(out, SWEEP_FILES)
+    remove_stale_temporaries(cells_dir, CELL_FILES)
     marker_path = cells_dir / "sweep.json"
     done: dict[int, dict[str, Any]] = {}
     if resume and marker_path.exists():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -133,6 +134,29 @@ def test_missing_base_and_unknown_sweep_key(tmp_path: Path) -> None:
     sweep.write_text("base: x.yaml\nseed: 1\ngrid: {radar.dt_s: [1]}\nrun: 3\n", encoding="utf-8")
     result = invoke("sweep", str(sweep))
     assert result.exit_code == 2 and "run: unknown key (did you mean 'runs'?)" in result.stderr
+
+
+def test_resume_clears_what_a_killed_writer_leaves(tiny_one_job: Path, tmp_path: Path) -> None:
+    """What SIGKILL can leave at any instant, planted by hand (a real kill lands there only by
+    chance): cells missing, the temporary files of atomic writes cut short, no sweep.csv. A
+    resumed folder must hold exactly what a clean one does; a stranger's file stays."""
+    out = tmp_path / "killed"
+    shutil.copytree(tiny_one_job, out)
+    cells = sorted((out / "cells").glob("cell-*.json"))
+    half_written = cells[3].read_bytes()[:100]
+    for cell in cells[3:]:
+        cell.unlink()
+    (out / "cells" / f".{cells[3].name}.k2x_9qab.tmp").write_bytes(half_written)
+    (out / "cells" / ".sweep.json.abcdefgh.tmp").write_text("{")
+    (out / ".sweep.csv.0a1b2c3d.tmp").write_text("cell,filter\n0,")
+    (out / ".sweep_rmse.png.zzzzzzzz.tmp").write_bytes((out / "sweep_rmse.png").read_bytes()[:500])
+    (out / "sweep.csv").unlink()
+    stranger = out / ".notes.txt.abcdefgh.tmp"
+    stranger.write_text("not the sweep's")
+    result = invoke("sweep", str(TINY), "--out", str(out), "--resume")
+    assert "6 cells (3 reused)" in result.stdout, result.output
+    stranger.unlink()  # left alone, as it should be; out of the comparison
+    assert outputs(out) == outputs(tiny_one_job)
 
 
 @pytest.mark.slow  # a real sweep killed and resumed

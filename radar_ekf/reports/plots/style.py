@@ -1,14 +1,17 @@
 """What every figure shares: line styles, the manoeuvre shading, y limits that leave out the
-initial transient, and saving (Agg backend, fixed DPI)."""
+initial transient, and saving (Agg backend, fixed DPI, atomically)."""
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
+
+from radar_ekf.atomic import write_bytes_atomic
 
 FILTER_STYLES: list[dict[str, Any]] = [
     {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
@@ -59,9 +62,13 @@ def settled_limits(t: np.ndarray, values: list[np.ndarray], pad: float) -> tuple
 
 
 def save(fig: Any, path: Path) -> None:
+    """Render to memory, then write whole: a sweep's figures are written in place, and a
+    process killed mid-write must not leave a truncated PNG."""
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    image = io.BytesIO()
+    fig.savefig(image, dpi=DPI, format=path.suffix.lstrip(".") or "png")
     plt.close(fig)
+    write_bytes_atomic(path, image.getvalue())
 
 
 def finish(fig: Any, path: Path | None) -> Any:

@@ -1,0 +1,65 @@
+"""Atomic writes: the old result or the new one, whole, whatever lands mid-write."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+from pathlib import Path
+
+import pytest
+
+from radar_ekf import atomic
+
+
+def test_ctrl_c_between_the_two_renames_is_held_until_the_new_folder_is_in(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    final = tmp_path / "results"
+    final.mkdir()
+    (final / "table.csv").write_text("old")
+    real_replace = os.replace
+    calls: list[str] = []
+
+    def replace_then_ctrl_c(src: str | Path, dst: str | Path) -> None:
+        real_replace(src, dst)
+        calls.append(Path(dst).name)
+        if len(calls) == 1:  # the old folder is aside, the new one not yet in: the worst moment
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(atomic.os, "replace", replace_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt), atomic.staged_directory(final) as stage:
+        (stage / "table.csv").write_text("new")
+    assert calls == [f".results.{os.getpid()}.old", "results"], "the swap finished before the interrupt"
+    assert (final / "table.csv").read_text() == "new"
+    assert [p.name for p in tmp_path.iterdir()] == ["results"], "no backup or staging folder is left"
+
+
+def test_a_failed_rename_puts_the_old_folder_back(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    final = tmp_path / "results"
+    final.mkdir()
+    (final / "table.csv").write_text("old")
+    real_replace = os.replace
+
+    def fail_on_the_new_folder(src: str | Path, dst: str | Path) -> None:
+        if Path(src).name.endswith(".tmp"):
+            raise OSError(28, "No space left on device")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(atomic.os, "replace", fail_on_the_new_folder)
+    with pytest.raises(OSError, match="No space"), atomic.staged_directory(final) as stage:
+        (stage / "table.csv").write_text("new")
+    assert (final / "table.csv").read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["results"]
+
+
+def test_stale_temporaries_of_named_files_only_are_removed(tmp_path: Path) -> None:
+    atomic.write_bytes_atomic(tmp_path / "sweep.csv", b"a,b\n")
+    planted = [".sweep.csv.k2x_9qab.tmp", ".cell-0001-ab.json.abcdefgh.tmp"]
+    kept = [".notes.txt.abcdefgh.tmp", ".sweep.csv.short.tmp", "sweep.csv"]
+    for name in planted + kept[:2]:
+        (tmp_path / name).write_text("cut short")
+    removed = atomic.remove_stale_temporaries(tmp_path, re.compile(r"sweep\.csv|cell-.*\.json"))
+    assert removed == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(kept)
+    assert (tmp_path / "sweep.csv").read_bytes() == b"a,b\n"
