@@ -91,11 +91,17 @@ def staged_directory(final: Path) -> Iterator[Path]:
 
 
 def _swap_in(staging: Path, final: Path) -> None:
-    """Rename ``staging`` onto ``final``; a failed rename puts the old ``final`` back."""
+    """Rename ``staging`` onto ``final``; a failed rename puts the old ``final`` back. The old
+    folder goes aside under a fresh name (an empty folder a rename may replace), so a backup
+    left by an earlier killed process never blocks this one."""
     backup = None
     if final.exists():
-        backup = final.with_name(f".{final.name}.{os.getpid()}.old")
-        os.replace(final, backup)
+        backup = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".old", dir=final.parent))
+        try:
+            os.replace(final, backup)
+        except BaseException:
+            backup.rmdir()
+            raise
     try:
         os.replace(staging, final)
     except BaseException:
@@ -106,21 +112,28 @@ def _swap_in(staging: Path, final: Path) -> None:
         shutil.rmtree(backup, ignore_errors=True)
 
 
+HELD_SIGNALS = (signal.SIGINT, signal.SIGTERM)  # Ctrl-C, and a polite kill
+
+
 @contextlib.contextmanager
 def interrupts_held() -> Iterator[None]:
-    """Hold SIGINT for the body and deliver it once the body is over (main thread only, where
-    Python runs signal handlers; elsewhere the body runs as it is)."""
-    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is None:
+    """Hold SIGINT and SIGTERM for the body and deliver them once it is over (main thread
+    only, where Python runs signal handlers; elsewhere the body runs as it is)."""
+    if threading.current_thread() is not threading.main_thread() or any(
+        signal.getsignal(s) is None for s in HELD_SIGNALS
+    ):
         yield  # None: a handler not installed from Python, which cannot be put back
         return
     received: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, _frame: received.append(signum))
+    previous = {s: signal.signal(s, lambda signum, _frame: received.append(signum)) for s in HELD_SIGNALS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
-        if received:
-            if callable(previous):
-                previous(signal.SIGINT, None)  # Python's default handler: KeyboardInterrupt, now
-            elif previous == signal.SIG_DFL:
-                os.kill(os.getpid(), signal.SIGINT)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for signum in dict.fromkeys(received):
+            held = previous[signal.Signals(signum)]
+            if callable(held):
+                held(signum, None)  # Python's default SIGINT handler: KeyboardInterrupt, now
+            elif held == signal.SIG_DFL:
+                os.kill(os.getpid(), signum)

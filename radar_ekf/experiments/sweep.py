@@ -90,12 +90,11 @@ def prepare_folder(sweep: Sweep, out: Path, resume: bool) -> dict[int, dict[str,
     """Create ``out/cells`` and return the finished cells to keep (``--resume`` only).
 
     Resuming into a folder another sweep made is refused; without ``--resume`` earlier cells
-    are discarded and every cell is computed again. Either way the temporary files of a sweep
-    SIGKILLed while writing are removed first: a resumed folder holds what a clean one does.
+    are discarded and every cell is computed again. Either way, once the folder is known to be
+    this sweep's, the temporary files of a sweep SIGKILLed while writing are removed: a resumed
+    folder holds what a clean one does.
     """
     cells_dir = out / "cells"
-    remove_stale_temporaries(out, SWEEP_FILES)
-    remove_stale_temporaries(cells_dir, CELL_FILES)
     marker_path = cells_dir / "sweep.json"
     done: dict[int, dict[str, Any]] = {}
     if resume and marker_path.exists():
@@ -126,6 +125,9 @@ def prepare_folder(sweep: Sweep, out: Path, resume: bool) -> dict[int, dict[str,
     elif not resume and cells_dir.exists():
         for file in cells_dir.glob("cell-*.json"):
             file.unlink()
+    # Only now, with the folder known to be this sweep's (a refused --resume writes nothing).
+    remove_stale_temporaries(out, SWEEP_FILES)
+    remove_stale_temporaries(cells_dir, CELL_FILES)
     cells_dir.mkdir(parents=True, exist_ok=True)
     write_text_atomic(marker_path, json.dumps(_marker(sweep), indent=2) + "\n")
     return done

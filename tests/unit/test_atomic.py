@@ -5,11 +5,14 @@ from __future__ import annotations
 import os
 import re
 import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 from radar_ekf import atomic
+from tests.conftest import ROOT
 
 
 def test_ctrl_c_between_the_two_renames_is_held_until_the_new_folder_is_in(
@@ -30,9 +33,44 @@ def test_ctrl_c_between_the_two_renames_is_held_until_the_new_folder_is_in(
     monkeypatch.setattr(atomic.os, "replace", replace_then_ctrl_c)
     with pytest.raises(KeyboardInterrupt), atomic.staged_directory(final) as stage:
         (stage / "table.csv").write_text("new")
-    assert calls == [f".results.{os.getpid()}.old", "results"], "the swap finished before the interrupt"
+    assert len(calls) == 2 and calls[0].startswith(".results.") and calls[1] == "results", "the swap finished first"
     assert (final / "table.csv").read_text() == "new"
     assert [p.name for p in tmp_path.iterdir()] == ["results"], "no backup or staging folder is left"
+
+
+def test_sigterm_during_the_swap_waits_for_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """SIGTERM is held like Ctrl-C. A handler stands in for its default action (ending the
+    process, re-sent by os.kill once the swap is over) so the test process survives to look."""
+    received: list[int] = []
+    previous = signal.signal(signal.SIGTERM, lambda signum, _frame: received.append(signum))
+    try:
+        final = tmp_path / "results"
+        final.mkdir()
+        real_replace = os.replace
+
+        def replace_then_term(src: str | Path, dst: str | Path) -> None:
+            real_replace(src, dst)
+            os.kill(os.getpid(), signal.SIGTERM)
+            assert not received, "held until the swap is over"
+
+        monkeypatch.setattr(atomic.os, "replace", replace_then_term)
+        with atomic.staged_directory(final) as stage:
+            (stage / "table.csv").write_text("new")
+        assert received == [signal.SIGTERM], "delivered once, after the swap"
+        assert (final / "table.csv").read_text() == "new"
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def test_a_backup_left_by_a_killed_process_does_not_block_the_next(tmp_path: Path) -> None:
+    final = tmp_path / "results"
+    final.mkdir()
+    stale = tmp_path / f".results.{os.getpid()}.old"  # the old fixed name, from a reused pid
+    stale.mkdir()
+    (stale / "table.csv").write_text("from a killed process")
+    with atomic.staged_directory(final) as stage:
+        (stage / "table.csv").write_text("new")
+    assert (final / "table.csv").read_text() == "new"
 
 
 def test_a_failed_rename_puts_the_old_folder_back(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -63,3 +101,28 @@ def test_stale_temporaries_of_named_files_only_are_removed(tmp_path: Path) -> No
     assert removed == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(kept)
     assert (tmp_path / "sweep.csv").read_bytes() == b"a,b\n"
+
+
+def test_a_default_sigterm_ends_the_process_after_the_swap(tmp_path: Path) -> None:
+    """The default action itself, in a child process: it ends by SIGTERM, new folder in place."""
+    child = f"""
+import os, signal
+from pathlib import Path
+from radar_ekf import atomic
+real = os.replace
+def replace_then_term(src, dst):
+    real(src, dst)
+    os.kill(os.getpid(), signal.SIGTERM)
+atomic.os.replace = replace_then_term
+final = Path({str(tmp_path / "results")!r})
+final.mkdir()
+with atomic.staged_directory(final) as stage:
+    (stage / "table.csv").write_text("new")
+print("not reached")
+"""
+    done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=60,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)))  # fmt: skip
+    assert done.returncode == -signal.SIGTERM, done.stderr
+    assert "not reached" not in done.stdout
+    assert (tmp_path / "results" / "table.csv").read_text() == "new"
+    assert [p.name for p in tmp_path.iterdir()] == ["results"]

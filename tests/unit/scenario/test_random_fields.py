@@ -231,6 +231,27 @@ def test_geometry_is_checked_over_the_draws_and_in_every_run() -> None:
     assert "(run " in caught.value.message and "drew target.initial_range_m = 3000" in caught.value.message
 
 
+def test_the_geometry_verdict_is_kept_by_what_it_depends_on_only() -> None:
+    """A sweep's cells that change only the radar reuse one verdict; a cell that changes the
+    target (here: through the radar) is checked anew."""
+    from radar_ekf import simulate
+
+    data = copy.deepcopy(bundled("s2"))
+    data["observer"]["speed_mps"] = 0
+    data["target"].update(course_deg=180, speed_mps=300, maneuvers=[], initial_range_m={"choice": [3100, 3050]})
+    simulate._geometry_verdicts.clear()
+    assert geometry_problems(scenario_from_data(data, "a.yaml")) == []
+    noisier = copy.deepcopy(data)
+    noisier["radar"]["sigma_range_m"] = 50
+    assert geometry_problems(scenario_from_data(noisier, "b.yaml")) == []
+    assert len(simulate._geometry_verdicts) == 1, "the radar's noise is not part of the key"
+    data["target"]["initial_range_m"] = {"choice": [3100, 3000]}
+    assert "when target.initial_range_m = 3000" in geometry_problems(scenario_from_data(data, "c.yaml"))[0][1]
+    data["observer"]["speed_mps"] = 100  # the observer moves away: the target no longer meets it
+    assert geometry_problems(scenario_from_data(data, "d.yaml")) == []
+    assert len(simulate._geometry_verdicts) == 3
+
+
 def test_plugin_parameters_are_never_taken_for_distributions() -> None:
     data = {"filters": [{"name": "p", "kind": "plugin", "plugin": "x", "params": {"normal": 3, "choice": [1]}}]}
     fields, problems = extract(data)
