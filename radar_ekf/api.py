@@ -156,7 +156,7 @@ def monte_carlo(scenario: Scenario, runs: int = 100, engine: str = "fast", chunk
     return MonteCarlo(run_monte_carlo(scenario, runs, engine, chunk_runs=check_chunk_runs(chunk_runs)))
 
 
-FIGURES = ("rmse", "anees", "imm_modes", "detection_delay", "tradeoff")
+FIGURES = ("rmse", "anees", "imm_modes", "detection_delay", "tradeoff", "by_draw")
 
 
 @dataclass
@@ -192,6 +192,21 @@ class Comparison:
     def draws(self) -> pd.DataFrame:
         """draws.csv: each run's values of the scenario's random fields (empty without any)."""
         return _draws(self.result.scenario, self.result.runs)
+
+    @property
+    def run_errors(self) -> pd.DataFrame:
+        """run_errors.csv: per filter, run and phase, the run's own position and velocity RMSE."""
+        from radar_ekf.reports.by_draw import run_errors_table
+
+        return run_errors_table(self.result)
+
+    @property
+    def by_draw(self) -> pd.DataFrame:
+        """by_draw.csv: the phase RMSEs of the runs grouped by what they drew, field by field
+        (empty for a fixed scenario)."""
+        from radar_ekf.reports.by_draw import by_draw_table
+
+        return by_draw_table(self.result, self.draws) if self.result.scenario.is_random else pd.DataFrame()
 
     @property
     def steps(self) -> pd.DataFrame:
@@ -238,6 +253,10 @@ class Comparison:
             if self.tradeoff is None:
                 raise ValueError("the comparison was run without the trade-off")
             return figures.tradeoff_figure(None, f"Detector trade-off: {title}", self.tradeoff)
+        if name == "by_draw":
+            if self.by_draw.empty:
+                raise ValueError("the scenario draws nothing: there are no groups of runs by draw")
+            return figures.by_draw_figure(None, f"Position RMSE by what the runs drew: {title}", self.by_draw, names)
         raise KeyError(f"no figure {name!r}; known: {', '.join(FIGURES)}")
 
     def write(self, folder: str | Path, scenario_file: str = "") -> Path:

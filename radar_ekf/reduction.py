@@ -266,3 +266,21 @@ class PhaseSums:
         """Steps where every run estimated there is in ``phase`` (``runs``: StepSums.runs): where a
         per-step average over the runs (the ANEES) belongs to the phase alone."""
         return np.asarray(self.in_phase[phase] & (self.count[phase] == runs) & (runs > 0))
+
+
+RUN_PHASE_COLUMNS = ("position_squared", "velocity_squared", "steps")  # the last axis of run_phase_sums
+
+
+def run_phase_sums(valid: np.ndarray, squared: dict[str, FloatArray], phases: dict[str, np.ndarray]) -> FloatArray:
+    """(runs, phases, 3): per run and phase (:data:`PHASE_NAMES`), the sums over that run's
+    steps in the phase that hold an estimate of the squared position and velocity errors, and
+    how many steps those are. A run's row is its own (the same in any chunk); pooled over runs,
+    ``sqrt(sum squared / sum steps)`` is compare.csv's phase RMSE, and over a group of runs
+    (those that drew a fast turn, say) the same figure for that group."""
+    out = np.zeros((valid.shape[0], len(PHASE_NAMES), len(RUN_PHASE_COLUMNS)))
+    for j, phase in enumerate(PHASE_NAMES):
+        cells = valid & phases[phase]
+        out[:, j, 0] = np.where(cells, squared["position"], 0.0).sum(axis=1)
+        out[:, j, 1] = np.where(cells, squared["velocity"], 0.0).sum(axis=1)
+        out[:, j, 2] = cells.sum(axis=1)
+    return out

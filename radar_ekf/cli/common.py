@@ -58,7 +58,7 @@ def check_writable(out: Path) -> None:
 
 def with_geometry_checked(scenario: Any, source: str) -> Any:
     """The scenario, once its truth is known to stay clear of the observer (simulate.py)."""
-    from radar_ekf.simulate import geometry_problems
+    from radar_ekf.geometry_check import geometry_problems
 
     for path, message in geometry_problems(scenario):
         raise InputError(source, path, message)

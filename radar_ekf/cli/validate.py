@@ -18,9 +18,9 @@ from radar_ekf.errors import InputError
 def validate(scenario_files: tuple[str, ...]) -> None:
     """Check scenario (or sweep) files without running them: one line per problem, exit 2 if any."""
     from radar_ekf.experiments.sweep_plan import is_sweep_data, load_sweep
+    from radar_ekf.geometry_check import geometry_problems
     from radar_ekf.scenario.loading import check_scenario_file
     from radar_ekf.scenario.yaml_safe import read_yaml
-    from radar_ekf.simulate import geometry_problems
 
     bad = 0
     for name in scenario_files:

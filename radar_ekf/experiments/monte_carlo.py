@@ -38,7 +38,7 @@ from radar_ekf.metrics import (
     target_parameters,
 )
 from radar_ekf.phases import Intervals, run_phase_masks
-from radar_ekf.reduction import PhaseSums, ProbabilityHistograms, StepSums, squared_errors
+from radar_ekf.reduction import PhaseSums, ProbabilityHistograms, StepSums, run_phase_sums, squared_errors
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import (
     BatchSimulation,
@@ -79,6 +79,7 @@ class FilterSummary:
     modes: ProbabilityHistograms | None  # an IMM's mode probabilities per step
     phases: PhaseSums  # per-phase sums with each run's own phases (compare.csv's RMSEs and ratios)
     maneuver_spans: FloatArray  # (N, manoeuvres, 2): each run's (start, end) times, its own when drawn
+    run_phases: FloatArray  # (N, phases, 3): each run's phase sums (reduction.run_phase_sums)
     cpu_seconds: float = 0.0  # of the filtering (all threads and worker processes)
     wall_seconds: float = 0.0
 
@@ -123,7 +124,8 @@ class FilterAccumulator:
         self.phases = PhaseSums(self.t.size, self.bound_names)
         if self.resolved.imm is not None:
             self.modes = ProbabilityHistograms(self.t.size, self.resolved.imm.models)
-        self.parts = {"convergence": [], "detector": [], "failed_at": [], "reason": [], "peak": [], "maneuvers": []}
+        self.parts = {"convergence": [], "detector": [], "failed_at": [], "reason": [], "peak": [], "maneuvers": [],
+                      "run_phases": []}  # fmt: skip
 
     def add(self, batch: BatchSimulation, truth: dict[str, FloatArray], track: BatchTrack, chunk: ChunkFacts) -> None:
         """Reduce one chunk's track (``truth``: the chunk's true course, speed, elevation;
@@ -142,6 +144,7 @@ class FilterAccumulator:
         self.parts["reason"].append(track.reasons.copy())
         self.parts["peak"].append(peak_position_errors(self.t, squared["position"], runs))
         self.parts["maneuvers"].append(np.array(runs, dtype=float).reshape(len(runs), -1, 2))
+        self.parts["run_phases"].append(run_phase_sums(valid, squared, chunk.phases))
 
     def summary(self) -> FilterSummary:
         # A phase with no sample in a chunk is missing from that chunk's part (all its runs turned
@@ -160,7 +163,8 @@ class FilterAccumulator:
             self.resolved.name, self.resolved, self.t0, self.sums, self.sums.statistics(), convergence,
             DetectorColumns.concatenate(self.parts["detector"]), np.concatenate(self.parts["failed_at"]),
             np.concatenate(self.parts["reason"]), np.concatenate(self.parts["peak"]), self.modes,
-            self.phases, np.concatenate(self.parts["maneuvers"]), self.cpu_seconds, self.wall_seconds,
+            self.phases, np.concatenate(self.parts["maneuvers"]), np.concatenate(self.parts["run_phases"]),
+            self.cpu_seconds, self.wall_seconds,
         )  # fmt: skip
 
 

@@ -23,13 +23,13 @@ from pydantic import Field, ValidationError
 
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.filter_choice import default_filters
+from radar_ekf.geometry_check import geometry_problems
 from radar_ekf.scenario.fields import StrictModel
 from radar_ekf.scenario.loading import validate_data
 from radar_ekf.scenario.overrides import parse_dotted_path, set_checked
 from radar_ekf.scenario.problems import pydantic_problem
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.scenario.yaml_safe import read_yaml
-from radar_ekf.simulate import geometry_problems
 from radar_ekf.version import __version__
 
 MAX_CELLS = 100_000

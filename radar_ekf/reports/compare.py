@@ -17,6 +17,7 @@ from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import compare_table
 from radar_ekf.reports.bounds import bound_columns, bounds_table
+from radar_ekf.reports.by_draw import by_draw_table, run_errors_table
 from radar_ekf.reports.common import draws_frame, library_versions
 from radar_ekf.reports.compare_summary import compare_markdown
 
@@ -128,13 +129,18 @@ def write_compare_results(
         steps.to_csv(stage / "compare_steps.csv", index=False, float_format="%.7g")
         bounds_table(result.bounds).to_csv(stage / "bounds.csv", index=False, float_format="%.7g")
         delays.to_csv(stage / "detection_delays.csv", index=False)
+        run_errors_table(result).to_csv(stage / "run_errors.csv", index=False, float_format="%.7g")
+        by_draw = pd.DataFrame()
         if result.scenario.is_random:
-            draws_frame(result.scenario, result.runs).to_csv(stage / "draws.csv", index=False)
+            draws = draws_frame(result.scenario, result.runs)
+            draws.to_csv(stage / "draws.csv", index=False)
+            by_draw = by_draw_table(result, draws)
+            by_draw.to_csv(stage / "by_draw.csv", index=False, float_format="%.7g")
         if not modes.empty:
             modes.to_csv(stage / "imm_modes.csv", index=False, float_format="%.7g")
         if result.tradeoff is not None:
             result.tradeoff.to_csv(stage / "tradeoff.csv", index=False)
-        write_text_atomic(stage / "compare.md", compare_markdown(result, table, scenario_file))
+        write_text_atomic(stage / "compare.md", compare_markdown(result, table, scenario_file, by_draw))
         maneuvers = result.maneuvers
         label = SPAN_LABEL if result.scenario.is_random else TURN_LABEL
         figures.compare_rmse_figure(
@@ -143,6 +149,11 @@ def write_compare_results(
         figures.compare_anees_figure(
             stage / "compare_anees.png", f"{name}: ANEES over {result.runs} runs", steps, names, maneuvers, label
         )
+        if not by_draw.empty:
+            figures.by_draw_figure(
+                stage / "by_draw.png", f"{name}: position RMSE by what the runs drew ({result.runs} runs)", by_draw,
+                names,
+            )  # fmt: skip
         if not modes.empty:
             title = f"{name}: IMM mode probabilities over {result.runs} runs"
             figures.imm_modes_figure(stage / "imm_modes.png", title, modes, maneuvers, label)

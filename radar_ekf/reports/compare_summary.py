@@ -12,6 +12,7 @@ import pandas as pd
 from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import figure
+from radar_ekf.reports.by_draw import by_draw_lines
 from radar_ekf.reports.common import fmt_num, fmt_pct, fmt_seconds, randomness_sentence
 from radar_ekf.reports.compare_conclusion import conclusion
 
@@ -59,7 +60,9 @@ def turn_sentence(result: CompareResult) -> str:
             f"and had ended by {end:.1f} s.{randomness_sentence(result.scenario)}")  # fmt: skip
 
 
-def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: str) -> str:
+def compare_markdown(
+    result: CompareResult, table: pd.DataFrame, scenario_file: str, by_draw: pd.DataFrame | None = None
+) -> str:
     sc = result.scenario
     names = list(result.filters)
     res = result.resolved
@@ -137,6 +140,8 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
         cells.append(fmt_pct(figure(table, n, "anees_inside_95", "all", statistic="fraction")))
         lines.append(f"| `{n}` | " + " | ".join(cells) + " |")
     lines += bound_lines(result, table, names, phase_cols)
+    if by_draw is not None:
+        lines += by_draw_lines(by_draw, names)
     lines += [
         "",
         "## Manoeuvre decisions",
@@ -203,9 +208,11 @@ def compare_markdown(result: CompareResult, table: pd.DataFrame, scenario_file: 
         "- `bounds.csv`: the PCRLBs `cv` and `truth` per step"
         + (" (each run's own, pooled over the runs as the RMSE is)" if result.scenario.is_random else ""),
         "- `detection_delays.csv`: per deciding filter and run, the detection delay",
+        "- `run_errors.csv`: per filter, run and phase, the run's own position and velocity RMSE",
     ]
     if result.scenario.is_random:
         lines.append("- `draws.csv`: each run's drawn values, one column per field (its dotted path)")
+        lines.append("- `by_draw.csv`, `by_draw.png`: the RMSEs of the runs grouped by what they drew")
     has_imm = any(r.imm is not None for r in res.values())
     decides = bool(result.maneuvers) and any(r.decides for r in res.values())
     if has_imm:

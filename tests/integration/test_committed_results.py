@@ -150,3 +150,15 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
         rtol=REL_OF_RANGE,
         equal_nan=True,
     )
+    # Each run's errors, and (for the random turn) the groups by draw: the files keep 7
+    # significant digits (float_format "%.7g"), half a unit of the 7th beside the above.
+    from radar_ekf.reports.by_draw import by_draw_table, run_errors_table
+    from radar_ekf.reports.common import draws_frame
+
+    tables = {"run_errors.csv": run_errors_table(result)}
+    if scenario.is_random:
+        tables["by_draw.csv"] = by_draw_table(result, draws_frame(scenario, 100))
+    for file, table in tables.items():
+        written = pd.read_csv(COMMITTED / name / file)
+        written = written[written["filter"].isin(set(table["filter"]))].reset_index(drop=True)
+        pd.testing.assert_frame_equal(written, table, check_dtype=False, rtol=5e-7 + REL_OF_RANGE)

@@ -41,6 +41,7 @@ FILES = {
     "compare.md",
     "compare_steps.csv",
     "detection_delays.csv",
+    "run_errors.csv",
     "imm_modes.csv",
     "tradeoff.csv",
     "compare.json",

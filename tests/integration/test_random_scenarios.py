@@ -20,6 +20,8 @@ from radar_ekf.experiments.filter_runs import run_filter
 from radar_ekf.experiments.scoring import compare_table, figure
 from radar_ekf.experiments.single import filter_setups
 from radar_ekf.metrics import time_quantiles
+from radar_ekf.reports.by_draw import by_draw_table, run_errors_table
+from radar_ekf.reports.common import draws_frame
 from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import realised_scenario, simulate_batch
@@ -76,6 +78,55 @@ def test_phase_rmse_and_delays_are_each_runs_own(scenario: Scenario, result: Com
         np.testing.assert_allclose(result.filters[resolved.name].detector.detection_delay_s, delays, rtol=1e-15)
 
 
+def test_each_runs_errors_and_the_groups_by_draw_recomputed_from_the_tracks(
+    scenario: Scenario, result: CompareResult
+) -> None:
+    """run_errors.csv: each run's phase RMSE over its own phase's steps; by_draw.csv: the runs
+    that drew each direction pooled, and a range's one group (8 runs) pooled back to compare.csv."""
+    batch = simulate_batch(scenario, range(RUNS))
+    errors = run_errors_table(result)
+    draws = draws_frame(scenario, RUNS)
+    groups = by_draw_table(result, draws)
+    table = compare_table(result)
+    direction = "target.maneuvers[0].direction"
+    for resolved in resolved_filters(scenario):
+        _, track, _ = run_filter(scenario, batch, resolved, "fast")
+        d = track.x - batch.filter_truth
+        squared = (d[..., 3:6] ** 2).sum(axis=-1)
+        valid = np.isfinite(squared)
+        t0 = result.filters[resolved.name].t0
+        phases = [own_phases(batch.t, t0, *batch.run_maneuvers[n][0]) for n in range(RUNS)]
+        mine = errors[errors["filter"] == resolved.name]
+        for phase in ("before", "during", "after"):
+            cells = np.array([p[phase] for p in phases]) & valid
+            with np.errstate(invalid="ignore"):
+                want = np.sqrt(np.where(cells, squared, 0.0).sum(axis=1) / cells.sum(axis=1))
+            rows = mine[mine["phase"] == phase].sort_values("run")
+            assert rows["steps"].tolist() == cells.sum(axis=1).tolist()
+            np.testing.assert_allclose(rows["position_rmse_m"], want, rtol=SUM_ORDER)
+            if phase == "before":
+                continue
+            for option in ("clockwise", "counterclockwise"):
+                members = np.array(batch.drawn[direction]) == option
+                row = groups[(groups["field"] == direction) & (groups["drawn"] == option)
+                             & (groups["filter"] == resolved.name) & (groups["phase"] == phase)]  # fmt: skip
+                if not members.any():
+                    assert row.empty
+                    continue
+                pooled = np.sqrt(squared[cells & members[:, None]].sum() / (cells & members[:, None]).sum())
+                assert (int(row["runs"].iloc[0]), row["position_rmse_m"].iloc[0]) == (
+                    int(members.sum()),
+                    pytest.approx(pooled, rel=SUM_ORDER),
+                )
+            whole = groups[
+                (groups["field"] == START) & (groups["filter"] == resolved.name) & (groups["phase"] == phase)
+            ]
+            assert len(whole) == 1 and int(whole["runs"].iloc[0]) == RUNS  # 8 runs: one group
+            assert whole["position_rmse_m"].iloc[0] == pytest.approx(
+                figure(table, resolved.name, "position_rmse", phase), rel=SUM_ORDER
+            )
+
+
 def test_bounds_are_each_runs_own_pooled_as_the_rmse(scenario: Scenario, result: CompareResult) -> None:
     """bounds.csv pools the runs' bounds (each along its own turn, from its own start) per step:
     sqrt(mean of bound^2) over the runs with one. Recomputed with the one-run scenario_bounds."""
@@ -106,6 +157,7 @@ def test_no_number_depends_on_the_chunking(scenario: Scenario, result: CompareRe
     pd.testing.assert_frame_equal(a[keep].reset_index(drop=True), b[keep].reset_index(drop=True))
     for x, y in zip(result.bounds, chunked.bounds, strict=True):
         np.testing.assert_array_equal(x.position_rmse_m, y.position_rmse_m)
+    pd.testing.assert_frame_equal(run_errors_table(result), run_errors_table(chunked))
 
 
 def invoke(*args: str) -> Any:
@@ -123,11 +175,16 @@ def test_compare_and_run_files_say_what_was_drawn(tmp_path: Path) -> None:
         assert draws[path].tolist() == values
     from radar_ekf.api import compare_filters
 
-    api = compare_filters(load_scenario(RANDOM), runs=3, tradeoff=False).draws
-    pd.testing.assert_frame_equal(api, draws)
+    comparison = compare_filters(load_scenario(RANDOM), runs=3, tradeoff=False)
+    pd.testing.assert_frame_equal(comparison.draws, draws)
+    # The files hold 7 significant digits (float_format="%.7g"): half a unit of the 7th, relative.
+    for name, frame in (("by_draw.csv", comparison.by_draw), ("run_errors.csv", comparison.run_errors)):
+        pd.testing.assert_frame_equal(pd.read_csv(out / name), frame, check_dtype=False, rtol=5e-7)
+    assert len(comparison.figure("by_draw").axes) == 2 * len(batch.drawn)
     md = (out / "compare.md").read_text(encoding="utf-8")
     assert "**The scenario is random:** each run draws `target.maneuvers[0].start_s` ~ U(200, 400)" in md
-    assert "`draws.csv`" in md
+    assert "`draws.csv`" in md and "## By draw" in md and "`target.maneuvers[0].turn_rate_dps`:" in md
+    assert {"by_draw.csv", "by_draw.png", "run_errors.csv"} <= {p.name for p in out.iterdir()}
     runs = tmp_path / "run"
     done = invoke("run", str(RANDOM), "--runs", "3", "--out", str(runs), "-q")
     assert done.exit_code == 0, done.output

@@ -21,7 +21,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "radar_ekf"
 STAGES: list[tuple[str, ...]] = [
     ("version", "errors", "atomic", "arguments", "stats", "geometry"),  # leaves
     ("scenario",),
-    ("models", "detector", "initialise", "simulate", "measurements"),  # the maths and the data
+    ("models", "detector", "initialise", "simulate", "geometry_check", "measurements"),  # the maths and the data
     ("filters",),
     ("metrics", "phases", "reduction", "bounds"),
     ("experiments",),

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
+from matplotlib.ticker import NullLocator
 
 from radar_ekf.reports.plots.style import TURN_LABEL, finish, shade_maneuvers
 
@@ -188,5 +189,39 @@ def tradeoff_figure(path: Path | None, title: str, tradeoff: pd.DataFrame) -> An
     right.set_ylabel("Measured false-alarm rate")
     right.grid(True, which="both", alpha=0.25)
     right.legend(fontsize=8)
+    fig.suptitle(title)
+    return finish(fig, path)
+
+
+BY_DRAW_ROWS = (("during", "during the turn"), ("after", "after the turn"))
+
+
+def by_draw_figure(path: Path | None, title: str, by_draw: pd.DataFrame, names: list[str]) -> Any:
+    """by_draw.csv drawn: one column of panels per drawn field, its groups of runs along x (in
+    order of the drawn value, or the choice's options), the pooled position RMSE of each
+    filter's runs in a group up the (log) y axis; the turn's phases in the two rows."""
+    fields = list(dict.fromkeys(by_draw["field"]))
+    fig, axes = plt.subplots(
+        len(BY_DRAW_ROWS), len(fields), figsize=(3.3 * len(fields) + 2.6, 7.5), sharey="row", squeeze=False
+    )
+    for col, field in enumerate(fields):
+        part = by_draw[by_draw["field"] == field]
+        groups = part.drop_duplicates("group")
+        for row, (phase, phase_label) in enumerate(BY_DRAW_ROWS):
+            ax = axes[row][col]
+            for i, name in enumerate(names):
+                mine = part[(part["filter"] == name) & (part["phase"] == phase)].sort_values("group")
+                style = compare_style(i) | {"label": name, "marker": "o", "markersize": 3.5}
+                ax.semilogy(mine["group"], mine["position_rmse_m"], **style)
+            ax.set_xticks(groups["group"], [f"{d}\n({r} runs)" for d, r in zip(groups["drawn"], groups["runs"],
+                                                                              strict=True)], fontsize=7)  # fmt: skip
+            ax.grid(True, axis="y", which="both", alpha=0.25)
+            ax.xaxis.set_minor_locator(NullLocator())  # groups, not a scale: no minor ticks
+            if col == 0:
+                ax.set_ylabel(f"Position RMSE {phase_label} (m)")
+            if row == 0:
+                ax.set_title(field.removeprefix("target."), fontsize=9)
+    # Beside the top right panel, where tight_layout makes room for it.
+    axes[0][-1].legend(loc="upper left", bbox_to_anchor=(1.03, 1.0), fontsize=8, title="filter", title_fontsize=8)
     fig.suptitle(title)
     return finish(fig, path)

@@ -9,12 +9,14 @@ from typing import Any
 import numpy as np
 import pytest
 
+from radar_ekf import geometry_check
 from radar_ekf.errors import InputError
 from radar_ekf.geometry import cartesian_to_polar, wrap_pi
+from radar_ekf.geometry_check import geometry_problems
 from radar_ekf.scenario.loading import load_scenario, scenario_from_data
 from radar_ekf.scenario.overrides import apply_overrides
 from radar_ekf.scenario.random_fields import RandomField, draw_values, extract, normal_mass
-from radar_ekf.simulate import geometry_problems, maneuver_intervals, realised_scenario, run_seed, simulate_batch
+from radar_ekf.simulate import maneuver_intervals, realised_scenario, run_seed, simulate_batch
 from tests.conftest import SCENARIOS, bundled
 
 START = "target.maneuvers[0].start_s"
@@ -234,22 +236,20 @@ def test_geometry_is_checked_over_the_draws_and_in_every_run() -> None:
 def test_the_geometry_verdict_is_kept_by_what_it_depends_on_only() -> None:
     """A sweep's cells that change only the radar reuse one verdict; a cell that changes the
     target (here: through the radar) is checked anew."""
-    from radar_ekf import simulate
-
     data = copy.deepcopy(bundled("s2"))
     data["observer"]["speed_mps"] = 0
     data["target"].update(course_deg=180, speed_mps=300, maneuvers=[], initial_range_m={"choice": [3100, 3050]})
-    simulate._geometry_verdicts.clear()
+    geometry_check._geometry_verdicts.clear()
     assert geometry_problems(scenario_from_data(data, "a.yaml")) == []
     noisier = copy.deepcopy(data)
     noisier["radar"]["sigma_range_m"] = 50
     assert geometry_problems(scenario_from_data(noisier, "b.yaml")) == []
-    assert len(simulate._geometry_verdicts) == 1, "the radar's noise is not part of the key"
+    assert len(geometry_check._geometry_verdicts) == 1, "the radar's noise is not part of the key"
     data["target"]["initial_range_m"] = {"choice": [3100, 3000]}
     assert "when target.initial_range_m = 3000" in geometry_problems(scenario_from_data(data, "c.yaml"))[0][1]
     data["observer"]["speed_mps"] = 100  # the observer moves away: the target no longer meets it
     assert geometry_problems(scenario_from_data(data, "d.yaml")) == []
-    assert len(simulate._geometry_verdicts) == 3
+    assert len(geometry_check._geometry_verdicts) == 3
 
 
 def test_plugin_parameters_are_never_taken_for_distributions() -> None:

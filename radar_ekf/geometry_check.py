@@ -1,0 +1,53 @@
+"""The geometry check made before any run: a scenario whose truth passes through the observer
+(range 0) or directly over or under it (horizontal range 0: the bearing is undefined and H
+divides by it) is refused with one line, for a random target at the ends of its ranges and
+at the draws made to check the file. Each run's own draw is checked again as it is simulated
+(simulate.simulate_batch)."""
+
+from __future__ import annotations
+
+from radar_ekf.geometry import separation_problem
+from radar_ekf.scenario.loading import with_values
+from radar_ekf.scenario.random_fields import Path, Value, check_assignments, describe_assignment
+from radar_ekf.scenario.schema import Scenario
+from radar_ekf.simulate import observer_start, plan_segments, sample_times, target_segments, trajectory
+
+GEOMETRY_CACHE_SIZE = 256  # scenarios whose geometry verdict is kept (a sweep's cells share one)
+_geometry_verdicts: dict[str, list[tuple[str, str]]] = {}
+
+
+def geometry_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """Geometry the measurement model cannot serve, found on the sampled truth: the target
+    passing through the observer (range 0) or directly over or under it (horizontal range 0,
+    bearing undefined; H divides by it). Process noise is left out: it is not known here. A
+    random target is checked at the ends of its ranges and at the draws made to check the file
+    (random_fields.check_assignments); simulate_batch checks each run's own.
+
+    The verdict depends on the target, the observer, the drawn fields, the seed and the sample
+    times only, and is kept by those: a sweep whose cells change the radar's noise checks its
+    (random) target once, not once per cell (about 0.2 s each for s2-random-turn)."""
+    key = scenario.model_dump_json(include={"target", "observer", "random_fields", "seed", "duration_s"})
+    key += f"|dt={scenario.radar.dt_s!r}"
+    if key not in _geometry_verdicts:
+        if len(_geometry_verdicts) >= GEOMETRY_CACHE_SIZE:
+            _geometry_verdicts.clear()
+        _geometry_verdicts[key] = _geometry_problems(scenario)
+    return list(_geometry_verdicts[key])
+
+
+def _geometry_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    t = sample_times(scenario)
+    origin = observer_start(scenario.observer)
+    obs = scenario.observer
+    observer, _ = trajectory(plan_segments(origin, obs.course_deg, obs.speed_mps, obs.climb_rate_mps, obs.maneuvers), t)
+    checks: list[dict[Path, Value]] = [{}]
+    if scenario.is_random:
+        checks += check_assignments(scenario.random_fields, scenario.seed)
+    for values in checks:
+        target, _ = trajectory(target_segments(with_values(scenario, values).target if values else scenario.target,
+                                               origin), t)  # fmt: skip
+        problem = separation_problem(t, target - observer)
+        if problem is not None:
+            drawn = f" (when {describe_assignment(values)})" if values else ""
+            return [("target", problem + drawn)]
+    return []
