@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import typing
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -36,27 +37,42 @@ def _rmse(total: np.ndarray | float, steps: np.ndarray | float) -> np.ndarray:
         return np.where(np.asarray(steps) > 0, np.sqrt(np.asarray(total) / np.asarray(steps)), np.nan)
 
 
+RUN_BLOCK = 50_000  # runs per block of run_errors.csv written at a time (~20 MB of frame per filter)
+
+
+def _run_errors_frame(name: str, sums: np.ndarray, first_run: int) -> pd.DataFrame:
+    """Rows of run_errors.csv for one filter's runs ``first_run ...`` (``sums``: their
+    run_phase_sums rows)."""
+    runs = sums.shape[0]
+    return pd.DataFrame(
+        {
+            "filter": name,
+            "run": np.repeat(np.arange(first_run, first_run + runs), len(PHASE_NAMES)),
+            "phase": np.tile(np.array(PHASE_NAMES), runs),
+            "steps": sums[:, :, 2].reshape(-1).astype(np.int64),
+            "position_rmse_m": _rmse(sums[:, :, 0], sums[:, :, 2]).reshape(-1),
+            "velocity_rmse_mps": _rmse(sums[:, :, 1], sums[:, :, 2]).reshape(-1),
+        }
+    )
+
+
 def run_errors_table(result: CompareResult) -> pd.DataFrame:
     """run_errors.csv: per filter, run and phase, the steps with an estimate in the phase and
     the run's position and velocity RMSE over them (NaN: none, e.g. after a divergence)."""
-    frames = []
-    phases = np.array(PHASE_NAMES)
-    for name, fb in result.filters.items():
-        sums = fb.run_phases  # (N, phases, 3)
-        runs = sums.shape[0]
-        frames.append(
-            pd.DataFrame(
-                {
-                    "filter": name,
-                    "run": np.repeat(np.arange(runs), len(PHASE_NAMES)),
-                    "phase": np.tile(phases, runs),
-                    "steps": sums[:, :, 2].reshape(-1).astype(np.int64),
-                    "position_rmse_m": _rmse(sums[:, :, 0], sums[:, :, 2]).reshape(-1),
-                    "velocity_rmse_mps": _rmse(sums[:, :, 1], sums[:, :, 2]).reshape(-1),
-                }
-            )
-        )
-    return pd.concat(frames, ignore_index=True)
+    return pd.concat([_run_errors_frame(n, fb.run_phases, 0) for n, fb in result.filters.items()],
+                     ignore_index=True)  # fmt: skip
+
+
+def write_run_errors(result: CompareResult, path: Path) -> None:
+    """Write :func:`run_errors_table` to ``path`` a block of :data:`RUN_BLOCK` runs at a time, so
+    the table (about 150 bytes a row, three rows a run and filter) is never whole in memory."""
+    with path.open("w", encoding="utf-8", newline="") as handle:
+        header = True
+        for name, fb in result.filters.items():
+            for first in range(0, fb.run_phases.shape[0], RUN_BLOCK):
+                block = _run_errors_frame(name, fb.run_phases[first : first + RUN_BLOCK], first)
+                block.to_csv(handle, index=False, header=header, float_format="%.7g")
+                header = False
 
 
 def draw_groups(field: RandomField, values: pd.Series) -> list[tuple[str, float, float, np.ndarray]]:
@@ -67,11 +83,11 @@ def draw_groups(field: RandomField, values: pd.Series) -> list[tuple[str, float,
     drawn = values.to_numpy()
     if field.distribution == "choice":
         groups = []
-        for option in field.values:
+        for option in dict.fromkeys(field.values):  # an option written twice is one group
             members = np.flatnonzero(drawn == option)
             if members.size:
                 number = math.nan if isinstance(option, str) else float(option)
-                groups.append((str(option) if isinstance(option, str) else f"{number:g}", number, number, members))
+                groups.append((str(option) if isinstance(option, str) else f"{number:.15g}", number, number, members))
         return groups
     numbers = drawn.astype(float)
     count = max(1, min(MAX_GROUPS, numbers.size // MIN_RUNS_PER_GROUP))
@@ -113,9 +129,11 @@ def by_draw_table(result: CompareResult, draws: pd.DataFrame) -> pd.DataFrame:
     """by_draw.csv: per drawn field, group of runs (:func:`draw_groups`), filter and phase
     (:data:`BY_DRAW_PHASES`), the pooled position and velocity RMSE of the group's runs with
     their standard errors (:func:`pooled_with_influence`), how many runs and steps it pools,
-    and ``clear_lead``: the group's lowest position RMSE in the phase, lower than the next
+    how many of them the filter diverged on (their steps after it drop out), and
+    ``clear_lead``: the group's lowest position RMSE in the phase, lower than the next
     filter's by more than :data:`CLEAR_LEAD` standard errors of their difference on the same
-    runs (True on that filter's row only); empty for a fixed scenario."""
+    runs, with no diverged run (a filter that fails on a group's hardest runs could look best
+    on the rest); True on that filter's row only; empty for a fixed scenario."""
     rows: list[dict[str, typing.Any]] = []
     for field in result.scenario.random_fields:
         for index, (label, low, high, members) in enumerate(draw_groups(field, draws[field.dotted])):
@@ -137,6 +155,7 @@ def by_draw_table(result: CompareResult, draws: pd.DataFrame) -> pd.DataFrame:
                             "filter": name,
                             "phase": phase,
                             "steps": int(sums[:, 2].sum()),
+                            "diverged_runs": int(np.count_nonzero(fb.failed_at[members] >= 0)),
                             "position_rmse_m": position,
                             "position_rmse_se_m": standard_error(influences[name]),
                             "velocity_rmse_mps": velocity,
@@ -155,7 +174,7 @@ def _mark_clear_lead(rows: list[dict[str, typing.Any]], influences: dict[str, np
     best, runner_up = ranked[0], ranked[1]
     spread = standard_error(influences[best["filter"]] - influences[runner_up["filter"]])
     lead = runner_up["position_rmse_m"] - best["position_rmse_m"]
-    best["clear_lead"] = bool(math.isfinite(spread) and lead > CLEAR_LEAD * spread)
+    best["clear_lead"] = bool(math.isfinite(spread) and lead > CLEAR_LEAD * spread and not best["diverged_runs"])
 
 
 def by_draw_lines(by_draw: pd.DataFrame, names: list[str]) -> list[str]:
@@ -171,7 +190,8 @@ def by_draw_lines(by_draw: pd.DataFrame, names: list[str]) -> list[str]:
         "they drew, one field at a time (a choice: by option; a range: into groups of nearly equal size by value). "
         "± one standard error (the runs taken as independent draws; delta method, which reads low when a few runs "
         "are far worse than the rest). **Bold**: the group's lowest, "
-        f"ahead of the next filter by more than {CLEAR_LEAD:g} standard errors of their difference on the same runs. "
+        f"ahead of the next filter by more than {CLEAR_LEAD:g} standard errors of their difference on the same runs, "
+        "with no run diverged. "
         "Each field's groups mix whatever the other fields drew. `by_draw.csv` has the velocity RMSE too, "
         "`run_errors.csv` each run's own; `by_draw.png` draws this.",
     ]
@@ -194,7 +214,8 @@ def by_draw_lines(by_draw: pd.DataFrame, names: list[str]) -> list[str]:
 def _cell(row: typing.Mapping[typing.Hashable, typing.Any]) -> str:
     """``5,779 ±365``, bold where the filter leads its group clearly."""
     text = f"{fmt_num(float(row['position_rmse_m']))} ±{fmt_two_digits(float(row['position_rmse_se_m']))}"
-    return f"**{text}**" if bool(row["clear_lead"]) else text
+    text = f"**{text}**" if bool(row["clear_lead"]) else text
+    return text + (f" ({row['diverged_runs']} diverged)" if row["diverged_runs"] else "")
 
 
 def fmt_two_digits(x: float) -> str:

@@ -17,7 +17,7 @@ from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import compare_table
 from radar_ekf.reports.bounds import bound_columns, bounds_table
-from radar_ekf.reports.by_draw import by_draw_table, run_errors_table
+from radar_ekf.reports.by_draw import by_draw_table, write_run_errors
 from radar_ekf.reports.common import draws_frame, library_versions
 from radar_ekf.reports.compare_summary import compare_markdown
 
@@ -129,7 +129,7 @@ def write_compare_results(
         steps.to_csv(stage / "compare_steps.csv", index=False, float_format="%.7g")
         bounds_table(result.bounds).to_csv(stage / "bounds.csv", index=False, float_format="%.7g")
         delays.to_csv(stage / "detection_delays.csv", index=False)
-        run_errors_table(result).to_csv(stage / "run_errors.csv", index=False, float_format="%.7g")
+        write_run_errors(result, stage / "run_errors.csv")
         by_draw = pd.DataFrame()
         if result.scenario.is_random:
             draws = draws_frame(result.scenario, result.runs)

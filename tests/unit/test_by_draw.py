@@ -5,11 +5,15 @@ from __future__ import annotations
 
 import itertools
 import math
+import typing
+from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from radar_ekf.reports import by_draw
 from radar_ekf.reports.by_draw import MIN_RUNS_PER_GROUP, draw_groups, pooled_with_influence, standard_error
 from radar_ekf.scenario.random_fields import RandomField
 
@@ -81,3 +85,59 @@ def test_a_group_pools_its_runs_as_compare_csv_pools_all() -> None:
     assert standard_error(influence[:1]) != standard_error(influence[:1])  # one run: NaN
     empty, none = pooled_with_influence(np.zeros((2, 3)), 1)
     assert math.isnan(empty) and np.isnan(none).all()
+
+
+def fake_result(fields: list[RandomField], filters: dict[str, tuple[np.ndarray, np.ndarray]]) -> typing.Any:
+    """What by_draw reads of a CompareResult: the random fields, each filter's run_phases and failed_at."""
+    summaries = {n: SimpleNamespace(run_phases=sums, failed_at=failed) for n, (sums, failed) in filters.items()}
+    return SimpleNamespace(scenario=SimpleNamespace(random_fields=fields), filters=summaries)
+
+
+def phase_sums(rng: np.random.Generator, runs: int, scale: float) -> np.ndarray:
+    sums = np.zeros((runs, 3, 3))
+    sums[:, :, 2] = 40.0
+    sums[:, :, 0] = scale**2 * rng.chisquare(40.0, size=(runs, 3))
+    sums[:, :, 1] = sums[:, :, 0] / 100.0
+    return sums
+
+
+def test_run_errors_written_in_blocks_equal_the_whole_table(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    rng = np.random.default_rng(5)
+    result = fake_result(
+        [], {"a": (phase_sums(rng, 7, 1.0), np.full(7, -1)), "b": (phase_sums(rng, 7, 2.0), np.full(7, -1))}
+    )
+    monkeypatch.setattr(by_draw, "RUN_BLOCK", 3)
+    by_draw.write_run_errors(result, tmp_path / "run_errors.csv")
+    written = pd.read_csv(tmp_path / "run_errors.csv")
+    pd.testing.assert_frame_equal(written, by_draw.run_errors_table(result), check_dtype=False, rtol=5e-7)
+    assert written["run"].tolist()[:9] == [0, 0, 0, 1, 1, 1, 2, 2, 2] and len(written) == 2 * 7 * 3
+
+
+def test_a_filter_that_diverged_in_a_group_never_leads_it_clearly() -> None:
+    """Filter a is far better than b on every run it kept; it diverged on one run of the group:
+    by_draw says so and withholds the clear lead, which b, without it, would not have either."""
+    rng = np.random.default_rng(6)
+    rate = RandomField(path=("target", "speed_mps"), distribution="choice", values=(200.0, 300.0))
+    failed = np.full(40, -1)
+    failed[3] = 100
+    result = fake_result(
+        [rate], {"a": (phase_sums(rng, 40, 1.0), failed), "b": (phase_sums(rng, 40, 5.0), np.full(40, -1))}
+    )
+    draws = pd.DataFrame({"target.speed_mps": [200.0, 300.0] * 20})
+    table = by_draw.by_draw_table(result, draws)
+    a = table[table["filter"] == "a"]
+    by_group = a.set_index(["group", "phase"])
+    assert by_group["diverged_runs"].to_dict() == {(0, "during"): 0, (0, "after"): 0, (1, "during"): 1, (1, "after"): 1}
+    assert by_group["clear_lead"].to_dict() == {(0, "during"): True, (0, "after"): True, (1, "during"): False,
+                                                (1, "after"): False}  # fmt: skip
+    assert not table[table["filter"] == "b"]["clear_lead"].any()
+    assert "(1 diverged)" in "\n".join(by_draw.by_draw_lines(table, ["a", "b"]))
+
+
+def test_an_option_written_twice_is_one_group_and_labels_keep_every_digit() -> None:
+    twice = RandomField(path=("target", "maneuvers", 0, "direction"), distribution="choice",
+                        values=("clockwise", "clockwise", "counterclockwise"))  # fmt: skip
+    groups = draw_groups(twice, pd.Series(["clockwise", "counterclockwise", "clockwise"]))
+    assert [(g[0], g[3].tolist()) for g in groups] == [("clockwise", [0, 2]), ("counterclockwise", [1])]
+    ranges = RandomField(path=("target", "initial_range_m"), distribution="choice", values=(1000000.0, 1000001.0))
+    assert [g[0] for g in draw_groups(ranges, pd.Series([1000001.0, 1000000.0]))] == ["1000000", "1000001"]
