@@ -4,6 +4,7 @@ on the chunking, and the files say what was drawn."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -57,25 +58,30 @@ def own_phases(t: np.ndarray, t0: float, start: float, end: float) -> dict[str, 
     return {"before": settled & (t < start), "during": settled & inside, "after": settled & ~inside & (t >= start)}
 
 
-def test_phase_rmse_and_delays_are_each_runs_own(scenario: Scenario, result: CompareResult) -> None:
+def own_errors(scenario: Scenario, result: CompareResult) -> Iterator[tuple[str, Any, Any, np.ndarray, list]]:
+    """Per filter, recomputed here from a fresh simulation: its name, the batch, its track, the
+    squared position errors (runs, T) and each run's own phases."""
     batch = simulate_batch(scenario, range(RUNS))
-    table = compare_table(result)
     for resolved in resolved_filters(scenario):
         _, track, _ = run_filter(scenario, batch, resolved, "fast")
         d = track.x - batch.filter_truth
-        squared = (d[..., 3:6] ** 2).sum(axis=-1)
-        valid = np.isfinite(squared)
         t0 = result.filters[resolved.name].t0
         phases = [own_phases(batch.t, t0, *batch.run_maneuvers[n][0]) for n in range(RUNS)]
+        yield resolved.name, batch, track, (d[..., 3:6] ** 2).sum(axis=-1), phases
+
+
+def test_phase_rmse_and_delays_are_each_runs_own(scenario: Scenario, result: CompareResult) -> None:
+    table = compare_table(result)
+    for name, batch, track, squared, phases in own_errors(scenario, result):
         for phase in ("before", "during", "after"):
-            cells = np.array([p[phase] for p in phases]) & valid
+            cells = np.array([p[phase] for p in phases]) & np.isfinite(squared)
             want = np.sqrt(squared[cells].sum() / cells.sum())
-            got = figure(table, resolved.name, "position_rmse", phase)
-            assert got == pytest.approx(want, rel=SUM_ORDER), (resolved.name, phase)
+            got = figure(table, name, "position_rmse", phase)
+            assert got == pytest.approx(want, rel=SUM_ORDER), (name, phase)
         # detection delay: from each run's own turn start to its first flag at or after it
         starts = np.array(batch.drawn[START])
         delays = np.array([batch.t[(batch.t >= s) & track.maneuver[n]][0] - s for n, s in enumerate(starts)])
-        np.testing.assert_allclose(result.filters[resolved.name].detector.detection_delay_s, delays, rtol=1e-15)
+        np.testing.assert_allclose(result.filters[name].detector.detection_delay_s, delays, rtol=1e-15)
 
 
 def test_each_runs_errors_and_the_groups_by_draw_recomputed_from_the_tracks(
@@ -83,20 +89,13 @@ def test_each_runs_errors_and_the_groups_by_draw_recomputed_from_the_tracks(
 ) -> None:
     """run_errors.csv: each run's phase RMSE over its own phase's steps; by_draw.csv: the runs
     that drew each direction pooled, and a range's one group (8 runs) pooled back to compare.csv."""
-    batch = simulate_batch(scenario, range(RUNS))
     errors = run_errors_table(result)
-    draws = draws_frame(scenario, RUNS)
-    groups = by_draw_table(result, draws)
+    groups = by_draw_table(result, draws_frame(scenario, RUNS))
     table = compare_table(result)
     direction = "target.maneuvers[0].direction"
-    for resolved in resolved_filters(scenario):
-        _, track, _ = run_filter(scenario, batch, resolved, "fast")
-        d = track.x - batch.filter_truth
-        squared = (d[..., 3:6] ** 2).sum(axis=-1)
+    for name, batch, _, squared, phases in own_errors(scenario, result):
         valid = np.isfinite(squared)
-        t0 = result.filters[resolved.name].t0
-        phases = [own_phases(batch.t, t0, *batch.run_maneuvers[n][0]) for n in range(RUNS)]
-        mine = errors[errors["filter"] == resolved.name]
+        mine = errors[errors["filter"] == name]
         for phase in ("before", "during", "after"):
             cells = np.array([p[phase] for p in phases]) & valid
             with np.errstate(invalid="ignore"):
@@ -109,7 +108,7 @@ def test_each_runs_errors_and_the_groups_by_draw_recomputed_from_the_tracks(
             for option in ("clockwise", "counterclockwise"):
                 members = np.array(batch.drawn[direction]) == option
                 row = groups[(groups["field"] == direction) & (groups["drawn"] == option)
-                             & (groups["filter"] == resolved.name) & (groups["phase"] == phase)]  # fmt: skip
+                             & (groups["filter"] == name) & (groups["phase"] == phase)]  # fmt: skip
                 if not members.any():
                     assert row.empty
                     continue
@@ -118,12 +117,10 @@ def test_each_runs_errors_and_the_groups_by_draw_recomputed_from_the_tracks(
                     int(members.sum()),
                     pytest.approx(pooled, rel=SUM_ORDER),
                 )
-            whole = groups[
-                (groups["field"] == START) & (groups["filter"] == resolved.name) & (groups["phase"] == phase)
-            ]
+            whole = groups[(groups["field"] == START) & (groups["filter"] == name) & (groups["phase"] == phase)]
             assert len(whole) == 1 and int(whole["runs"].iloc[0]) == RUNS  # 8 runs: one group
             assert whole["position_rmse_m"].iloc[0] == pytest.approx(
-                figure(table, resolved.name, "position_rmse", phase), rel=SUM_ORDER
+                figure(table, name, "position_rmse", phase), rel=SUM_ORDER
             )
 
 
