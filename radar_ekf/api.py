@@ -200,10 +200,10 @@ class Comparison:
 
         return run_errors_table(self.result)
 
-    @property
+    @functools.cached_property
     def by_draw(self) -> pd.DataFrame:
-        """by_draw.csv: the phase RMSEs of the runs grouped by what they drew, field by field
-        (empty for a fixed scenario)."""
+        """by_draw.csv (computed once): the phase RMSEs of the runs grouped by what they drew,
+        field by field (empty for a fixed scenario)."""
         from radar_ekf.reports.by_draw import by_draw_table
 
         return by_draw_table(self.result, self.draws) if self.result.scenario.is_random else pd.DataFrame()

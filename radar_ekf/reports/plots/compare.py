@@ -10,7 +10,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
-from matplotlib.ticker import NullLocator
 
 from radar_ekf.reports.plots.style import TURN_LABEL, finish, shade_maneuvers
 
@@ -216,7 +215,6 @@ def by_draw_figure(path: Path | None, title: str, by_draw: pd.DataFrame, names: 
             ax.set_xticks(groups["group"], [f"{d}\n({r} runs)" for d, r in zip(groups["drawn"], groups["runs"],
                                                                               strict=True)], fontsize=7)  # fmt: skip
             ax.grid(True, axis="y", which="both", alpha=0.25)
-            ax.xaxis.set_minor_locator(NullLocator())  # groups, not a scale: no minor ticks
             if col == 0:
                 ax.set_ylabel(f"Position RMSE {phase_label} (m)")
             if row == 0:
