@@ -105,13 +105,6 @@ class StepSums:
         count = int(self.runs[mask].sum())
         return math.sqrt(float(self.squared[name][mask].sum()) / count) if count else float("nan")
 
-    def pooled_like_rmse(self, values: FloatArray, mask: np.ndarray) -> float:
-        """sqrt of the mean of ``values^2`` over the masked steps, each step weighted by the runs
-        estimated there: a per-step figure (a bound) pooled as :meth:`pooled_rmse` pools errors."""
-        weights = self.runs[mask].astype(float)
-        total = float(weights.sum())
-        return math.sqrt(float((weights * values[mask] ** 2).sum()) / total) if total else float("nan")
-
     def statistics(self, probability: float = 0.95) -> dict[str, FloatArray]:
         """Per-step RMSE of position, velocity and the three parameters; ANEES and ANIS with
         their two-sided ``probability`` chi-square bounds for the number of runs that have a

@@ -65,7 +65,8 @@ def run_errors_table(result: CompareResult) -> pd.DataFrame:
 
 def write_run_errors(result: CompareResult, path: Path) -> None:
     """Write :func:`run_errors_table` to ``path`` a block of :data:`RUN_BLOCK` runs at a time, so
-    the table (about 150 bytes a row, three rows a run and filter) is never whole in memory."""
+    the table (as a frame about 150 bytes a row in memory, three rows a run and filter) is never
+    whole in memory."""
     with path.open("w", encoding="utf-8", newline="") as handle:
         header = True
         for name, fb in result.filters.items():

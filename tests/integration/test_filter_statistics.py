@@ -149,5 +149,8 @@ def test_a_matched_ekf_reaches_the_pcrlb() -> None:
     for low, high in ((30, 100), (100, 300), (300, 601)):
         steps = (mc.t >= low) & (mc.t < high)
         for kind, bound in (("position", bounds[1].on(mc.t)[0]), ("velocity", bounds[1].on(mc.t)[1])):
-            ratio = summary.sums.pooled_rmse(kind, steps) / summary.sums.pooled_like_rmse(bound, steps)
+            # the bound pooled as pooled_rmse pools errors: each step weighted by the runs estimated there
+            weights = summary.sums.runs[steps].astype(float)
+            pooled_bound = np.sqrt((weights * bound[steps] ** 2).sum() / weights.sum())
+            ratio = summary.sums.pooled_rmse(kind, steps) / pooled_bound
             assert 1 - tolerance <= ratio <= 1 + tolerance, (kind, low, high, ratio)
