@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from radar_ekf import portable
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X
 
@@ -95,14 +96,14 @@ def _posterior(prior: FloatArray, H: FloatArray, R: FloatArray, p_detect: float)
     One 3 x 3 Cholesky factor and substitution a step where the information form takes two
     6 x 6 inversions (3x the time in numpy); the two agree to 1e-9
     (tests/unit/test_bounds.py). LinAlgError where S is not positive definite."""
-    PHt = prior @ np.swapaxes(H, -1, -2)
-    lower = np.linalg.cholesky(H @ PHt + R / p_detect)
+    PHt = portable.matmul(prior, np.swapaxes(H, -1, -2))
+    lower = portable.cholesky3(portable.matmul(H, PHt) + R / p_detect)
     HP = np.swapaxes(PHt, -1, -2)
     W = np.empty_like(HP)  # L W = H prior by forward substitution (3 rows; np.linalg.solve is 4x slower)
     W[:, 0] = HP[:, 0] / lower[:, 0, 0, None]
     W[:, 1] = (HP[:, 1] - lower[:, 1, 0, None] * W[:, 0]) / lower[:, 1, 1, None]
     W[:, 2] = (HP[:, 2] - lower[:, 2, 0, None] * W[:, 0] - lower[:, 2, 1, None] * W[:, 1]) / lower[:, 2, 2, None]
-    posterior = prior - np.swapaxes(W, -1, -2) @ W
+    posterior = prior - portable.matmul(np.swapaxes(W, -1, -2), W)
     return 0.5 * (posterior + np.swapaxes(posterior, -1, -2))
 
 

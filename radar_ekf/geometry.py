@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from radar_ekf import portable
+
 FloatArray = NDArray[np.float64]
 
 
@@ -47,7 +49,7 @@ def velocity_from_course(speed: ArrayLike, course_rad: ArrayLike, climb: ArrayLi
     v = np.asarray(speed, dtype=float)
     c = np.asarray(course_rad, dtype=float)
     h = np.asarray(climb, dtype=float)
-    return np.stack(np.broadcast_arrays(v * np.sin(c), v * np.cos(c), h), axis=-1)
+    return np.stack(np.broadcast_arrays(v * portable.sin(c), v * portable.cos(c), h), axis=-1)
 
 
 def polar_to_cartesian(range_m: ArrayLike, bearing_rad: ArrayLike, elevation_rad: ArrayLike) -> FloatArray:
@@ -56,8 +58,10 @@ def polar_to_cartesian(range_m: ArrayLike, bearing_rad: ArrayLike, elevation_rad
     r = np.asarray(range_m, dtype=float)
     b = np.asarray(bearing_rad, dtype=float)
     e = np.asarray(elevation_rad, dtype=float)
-    horizontal = r * np.cos(e)
-    return np.stack(np.broadcast_arrays(horizontal * np.sin(b), horizontal * np.cos(b), r * np.sin(e)), axis=-1)
+    horizontal = r * portable.cos(e)
+    return np.stack(
+        np.broadcast_arrays(horizontal * portable.sin(b), horizontal * portable.cos(b), r * portable.sin(e)), axis=-1
+    )
 
 
 def cartesian_to_polar(relative: ArrayLike) -> FloatArray:
@@ -68,15 +72,15 @@ def cartesian_to_polar(relative: ArrayLike) -> FloatArray:
     p = np.asarray(relative, dtype=float)
     rx, ry, rz = p[..., 0], p[..., 1], p[..., 2]
     rxy = np.hypot(rx, ry)
-    return np.stack((np.sqrt(rxy**2 + rz**2), np.arctan2(rx, ry), np.arctan2(rz, rxy)), axis=-1)
+    return np.stack((np.sqrt(rxy**2 + rz**2), portable.arctan2(rx, ry), portable.arctan2(rz, rxy)), axis=-1)
 
 
 def polar_to_cartesian_jacobian(range_m: ArrayLike, bearing_rad: ArrayLike, elevation_rad: ArrayLike) -> FloatArray:
     """Jacobian d[Rx, Ry, Rz] / d[R, B, E] of :func:`polar_to_cartesian`, shape ``(..., 3, 3)``,
     used to carry the measurement covariance into Cartesian position covariance."""
     r, b, e = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (range_m, bearing_rad, elevation_rad)))
-    cb, sb = np.cos(b), np.sin(b)
-    ce, se = np.cos(e), np.sin(e)
+    cb, sb = portable.cos(b), portable.sin(b)
+    ce, se = portable.cos(e), portable.sin(e)
     jac = np.empty((*r.shape, 3, 3))
     jac[..., 0, :] = np.stack((ce * sb, r * ce * cb, -r * se * sb), axis=-1)
     jac[..., 1, :] = np.stack((ce * cb, -r * ce * sb, -r * se * cb), axis=-1)

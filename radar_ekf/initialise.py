@@ -10,10 +10,12 @@ holds ``x0`` as ``(N, 6)`` and ``P0`` as ``(N, 6, 6)``; a single run is a batch 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from radar_ekf import portable
 from radar_ekf.geometry import FloatArray, polar_to_cartesian, polar_to_cartesian_jacobian
 from radar_ekf.scenario.schema import Initialisation, P0Sigmas
 
@@ -60,7 +62,7 @@ def _position_and_covariance(z: FloatArray, R: FloatArray) -> tuple[FloatArray, 
     """Positions ``(N, 3)`` and their covariances ``J R J^T``, ``(N, 3, 3)``, of measurements
     ``(N, 3)`` with noise ``R`` ``(3, 3)`` or ``(N, 3, 3)``."""
     jac = polar_to_cartesian_jacobian(z[:, 0], z[:, 1], z[:, 2])
-    cov: FloatArray = jac @ R @ np.swapaxes(jac, -1, -2)
+    cov = portable.matmul(portable.matmul(jac, R), np.swapaxes(jac, -1, -2))
     return polar_to_cartesian(z[:, 0], z[:, 1], z[:, 2]), cov
 
 
@@ -105,9 +107,11 @@ def assumed_velocity(
     assert init.assumed_speed_mps is not None and init.assumed_course_deg is not None
     assert init.sigma_speed_mps is not None and init.sigma_course_deg is not None
     speed, course = init.assumed_speed_mps, np.radians(init.assumed_course_deg)
-    velocity = np.array([speed * np.sin(course), speed * np.cos(course), init.assumed_climb_rate_mps])
-    jac = np.array([[np.sin(course), speed * np.cos(course)], [np.cos(course), -speed * np.sin(course)]])
-    horizontal = jac @ np.diag([init.sigma_speed_mps**2, np.radians(init.sigma_course_deg) ** 2]) @ jac.T
+    sin, cos = math.sin(course), math.cos(course)
+    velocity = np.array([speed * sin, speed * cos, init.assumed_climb_rate_mps])
+    jac = np.array([[sin, speed * cos], [cos, -speed * sin]])
+    spread = np.diag([init.sigma_speed_mps**2, np.radians(init.sigma_course_deg) ** 2])
+    horizontal = portable.matmul(portable.matmul(jac, spread), jac.T)
     count, steps = z.shape[0], z.shape[1]
     (first,) = received(z, 1).T
     with np.errstate(invalid="ignore"):

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from radar_ekf import portable
 from radar_ekf.geometry import FloatArray, wrap_180, wrap_360
 from radar_ekf.phases import Intervals, maneuver_groups
 from radar_ekf.stats import chi2_quantile
@@ -31,9 +32,9 @@ def target_parameters(state: FloatArray) -> dict[str, FloatArray]:
     vx, vy, vz = state[..., 0], state[..., 1], state[..., 2]
     rx, ry, rz = state[..., 3], state[..., 4], state[..., 5]
     return {
-        "course": wrap_360(np.degrees(np.arctan2(vx, vy))),
+        "course": wrap_360(np.degrees(portable.arctan2(vx, vy))),
         "speed": np.sqrt(vx * vx + vy * vy + vz * vz),
-        "elevation": np.degrees(np.arctan2(rz, np.hypot(rx, ry))),
+        "elevation": np.degrees(portable.arctan2(rz, np.hypot(rx, ry))),
     }
 
 
@@ -195,20 +196,11 @@ def time_quantiles(values: np.ndarray) -> dict[str, float | None]:
 
 def nees(error: FloatArray, covariance: FloatArray) -> FloatArray:
     """Normalised estimation error squared ``e^T P^-1 e`` per row (Bar-Shalom 5.4.2);
-    NaN where there is no estimate."""
+    NaN where there is no estimate or P is not positive definite."""
     out = np.full(error.shape[0], np.nan)
     ok = np.isfinite(error).all(axis=-1) & np.isfinite(covariance).all(axis=(-2, -1))
-    if not ok.any():
-        return out
-    try:
-        solved = np.linalg.solve(covariance[ok], error[ok][..., None])[..., 0]
-        out[ok] = np.einsum("ij,ij->i", error[ok], solved)
-    except np.linalg.LinAlgError:  # a singular P somewhere: NaN there, the rest as usual
-        for k in np.flatnonzero(ok):
-            try:
-                out[k] = float(error[k] @ np.linalg.solve(covariance[k], error[k]))
-            except np.linalg.LinAlgError:
-                out[k] = np.nan
+    if ok.any():  # by Cholesky factors in a fixed order (portable.py): the same floats on any CPU
+        out[ok] = portable.inverse_quadratic(covariance[ok], error[ok])
     return out
 
 

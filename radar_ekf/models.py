@@ -8,8 +8,11 @@ that converts to the ``(n, 1)`` columns filterpy keeps, so the two shapes never 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from radar_ekf import portable
 from radar_ekf.geometry import FloatArray, cartesian_to_polar, wrap_pi
 
 STATE_NAMES: tuple[str, ...] = ("vx", "vy", "vz", "rx", "ry", "rz")
@@ -36,7 +39,7 @@ def process_noise(dt: float, sigma_w: float) -> FloatArray:
     eqs. 6 and 9 (the printed eq. 8 is not symmetric). Bar-Shalom et al. (2001), sec. 6.3.3.
     """
     gamma = noise_gain(dt)
-    q: FloatArray = sigma_w**2 * (gamma @ gamma.T)
+    q: FloatArray = sigma_w**2 * portable.matmul(gamma, gamma.T)
     return q
 
 
@@ -129,8 +132,8 @@ def turn_coefficients(omega: float, dt: float) -> tuple[float, float, float, flo
         da = dt * dt * theta * (-1.0 / 3.0 + t2 / 30.0 - t2 * t2 / 840.0 + t2**3 / 45360.0 - t2**4 / 3991680.0)
         db = dt * dt * (0.5 - t2 / 8.0 + t2 * t2 / 144.0 - 7.0 * t2**3 / 40320.0 + 9.0 * t2**4 / 3628800.0)
         return a, b, da, db
-    s, c = np.sin(theta), np.cos(theta)
-    one_minus_c = 2.0 * np.sin(0.5 * theta) ** 2
+    s, c = math.sin(theta), math.cos(theta)
+    one_minus_c = 2.0 * math.sin(0.5 * theta) ** 2
     a = s / omega
     b = one_minus_c / omega
     da = (dt * c - a) / omega  # (theta cos theta - sin theta) / omega^2
@@ -150,7 +153,7 @@ def ct_transition(x: FloatArray, dt: float) -> FloatArray:
     model (A = dt, B = 0)."""
     vx, vy, vz, omega = float(x[0]), float(x[1]), float(x[2]), float(x[6])
     a, b, _, _ = turn_coefficients(omega, dt)
-    s, c = np.sin(omega * dt), np.cos(omega * dt)
+    s, c = math.sin(omega * dt), math.cos(omega * dt)
     out = np.array(x, dtype=float)
     out[0] = c * vx + s * vy
     out[1] = -s * vx + c * vy
@@ -166,7 +169,7 @@ def ct_jacobian(x: FloatArray, dt: float) -> FloatArray:
     ``[dt (-s vx + c vy), dt (-c vx - s vy), 0, A' vx + B' vy, -B' vx + A' vy, 0, 1]``."""
     vx, vy, omega = float(x[0]), float(x[1]), float(x[6])
     a, b, da, db = turn_coefficients(omega, dt)
-    s, c = np.sin(omega * dt), np.cos(omega * dt)
+    s, c = math.sin(omega * dt), math.cos(omega * dt)
     jac = np.eye(DIM_CT)
     jac[0, 0], jac[0, 1], jac[0, 6] = c, s, dt * (-s * vx + c * vy)
     jac[1, 0], jac[1, 1], jac[1, 6] = -s, c, dt * (-c * vx - s * vy)

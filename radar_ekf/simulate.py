@@ -8,11 +8,13 @@ depend on how many runs there are or in which order they are made.
 from __future__ import annotations
 
 import functools
+import math
 import typing
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from radar_ekf import portable
 from radar_ekf.errors import InputError
 from radar_ekf.geometry import (
     FloatArray,
@@ -50,12 +52,12 @@ class Segment:
         tau = np.asarray(t, dtype=float) - self.t_start
         course = self.course_rad + self.omega * tau
         if self.omega == 0.0:
-            dx = self.speed * np.sin(self.course_rad) * tau
-            dy = self.speed * np.cos(self.course_rad) * tau
+            dx = self.speed * math.sin(self.course_rad) * tau
+            dy = self.speed * math.cos(self.course_rad) * tau
         else:
             radius = self.speed / self.omega
-            dx = radius * (np.cos(self.course_rad) - np.cos(course))
-            dy = radius * (np.sin(course) - np.sin(self.course_rad))
+            dx = radius * (math.cos(self.course_rad) - portable.cos(course))
+            dy = radius * (portable.sin(course) - math.sin(self.course_rad))
         position = self.position + np.stack((dx, dy, self.climb * tau), axis=-1)
         velocity = velocity_from_course(self.speed, course, self.climb)
         return position, velocity

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from radar_ekf import portable
 from radar_ekf.bounds import Bound, information_recursion_runs, maneuver_departures, measurement_jacobians
 from radar_ekf.filters.base import FilterSetup
 from radar_ekf.geometry import FloatArray
@@ -66,7 +67,7 @@ def run_bounds(
     gps = scenario.observer.gps_sigma_m
     if gps > 0.0:
         H_r = measurement_jacobians(truth_state.reshape(-1, DIM_X))[:, :, 3:6]
-        noise = R + gps**2 * (H_r @ np.swapaxes(H_r, -1, -2)).reshape((*truth_state.shape[:2], 3, 3))
+        noise = R + gps**2 * portable.matmul(H_r, np.swapaxes(H_r, -1, -2)).reshape((*truth_state.shape[:2], 3, 3))
     departures = np.stack([maneuver_departures(t, target_position[n], target_velocity[n], run_maneuvers[n])
                            for n in range(len(setups))])  # fmt: skip
     start = np.array([s.start_index for s in setups])

@@ -1,5 +1,6 @@
-"""The committed results/ are what the code makes today, and an independent EKF written
-from run.json's numbers alone reproduces the estimates in track.csv."""
+"""The committed results/ are what the code makes today, under the numerical contract
+(docs/numerical-contract.md, tests/contract.py), and an independent EKF written from run.json's
+numbers alone reproduces the estimates in track.csv."""
 
 from __future__ import annotations
 
@@ -13,12 +14,18 @@ from click.testing import CliRunner
 
 from radar_ekf.cli import main
 from tests.conftest import ROOT
+from tests.contract import (
+    FLOAT_ORDER,
+    allowed_differences,
+    allowed_per_run,
+    chaotic_values,
+    compare_differences,
+    per_run_differences,
+    run_table_differences,
+)
 
 COMMITTED = ROOT / "results"
-# Floating-point order only: BLAS kernels differ between CPUs in the last bit, and the filter
-# carries such differences along without growing them much (it is stable). Any change to the
-# model, the seed or the data moves these columns by far more than 1e-7 of their range.
-REL_OF_RANGE = 1e-7
+CHAOTIC = COMMITTED / "chaotic.csv"
 
 
 @pytest.fixture(scope="module")
@@ -35,19 +42,10 @@ def regenerated(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.mark.parametrize("name", ["s1", "s2"])
 @pytest.mark.parametrize("table", ["track.csv", "track_fixed_q.csv", "convergence.csv", "bounds.csv"])
 def test_committed_tables_match_a_fresh_run(regenerated: Path, name: str, table: str) -> None:
-    fresh = pd.read_csv(regenerated / name / table)
-    committed = pd.read_csv(COMMITTED / name / table)
-    assert list(fresh.columns) == list(committed.columns)
-    assert fresh.shape == committed.shape
-    for column in fresh.columns:
-        a, b = fresh[column], committed[column]
-        if not pd.api.types.is_numeric_dtype(a):
-            assert a.fillna("").equals(b.fillna("")), column
-            continue
-        a, b = a.to_numpy(dtype=float), b.to_numpy(dtype=float)
-        np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=column)
-        scale = np.nanmax(np.abs(b)) if np.isfinite(b).any() else 0.0
-        np.testing.assert_allclose(a, b, rtol=0, atol=REL_OF_RANGE * scale + 1e-300, equal_nan=True, err_msg=column)
+    """Every column to FLOAT_ORDER of its range: the single run is the reference (filterpy)
+    engine, whose BLAS kernels differ from CPU to CPU in the order of their sums."""
+    worst = run_table_differences(regenerated / name / table, COMMITTED / name / table)
+    assert worst <= FLOAT_ORDER, f"{name}/{table}: largest difference {worst:.3g} of a column's range"
 
 
 def independent_ekf(meta: dict, track: pd.DataFrame, adapt: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -137,21 +135,19 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
     committed = committed[committed["filter"].isin(set(fresh["filter"]))]
     fresh = fresh[fresh["quantity"] != "cpu_per_step"].reset_index(drop=True)
     committed = committed[committed["quantity"] != "cpu_per_step"].reset_index(drop=True)
-    keys = ["filter", "kind", "q_policy", "quantity", "phase", "parameter", "statistic", "unit"]
-    assert fresh[keys].fillna("").astype(str).equals(committed[keys].fillna("").astype(str))
-    a, b = fresh["value"].to_numpy(dtype=float), committed["value"].to_numpy(dtype=float)
-    np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
-    np.testing.assert_allclose(a, b, rtol=REL_OF_RANGE, atol=1e-300, equal_nan=True)
+    diff = compare_differences(fresh, committed)
+    allowed = allowed_differences(diff, chaotic_values(name, CHAOTIC))
+    beyond = diff[~(diff["relative"] <= allowed)]
+    assert beyond.empty, f"{len(beyond)} values beyond the contract:\n{beyond.head(20).to_string()}"
     assert result.tradeoff is not None
     tradeoff = pd.read_csv(COMMITTED / name / "tradeoff.csv")
     np.testing.assert_allclose(
         result.tradeoff.select_dtypes("number").to_numpy(dtype=float),
         tradeoff.select_dtypes("number").to_numpy(dtype=float),
-        rtol=REL_OF_RANGE,
+        rtol=FLOAT_ORDER,
         equal_nan=True,
     )
-    # Each run's errors, and (for the random turn) the groups by draw: the files keep 7
-    # significant digits (float_format "%.7g"), half a unit of the 7th beside the above.
+    # Each run's errors, and (for the random turn) the groups by draw, row by row.
     from radar_ekf.reports.by_draw import by_draw_table, run_errors_table
     from radar_ekf.reports.common import draws_frame
 
@@ -161,4 +157,41 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
     for file, table in tables.items():
         written = pd.read_csv(COMMITTED / name / file)
         written = written[written["filter"].isin(set(table["filter"]))].reset_index(drop=True)
-        pd.testing.assert_frame_equal(written, table, check_dtype=False, rtol=5e-7 + REL_OF_RANGE)
+        rows = per_run_differences(table, written, file)
+        allowed = allowed_per_run(rows, chaotic_values(name, CHAOTIC, file))
+        beyond = rows[~(rows["relative"] <= allowed)]
+        assert beyond.empty, f"{file}: {len(beyond)} rows beyond the contract:\n{beyond.head(20).to_string()}"
+
+
+def test_a_real_change_breaks_the_contract(tmp_path: Path) -> None:
+    """The contract's tolerances can fail: one parameter changed in its 4th significant digit
+    moves the results far past them. The s2 run with the filter's sigma_w 0.1 -> 0.1001, and
+    the CV-CT IMM of s2-compare with its CT model's sigma_w 5 -> 5.001 (that filter alone)."""
+    from radar_ekf.experiments.compare import run_compare
+    from radar_ekf.experiments.scoring import compare_table
+    from radar_ekf.scenario.loading import load_scenario
+
+    out = tmp_path / "s2"
+    command = ["run", str(ROOT / "scenarios" / "s2.yaml"), "--set", "filter.sigma_w_mps2=0.1001", "--out", str(out)]
+    result = CliRunner().invoke(main, [*command, "-q"])
+    assert result.exit_code == 0, result.output
+    assert run_table_differences(out / "track.csv", COMMITTED / "s2" / "track.csv") > 1e3 * FLOAT_ORDER
+
+    name = "s2-compare"
+    scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml", ["filters[8].models[1].sigma_w_mps2=5.001"])
+    assert scenario.filters is not None
+    changed = scenario.model_copy(update={"filters": [f for f in scenario.filters if f.name == "imm-cv-ct"]})
+    fresh = compare_table(run_compare(changed, 100, tradeoff=False))
+    committed = pd.read_csv(COMMITTED / name / "compare.csv", keep_default_na=False, na_values=[""])
+    keys = ["filter", "quantity", "phase", "parameter", "statistic"]
+    both = fresh.merge(committed, on=keys, suffixes=("_fresh", "_committed"))
+    both = both[(both["filter"] == "imm-cv-ct") & (both["quantity"] != "cpu_per_step")]
+    a, b = both["value_fresh"].to_numpy(dtype=float), both["value_committed"].to_numpy(dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        relative = np.where(a == b, 0.0, np.abs(a - b) / np.maximum(np.abs(a), np.abs(b)))
+    allowed = allowed_differences(both, chaotic_values(name, CHAOTIC))
+    beyond = int(np.count_nonzero(relative > allowed))
+    # The RMSEs and ratios to the bound during and after the turn move, by 2e-6 to 9e-5 (6 of
+    # the filter's 54 values, measured); the convergence times and counts do not.
+    assert beyond >= 5, f"only {beyond} of {len(both)} values moved past the contract"
+    assert float(np.nanmax(relative)) > 1e3 * FLOAT_ORDER

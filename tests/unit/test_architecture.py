@@ -19,7 +19,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "radar_ekf"
 # The stages in the order data flows through them; a module may import from its own stage
 # or an earlier one. Keys are module paths relative to the package, or package prefixes.
 STAGES: list[tuple[str, ...]] = [
-    ("version", "errors", "atomic", "arguments", "stats", "geometry"),  # leaves
+    ("version", "errors", "atomic", "arguments", "stats", "portable", "geometry"),  # leaves
     ("scenario",),
     ("models", "detector", "initialise", "simulate", "geometry_check", "measurements"),  # the maths and the data
     ("filters",),

@@ -41,6 +41,7 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.linalg import LinAlgWarning
 
+from radar_ekf import portable
 from radar_ekf.filters.base import (
     FAILED_NIS,
     FAILED_NON_FINITE,
@@ -97,7 +98,7 @@ def mode_posterior(predicted: FloatArray, log_likelihood: FloatArray) -> FloatAr
     A model with ``c_j = 0`` (a zero in the transition matrix) keeps probability 0."""
     live = predicted > 0.0
     best = log_likelihood[live].max()
-    scaled = np.where(live, predicted * np.exp(np.where(live, log_likelihood - best, 0.0)), 0.0)
+    scaled = np.where(live, predicted * portable.exp(np.where(live, log_likelihood - best, 0.0)), 0.0)
     posterior: FloatArray = scaled / scaled.sum()
     return posterior
 

@@ -65,6 +65,7 @@ import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 from scipy.linalg import LinAlgWarning
 
+from radar_ekf import portable
 from radar_ekf.detector import make_detector
 from radar_ekf.filters.base import (
     FAILED_NIS,
@@ -175,7 +176,7 @@ def measurement_mean(sigmas: FloatArray, weights: FloatArray) -> FloatArray:
     (column 1) as the circular mean ``atan2(sum W sin B, sum W cos B)`` (module docstring)."""
     mean: FloatArray = weights @ sigmas
     bearing = sigmas[:, 1]
-    mean[1] = np.arctan2(weights @ np.sin(bearing), weights @ np.cos(bearing))
+    mean[1] = portable.arctan2(weights @ portable.sin(bearing), weights @ portable.cos(bearing))
     return mean
 
 
