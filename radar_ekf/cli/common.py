@@ -142,6 +142,9 @@ def guarded(command: F) -> F:
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from radar_ekf.cli.progress import announce_compilation
+
+        stop_announcing = announce_compilation(bool(kwargs.get("quiet", False)))
         try:
             return command(*args, **kwargs)
         except InputError as exc:  # found only once the work began (a run that cannot start): still one line
@@ -156,6 +159,8 @@ def guarded(command: F) -> F:
                 raise
             where = f" writing {exc.filename}" if exc.filename else ""
             fail_run(f"the disk is full{where} ({exc.strerror}); nothing half-written was kept")
+        finally:
+            stop_announcing()
 
     return typing.cast(F, wrapper)
 

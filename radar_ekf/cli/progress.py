@@ -57,3 +57,24 @@ class TerminalProgress:
         if self.bar is not None:
             self.bar.__exit__(None, None, None)
             self.bar = None
+
+
+def announce_compilation(quiet: bool, stream: TextIO | None = None) -> Callable[[], None]:
+    """On a terminal (and not ``--quiet``), one line when a fast-engine kernel starts compiling
+    and one when it is done: the first run on a machine compiles each kernel once (10-25 s
+    each), later runs load them from numba's cache. Returns the call that stops it."""
+    from radar_ekf.filters import compile_notice
+
+    stream = stream if stream is not None else sys.stderr
+    if quiet or not stream.isatty():
+        return lambda: None
+
+    def show(kernel: str, seconds: float | None) -> None:
+        if seconds is None:
+            message = (f"compiling the fast engine's {kernel} for this machine "
+                       "(once: later runs load the compiled code from numba's cache)")  # fmt: skip
+        else:
+            message = f"compiled the fast engine's {kernel} in {seconds:.1f} s"
+        click.echo(f"\r\033[K{message}", file=stream)
+
+    return compile_notice.listen(show)

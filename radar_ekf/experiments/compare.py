@@ -28,6 +28,7 @@ from radar_ekf.experiments.bound_sums import BoundSums
 from radar_ekf.experiments.executors import describe, executor_for, worker_count
 from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for, resolved_filters
 from radar_ekf.experiments.filter_runs import run_filter
+from radar_ekf.experiments.kernel_warmup import compile_kernels
 from radar_ekf.experiments.monte_carlo import FilterSummary, Progress, stream_runs, summaries_envelope
 from radar_ekf.geometry import FloatArray
 from radar_ekf.metrics import DetectorColumns, detection_delays, detector_columns_by_run, time_quantiles
@@ -85,6 +86,8 @@ def run_compare(
     with_tradeoff = tradeoff and bool(maneuvers)
     extra = (len(grid.configs), grid.add) if with_tradeoff and grid.configs else None
     needs_workers = any(engine_for(r, engine) == "filterpy" for r in chosen) and runs > 1
+    if cluster is None:  # on a cluster each worker compiles (or loads) its own
+        compile_kernels(scenario, chosen, engine)
     # The executor first: a scheduler that cannot be reached fails before any work is done.
     with executor_for(jobs if needs_workers else 1, cluster if needs_workers else None) as executor:
         workers = worker_count(executor, jobs)

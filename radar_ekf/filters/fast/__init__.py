@@ -19,8 +19,15 @@ compiled code.
 from __future__ import annotations
 
 import contextlib
+import threading
+import time
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
+
+from numba.core import event
+
+from radar_ekf.filters import compile_notice
 
 _HERE = Path(__file__).resolve().parent
 KERNEL_SOURCES = (
@@ -48,3 +55,70 @@ def drop_stale_kernels(cache_dir: Path, sources: Iterable[Path]) -> list[Path]:
 
 
 drop_stale_kernels(_HERE / "__pycache__", KERNEL_SOURCES)
+
+
+KERNEL_NAMES = {"ekf": "EKF", "imm": "IMM", "ukf": "UKF"}
+
+
+class _CompileAnnouncer(event.Listener):
+    """numba's ``numba:compile`` events (a cache miss: a real compilation) of the batch kernels,
+    forwarded to :mod:`radar_ekf.filters.compile_notice` with the kernel's name and state size.
+    Only the outermost compilation of a thread is announced: the helpers it compiles are part
+    of it."""
+
+    def __init__(self) -> None:
+        self.local = threading.local()
+
+    def _depth(self) -> list[float]:
+        if not hasattr(self.local, "started"):
+            self.local.started = []
+        started: list[float] = self.local.started
+        return started
+
+    @staticmethod
+    def _name(data: dict[str, Any]) -> str:
+        module = getattr(data["dispatcher"].py_func, "__module__", "").rsplit(".", 1)[-1]
+        states = [len(arg) for arg in data.get("args", ()) if type(arg).__name__ == "UniTuple"]
+        size = f" ({states[0]} states)" if states else ""
+        return f"{KERNEL_NAMES.get(module, module)} kernel{size}"
+
+    def on_start(self, ev: event.Event) -> None:
+        started = self._depth()
+        if not started:
+            compile_notice.announce(self._name(ev.data), None)
+        started.append(time.perf_counter())
+
+    def on_end(self, ev: event.Event) -> None:
+        started = self._depth()
+        if started:
+            began = started.pop()
+            if not started:
+                compile_notice.announce(self._name(ev.data), time.perf_counter() - began)
+
+
+event.register("numba:compile", _CompileAnnouncer())  # type: ignore[no-untyped-call]
+
+
+def kernel_cached(family: str, state_size: int) -> bool:
+    """Whether numba's disk cache holds the batch kernel of ``family`` (``ekf``, ``imm``,
+    ``ukf``) for a state of ``state_size``, compiled for this machine (its CPU name and
+    features) from the code as it is now: numba's own index key (signature, CPU, code hash)
+    recomputed for each signature the index holds. False when the cache cannot be read."""
+    import importlib
+
+    from numba.core import types
+
+    try:
+        module = importlib.import_module(f"{__name__}.{family}")
+        dispatcher = module.BATCH_KERNEL
+        cache = dispatcher._cache
+        codegen = dispatcher.targetctx.codegen()
+        marker = types.UniTuple(types.int64, state_size)  # type: ignore[no-untyped-call]
+        for key in cache._cache_file._load_index():
+            signature = key[0]
+            sized = marker in signature or family == "ukf"
+            if sized and cache._index_key(signature, codegen) == key:
+                return True
+    except Exception:  # a numba whose cache internals differ: then the kernel is compiled where it is used
+        return False
+    return False

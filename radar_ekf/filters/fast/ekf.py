@@ -29,7 +29,7 @@ from radar_ekf.filters.base import (
     BatchTrack,
     FilterSetup,
 )
-from radar_ekf.filters.fast.linalg import mahalanobis, quadratic3
+from radar_ekf.filters.fast.linalg import copy_block, mahalanobis, quadratic3
 from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads, size_marker
 from radar_ekf.filters.fast.steps import (
     ct_predict,
@@ -136,7 +136,7 @@ def _filter_one_run(
                 x_out[k, i] = x[i]
             nees_out[k] = mahalanobis(P, error, chol, scratch)
             if store_covariance:
-                P_out[k] = P[:DIM_X, :DIM_X]
+                copy_block(P, P_out[k])
             flag_out[k] = manoeuvring
             continue
         row = k if sigma_rows.shape[0] > 1 else 0
@@ -155,7 +155,7 @@ def _filter_one_run(
             x_out[k, i] = x[i]
         nees_out[k] = mahalanobis(P, error, chol, scratch)
         if store_covariance:
-            P_out[k] = P[:DIM_X, :DIM_X]
+            copy_block(P, P_out[k])
         nis_out[k] = nis
         window_out[k] = window_sum
         flag_out[k] = manoeuvring
@@ -210,6 +210,9 @@ def _filter_runs(
             turn_rate_noise, window, threshold, q_factor, adapt, fading, rho,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n], state_marker,
         )  # fmt: skip
+
+
+BATCH_KERNEL = _filter_runs  # the kernel a batch runs (kernel_cached reads its cache)
 
 
 def run_fast_ekf(

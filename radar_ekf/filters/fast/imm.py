@@ -22,7 +22,7 @@ from radar_ekf.filters.base import (
     ImmSettings,
     augment_state,
 )
-from radar_ekf.filters.fast.linalg import mahalanobis, quadratic3
+from radar_ekf.filters.fast.linalg import copy_block, copy_vector, mahalanobis, quadratic3
 from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads, size_marker
 from radar_ekf.filters.fast.steps import (
     ct_predict,
@@ -95,8 +95,8 @@ def _imm_one_run(
     xs = np.zeros((models, n_x))
     Ps = np.zeros((models, n_x, n_x))
     for j in range(models):
-        xs[j] = x0
-        Ps[j] = P0
+        copy_vector(x0, xs[j])
+        copy_block(P0, Ps[j])
         if n_x > DIM_X:
             Ps[j, DIM_X, DIM_X] = initial_omega_variance[j]
     mixed_x = np.zeros((models, n_x))
@@ -151,10 +151,10 @@ def _imm_one_run(
                     weights[i] = transition[i, j] * mu[i] / predicted[j]
                 _mix(xs, Ps, weights, mixed_x[j], mixed_P[j])
             else:
-                mixed_x[j] = xs[j]
-                mixed_P[j] = Ps[j]
+                copy_vector(xs[j], mixed_x[j])
+                copy_block(Ps[j], mixed_P[j])
         for j in range(models):
-            Ps[j] = mixed_P[j]
+            copy_block(mixed_P[j], Ps[j])
             if turn_models[j]:
                 ct_predict(mixed_x[j], Ps[j], Qs[j], 1.0, dt, shift, xs[j], F, tmp)
             else:
@@ -184,7 +184,7 @@ def _imm_one_run(
                 )
                 if status != 0:
                     return k, status
-                xs[j] = x_post
+                copy_vector(x_post, xs[j])
                 log_likelihood[j] = -0.5 * (quadratic3(SI, y) + np.log(det) + log_2pi)
             if not nis <= NIS_IMPLAUSIBLE:
                 return k, FAILED_NIS
@@ -214,7 +214,7 @@ def _imm_one_run(
             x_out[k, i] = x[i]
         nees_out[k] = mahalanobis(P, error, chol, scratch)
         if store_covariance:
-            P_out[k] = P[:DIM_X, :DIM_X]
+            copy_block(P, P_out[k])
         for j in range(models):
             mode_out[k, j] = mu[j]
         window_out[k] = mu[high]
@@ -271,6 +271,9 @@ def _imm_runs(
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n], mode_out[n],
             state_marker,
         )  # fmt: skip
+
+
+BATCH_KERNEL = _imm_runs  # the kernel a batch runs (kernel_cached reads its cache)
 
 
 def run_fast_imm(

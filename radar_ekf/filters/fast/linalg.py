@@ -20,6 +20,30 @@ def wrap_pi(a: float) -> float:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def copy_block(a: FloatArray, out: FloatArray) -> None:
+    """out = a[:n, :m] for out of shape (n, m), element by element: a slice assignment would
+    compile numba's shape-mismatch error message (its string formatting), seconds per kernel."""
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = a[i, j]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def copy_vector(a: FloatArray, out: FloatArray) -> None:
+    """out = a[:n] for out of length n, element by element (as copy_block)."""
+    for i in range(out.shape[0]):
+        out[i] = a[i]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def fill_zero(out: FloatArray) -> None:
+    """out[:, :] = 0 element by element (as copy_block, without numba's slice machinery)."""
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def matmul(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
     """out = a @ b for small matrices, in place (numba's @ allocates and calls BLAS: slow at 6x6)."""
     for i in range(a.shape[0]):

@@ -21,7 +21,7 @@ from radar_ekf.filters.base import (
     FAILED_NON_FINITE,
     FAILED_NOT_PD,
 )
-from radar_ekf.filters.fast.linalg import inverse3, mahalanobis, matmul, wrap_pi
+from radar_ekf.filters.fast.linalg import fill_zero, inverse3, mahalanobis, matmul, wrap_pi
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_CT, DIM_X, DIM_Z
 
@@ -31,7 +31,7 @@ POSITION = 3  # H's nonzero columns are POSITION..POSITION+2: range, bearing, el
 @njit(cache=True, inline="always", error_model="numpy")
 def process_noise_into(Q: FloatArray, dt: float, sigma_w: float) -> None:
     """Q = sigma_w^2 Gamma Gamma^T, Gamma = [[dt I], [dt^2/2 I]] (models.process_noise), in place."""
-    Q[:, :] = 0.0
+    fill_zero(Q)
     g1, g2 = dt, 0.5 * dt * dt
     for i in range(3):
         Q[i, i] = sigma_w * sigma_w * g1 * g1
@@ -89,7 +89,7 @@ def ct_predict(
     vx, vy, omega = x[0], x[1], x[DIM_X]
     a, b, da, db = turn_coefficients(omega, dt)
     s, c = np.sin(omega * dt), np.cos(omega * dt)
-    F[:, :] = 0.0
+    fill_zero(F)
     for i in range(n_x):
         F[i, i] = 1.0
     F[0, 0], F[0, 1], F[0, 6] = c, s, dt * (-s * vx + c * vy)

@@ -38,7 +38,7 @@ from radar_ekf.filters.base import (
     BatchTrack,
     FilterSetup,
 )
-from radar_ekf.filters.fast.linalg import inverse3, mahalanobis, quadratic3, wrap_pi
+from radar_ekf.filters.fast.linalg import copy_block, inverse3, mahalanobis, quadratic3, wrap_pi
 from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads
 from radar_ekf.filters.fast.steps import (
     detector_push,
@@ -253,7 +253,7 @@ def _filter_one_run(
             x_out[k, i] = x[i]
         nees_out[k] = mahalanobis(P, error, chol, scratch)
         if store_covariance:
-            P_out[k] = P
+            copy_block(P, P_out[k])
         flag_out[k] = manoeuvring
     return -1, 0
 
@@ -279,6 +279,9 @@ def _filter_runs(
             window, threshold, q_factor, adapt, fading, rho, wm, wc, scale,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n],
         )  # fmt: skip
+
+
+BATCH_KERNEL = _filter_runs  # the kernel a batch runs (kernel_cached reads its cache)
 
 
 def run_fast_ukf(

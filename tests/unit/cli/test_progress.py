@@ -70,3 +70,24 @@ def test_sweep_reports_every_cell(tmp_path: Path) -> None:
     plan = load_sweep(SCENARIOS / "s2-noise-sweep.yaml", runs=2)
     run_sweep(plan, tmp_path / "out", progress=lambda done, total: heard.append((done, total)))
     assert heard == [(done, len(plan.cells)) for done in range(len(plan.cells) + 1)]
+
+
+def test_a_compiling_kernel_is_announced_on_a_terminal_only() -> None:
+    from radar_ekf.cli.progress import announce_compilation
+    from radar_ekf.filters import compile_notice
+
+    terminal, pipe = Terminal(), io.StringIO()
+    stops = [announce_compilation(False, terminal), announce_compilation(False, pipe)]
+    stops.append(announce_compilation(True, Terminal()))
+    compile_notice.announce("IMM kernel (7 states)", None)
+    compile_notice.announce("IMM kernel (7 states)", 12.34)
+    for stop in stops:
+        stop()
+    compile_notice.announce("EKF kernel (6 states)", None)  # nobody listens any more
+    lines = terminal.getvalue().replace("\r\033[K", "").splitlines()
+    assert lines == [
+        "compiling the fast engine's IMM kernel (7 states) for this machine "
+        "(once: later runs load the compiled code from numba's cache)",
+        "compiled the fast engine's IMM kernel (7 states) in 12.3 s",
+    ]
+    assert pipe.getvalue() == ""
