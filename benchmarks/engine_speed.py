@@ -1,4 +1,4 @@
-"""Speed and memory of radar-ekf's engines, side by side, in one run: what the README's
+"""Speed and memory of radar-ekf's engines, side by side, in one run: what docs/performance.md's
 performance table shows.
 
     python benchmarks/engine_speed.py [--quick]

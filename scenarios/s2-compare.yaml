@@ -31,7 +31,7 @@ radar:
   sigma_elevation_deg: 0.33
 
 filter:
-  sigma_w_mps2: 0.1        # the paper gives none (MODEL.md); see README, "Choosing sigma_w"
+  sigma_w_mps2: 0.1        # the paper gives none (MODEL.md); see docs/paper.md, "Choosing sigma_w"
   init:
     method: two_point
 
@@ -77,7 +77,7 @@ filters:
 # paper's detector raising its Q (ekf-ct), and as the manoeuvre model of a two-model IMM
 # beside the quiet CV model of every other filter here (imm-cv-ct). Its numbers follow
 # general rules, but for sigma_w, raised until the failure described below stopped; all were
-# checked on a gentler, a later and an opposite turn too (README, "Trackers built for the turn"):
+# checked on a gentler, a later and an opposite turn too (docs/compare.md, "Trackers built for the turn"):
 #   turn_rate_noise_dps2 0.3: a "nearly constant" turn rate, drifting by about 1 deg/s (1 sigma)
 #     over 10 s; the jump into a turn is the mode switch's and sigma_w's to absorb;
 #   sigma_w_mps2 5 (about half a g): the acceleration the turn rate does not explain, at the

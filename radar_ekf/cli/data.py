@@ -118,7 +118,7 @@ def track(
     force: bool,
     quiet: bool,
 ) -> None:
-    """Filter recorded measurements (the CSV format in README.md) with the configured filter."""
+    """Filter recorded measurements (the CSV format in docs/commands.md) with the configured filter."""
     started = time.perf_counter()
     from radar_ekf.measurements import read_measurements
     from radar_ekf.scenario.loading import load_track_config

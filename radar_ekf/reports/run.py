@@ -81,7 +81,7 @@ def sigma_and_geodetic_columns(
 
 
 def track_table(result: RunResult, run: FilterRun) -> pd.DataFrame:
-    """One row per measurement time; columns as the output contract in README.md."""
+    """One row per measurement time; columns as docs/outputs.md gives them."""
     sim = result.sim
     columns: dict[str, Any] = {"t": sim.t}
     _xyz(columns, "obs_", sim.observer_used)

@@ -217,7 +217,7 @@ def write_track_report(
 ) -> int:
     """One JSON object per line, per measurement update, at most one every ``every_s`` seconds
     (0: every update), flushed line by line so a consumer can follow the file as it grows.
-    Returns the number of lines written. Schema in README.md ("Track report")."""
+    Returns the number of lines written. Schema in docs/commands.md ("Track report")."""
     estimate = target_parameters(track.x)
     sigma = parameter_sigmas(track.x, track.P)
     absolute = observer + track.x[:, 3:]
