@@ -13,7 +13,8 @@ performance table shows.
 3. Memory: peak RSS and wall time of ``run s2 --runs N`` at 1 000, 10 000 and 100 000 runs
    (``--quick``: up to 10 000), each in a fresh process.
 4. Cold start: each kernel's first call with an empty numba cache (compilation), and
-   ``run s2 --runs 200`` as a whole process with the cache empty and warm.
+   ``run s2 --runs 200`` and ``compare s2-compare`` as whole processes with the cache empty and warm
+   (benchmarks/cold_start.py measures these alone, for a checkout of your choice).
 5. ``radar-ekf compare scenarios/s2-compare.yaml`` (100 runs, trade-off grid) with the cache warm.
 
 Whole-process figures are measured by a parent of their own (peak RSS from
@@ -35,6 +36,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from cold_start import compare_seconds, compile_seconds  # noqa: E402
+
 from radar_ekf.experiments.filter_choice import ResolvedFilter, resolved_filters  # noqa: E402
 from radar_ekf.experiments.filter_runs import run_filter  # noqa: E402
 from radar_ekf.scenario.loading import load_scenario  # noqa: E402
@@ -47,22 +52,6 @@ PROBE = (
     "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); "
     "print(time.perf_counter() - started, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
 )
-FIRST_CALL = """
-import sys, time
-from pathlib import Path
-sys.path.insert(0, {root!r})
-from radar_ekf.experiments.filter_choice import resolved_filters
-from radar_ekf.experiments.filter_runs import run_filter
-from radar_ekf.scenario.loading import load_scenario
-from radar_ekf.simulate import simulate_batch
-scenario = load_scenario(Path({scenario!r}))
-batch = simulate_batch(scenario, [0, 1])
-chosen = [r for r in resolved_filters(scenario) if r.name == {name!r}][0]
-import numba  # imported before the clock starts: the compilation alone is timed
-started = time.perf_counter()
-run_filter(scenario, batch, chosen, "fast", warm_up=False)
-print(time.perf_counter() - started)
-"""
 
 
 def whole_process(args: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
@@ -143,17 +132,17 @@ def main() -> None:
         print()
         print("4. Cold start (numba cache empty)")
         for name in ("ekf-chi2", "imm", "ukf", "ekf-ct", "imm-cv-ct"):
-            with tempfile.TemporaryDirectory() as cache:
-                env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-                code = FIRST_CALL.format(root=str(ROOT), scenario=str(S2_COMPARE), name=name)
-                done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-                print(f"   compile {name:<10} {float(done.stdout.split()[-1]):5.1f} s")
+            print(f"   compile {name:<10} {compile_seconds(ROOT, name):5.1f} s")
         with tempfile.TemporaryDirectory() as cache:
             env = dict(os.environ, NUMBA_CACHE_DIR=cache)
             command = ["run", str(S2), "--runs", "200", "-q", "--force", "--out", str(out)]
             cold = whole_process(command, env)[0]
             warm = whole_process(command, env)[0]
         print(f"   run s2 --runs 200: {cold:.1f} s with the cache empty, {warm:.1f} s warm (whole process)")
+        with tempfile.TemporaryDirectory() as cache:
+            cold = compare_seconds(ROOT, cache, out)
+            warm = compare_seconds(ROOT, cache, out)
+        print(f"   compare s2-compare: {cold:.1f} s with the cache empty, {warm:.1f} s warm (whole process)")
         single = min(whole_process(["run", str(S2), "-q", "--force", "--out", str(out)])[0] for _ in range(3))
         print(f"   run s2 (one run, filterpy, six figures): {single:.2f} s")
         print()
