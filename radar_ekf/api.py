@@ -9,9 +9,9 @@ package's modules (``radar_ekf.simulate`` is a module).
     comparison.wide("position_rmse")     # filters x phases
     comparison.figure("rmse")            # a matplotlib Figure
 
-Bad input raises :class:`radar_ekf.errors.InputError` (its ``line()`` is the CLI's message),
+Bad input raises ``radar_ekf.errors.InputError`` (its ``line()`` is the CLI's message),
 before anything is computed: the arguments are checked with the CLI's own bounds and messages
-(:mod:`radar_ekf.arguments`), naming the keyword (``runs: expected a number of runs from 1 to
+(``radar_ekf.arguments``), naming the keyword (``runs: expected a number of runs from 1 to
 1000000, got 0``).
 """
 
@@ -282,7 +282,7 @@ def compare_filters(
     memory, IMM, UKF) on the same ``runs`` seeded runs (default ``scenario.compare.runs``);
     ``jobs`` worker processes, or the Dask cluster ``cluster`` (``"tcp://host:8786"`` or
     ``"local:N"``), for the runs of ``engine="filterpy"`` and of plugins; ``chunk_runs`` as
-    :func:`monte_carlo`'s. ``extra_filters`` maps more filter names to plugin factories
+    ``monte_carlo``'s. ``extra_filters`` maps more filter names to plugin factories
     (docs/plugins.md), run on the reference engine after the scenario's filters (a factory a
     worker process must import: a module-level function, with ``jobs`` > 1)."""
     _check_scenario(scenario)
