@@ -117,6 +117,7 @@ def compare(
                 cluster=cluster,
                 progress=progress,
                 chunk_runs=chunk_runs,
+                compile_in_workers=True,
             )
         finally:
             if progress is not None:

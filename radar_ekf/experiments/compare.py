@@ -67,6 +67,7 @@ def run_compare(
     progress: Progress | None = None,
     chunk_runs: int | None = None,
     extra_filters: typing.Sequence[ResolvedFilter] = (),
+    compile_in_workers: bool = False,
 ) -> CompareResult:
     """Simulate ``runs`` (default: the scenario's ``compare.runs``) seeded runs and filter them
     with every filter of the scenario (run i from ``SeedSequence(seed).spawn``'s child i, as in
@@ -75,7 +76,10 @@ def run_compare(
     cluster ``cluster`` (executors.py), take the reference-engine filters' runs (the UKF); the
     numbers depend on neither, nor on ``chunk_runs`` (monte_carlo.stream_runs).
     ``progress(done, total, now)`` hears of each run-filter pass as it goes; ``extra_filters``
-    run after the scenario's (the API's plugin factories)."""
+    run after the scenario's (the API's plugin factories). ``compile_in_workers``: compile the
+    fast kernels numba's cache lacks side by side in worker processes first (kernel_warmup.py;
+    the CLI's choice: spawned workers re-import the main module, which a library caller's
+    unguarded script would run again)."""
     started = time.perf_counter()
     runs = scenario.compare.runs if runs is None else runs
     settings = scenario.compare
@@ -86,8 +90,8 @@ def run_compare(
     with_tradeoff = tradeoff and bool(maneuvers)
     extra = (len(grid.configs), grid.add) if with_tradeoff and grid.configs else None
     needs_workers = any(engine_for(r, engine) == "filterpy" for r in chosen) and runs > 1
-    if cluster is None:  # on a cluster each worker compiles (or loads) its own
-        compile_kernels(scenario, chosen, engine)
+    if compile_in_workers and cluster is None:  # on a cluster each worker compiles (or loads) its own
+        compile_kernels(scenario, chosen, engine, jobs)
     # The executor first: a scheduler that cannot be reached fails before any work is done.
     with executor_for(jobs if needs_workers else 1, cluster if needs_workers else None) as executor:
         workers = worker_count(executor, jobs)

@@ -48,11 +48,11 @@ def _fill_cache(scenario: Scenario, resolved: ResolvedFilter) -> None:
     run_filter(scenario, simulate_batch(scenario, [0]), resolved, "fast", warm_up=False)
 
 
-def compile_kernels(scenario: Scenario, filters: Sequence[ResolvedFilter], engine: str) -> None:
-    """Compile, concurrently in worker processes, the kernels of ``filters`` (on ``engine``) that
-    numba's cache lacks for this machine; nothing when fewer than two are missing or there is
-    one core (a worker would only add its start-up). A worker that fails leaves its kernel to
-    be compiled here, as without this step."""
+def compile_kernels(scenario: Scenario, filters: Sequence[ResolvedFilter], engine: str, jobs: int) -> None:
+    """Compile, in up to ``jobs`` worker processes at once, the kernels of ``filters`` (on
+    ``engine``) that numba's cache lacks for this machine; nothing when fewer than two are
+    missing or only one process may run (a worker would only add its start-up). A worker that
+    fails leaves its kernel to be compiled here, as without this step."""
     chosen: dict[tuple[str, int], ResolvedFilter] = {}
     for resolved in filters:
         key = kernel_key(resolved)
@@ -63,10 +63,9 @@ def compile_kernels(scenario: Scenario, filters: Sequence[ResolvedFilter], engin
     from radar_ekf.filters.fast import kernel_cached
 
     missing = sorted((key for key in chosen if not kernel_cached(*key)), key=lambda k: (-COMPILE_WEIGHT[k[0]], -k[1]))
-    cores = len(os.sched_getaffinity(0))
-    if len(missing) < 2 or cores < 2:
+    processes = min(jobs, len(os.sched_getaffinity(0)), len(missing))
+    if processes < 2:
         return
-    processes = min(cores, len(missing))
     what = f"{len(missing)} kernels ({processes} at a time, in worker processes)"
     compile_notice.announce(what, None)
     started = time.perf_counter()

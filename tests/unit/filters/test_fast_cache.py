@@ -83,7 +83,9 @@ def test_nothing_is_compiled_in_workers_when_the_kernels_are_cached(monkeypatch:
 
     monkeypatch.setattr(kernel_warmup, "executor_for", no_pool)
     monkeypatch.setattr("radar_ekf.filters.fast.kernel_cached", lambda family, size: True)
-    kernel_warmup.compile_kernels(scenario, chosen, "fast")  # all cached: no pool
+    kernel_warmup.compile_kernels(scenario, chosen, "fast", 2)  # all cached: no pool
     monkeypatch.setattr("radar_ekf.filters.fast.kernel_cached", lambda family, size: family == "imm")
-    kernel_warmup.compile_kernels(scenario, chosen, "filterpy")  # the reference engine needs no kernel
-    kernel_warmup.compile_kernels(scenario, [r for r in chosen if r.kind == "imm"], "fast")  # IMMs cached
+    kernel_warmup.compile_kernels(scenario, chosen, "filterpy", 2)  # the reference engine needs no kernel
+    kernel_warmup.compile_kernels(scenario, [r for r in chosen if r.kind == "imm"], "fast", 2)  # IMMs cached
+    monkeypatch.setattr("radar_ekf.filters.fast.kernel_cached", lambda family, size: False)
+    kernel_warmup.compile_kernels(scenario, chosen, "fast", 1)  # --jobs 1: one process, this one
