@@ -26,8 +26,10 @@ says why the default path is also what an AVX-512 machine computes.
 The table printed gives, per results folder and file, the largest difference relative to
 each column's largest magnitude (``run`` tables) or to each value (``compare`` tables).
 ``--write-chaotic`` writes ``results/chaotic.csv``: the compare.csv values that a probe or a
-code path moves by more than ``FLOAT_ORDER``, with the largest relative move seen, which the
-committed-results tests read (tests/integration/test_committed_results.py).
+code path moves by more than ``FLOAT_ORDER``, and the run_errors.csv and by_draw.csv rows (per
+filter and phase) that move by more than two roundings to their 7 written digits, with the
+largest relative move seen, which the committed-results tests read
+(tests/integration/test_committed_results.py).
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ sys.path.insert(0, str(ROOT))
 from tests.contract import (  # noqa: E402
     FLOAT_ORDER,
     PER_RUN_KEYS,
+    WRITTEN_DIGITS,
     compare_differences,
     per_run_differences,
     run_table_differences,
@@ -129,7 +132,9 @@ def main() -> None:
                     rows_diff = per_run_differences(folder / name / file, base / "default" / name / file, file)
                     rows.append({"setting": label, "results": name, "file": file,
                                  "largest": float(rows_diff["relative"].max())})  # fmt: skip
-                    moved.append(rows_diff[rows_diff["relative"] > FLOAT_ORDER].assign(results=name, file=file))
+                    # Both files keep 7 digits: two roundings apart is no sign of chaos.
+                    beyond = rows_diff["relative"] > 2 * WRITTEN_DIGITS + FLOAT_ORDER
+                    moved.append(rows_diff[beyond].assign(results=name, file=file))
         table = pd.DataFrame(rows).pivot_table(index=["results", "file"], columns="setting", values="largest",
                                                sort=False)  # fmt: skip
         print(markdown(table))

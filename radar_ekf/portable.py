@@ -47,23 +47,43 @@ def _floats(values: ArrayLike) -> FloatArray:
     return np.asarray(values, dtype=np.float64)
 
 
+def _where_finite(function: np.ufunc, x: FloatArray, otherwise: FloatArray) -> FloatArray:
+    """``function`` (libm through ``math``) where ``x`` is finite, ``otherwise`` elsewhere:
+    ``math`` raises on what NumPy answers with NaN or inf."""
+    finite = np.isfinite(x)
+    if finite.all():
+        return _floats(function(x))
+    out = np.array(otherwise, dtype=np.float64)
+    out[finite] = _floats(function(x[finite]))
+    return out
+
+
 def sin(x: ArrayLike) -> FloatArray:
-    """libm's ``sin``, elementwise."""
-    return _floats(_SIN(_floats(x)))
+    """libm's ``sin``, elementwise (NaN for inf and NaN, as NumPy's)."""
+    values = _floats(x)
+    return _where_finite(_SIN, values, np.full(values.shape, np.nan))
 
 
 def cos(x: ArrayLike) -> FloatArray:
-    """libm's ``cos``, elementwise."""
-    return _floats(_COS(_floats(x)))
+    """libm's ``cos``, elementwise (NaN for inf and NaN, as NumPy's)."""
+    values = _floats(x)
+    return _where_finite(_COS, values, np.full(values.shape, np.nan))
+
+
+EXP_OVERFLOW = 709.782712893384  # log of the largest float64: exp overflows past it
 
 
 def exp(x: ArrayLike) -> FloatArray:
-    """libm's ``exp``, elementwise."""
-    return _floats(_EXP(_floats(x)))
+    """libm's ``exp``, elementwise (inf past ``EXP_OVERFLOW``, 0 at -inf, NaN for NaN, as NumPy's)."""
+    values = _floats(x)
+    beyond = np.where(values > 0.0, np.inf, np.where(values < 0.0, 0.0, np.nan))
+    safe = np.where(values > EXP_OVERFLOW, np.inf, values)
+    return _where_finite(_EXP, safe, beyond)
 
 
 def arctan2(y: ArrayLike, x: ArrayLike) -> FloatArray:
-    """libm's ``atan2(y, x)``, elementwise with broadcasting: the angle of (x, y) in [-pi, pi]."""
+    """libm's ``atan2(y, x)``, elementwise with broadcasting: the angle of (x, y) in [-pi, pi]
+    (libm answers inf and NaN as NumPy does)."""
     return _floats(_ATAN2(_floats(y), _floats(x)))
 
 

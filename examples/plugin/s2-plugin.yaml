@@ -31,7 +31,7 @@ radar:
   sigma_elevation_deg: 0.33
 
 filter:
-  sigma_w_mps2: 0.1        # the paper gives none (MODEL.md); see docs/paper.md, "Choosing sigma_w"
+  sigma_w_mps2: 0.1        # the paper gives none (docs/model.md); see docs/paper.md, "Choosing sigma_w"
   init:
     method: two_point
 

@@ -3,9 +3,12 @@ first needs them.
 
 numba compiles a kernel on its first call on a machine (then loads it from its disk cache) and
 one process compiles one kernel at a time: a first ``compare`` of nine filters, whose five
-kernels take 5-15 s each, spends most of its time compiling. Each kernel compiles alone in
+kernels take 10-25 s each, spends most of its time compiling. Each kernel compiles alone in
 a worker process that filters one run with it (numba writes the result to the shared cache),
-as many at once as there are cores, the longest first; the comparison then loads them all.
+as many at once as there are cores and ``--jobs`` allow, the longest first; the comparison
+then loads them all. The sizes of one family (the CV and the CT EKF, say) share numba's index
+file, which numba rewrites without a lock: they compile one after the other in one worker, so
+two processes never write one index.
 Nothing changes a number: a worker only fills the cache, and a kernel loaded from the cache is
 the one the process would have compiled. When the cache already holds them all (the usual
 case), this costs the reading of three small index files."""
@@ -39,13 +42,15 @@ def kernel_key(resolved: ResolvedFilter) -> tuple[str, int] | None:
     return ("ekf", DIM_X if resolved.turn is None else DIM_CT)
 
 
-def _fill_cache(scenario: Scenario, resolved: ResolvedFilter) -> None:
-    """In a worker: one run filtered with ``resolved`` on the fast engine (its kernel compiled
-    and written to numba's cache)."""
+def _fill_cache(scenario: Scenario, family: Sequence[ResolvedFilter]) -> None:
+    """In a worker: one run filtered with each filter of ``family`` on the fast engine, one
+    after the other (their kernels compiled and written to numba's cache)."""
     from radar_ekf.experiments.filter_runs import run_filter
     from radar_ekf.simulate import simulate_batch
 
-    run_filter(scenario, simulate_batch(scenario, [0]), resolved, "fast", warm_up=False)
+    batch = simulate_batch(scenario, [0])
+    for resolved in family:
+        run_filter(scenario, batch, resolved, "fast", warm_up=False)
 
 
 def compile_kernels(scenario: Scenario, filters: Sequence[ResolvedFilter], engine: str, jobs: int) -> None:
@@ -62,8 +67,12 @@ def compile_kernels(scenario: Scenario, filters: Sequence[ResolvedFilter], engin
         return
     from radar_ekf.filters.fast import kernel_cached
 
-    missing = sorted((key for key in chosen if not kernel_cached(*key)), key=lambda k: (-COMPILE_WEIGHT[k[0]], -k[1]))
-    processes = min(jobs, len(os.sched_getaffinity(0)), len(missing))
+    missing = [key for key in chosen if not kernel_cached(*key)]
+    families: dict[str, list[ResolvedFilter]] = {}
+    for family, size in sorted(missing, key=lambda k: k[1]):
+        families.setdefault(family, []).append(chosen[(family, size)])
+    order = sorted(families, key=lambda f: -COMPILE_WEIGHT[f] * len(families[f]))  # the longest first
+    processes = min(jobs, len(os.sched_getaffinity(0)), len(order))
     if processes < 2:
         return
     what = f"{len(missing)} kernels ({processes} at a time, in worker processes)"
@@ -71,7 +80,7 @@ def compile_kernels(scenario: Scenario, filters: Sequence[ResolvedFilter], engin
     started = time.perf_counter()
     with executor_for(processes) as pool:
         assert pool is not None
-        parts = [pool.submit(_fill_cache, scenario, chosen[key]) for key in missing]
+        parts = [pool.submit(_fill_cache, scenario, families[family]) for family in order]
         for part in parts:
             # A worker's failure leaves its kernel to this process, which reports a real error itself.
             with contextlib.suppress(Exception):

@@ -24,6 +24,10 @@ def listen(listener: CompileListener) -> Callable[[], None]:
 
 
 def announce(kernel: str, seconds: float | None) -> None:
-    """A kernel starts compiling (``seconds`` None) or has compiled in ``seconds``."""
+    """A kernel starts compiling (``seconds`` None) or has compiled in ``seconds``. A listener
+    that fails (a closed terminal) is left out: a notice must never stop a compilation."""
     for listener in list(_listeners):
-        listener(kernel, seconds)
+        try:
+            listener(kernel, seconds)
+        except Exception:  # noqa: S112 - the notice is a courtesy; the compilation goes on
+            continue

@@ -49,7 +49,7 @@ def test_committed_tables_match_a_fresh_run(regenerated: Path, name: str, table:
 
 
 def independent_ekf(meta: dict, track: pd.DataFrame, adapt: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """An EKF written from MODEL.md and run.json only: no radar_ekf, no filterpy.
+    """An EKF written from docs/model.md and run.json only: no radar_ekf, no filterpy.
 
     Predict x = Phi x - [0; o(k) - o(k-1)], P = Phi P Phi^T + s(k) Q; update with
     h = [R, atan2(Rx, Ry), atan2(Rz, Rxy)], the bearing innovation wrapped, Joseph form; its own
@@ -118,18 +118,17 @@ def test_independent_implementation_reproduces_the_estimates(name: str, table: s
 @pytest.mark.parametrize("name", ["s2-compare", "s2-random-turn"])
 def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
     """results/s2-compare and results/s2-random-turn (100 runs each) against a fresh comparison
-    of every filter on the fast engine and the detector trade-off (the UKF's 100 reference-engine runs would cost 30 s
-    here; its equality with the EKF is tests/unit/filters/test_ukf.py's subject). CPU times differ
-    from machine to machine and are left out; every other figure is a deterministic function
-    of the seed: equal up to floating-point order (relative 1e-7, as above)."""
+    of every filter (all on the fast engine, as the command runs them) and the detector
+    trade-off. CPU times differ from machine to machine and are left out; every other figure is
+    a deterministic function of the seed, equal under the numerical contract: FLOAT_ORDER, and
+    for the values results/chaotic.csv names, the margin measured for them."""
     from radar_ekf.experiments.compare import run_compare
     from radar_ekf.experiments.scoring import compare_table
     from radar_ekf.scenario.loading import load_scenario
 
     scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
     assert scenario.filters is not None
-    fast_only = scenario.model_copy(update={"filters": [f for f in scenario.filters if f.kind != "ukf"]})
-    result = run_compare(fast_only, 100)
+    result = run_compare(scenario, 100)
     fresh = compare_table(result)
     committed = pd.read_csv(COMMITTED / name / "compare.csv", keep_default_na=False, na_values=[""])
     committed = committed[committed["filter"].isin(set(fresh["filter"]))]

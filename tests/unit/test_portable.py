@@ -26,6 +26,11 @@ def test_the_functions_are_libms_bit_for_bit() -> None:
     assert portable.arctan2(x[:, None], y[:3]).shape == (2000, 3)  # broadcasting, as NumPy's
     assert portable.sin(np.empty((0, 3))).shape == (0, 3)
     assert float(portable.cos(0.0)) == 1.0
+    edges = np.array([np.inf, -np.inf, np.nan, 710.0, -1e308, 0.5])
+    with np.errstate(invalid="ignore", over="ignore"):
+        for ours, numpys in ((portable.sin, np.sin), (portable.cos, np.cos), (portable.exp, np.exp)):
+            np.testing.assert_array_equal(ours(edges)[:5], numpys(edges)[:5])  # NaN, inf and 0 where NumPy has them
+    assert portable.exp(edges)[5] == math.exp(0.5)
 
 
 def test_products_and_factors_match_numpy_to_rounding() -> None:

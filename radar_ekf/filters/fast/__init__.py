@@ -19,11 +19,17 @@ compiled code.
 from __future__ import annotations
 
 import contextlib
+import os
 import threading
 import time
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
+
+# With Intel's SVML installed (the icc_rt package), numba would compute the kernels' sin, cos
+# and atan2 with it instead of libm, whose results the rest of the package shares
+# (docs/numerical-contract.md). Read when numba is first imported, which is here.
+os.environ.setdefault("NUMBA_DISABLE_INTEL_SVML", "1")
 
 from numba.core import event
 
@@ -82,9 +88,14 @@ class _CompileAnnouncer(event.Listener):
         size = f" ({states[0]} states)" if states else ""
         return f"{KERNEL_NAMES.get(module, module)} kernel{size}"
 
+    @staticmethod
+    def _ours(data: dict[str, Any]) -> bool:
+        """A kernel of this engine (not a plugin's or a user's own numba function)."""
+        return str(getattr(data["dispatcher"].py_func, "__module__", "")).startswith(__name__ + ".")
+
     def on_start(self, ev: event.Event) -> None:
         started = self._depth()
-        if not started:
+        if not started and self._ours(ev.data):
             compile_notice.announce(self._name(ev.data), None)
         started.append(time.perf_counter())
 
@@ -92,7 +103,7 @@ class _CompileAnnouncer(event.Listener):
         started = self._depth()
         if started:
             began = started.pop()
-            if not started:
+            if not started and self._ours(ev.data) and not ev.is_failed:
                 compile_notice.announce(self._name(ev.data), time.perf_counter() - began)
 
 
