@@ -49,7 +49,10 @@ def _floats(values: ArrayLike) -> FloatArray:
 
 def _where_finite(function: np.ufunc, x: FloatArray, otherwise: FloatArray) -> FloatArray:
     """``function`` (libm through ``math``) where ``x`` is finite, ``otherwise`` elsewhere:
-    ``math`` raises on what NumPy answers with NaN or inf."""
+    ``math`` raises on what NumPy answers with NaN or inf. A single finite value goes to libm
+    directly (the reference filters' h(x), once a step: a third of the call's cost)."""
+    if x.ndim == 0 and math.isfinite(x):
+        return _floats(function(float(x)))
     finite = np.isfinite(x)
     if finite.all():
         return _floats(function(x))
@@ -84,6 +87,8 @@ def exp(x: ArrayLike) -> FloatArray:
 def arctan2(y: ArrayLike, x: ArrayLike) -> FloatArray:
     """libm's ``atan2(y, x)``, elementwise with broadcasting: the angle of (x, y) in [-pi, pi]
     (libm answers inf and NaN as NumPy does)."""
+    if np.ndim(y) == 0 and np.ndim(x) == 0:  # one angle (the reference filters' h(x)): libm directly
+        return _floats(math.atan2(float(y), float(x)))  # type: ignore[arg-type]
     return _floats(_ATAN2(_floats(y), _floats(x)))
 
 

@@ -3,12 +3,12 @@ first needs them.
 
 numba compiles a kernel on its first call on a machine (then loads it from its disk cache) and
 one process compiles one kernel at a time: a first ``compare`` of nine filters, whose five
-kernels take 10-25 s each, spends most of its time compiling. Each kernel compiles alone in
-a worker process that filters one run with it (numba writes the result to the shared cache),
-as many at once as there are cores and ``--jobs`` allow, the longest first; the comparison
-then loads them all. The sizes of one family (the CV and the CT EKF, say) share numba's index
-file, which numba rewrites without a lock: they compile one after the other in one worker, so
-two processes never write one index.
+kernels take 10-25 s each, spends most of its time compiling. Each family of kernels (EKF,
+IMM, UKF) compiles in a worker process of its own that filters one run with each (numba writes
+the results to the shared cache), as many at once as there are cores and ``--jobs`` allow, the
+longest first; the comparison then loads them all. The sizes of one family (the CV and the CT
+EKF, say) share numba's index file, which numba rewrites without a lock: they compile one
+after the other in one worker, so two processes never write one index.
 Nothing changes a number: a worker only fills the cache, and a kernel loaded from the cache is
 the one the process would have compiled. When the cache already holds them all (the usual
 case), this costs the reading of three small index files."""
@@ -75,7 +75,7 @@ def compile_kernels(scenario: Scenario, filters: Sequence[ResolvedFilter], engin
     processes = min(jobs, len(os.sched_getaffinity(0)), len(order))
     if processes < 2:
         return
-    what = f"{len(missing)} kernels ({processes} at a time, in worker processes)"
+    what = f"{len(missing)} kernels (in {processes} worker processes)"
     compile_notice.announce(what, None)
     started = time.perf_counter()
     with executor_for(processes) as pool:
