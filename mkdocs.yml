@@ -20,6 +20,7 @@ nav:
   - Reproducing the paper: paper.md
   - Comparing trackers: compare.md
   - Evaluate your own tracker: own-tracker.md
+  - Real aircraft as targets: recorded-flights.md
   - Commands: commands.md
   - Scenario files: scenarios.md
   - Output files: outputs.md

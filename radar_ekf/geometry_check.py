@@ -7,10 +7,19 @@ at the draws made to check the file. Each run's own draw is checked again as it 
 from __future__ import annotations
 
 from radar_ekf.geometry import separation_problem
+from radar_ekf.sampling import sample_times
 from radar_ekf.scenario.loading import with_values
 from radar_ekf.scenario.random_fields import Path, Value, check_assignments, describe_assignment
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import observer_start, plan_segments, sample_times, target_segments, trajectory
+from radar_ekf.simulate import (
+    in_coverage,
+    jittered_times,
+    noise_free_truth,
+    observer_start,
+    plan_segments,
+    target_segments,
+    trajectory,
+)
 
 GEOMETRY_CACHE_SIZE = 256  # scenarios whose geometry verdict is kept (a sweep's cells share one)
 _geometry_verdicts: dict[str, list[tuple[str, str]]] = {}
@@ -27,7 +36,7 @@ def geometry_problems(scenario: Scenario) -> list[tuple[str, str]]:
     times only, and is kept by those: a sweep whose cells change the radar's noise checks its
     (random) target once, not once per cell (about 0.2 s each for s2-random-turn)."""
     key = scenario.model_dump_json(include={"target", "observer", "random_fields", "seed", "duration_s"})
-    key += f"|dt={scenario.radar.dt_s!r}"
+    key += f"|dt={scenario.radar.dt_s!r}|jitter={scenario.radar.time_jitter_s!r}|{scenario.radar.coverage!r}"
     if key not in _geometry_verdicts:
         if len(_geometry_verdicts) >= GEOMETRY_CACHE_SIZE:
             _geometry_verdicts.clear()
@@ -36,6 +45,8 @@ def geometry_problems(scenario: Scenario) -> list[tuple[str, str]]:
 
 
 def _geometry_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    if scenario.is_recorded:
+        return _recorded_problems(scenario)
     t = sample_times(scenario)
     origin = observer_start(scenario.observer)
     obs = scenario.observer
@@ -50,4 +61,19 @@ def _geometry_problems(scenario: Scenario) -> list[tuple[str, str]]:
         if problem is not None:
             drawn = f" (when {describe_assignment(values)})" if values else ""
             return [("target", problem + drawn)]
+    return []
+
+
+def _recorded_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """A recorded target's truth (its file read here, so a bad file is refused before any
+    work), through or over the radar, or never in the radar's coverage."""
+    t = jittered_times(scenario)
+    target, _, observer = noise_free_truth(scenario, t)
+    problem = separation_problem(t, target - observer)
+    if problem is not None:
+        return [("target.recording", problem)]
+    seen = in_coverage(scenario, target - observer, observer)
+    if seen.sum() < 2:
+        return [("radar.coverage", f"expected the flight in the radar's coverage at two scans at least, "
+                 f"got {int(seen.sum())} of {t.size} (move observer.site, or widen the coverage)")]  # fmt: skip
     return []

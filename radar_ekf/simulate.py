@@ -24,9 +24,14 @@ from radar_ekf.geometry import (
     velocity_from_course,
     wrap_pi,
 )
+from radar_ekf.sampling import scan_grid
 from radar_ekf.scenario.loading import drawn_source, with_values
 from radar_ekf.scenario.random_fields import Value, describe_assignment, draw_values
+from radar_ekf.scenario.recording import RecordedTarget
 from radar_ekf.scenario.schema import Maneuver, Observer, Scenario, Target
+
+if typing.TYPE_CHECKING:
+    from radar_ekf.recorded.truth import RecordedTruth
 
 
 @dataclass(frozen=True)
@@ -106,7 +111,12 @@ def trajectory(segments: list[Segment], t: FloatArray) -> tuple[FloatArray, Floa
 
 
 def maneuver_intervals(scenario: Scenario) -> list[tuple[float, float]]:
-    """``(start_s, end_s)`` of each target manoeuvre (end = when the turn is complete)."""
+    """``(start_s, end_s)`` of each target manoeuvre (end = when the turn is complete); a recorded one's found."""
+    if isinstance(scenario.target, RecordedTarget):
+        from radar_ekf.recorded.maneuvers import found_maneuvers
+
+        truth = recorded(scenario)
+        return found_maneuvers(truth.t, truth.velocity, truth.acceleration, scenario.target.recording.maneuvers)
     segs = target_segments(scenario.target, observer_start(scenario.observer))
     starts = [m.start_s for m in scenario.target.maneuvers]
     turns = {seg.t_start: seg.t_end for seg in segs if seg.omega != 0.0}
@@ -117,22 +127,24 @@ def observer_start(observer: Observer) -> FloatArray:
     return np.array([observer.start.x_m, observer.start.y_m, observer.start.z_m])
 
 
-def target_segments(target: Target, observer_origin: FloatArray) -> list[Segment]:
+def recorded(scenario: Scenario) -> RecordedTruth:
+    """A recorded target's truth at the scenario's scans (recorded/truth.py), made once."""
+    from radar_ekf.recorded.truth import recorded_truth
+
+    assert isinstance(scenario.target, RecordedTarget) and scenario.frame_origin is not None
+    return recorded_truth(scenario.target.recording, scenario.frame_origin, scan_grid(scenario))
+
+
+def target_segments(target: Target | RecordedTarget, observer_origin: FloatArray) -> list[Segment]:
     """The target starts at ``initial range, bearing, elevation`` from the observer's start."""
+    if isinstance(target, RecordedTarget):  # a random scenario's target is always legs and turns
+        raise TypeError("a recorded target has no legs and turns: its truth comes from recorded()")
     offset = polar_to_cartesian(
         target.initial_range_m, np.radians(target.initial_bearing_deg), np.radians(target.initial_elevation_deg)
     )
     return plan_segments(
         observer_origin + offset, target.course_deg, target.speed_mps, target.climb_rate_mps, target.maneuvers
     )
-
-
-def sample_times(scenario: Scenario) -> FloatArray:
-    """Measurement times ``0, dt, 2 dt, ...`` up to and including ``duration_s``."""
-    dt = scenario.radar.dt_s
-    # The tolerance keeps 800 s / 1 s at 801 samples despite floating-point division.
-    count = int(np.floor(scenario.duration_s / dt + 1e-9)) + 1
-    return np.arange(count, dtype=float) * dt
 
 
 def run_seed(root_seed: int, run_index: int, prefix: tuple[int, ...] = ()) -> np.random.SeedSequence:
@@ -206,18 +218,13 @@ def process_noise_offsets(rng: np.random.Generator, t: FloatArray, sigma: float)
 def jittered_times(scenario: Scenario) -> FloatArray:
     """Sample times, each (but the first) moved by a uniform draw in ``[-j, j]``,
     ``j = radar.time_jitter_s`` (< dt / 2, so the order holds). The draw comes from the
-    scenario's seed alone: every run of a scenario shares one sampling schedule."""
-    t = sample_times(scenario)
-    jitter = scenario.radar.time_jitter_s
-    if jitter == 0.0:
-        return t
-    rng = np.random.default_rng(np.random.SeedSequence([scenario.seed, JITTER_STREAM]))
-    shifted = t + rng.uniform(-jitter, jitter, size=t.size)
-    shifted[0] = t[0]
-    return np.asarray(np.clip(shifted, 0.0, scenario.duration_s), dtype=float)
+    scenario's seed alone: every run of a scenario shares one sampling schedule. A recorded
+    target's holes (recorded/truth.py) are left out."""
+    if scenario.is_recorded:
+        return recorded(scenario).t
+    return scan_grid(scenario)
 
 
-JITTER_STREAM = 0x6A17  # distinguishes the sampling schedule's stream from every run's streams
 
 
 def _child(seed: np.random.SeedSequence, index: int) -> np.random.Generator:
@@ -291,8 +298,25 @@ def noise_free_truth(scenario: Scenario, t: FloatArray) -> tuple[FloatArray, Flo
     observer_position, _ = trajectory(
         plan_segments(origin, obs.course_deg, obs.speed_mps, obs.climb_rate_mps, obs.maneuvers), t
     )
+    if isinstance(scenario.target, RecordedTarget):
+        truth = recorded(scenario)
+        if truth.t.shape != t.shape or not np.array_equal(truth.t, t):
+            raise ValueError("a recorded target's truth exists at its own scans only (jittered_times)")
+        return truth.position, truth.velocity, observer_position
     target_position, target_velocity = trajectory(target_segments(scenario.target, origin), t)
     return target_position, target_velocity, observer_position
+
+
+def in_coverage(scenario: Scenario, relative: FloatArray, observer_position: FloatArray) -> np.ndarray:
+    """Where the radar sees the target (recorded/coverage.py); everywhere without ``radar.coverage``."""
+    coverage = scenario.radar.coverage
+    if coverage is None:
+        return np.ones(relative.shape[:-1], dtype=bool)
+    from radar_ekf.recorded.coverage import visible
+
+    origin = scenario.frame_origin
+    height = (origin.alt_m if origin is not None else 0.0) + observer_position[..., 2]
+    return visible(relative, height, coverage)
 
 
 def simulate_batch(
@@ -342,9 +366,11 @@ def simulate_batch(
             missed[n] = _child(seed, 2).random(t.size) >= radar.p_detect
         if obs.gps_sigma_m > 0.0:
             observer_used[n] += _child(seed, 3).normal(0.0, obs.gps_sigma_m, size=(t.size, 3))
-    z = cartesian_to_polar(target_position - observer_position) + unit_noise * sigmas
+    relative = target_position - observer_position
+    z = cartesian_to_polar(relative) + unit_noise * sigmas
     z[..., 1] = wrap_pi(z[..., 1])
     z[missed] = np.nan
+    z[~in_coverage(scenario, relative, observer_position)] = np.nan  # outside coverage: no detection
     return BatchSimulation(
         t, observer_position, target_position, target_velocity, z, run_maneuvers, seeds, observer_used, drawn
     )

@@ -68,7 +68,9 @@ def run_bounds(
     if gps > 0.0:
         H_r = measurement_jacobians(truth_state.reshape(-1, DIM_X))[:, :, 3:6]
         noise = R + gps**2 * portable.matmul(H_r, np.swapaxes(H_r, -1, -2)).reshape((*truth_state.shape[:2], 3, 3))
-    departures = np.stack([maneuver_departures(t, target_position[n], target_velocity[n], run_maneuvers[n])
+    # A recorded target departs from constant velocity everywhere, not in its found manoeuvres only.
+    spans = [[(float(t[0]), float(t[-1]))]] * len(setups) if scenario.is_recorded else run_maneuvers
+    departures = np.stack([maneuver_departures(t, target_position[n], target_velocity[n], spans[n])
                            for n in range(len(setups))])  # fmt: skip
     start = np.array([s.start_index for s in setups])
     P0 = np.stack([s.P0 for s in setups])

@@ -45,11 +45,23 @@ def turn_start_drawn(result: CompareResult) -> bool:
     return bool(spans.shape[1] > 0 and np.ptp(spans[:, 0, 0]) > 0)
 
 
+def recorded_sentence(maneuvers: list[tuple[float, float]]) -> str:
+    """A recorded flight's manoeuvres, found in its truth: how many, how long in all."""
+    total = sum(end - start for start, end in maneuvers)
+    return (f" The target is a recorded flight: {len(maneuvers)} manoeuvres found in its truth "
+            f"(recorded/maneuvers.py), {total:.0f} s in all, the first from {maneuvers[0][0]:g} s; "
+            "'during' pools them all, 'after' is the time outside them from the first one on, and 'the turn' "
+            "below means the first one. Its truth is what ADS-B reported, smoothed: errors below about 30 m "
+            "in position are not meaningful against it (data/flights/README.md).")  # fmt: skip
+
+
 def turn_sentence(result: CompareResult) -> str:
     """When the turn happens: the scenario's, or the span of the runs' drawn turns."""
     if not result.maneuvers:
         return randomness_sentence(result.scenario)
     start, end = result.maneuvers[0]
+    if result.scenario.is_recorded:
+        return recorded_sentence(result.maneuvers)
     if not result.scenario.is_random:
         return f" The target's turn runs from {start:g} s to {end:.1f} s."
     if not turn_start_drawn(result):

@@ -16,6 +16,7 @@ from radar_ekf.errors import InputError
 from radar_ekf.scenario import random_fields
 from radar_ekf.scenario.overrides import apply_overrides
 from radar_ekf.scenario.problems import mover_problems, pydantic_problem, semantic_problems
+from radar_ekf.scenario.recording import RecordedTarget
 from radar_ekf.scenario.schema import RadarNoise, Scenario, Target, TrackConfig
 from radar_ekf.scenario.yaml_safe import read_yaml
 
@@ -57,6 +58,9 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
         InputError(source, path, f"{drawn[path].describe()} at its nominal value: {msg}" if path in drawn else msg)
         for path, msg in semantic_problems(scenario)
     ]
+    if not problems and fields and scenario.is_recorded:
+        problems = [InputError(source, fields[0].dotted, "a recorded target draws nothing per run (yet): "
+                               "write one recording per scenario")]  # fmt: skip
     if not problems and fields:
         problems = [InputError(source, path, msg) for path, msg in random_field_problems(scenario, fields)]
         fields = [f.model_copy(update={"source": source}) for f in fields]
@@ -145,7 +149,16 @@ def load_scenario(path: Path, overrides: typing.Sequence[str] = ()) -> Scenario:
     data = read_yaml(path)
     if overrides and isinstance(data, dict):
         apply_overrides(data, overrides, str(path))
-    return scenario_from_data(data, str(path), default_name=path.stem)
+    return with_recording_beside(scenario_from_data(data, str(path), default_name=path.stem), path)
+
+
+def with_recording_beside(scenario: Scenario, path: Path) -> Scenario:
+    """A recorded target's file, when relative, is read from beside the scenario file ``path``."""
+    target = scenario.target
+    if not isinstance(target, RecordedTarget) or Path(target.recording.file).is_absolute():
+        return scenario
+    recording = target.recording.model_copy(update={"file": str(path.parent / target.recording.file)})
+    return scenario.model_copy(update={"target": RecordedTarget(recording=recording)})
 
 
 def check_scenario_file(
@@ -158,6 +171,8 @@ def check_scenario_file(
     except InputError as exc:
         return [exc]
     problems, scenario = validate_data(data, str(path), default_name=path.stem)
+    if scenario is not None:
+        scenario = with_recording_beside(scenario, path)
     if scenario is not None and extra is not None:
         problems = [InputError(str(path), where, message) for where, message in extra(scenario)]
     return problems

@@ -12,7 +12,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from radar_ekf.scenario.filter_entries import FILTER_KINDS, EkfFilter, ImmFilter, ImmModel, PluginFilter, UkfFilter
-from radar_ekf.scenario.schema import MAX_SAMPLES, Observer, Scenario, Target
+from radar_ekf.scenario.schema import MAX_SAMPLES, TARGET_KINDS, Observer, Scenario, Target
 
 FILTER_MODELS: dict[str, type[BaseModel]] = {
     "ekf": EkfFilter,
@@ -96,6 +96,8 @@ def pydantic_problem(error: Any, root: type[BaseModel] | None = None) -> tuple[s
             and p in FILTER_KINDS]  # fmt: skip
     loc = [p for i, p in enumerate(loc) if not (i >= 2 and loc[i - 2] == "filters" and isinstance(loc[i - 1], int)
                                                   and p in FILTER_KINDS)]  # fmt: skip
+    # and the target's kind (legs and turns, or recorded) likewise: target.legs.speed_mps is target.speed_mps.
+    loc = [p for i, p in enumerate(loc) if not (i == 1 and loc[0] == "target" and p in TARGET_KINDS)]
     kind = error["type"]
     if kind == "extra_forbidden" and tags and len(loc) == 3:
         # an entry's own key: hint from its kind's fields, not the union's
@@ -150,7 +152,9 @@ def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
                 f"{2 * scenario.radar.dt_s:g} s), got {scenario.duration_s:g}",
             )
         )
-    problems += mover_problems("target", scenario.target, scenario.duration_s)
+    if isinstance(scenario.target, Target):
+        problems += mover_problems("target", scenario.target, scenario.duration_s)
+    problems += _site_problems(scenario)
     problems += mover_problems("observer", scenario.observer, scenario.duration_s)
     problems += _filter_problems(scenario)
     init = scenario.filter.init
@@ -158,6 +162,23 @@ def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
         for key in ("assumed_speed_mps", "assumed_course_deg", "sigma_speed_mps", "sigma_course_deg"):
             if getattr(init, key) is None:
                 problems.append((f"filter.init.{key}", "required when filter.init.method is 'assumed'"))
+    return problems
+
+
+def _site_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """A fixed radar stands still at the frame's origin; a recorded target needs a geodetic frame."""
+    problems: list[tuple[str, str]] = []
+    observer = scenario.observer
+    if observer.site is not None:
+        moving = [key for key in ("speed_mps", "climb_rate_mps") if getattr(observer, key) != 0.0]
+        moving += ["maneuvers"] if observer.maneuvers else []
+        moving += ["start"] if (observer.start.x_m, observer.start.y_m, observer.start.z_m) != (0.0, 0.0, 0.0) else []
+        for key in moving:
+            problems.append((f"observer.{key}", "expected none with observer.site (a fixed radar at its origin)"))
+        if scenario.origin is not None:
+            problems.append(("origin", "expected no origin with observer.site (the site is the frame's origin)"))
+    if scenario.is_recorded and scenario.frame_origin is None:
+        problems.append(("observer.site", "required with target.recording (or origin): the frame to put the flight in"))
     return problems
 
 

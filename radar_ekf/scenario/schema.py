@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import Discriminator, Field, Tag
 
 from radar_ekf.geometry import turn_sweep_deg
 from radar_ekf.scenario.fields import (
@@ -34,6 +34,7 @@ from radar_ekf.scenario.fields import (
 )
 from radar_ekf.scenario.filter_entries import FilterEntry
 from radar_ekf.scenario.random_fields import RandomField
+from radar_ekf.scenario.recording import Coverage, RecordedTarget, Site
 
 SCHEMA_VERSION: Literal[1] = 1
 
@@ -98,6 +99,18 @@ class Target(StrictModel):
     )
 
 
+def _target_kind(data: Any) -> str:
+    """A target written with ``recording`` is recorded; any other, legs and turns."""
+    if isinstance(data, dict):
+        return "recorded" if "recording" in data else "legs"
+    return "recorded" if isinstance(data, RecordedTarget) else "legs"
+
+
+TARGET_KINDS = ("legs", "recorded")  # the tags of AnyTarget, left out of an error's dotted path
+AnyTarget = Annotated[Annotated[Target, Tag("legs")] | Annotated[RecordedTarget, Tag("recorded")],
+                      Discriminator(_target_kind)]  # fmt: skip
+
+
 class Observer(StrictModel):
     """The radar platform (the paper's UAV): start position, course, speed, optional turns.
     Speed may be 0 (a ground radar)."""
@@ -114,6 +127,9 @@ class Observer(StrictModel):
         description="white GPS error (per axis, per sample) in the observer position the filter is given; "
         "the measurements are taken from the true position",
     )
+    site: Site | None = Field(
+        default=None, description="a fixed radar's geodetic site: the local frame's origin, the observer at rest there"
+    )
 
 
 class Radar(StrictModel):
@@ -125,6 +141,7 @@ class Radar(StrictModel):
     time_jitter_s: float = Field(
         default=0.0, ge=0.0, description="sample times moved by a uniform draw in [-j, j] (j < dt_s / 2)"
     )
+    coverage: Coverage | None = Field(default=None, description="range and line-of-sight limits; none: sees everywhere")
 
 
 class Initialisation(StrictModel):
@@ -236,7 +253,7 @@ class Scenario(StrictModel):
     description: str = ""
     duration_s: float = Field(gt=0.0, le=1e8)
     seed: int = Field(ge=0, lt=2**63, description="root seed of every random draw")
-    target: Target
+    target: AnyTarget
     observer: Observer = Field(default_factory=Observer)
     radar: Radar
     filter: FilterConfig
@@ -261,6 +278,17 @@ class Scenario(StrictModel):
     def is_random(self) -> bool:
         """Whether each run draws some target fields anew (``random_fields``)."""
         return bool(self.random_fields)
+
+    @property
+    def is_recorded(self) -> bool:
+        """Whether the target's truth is a recorded trajectory (``target.recording``)."""
+        return isinstance(self.target, RecordedTarget)
+
+    @property
+    def frame_origin(self) -> Origin | None:
+        """The geodetic origin of the local frame: the radar's site, else ``origin``."""
+        site = self.observer.site
+        return Origin(lat_deg=site.lat_deg, lon_deg=site.lon_deg, alt_m=site.alt_m) if site else self.origin
 
 
 class RadarNoise(StrictModel):

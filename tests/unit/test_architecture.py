@@ -21,7 +21,16 @@ PACKAGE = Path(__file__).resolve().parents[2] / "radar_ekf"
 STAGES: list[tuple[str, ...]] = [
     ("version", "errors", "atomic", "arguments", "stats", "portable", "geometry"),  # leaves
     ("scenario",),
-    ("models", "detector", "initialise", "simulate", "geometry_check", "measurements"),  # the maths and the data
+    (
+        "models",
+        "detector",
+        "initialise",
+        "sampling",
+        "recorded",
+        "simulate",
+        "geometry_check",
+        "measurements",
+    ),  # the maths and the data
     ("filters",),
     ("metrics", "phases", "reduction", "bounds"),
     ("experiments",),

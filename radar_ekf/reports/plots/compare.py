@@ -177,7 +177,8 @@ def tradeoff_figure(path: Path | None, title: str, tradeoff: pd.DataFrame) -> An
         err = 2.0 * rows["delay_mean_se_s"].to_numpy(dtype=float)
         left.errorbar(x, y, yerr=err, marker="o", markersize=4, capsize=2, **style | {"label": label})
         right.loglog(rows["alpha"], np.maximum(x, 1e-5), marker="o", markersize=4, **style | {"label": label})
-    left.set_xscale("log")
+    # A short calm before the first manoeuvre (a recorded flight's) may flag no step at all.
+    left.set_xscale("log" if (tradeoff["false_alarm_rate"] > 0).any() else "linear")
     left.set_xlabel("Measured false-alarm rate before the turn (flagged share of steps)")
     left.set_ylabel("Mean detection delay after the turn starts (s)")
     left.grid(True, which="both", alpha=0.25)

@@ -49,6 +49,9 @@ class RunFigures:
         ax.set_xlim(float(self.first["t"].iloc[0]), float(self.first["t"].iloc[-1]))
 
 
+MAX_LABELLED_MANEUVERS = 6
+
+
 def trajectory_figure(path: Path, run: RunFigures) -> None:
     """Observer, true and estimated target tracks in the local frame, km (paper Fig. 1)."""
     first = run.first
@@ -65,8 +68,15 @@ def trajectory_figure(path: Path, run: RunFigures) -> None:
         ax.plot(first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3, "o", color="black")
         ax.annotate("start", (first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3), textcoords="offset points",
                     xytext=(6, 6))  # fmt: skip
-    for start, _ in run.maneuvers:  # the run's own (drawn, for a random target)
-        k = int(np.argmin(np.abs(first["t"].to_numpy() - start)))
+    labelled = len(run.maneuvers) <= MAX_LABELLED_MANEUVERS  # past that, the labels hide the tracks
+    for i, (start, end) in enumerate(run.maneuvers):  # the run's own (drawn, or found in a recording)
+        times = first["t"].to_numpy()
+        k = int(np.argmin(np.abs(times - start)))
+        if not labelled:  # the manoeuvre's stretch of the truth in red, its start marked
+            inside = (times >= start) & (times <= end)
+            ax.plot(first["tgt_x"][inside] / 1e3, first["tgt_y"][inside] / 1e3, ".", color="tab:red", markersize=2,
+                    label="manoeuvring (found in the truth)" if i == 0 else None)  # fmt: skip
+            continue
         ax.plot(first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3, "^", color="tab:red", markersize=8)
         ax.annotate(
             f"turn starts, {start:g} s" if float(start).is_integer() else f"turn starts, {start:.1f} s",

@@ -1,0 +1,272 @@
+"""Recorded aircraft trajectories read into one :class:`Flight`, from three formats:
+
+- ``traffic-json``: the ``traffic`` library's files (pandas JSON, "records" orientation, gzip or
+  not): ``timestamp`` (epoch ms, or an ISO 8601 string), ``latitude``, ``longitude`` (deg),
+  ``altitude`` (barometric, ft), ``geoaltitude`` (ft), ``groundspeed`` (kt), ``track`` (deg),
+  ``vertical_rate`` (ft/min), ``icao24``, ``callsign`` and ADS-B's flags.
+- ``opensky-csv``: the OpenSky Network's state vectors: ``time`` (epoch s), ``lat``, ``lon``
+  (deg), ``baroaltitude``, ``geoaltitude`` (m), ``velocity`` (m/s), ``heading`` (deg),
+  ``vertrate`` (m/s), ``icao24``, ``callsign`` and its bookkeeping columns. A row without a
+  position (an empty ``lat``) is a report of something else and is skipped.
+- ``csv``: this project's own, units in the column names: ``t_s`` (s), ``lat_deg``,
+  ``lon_deg``, ``alt_m`` (height above the ellipsoid), optional ``speed_mps``, ``track_deg``,
+  ``vertical_rate_mps``, ``icao24``, ``callsign``.
+
+Every problem is an :class:`InputError` naming the file, the row (1-based as a spreadsheet
+shows it, the header being row 1; a JSON file's records from 1) or the column, and what was
+expected: an unknown column, a time that does not increase, a repeated time, a missing or
+non-finite value, an aircraft not in the file."""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import gzip
+import io
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from radar_ekf.errors import InputError
+from radar_ekf.geometry import FloatArray
+
+FEET = 0.3048  # m
+KNOT = 1852.0 / 3600.0  # m/s
+FEET_PER_MINUTE = FEET / 60.0  # m/s
+
+# Each format's columns: ours -> (its column, its unit's factor to SI); None = not in it.
+COLUMNS: dict[str, dict[str, tuple[str, float] | None]] = {
+    "traffic-json": {"t": ("timestamp", 1e-3), "lat": ("latitude", 1.0), "lon": ("longitude", 1.0),
+                     "barometric": ("altitude", FEET), "geometric": ("geoaltitude", FEET),
+                     "speed": ("groundspeed", KNOT), "track": ("track", 1.0),
+                     "vertical_rate": ("vertical_rate", FEET_PER_MINUTE)},
+    "opensky-csv": {"t": ("time", 1.0), "lat": ("lat", 1.0), "lon": ("lon", 1.0),
+                    "barometric": ("baroaltitude", 1.0), "geometric": ("geoaltitude", 1.0),
+                    "speed": ("velocity", 1.0), "track": ("heading", 1.0), "vertical_rate": ("vertrate", 1.0)},
+    "csv": {"t": ("t_s", 1.0), "lat": ("lat_deg", 1.0), "lon": ("lon_deg", 1.0), "barometric": ("alt_m", 1.0),
+            "geometric": ("alt_m", 1.0), "speed": ("speed_mps", 1.0), "track": ("track_deg", 1.0),
+            "vertical_rate": ("vertical_rate_mps", 1.0)},
+}  # fmt: skip
+# Columns a format may hold that the truth does not use (ADS-B's flags and bookkeeping).
+OTHER_COLUMNS = {
+    "traffic-json": ("icao24", "callsign", "squawk", "alert", "spi", "onground", "hour", "last_position",
+                     "position", "registration", "typecode", "origin", "destination", "flight_id"),
+    "opensky-csv": ("icao24", "callsign", "onground", "alert", "spi", "squawk", "lastposupdate", "lastcontact",
+                    "serials", "hour"),
+    "csv": ("icao24", "callsign"),
+}  # fmt: skip
+REQUIRED = ("t", "lat", "lon")
+RANGES = {"lat": (-90.0, 90.0), "lon": (-180.0, 360.0), "barometric": (-2_000.0, 30_000.0),
+          "geometric": (-2_000.0, 30_000.0)}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Flight:
+    """One aircraft's recorded points, in time order: ``t`` s from the first point (``epoch_s``
+    is its time since 1970), WGS-84 position, the chosen altitude in m, and what it reported
+    of its velocity (ground speed m/s, track deg, vertical rate m/s; NaN where absent)."""
+
+    source: str
+    epoch_s: float
+    t: FloatArray
+    lat_deg: FloatArray
+    lon_deg: FloatArray
+    alt_m: FloatArray
+    speed_mps: FloatArray
+    track_deg: FloatArray
+    vertical_rate_mps: FloatArray
+    rows: np.ndarray  # each point's row in the file (1-based as the module docstring says)
+
+
+def read_text(path: Path) -> str:
+    """The file's text, gunzipped when it is gzip; a missing or unreadable file is one line."""
+    source = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(source, "", "no such file (target.recording.file)") from None
+    except OSError as exc:
+        raise InputError(source, "", f"cannot read file ({exc.strerror})") from None
+    if raw[:2] == b"\x1f\x8b":
+        try:
+            raw = gzip.decompress(raw)
+        except (OSError, EOFError) as exc:
+            raise InputError(source, "", f"not a readable gzip file ({exc})") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(source, "", f"not UTF-8 text (bad byte at offset {exc.start})") from None
+
+
+def detect_format(path: Path, text: str, fmt: str) -> str:
+    if fmt != "auto":
+        return fmt
+    if text.lstrip()[:1] in ("[", "{"):
+        return "traffic-json"
+    header = text.split("\n", 1)[0]
+    return "opensky-csv" if "baroaltitude" in header or "vertrate" in header else "csv"
+
+
+def _records(path: Path, text: str, fmt: str) -> tuple[list[str], list[dict[str, Any]]]:
+    """The file's column names and its rows as dicts (JSON values, or CSV strings)."""
+    source = str(path)
+    if fmt == "traffic-json":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise InputError(source, "", f"not JSON ({exc.msg} at line {exc.lineno})") from None
+        if isinstance(data, dict) and all(isinstance(v, dict) for v in data.values()):  # "columns" orientation
+            keys = list(data)
+            index = sorted({i for column in data.values() for i in column}, key=lambda i: int(i) if i.isdigit() else i)
+            data = [{k: data[k].get(i) for k in keys} for i in index]
+        if not isinstance(data, list) or not all(isinstance(r, dict) for r in data):
+            raise InputError(source, "", "expected a JSON list of records (pandas orient='records')")
+        columns = list(dict.fromkeys(k for r in data for k in r))
+        return columns, data
+    reader = csv.DictReader(io.StringIO(text))
+    if reader.fieldnames is None:
+        raise InputError(source, "", "empty file: expected a header row")
+    return [c.strip() for c in reader.fieldnames], list(reader)
+
+
+def _check_columns(source: str, columns: list[str], fmt: str) -> None:
+    known = [c[0] for c in COLUMNS[fmt].values() if c is not None] + list(OTHER_COLUMNS[fmt])
+    for column in columns:
+        if column not in known:
+            close = difflib.get_close_matches(column, known, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else f" (expected among {', '.join(dict.fromkeys(known))})"
+            raise InputError(source, f"column {column!r}", f"unknown column of a {fmt} file{hint}")
+    for key in REQUIRED:
+        entry = COLUMNS[fmt][key]
+        assert entry is not None
+        if entry[0] not in columns:
+            raise InputError(source, f"column {entry[0]!r}", f"required column is missing (a {fmt} file)")
+
+
+def _number(value: Any, source: str, row: int, column: str, required: bool) -> float:
+    """A cell as a float: NaN when empty and not ``required``."""
+    if isinstance(value, str):
+        text = value.strip()
+        if text == "" or text.lower() in ("nan", "null", "none"):
+            value = None
+        else:
+            try:
+                value = float(text)
+            except ValueError:
+                value = _iso_time(text) if column in ("timestamp", "time") else None
+                if value is None:
+                    raise InputError(
+                        source, f"row {row}, column {column!r}", f"expected a number, got {text!r}"
+                    ) from None
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        if required:
+            raise InputError(source, f"row {row}, column {column!r}", "expected a value, got none (empty or NaN)")
+        return math.nan
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(source, f"row {row}, column {column!r}", f"expected a number, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number):
+        raise InputError(source, f"row {row}, column {column!r}", f"expected a finite number, got {value!r}")
+    return number
+
+
+def _iso_time(text: str) -> float | None:
+    """Seconds since 1970 of an ISO 8601 time (UTC when it names no zone), else None."""
+    from datetime import UTC, datetime
+
+    try:
+        moment = datetime.fromisoformat(text.replace("Z", "+00:00"))
+    except ValueError:
+        return None
+    if moment.tzinfo is None:
+        moment = moment.replace(tzinfo=UTC)
+    return moment.timestamp() * 1e3  # as the format's epoch milliseconds
+
+
+def _pick(
+    source: str, rows: list[tuple[int, dict[str, Any]]], key: str, wanted: str | None
+) -> list[tuple[int, dict[str, Any]]]:
+    """The rows of one aircraft (``wanted``, case-insensitive), or all when it is None; an
+    aircraft not in the file is an error listing those that are."""
+    if wanted is None:
+        return rows
+    chosen = [(n, r) for n, r in rows if str(r.get(key) or "").strip().lower() == wanted.strip().lower()]
+    if not chosen:
+        present = sorted({str(r.get(key) or "").strip() for _, r in rows} - {""})
+        listed = ", ".join(present[:8]) + (" ..." if len(present) > 8 else "")
+        raise InputError(
+            source, f"target.recording.{key}", f"{wanted!r} is not in the file (it has {listed or 'none'})"
+        )
+    return chosen
+
+
+def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsign: str | None = None,
+                altitude: str = "barometric") -> Flight:  # fmt: skip
+    """One aircraft's points from ``path`` (module docstring); ``icao24``/``callsign`` narrow a
+    file of several aircraft, which is an error without them."""
+    source = str(path)
+    text = read_text(path)
+    fmt = detect_format(path, text, fmt)
+    columns, records = _records(path, text, fmt)
+    _check_columns(source, columns, fmt)
+    spec = COLUMNS[fmt]
+    first_row = 1 if fmt == "traffic-json" else 2
+    rows = list(enumerate(records, start=first_row))
+    rows = _pick(source, rows, "icao24", icao24)
+    rows = _pick(source, rows, "callsign", callsign)
+    aircraft = {str(r.get("icao24") or "").strip().lower() for _, r in rows} - {""}
+    if len(aircraft) > 1:
+        raise InputError(
+            source,
+            "target.recording.icao24",
+            f"the file holds {len(aircraft)} aircraft: name one ({', '.join(sorted(aircraft)[:8])})",
+        )
+    lat_column = spec["lat"]
+    assert lat_column is not None
+    if fmt == "opensky-csv":  # state vectors without a position report something else
+        rows = [(n, r) for n, r in rows if str(r.get(lat_column[0]) or "").strip() != ""]
+    if len(rows) < 4:
+        raise InputError(source, "", f"expected at least 4 points with a position, got {len(rows)}")
+    alt_entry = spec[altitude]
+    assert alt_entry is not None
+    if alt_entry[0] not in columns:
+        raise InputError(
+            source, f"column {alt_entry[0]!r}", f"required for target.recording.altitude: {altitude} (a {fmt} file)"
+        )
+    values: dict[str, FloatArray] = {}
+    for key in ("t", "lat", "lon", altitude, "speed", "track", "vertical_rate"):
+        entry = spec[key]
+        assert entry is not None
+        name, factor = entry
+        required = key in ("t", "lat", "lon", altitude)
+        present = name in columns
+        column = [_number(r.get(name), source, n, name, required) if present else math.nan for n, r in rows]
+        values[key] = np.asarray(column, dtype=float) * factor
+        low_high = RANGES.get(key)
+        if low_high is not None:
+            bad = np.flatnonzero((values[key] < low_high[0]) | (values[key] > low_high[1]))
+            if bad.size:
+                n = rows[int(bad[0])][0]
+                unit = "deg" if key in ("lat", "lon") else "m (converted from the file's unit)"
+                raise InputError(
+                    source,
+                    f"row {n}, column {name!r}",
+                    f"expected {low_high[0]:g} to {low_high[1]:g} {unit}, got {values[key][bad[0]]:g}",
+                )
+    t = values["t"]
+    step = np.diff(t)
+    if (step <= 0.0).any():
+        k = int(np.flatnonzero(step <= 0.0)[0]) + 1
+        what = "a repeated time (a duplicate point)" if step[k - 1] == 0.0 else "time going back"
+        raise InputError(
+            source,
+            f"row {rows[k][0]}, column {spec['t'][0]!r}",  # type: ignore[index]
+            f"expected times strictly increasing, got {what}",
+        )
+    return Flight(source, float(t[0]), t - t[0], values["lat"], values["lon"], values[altitude],
+                  values["speed"], values["track"], values["vertical_rate"],
+                  np.asarray([n for n, _ in rows], dtype=np.int64))  # fmt: skip

@@ -1,0 +1,164 @@
+"""A recorded flight as the truth at the radar's scan times: WGS-84 points put in the radar's
+local frame (east, north, up at the site), then a smoothing spline through each coordinate.
+
+Method: each stretch of the flight without a gap longer than ``max_gap_s`` gets, per
+coordinate, the cubic smoothing spline of ``scipy.interpolate.make_smoothing_spline``
+(minimising ``sum (x_i - s(t_i))^2 + lam * integral s''(t)^2 dt``, Reinsch 1967). ADS-B
+positions are rounded on transmission and the barometric altitude comes in 25 ft steps, so an
+interpolating spline would put that rounding into the velocity. ``lam = h^4 rho`` for points
+``rho`` per second makes the spline a kernel smoother of half-width about ``h`` =
+``smoothing_s`` (Silverman's equivalent kernel, Ann. Statist. 12(3), 1984); 5 s measured best
+against the recorded ground speed and vertical rate of the bundled flights (generalised
+cross-validation chose less smoothing, 10-40 times slower). The truth's position, velocity and acceleration are
+the spline and its first two derivatives. Scan times inside a gap (and outside every stretch)
+are holes: no truth, no measurement; the filters predict across them as across a recorded
+measurement file's gaps. benchmarks/recorded_flights.py measures the derived velocity against
+the recorded ground speed, track and vertical rate.
+
+The frame conversion uses :mod:`radar_ekf.portable`'s libm sine and cosine, so the truth does
+not depend on NumPy's SIMD code paths (docs/numerical-contract.md)."""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from radar_ekf import portable
+from radar_ekf.errors import InputError
+from radar_ekf.geometry import FloatArray
+from radar_ekf.recorded.readers import Flight, read_flight
+from radar_ekf.scenario.recording import Recording
+from radar_ekf.scenario.schema import Origin
+
+WGS84_A = 6_378_137.0  # semi-major axis, m
+WGS84_F = 1.0 / 298.257223563
+WGS84_E2 = WGS84_F * (2.0 - WGS84_F)  # first eccentricity squared
+MIN_POINTS = 5  # a stretch with fewer points than this is too short for a spline with its own lam
+
+
+def ecef_from_geodetic(lat_deg: FloatArray, lon_deg: FloatArray, alt_m: FloatArray) -> FloatArray:
+    """Earth-centred, Earth-fixed (m), (N, 3): ``N(phi) = a / sqrt(1 - e^2 sin^2 phi)``,
+    ``X = (N + h) cos phi cos lambda``, ``Y = (N + h) cos phi sin lambda``,
+    ``Z = (N (1 - e^2) + h) sin phi`` (WGS-84; e.g. Hofmann-Wellenhof et al., GNSS, 2008)."""
+    phi = np.radians(np.asarray(lat_deg, dtype=float))
+    lam = np.radians(np.asarray(lon_deg, dtype=float))
+    sin_phi, cos_phi = portable.sin(phi), portable.cos(phi)
+    n = WGS84_A / np.sqrt(1.0 - WGS84_E2 * sin_phi * sin_phi)
+    h = np.asarray(alt_m, dtype=float)
+    return np.stack(((n + h) * cos_phi * portable.cos(lam), (n + h) * cos_phi * portable.sin(lam),
+                     (n * (1.0 - WGS84_E2) + h) * sin_phi), axis=-1)  # fmt: skip
+
+
+def enu_from_geodetic(lat_deg: FloatArray, lon_deg: FloatArray, alt_m: FloatArray, origin: Origin) -> FloatArray:
+    """East, north, up (m) at ``origin``, (N, 3): the ECEF difference rotated into the local
+    tangent frame (the same as pymap3d.geodetic2enu, with libm's sine and cosine)."""
+    d = ecef_from_geodetic(lat_deg, lon_deg, alt_m) - ecef_from_geodetic(
+        np.array([origin.lat_deg]), np.array([origin.lon_deg]), np.array([origin.alt_m])
+    )
+    phi, lam = math.radians(origin.lat_deg), math.radians(origin.lon_deg)
+    sp, cp, sl, cl = math.sin(phi), math.cos(phi), math.sin(lam), math.cos(lam)
+    east = -sl * d[:, 0] + cl * d[:, 1]
+    north = -sp * cl * d[:, 0] - sp * sl * d[:, 1] + cp * d[:, 2]
+    up = cp * cl * d[:, 0] + cp * sl * d[:, 1] + sp * d[:, 2]
+    return np.stack((east, north, up), axis=-1)
+
+
+@dataclass(frozen=True)
+class Stretch:
+    """A gap-free part of the flight: its time span (s from the first point) and the smoothing
+    splines of east, north and up."""
+
+    start: float
+    end: float
+    splines: tuple[Any, ...]  # scipy's BSpline of east, north, up
+
+
+def stretches(t: FloatArray, enu: FloatArray, max_gap_s: float, smoothing_s: float) -> list[Stretch]:
+    """The flight cut at every gap longer than ``max_gap_s``; each part with at least
+    ``MIN_POINTS`` points gets its splines of half-width ``smoothing_s`` (module docstring)."""
+    from scipy.interpolate import make_smoothing_spline
+
+    cuts = np.flatnonzero(np.diff(t) > max_gap_s) + 1
+    parts = []
+    for index in np.split(np.arange(t.size), cuts):
+        if index.size < MIN_POINTS:
+            continue
+        tt = t[index]
+        lam = smoothing_s**4 * (tt.size - 1) / (tt[-1] - tt[0])
+        splines = tuple(make_smoothing_spline(tt, enu[index, axis], lam=lam) for axis in range(3))
+        parts.append(Stretch(float(tt[0]), float(tt[-1]), splines))
+    return parts
+
+
+@dataclass(frozen=True)
+class RecordedTruth:
+    """The truth at the kept scan times ``t`` (s from the window's start): position, velocity
+    and acceleration (T, 3) in the local frame; ``flight`` the points it was made from."""
+
+    t: FloatArray
+    position: FloatArray
+    velocity: FloatArray
+    acceleration: FloatArray
+    flight: Flight
+    window_start_s: float
+
+
+def evaluate(parts: list[Stretch], times: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray, FloatArray]:
+    """Which of ``times`` (s from the first point) fall in a stretch, and the splines' value and
+    first two derivatives there."""
+    inside = np.zeros(times.size, dtype=bool)
+    out = np.full((3, times.size, 3), np.nan)
+    for part in parts:
+        here = (times >= part.start) & (times <= part.end)
+        inside |= here
+        for axis, spline in enumerate(part.splines):
+            for order in range(3):
+                out[order, here, axis] = spline(times[here], nu=order)
+    return inside, out[0][inside], out[1][inside], out[2][inside]
+
+
+@functools.lru_cache(maxsize=16)
+def _truth(
+    path: str, stamp: tuple[float, int], recording_json: str, origin_json: str, scan_bytes: bytes
+) -> RecordedTruth:
+    recording = Recording.model_validate_json(recording_json)
+    origin = Origin.model_validate_json(origin_json)
+    scans = np.frombuffer(scan_bytes, dtype=float)
+    flight = read_flight(Path(path), recording.format, recording.icao24, recording.callsign, recording.altitude)
+    span = float(flight.t[-1])
+    if recording.start_s >= span:
+        raise InputError(
+            path,
+            "target.recording.start_s",
+            f"expected less than the flight's length ({span:g} s), got {recording.start_s:g}",
+        )
+    duration = float(scans[-1])
+    margin = 60.0  # points a minute past the window on each side keep the spline's ends honest
+    keep = (flight.t >= recording.start_s - margin) & (flight.t <= recording.start_s + duration + margin)
+    enu = enu_from_geodetic(flight.lat_deg[keep], flight.lon_deg[keep], flight.alt_m[keep], origin)
+    parts = stretches(flight.t[keep], enu, recording.max_gap_s, recording.smoothing_s)
+    inside, position, velocity, acceleration = evaluate(parts, recording.start_s + scans)
+    if inside.sum() < 2:
+        raise InputError(path, "target.recording",
+                         f"expected the flight to hold at least two scans from start_s = {recording.start_s:g} s "
+                         f"for duration_s = {duration:g} s (the flight is {span:g} s long)")  # fmt: skip
+    return RecordedTruth(scans[inside].copy(), position, velocity, acceleration, flight, recording.start_s)
+
+
+def recorded_truth(recording: Recording, origin: Origin, scans: FloatArray) -> RecordedTruth:
+    """The truth of ``recording`` at the scan times ``scans`` (s from ``recording.start_s``;
+    those in a hole dropped), in the frame at ``origin``; made once per process for the same
+    file, settings and scans."""
+    path = Path(recording.file)
+    try:
+        info = path.stat()
+        stamp = (info.st_mtime, info.st_size)
+    except OSError:
+        stamp = (0.0, 0)  # read_flight says what is wrong with it
+    scan_bytes = np.ascontiguousarray(scans, dtype=float).tobytes()
+    return _truth(str(path), stamp, recording.model_dump_json(), origin.model_dump_json(), scan_bytes)

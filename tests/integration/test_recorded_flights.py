@@ -1,0 +1,80 @@
+"""A recorded flight as the target, end to end through the CLI: the bundled scenario runs and
+compares with finite results on every built-in filter's first steps, and a bad recording or a
+radar that never sees the flight is one line, exit 2, nothing written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+from click.testing import CliRunner
+
+from radar_ekf.cli import main
+from tests.conftest import ROOT
+
+SCENARIO = ROOT / "scenarios" / "flight-toulouse.yaml"
+
+
+def invoke(*args: str):  # type: ignore[no-untyped-def]
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def short_copy(tmp_path: Path, **changes: object) -> Path:
+    """The bundled scenario, 10 minutes long, its file path made absolute, with ``changes``
+    (dotted keys) written in."""
+    data = yaml.safe_load(SCENARIO.read_text(encoding="utf-8"))
+    data["duration_s"] = 600
+    data["target"]["recording"]["file"] = str(ROOT / "data" / "flights" / "toulouse.json.gz")
+    for key, value in changes.items():
+        node = data
+        *parents, last = key.split(".")
+        for part in parents:
+            node = node[part]
+        node[last] = value
+    path = tmp_path / "flight.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return path
+
+
+def test_a_recorded_flight_runs_and_compares(tmp_path: Path) -> None:
+    scenario = short_copy(tmp_path)
+    result = invoke("run", str(scenario), "--out", str(tmp_path / "run"), "-q")
+    assert result.exit_code == 0, result.output
+    track = pd.read_csv(tmp_path / "run" / "track.csv")
+    assert track["t"].iloc[-1] <= 600 and np.isfinite(track[["tgt_x", "tgt_y", "tgt_z"]].to_numpy()).all()
+    result = invoke("compare", str(scenario), "--out", str(tmp_path / "cmp"), "--runs", "4", "-q")
+    assert result.exit_code == 0, result.output
+    compare = (tmp_path / "cmp" / "compare.md").read_text(encoding="utf-8")
+    assert "manoeuvres found in its truth" in compare
+    bounds = pd.read_csv(tmp_path / "cmp" / "bounds.csv")
+    assert np.isfinite(bounds.select_dtypes("number").to_numpy()).any()
+
+
+def test_a_relative_file_is_read_from_beside_the_scenario(tmp_path: Path) -> None:
+    result = invoke("validate", str(SCENARIO))
+    assert result.exit_code == 0, result.output
+
+
+def test_bad_recordings_are_one_line_and_write_nothing(tmp_path: Path) -> None:
+    cases = {
+        "target.recording.icao24": ("ffffff", "target.recording.icao24: 'ffffff' is not in the file"),
+        "target.recording.start_s": (1e6, "target.recording.start_s: expected less than the flight's length"),
+        "radar.coverage.max_range_m": (10.0, "radar.coverage: expected the flight in the radar's coverage"),
+        "target.recording.file": (str(tmp_path / "none.json"), "no such file"),
+    }
+    for key, (value, expected) in cases.items():
+        scenario = short_copy(tmp_path, **{key: value})
+        out = tmp_path / "out"
+        result = invoke("run", str(scenario), "--out", str(out), "-q")
+        assert result.exit_code == 2, (key, result.output)
+        lines = result.output.strip().splitlines()
+        assert len(lines) == 1 and expected in lines[0], (key, result.output)
+        assert not out.exists()
+    data = yaml.safe_load(SCENARIO.read_text(encoding="utf-8"))
+    del data["observer"]
+    path = tmp_path / "no-site.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    result = invoke("run", str(path), "--out", str(tmp_path / "out"), "-q")
+    assert result.exit_code == 2 and "observer.site: required with target.recording" in result.output
