@@ -74,8 +74,8 @@ def trajectory_figure(path: Path, run: RunFigures) -> None:
         k = int(np.argmin(np.abs(times - start)))
         if not labelled:  # the manoeuvre's stretch of the truth in red, its start marked
             inside = (times >= start) & (times <= end)
-            ax.plot(first["tgt_x"][inside] / 1e3, first["tgt_y"][inside] / 1e3, ".", color="tab:red", markersize=2,
-                    label="manoeuvring (found in the truth)" if i == 0 else None)  # fmt: skip
+            ax.plot(first["tgt_x"][inside] / 1e3, first["tgt_y"][inside] / 1e3, "o", color="tab:red", markersize=2.5,
+                    zorder=3, alpha=0.6, label="manoeuvring (found in the truth)" if i == 0 else None)  # fmt: skip
             continue
         ax.plot(first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3, "^", color="tab:red", markersize=8)
         ax.annotate(
