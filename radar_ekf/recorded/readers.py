@@ -79,7 +79,6 @@ class Flight:
     speed_mps: FloatArray
     track_deg: FloatArray
     vertical_rate_mps: FloatArray
-    rows: np.ndarray  # each point's row in the file (1-based as the module docstring says)
 
 
 def read_text(path: Path) -> str:
@@ -102,7 +101,8 @@ def read_text(path: Path) -> str:
         raise InputError(source, "", f"not UTF-8 text (bad byte at offset {exc.start})") from None
 
 
-def detect_format(path: Path, text: str, fmt: str) -> str:
+def detect_format(text: str, fmt: str) -> str:
+    """The named format, or for ``auto`` the one the text looks like (JSON; OpenSky's header; ours)."""
     if fmt != "auto":
         return fmt
     if text.lstrip()[:1] in ("[", "{"):
@@ -147,8 +147,9 @@ def _check_columns(source: str, columns: list[str], fmt: str) -> None:
             raise InputError(source, f"column {entry[0]!r}", f"required column is missing (a {fmt} file)")
 
 
-def _number(value: Any, source: str, row: int, column: str, required: bool) -> float:
-    """A cell as a float: NaN when empty and not ``required``."""
+def _number(value: Any, source: str, row: int, column: str, required: bool, time_unit: float | None = None) -> float:
+    """A cell as a float: NaN when empty and not ``required``. A time column (``time_unit``: its
+    unit in seconds) may hold an ISO 8601 time instead, returned in that unit."""
     if isinstance(value, str):
         text = value.strip()
         if text == "" or text.lower() in ("nan", "null", "none"):
@@ -157,11 +158,13 @@ def _number(value: Any, source: str, row: int, column: str, required: bool) -> f
             try:
                 value = float(text)
             except ValueError:
-                value = _iso_time(text) if column in ("timestamp", "time") else None
-                if value is None:
+                seconds = _iso_time(text) if time_unit is not None else None
+                if seconds is None:
                     raise InputError(
                         source, f"row {row}, column {column!r}", f"expected a number, got {text!r}"
                     ) from None
+                assert time_unit is not None
+                value = seconds / time_unit
     if value is None or (isinstance(value, float) and math.isnan(value)):
         if required:
             raise InputError(source, f"row {row}, column {column!r}", "expected a value, got none (empty or NaN)")
@@ -184,7 +187,7 @@ def _iso_time(text: str) -> float | None:
         return None
     if moment.tzinfo is None:
         moment = moment.replace(tzinfo=UTC)
-    return moment.timestamp() * 1e3  # as the format's epoch milliseconds
+    return moment.timestamp()
 
 
 def _pick(
@@ -210,7 +213,7 @@ def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsi
     file of several aircraft, which is an error without them."""
     source = str(path)
     text = read_text(path)
-    fmt = detect_format(path, text, fmt)
+    fmt = detect_format(text, fmt)
     columns, records = _records(path, text, fmt)
     _check_columns(source, columns, fmt)
     spec = COLUMNS[fmt]
@@ -244,7 +247,8 @@ def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsi
         name, factor = entry
         required = key in ("t", "lat", "lon", altitude)
         present = name in columns
-        column = [_number(r.get(name), source, n, name, required) if present else math.nan for n, r in rows]
+        time_unit = factor if key == "t" else None
+        column = [_number(r.get(name), source, n, name, required, time_unit) if present else math.nan for n, r in rows]
         values[key] = np.asarray(column, dtype=float) * factor
         low_high = RANGES.get(key)
         if low_high is not None:
@@ -268,5 +272,4 @@ def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsi
             f"expected times strictly increasing, got {what}",
         )
     return Flight(source, float(t[0]), t - t[0], values["lat"], values["lon"], values[altitude],
-                  values["speed"], values["track"], values["vertical_rate"],
-                  np.asarray([n for n, _ in rows], dtype=np.int64))  # fmt: skip
+                  values["speed"], values["track"], values["vertical_rate"])  # fmt: skip

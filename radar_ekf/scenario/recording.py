@@ -10,8 +10,6 @@ from pydantic import Field
 
 from radar_ekf.scenario.fields import StrictModel
 
-FORMATS = ("auto", "traffic-json", "opensky-csv", "csv")
-
 
 class ManeuverDetection(StrictModel):
     """Thresholds that find manoeuvres in a recorded truth (recorded/maneuvers.py): a sample

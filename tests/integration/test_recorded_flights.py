@@ -49,7 +49,11 @@ def test_a_recorded_flight_runs_and_compares(tmp_path: Path) -> None:
     compare = (tmp_path / "cmp" / "compare.md").read_text(encoding="utf-8")
     assert "manoeuvres found in its truth" in compare
     bounds = pd.read_csv(tmp_path / "cmp" / "bounds.csv")
-    assert np.isfinite(bounds.select_dtypes("number").to_numpy()).any()
+    truth = bounds[bounds["bound"] == "truth"]
+    assert len(truth) > 100 and np.isfinite(truth[["pos_rmse_bound_m", "vel_rmse_bound_mps"]].to_numpy()).all()
+    # The truth bound follows the flight's own departures from constant velocity, not the CV model's Q.
+    cv = bounds[bounds["bound"] == "cv"]
+    assert not np.allclose(truth["vel_rmse_bound_mps"].to_numpy(), cv["vel_rmse_bound_mps"].to_numpy(), rtol=0.01)
 
 
 def test_a_relative_file_is_read_from_beside_the_scenario(tmp_path: Path) -> None:

@@ -71,6 +71,23 @@ def test_the_three_formats_give_the_same_flight(tmp_path: Path) -> None:
     assert flights[2].epoch_s == pytest.approx(EPOCH_MS / 1000)
 
 
+def test_iso_times_are_read_in_either_format(tmp_path: Path) -> None:
+    """An ISO 8601 time in place of epoch milliseconds (traffic) or epoch seconds (OpenSky):
+    the same flight, to floating point."""
+    from datetime import UTC, datetime
+
+    records = traffic_records()
+    reference = read_flight(write_json(tmp_path / "ms.json", records))
+    stamped = [r | {"timestamp": datetime.fromtimestamp(r["timestamp"] / 1000, UTC).isoformat()} for r in records]
+    rows = [r | {"time": datetime.fromtimestamp(r["time"], UTC).isoformat()} for r in opensky_rows(records)]
+    for flight in (
+        read_flight(write_json(tmp_path / "iso.json", stamped)),
+        read_flight(write_csv(tmp_path / "iso.csv", rows)),
+    ):
+        np.testing.assert_allclose(flight.t, reference.t, rtol=0, atol=1e-6)
+        assert flight.epoch_s == pytest.approx(reference.epoch_s)
+
+
 def test_the_bundled_flights_read(tmp_path: Path) -> None:
     sizes = {"toulouse": 2492, "vienna": 2738, "belevingsvlucht": 16005, "rega_sg": 1080}
     for name, size in sizes.items():
