@@ -116,14 +116,16 @@ def information_recursion_runs(
     departures: FloatArray | None,
     measurement_noise: FloatArray,
     p_detect: float,
+    covered: np.ndarray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """The recursion for N runs at once, each from its own start: ``truth_state`` (N, T, 6),
     ``start`` (N,), ``P0`` (N, 6, 6), ``step_noise`` (T, 6, 6) shared by the runs, plus each
     run's ``departures`` (N, T, 6), whose outer products w w^T are added to it
     (:func:`maneuver_departures`), ``measurement_noise`` (T, 3, 3) or (N, T, 3, 3). Returns the
     position and velocity bounds (N, T): NaN before a run's start and from a step where its
-    matrices are not positive definite. The same arithmetic as one run at a time (batched
-    LAPACK calls, one matrix each)."""
+    matrices are not positive definite. ``covered`` (N, T), when given, is where the radar
+    sees the target (radar.coverage): elsewhere a step has no measurement, J(k) = J(k|k-1).
+    The same arithmetic as one run at a time (batched LAPACK calls, one matrix each)."""
     runs, steps = truth_state.shape[:2]
     position = np.full((runs, steps), np.nan)
     velocity = np.full((runs, steps), np.nan)
@@ -159,7 +161,9 @@ def information_recursion_runs(
                 except np.linalg.LinAlgError:
                     alive[n] = False
             keep = alive[idx]
-            idx, updated = idx[keep], updated[keep]
+            idx, updated, prior = idx[keep], updated[keep], prior[keep]
+        if covered is not None:  # outside coverage no measurement: the prior is the bound
+            updated = np.where(covered[idx, k][:, None, None], updated, prior)
         covariance[idx] = updated
         position[idx, k], velocity[idx, k] = _traces(updated)
     return position, velocity

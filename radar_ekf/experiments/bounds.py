@@ -8,7 +8,8 @@
   (bounds.maneuver_noise, from each step's departure from constant velocity).
 
 Both use R of the radar (plus ``observer.gps_sigma_m^2 H_r H_r^T`` for the observer position's
-error, the filter's own model of it), ``radar.p_detect``, and J(t0) = P0^-1 of run 0's filter
+error, the filter's own model of it), ``radar.p_detect``, no measurement outside ``radar.coverage``,
+and J(t0) = P0^-1 of run 0's filter
 (its start sample and P0, as in run.json). docs/model.md, "Bounds", gives the choices."""
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from radar_ekf.filters.base import FilterSetup
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, measurement_noise, process_noise
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import maneuver_intervals, noise_free_truth
+from radar_ekf.simulate import in_coverage, maneuver_intervals, noise_free_truth
 
 
 def white_noise_steps(t: FloatArray, sigma: float) -> FloatArray:
@@ -78,7 +79,8 @@ def run_bounds(
         "cv": (white_noise_steps(t, scenario.filter.sigma_w_mps2), None),
         "truth": (white_noise_steps(t, scenario.target.process_noise_mps2), departures),
     }
+    covered = None if radar.coverage is None else in_coverage(scenario, truth_state[..., 3:], observer_position)
     return {
-        name: information_recursion_runs(t, truth_state, start, P0, shared, drawn, noise, radar.p_detect)
+        name: information_recursion_runs(t, truth_state, start, P0, shared, drawn, noise, radar.p_detect, covered)
         for name, (shared, drawn) in steps.items()
     }

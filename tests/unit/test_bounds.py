@@ -153,6 +153,26 @@ def test_more_detections_tighten_the_bound() -> None:
     assert (tight[1:] < loose[1:]).all()
 
 
+def test_outside_coverage_a_step_has_no_measurement() -> None:
+    """Covered everywhere: the same floats as without the mask. A gap of 30 scans: the bound
+    grows through it by the prediction alone (each step above the one before) and shrinks again
+    after it; before it nothing changes, after it the bound is nowhere lower."""
+    _, t, setup, truth, R, _, _ = scenario_inputs("s2.yaml")
+    Q = white_noise_steps(t, 0.1)
+    start = np.array([setup.start_index])
+    args = (t, truth[None], start, setup.P0[None], Q, None, R, 1.0)
+    plain = information_recursion_runs(*args)
+    everywhere = information_recursion_runs(*args, np.ones((1, t.size), dtype=bool))
+    for a, b in zip(plain, everywhere, strict=True):
+        np.testing.assert_array_equal(a, b)
+    covered = np.ones((1, t.size), dtype=bool)
+    covered[0, 400:430] = False
+    position, _ = information_recursion_runs(*args, covered)
+    assert (np.diff(position[0, 399:430]) > 0).all() and position[0, 440] < position[0, 429]
+    np.testing.assert_array_equal(position[0, :400], plain[0][0, :400])
+    assert (position[0, 400:] >= plain[0][0, 400:]).all()
+
+
 def test_runs_at_once_equal_one_run_at_a_time() -> None:
     """information_recursion_runs over runs with their own starts, P0, departures (a turn each)
     and R per run equals the covariance form run by run, NaN before each start; a run whose P0

@@ -1,0 +1,66 @@
+# A five-hour airliner flight of many manoeuvres over the Netherlands (ADS-B, OpenSky Network via
+# the traffic library; see data/flights/README.md), one hour of it tracked from Amsterdam-Schiphol.
+schema_version: 1
+name: flight-belevingsvlucht
+description: "A recorded airliner flight with many manoeuvres (the Netherlands, 2018-05-30) as the target of a ground radar"
+duration_s: 3600
+seed: 23
+
+target:
+  recording:
+    file: ../data/flights/belevingsvlucht.json.gz
+    start_s: 3000
+    altitude: barometric
+
+observer:
+  site: {lat_deg: 52.3105, lon_deg: 4.7683, alt_m: 40}   # Amsterdam-Schiphol, antenna 43 m above the field
+
+radar:
+  dt_s: 4                 # an airport surveillance radar's scan period
+  sigma_range_m: 50
+  sigma_bearing_deg: 0.1
+  sigma_elevation_deg: 0.5
+  coverage: {max_range_m: 200000, min_elevation_deg: 0.5}
+
+filter:
+  sigma_w_mps2: 1.0
+  init:
+    method: two_point
+
+detector:
+  enabled: true
+  window: 5
+  alpha: 0.01
+  q_factor: 10
+
+convergence:
+  course_tol_deg: 3
+  speed_tol_mps: 5
+  elevation_tol_deg: 1
+
+# The trackers compared on the flight (radar-ekf compare), with the sample time of 5 s in mind:
+# a manoeuvre level of 3 m/s^2 (a rate-one turn at 70 m/s pulls 3.7 m/s^2 sideways).
+filters:
+  - {name: ekf-fixed, kind: ekf, q_policy: fixed}
+  - {name: ekf-chi2, kind: ekf, q_policy: chi2_window}
+  - {name: ekf-fading, kind: ekf, q_policy: fading_memory, rho: 0.8}
+  - name: imm
+    kind: imm
+    models: [{name: quiet, sigma_w_mps2: 0.3}, {name: manoeuvre, sigma_w_mps2: 3}]
+    transition: [[0.95, 0.05], [0.1, 0.9]]
+    initial_probabilities: [0.9, 0.1]
+  - {name: ukf, kind: ukf, q_policy: chi2_window}
+  - {name: ekf-ct, kind: ekf, motion: ct, q_policy: chi2_window, sigma_w_mps2: 1, turn_rate_noise_dps2: 0.3}
+  - name: imm-cv-ct
+    kind: imm
+    models:
+      - {name: cv, sigma_w_mps2: 0.3}
+      - {name: ct, motion: ct, sigma_w_mps2: 1, turn_rate_noise_dps2: 0.3}
+    transition: [[0.95, 0.05], [0.1, 0.9]]
+    initial_probabilities: [0.9, 0.1]
+
+compare:
+  runs: 50
+  tradeoff_windows: [3, 5]
+  tradeoff_alphas: [0.01, 0.05]
+  tradeoff_rhos: [0.8]
