@@ -116,7 +116,7 @@ def write_compare_results(
 ) -> Path:
     """Write the whole compare folder atomically (staged, then renamed into place)."""
     from radar_ekf.reports.plots import compare as figures
-    from radar_ekf.reports.plots.style import SPAN_LABEL, TURN_LABEL
+    from radar_ekf.reports.plots.style import turn_text
 
     table = compare_table(result)
     steps = steps_table(result)
@@ -142,7 +142,7 @@ def write_compare_results(
             result.tradeoff.to_csv(stage / "tradeoff.csv", index=False)
         write_text_atomic(stage / "compare.md", compare_markdown(result, table, scenario_file, by_draw))
         maneuvers = result.maneuvers
-        label = SPAN_LABEL if result.scenario.is_random else TURN_LABEL
+        label = turn_text(result.scenario)
         figures.compare_rmse_figure(
             stage / "compare_rmse.png", f"{name}: RMSE over {result.runs} runs", steps, names, maneuvers, label
         )

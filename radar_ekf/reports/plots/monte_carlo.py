@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from radar_ekf.reports.plots.style import FILTER_STYLES, SPAN_LABEL, TURN_LABEL, save, shade_maneuvers
+from radar_ekf.reports.plots.style import FILTER_STYLES, TURN_LABEL, save, shade_maneuvers, turn_text
 from radar_ekf.scenario.schema import Scenario
 
 
@@ -68,11 +68,6 @@ def nees_figure(path: Path, scenario: Scenario, consistency: pd.DataFrame, maneu
     ]
     title = f"{scenario.name}: average NEES and NIS"
     _over_runs_figure(path, consistency, maneuvers, labels, panels, title, turn_text(scenario))
-
-
-def turn_text(scenario: Scenario) -> str:
-    """The shading's legend: the turn, or the span of the runs' drawn turns."""
-    return SPAN_LABEL if scenario.is_random else TURN_LABEL
 
 
 def _diverged_text(runs: pd.DataFrame, labels: dict[str, str]) -> str:

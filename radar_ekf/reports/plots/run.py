@@ -68,14 +68,18 @@ def trajectory_figure(path: Path, run: RunFigures) -> None:
         ax.plot(first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3, "o", color="black")
         ax.annotate("start", (first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3), textcoords="offset points",
                     xytext=(6, 6))  # fmt: skip
-    labelled = len(run.maneuvers) <= MAX_LABELLED_MANEUVERS  # past that, the labels hide the tracks
+    # A flight's found manoeuvres (and more than a few turns, whose labels would hide the tracks)
+    # are drawn as red points along the truth; a scenario's few turns get a label each.
+    recorded = run.scenario is not None and run.scenario.is_recorded
+    labelled = not recorded and len(run.maneuvers) <= MAX_LABELLED_MANEUVERS
     for i, (start, end) in enumerate(run.maneuvers):  # the run's own (drawn, or found in a recording)
         times = first["t"].to_numpy()
         k = int(np.argmin(np.abs(times - start)))
-        if not labelled:  # the manoeuvre's stretch of the truth in red, its start marked
+        if not labelled:
             inside = (times >= start) & (times <= end)
+            legend = "manoeuvring (found in the truth)" if recorded else "manoeuvring"
             ax.plot(first["tgt_x"][inside] / 1e3, first["tgt_y"][inside] / 1e3, "o", color="tab:red", markersize=2.5,
-                    zorder=3, alpha=0.6, label="manoeuvring (found in the truth)" if i == 0 else None)  # fmt: skip
+                    zorder=3, alpha=0.6, label=legend if i == 0 else None)  # fmt: skip
             continue
         ax.plot(first["tgt_x"].iloc[k] / 1e3, first["tgt_y"].iloc[k] / 1e3, "^", color="tab:red", markersize=8)
         ax.annotate(

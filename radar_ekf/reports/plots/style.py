@@ -12,6 +12,7 @@ import numpy as np
 from matplotlib.axes import Axes
 
 from radar_ekf.atomic import write_bytes_atomic
+from radar_ekf.scenario.schema import Scenario
 
 FILTER_STYLES: list[dict[str, Any]] = [
     {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
@@ -32,6 +33,16 @@ TURN_LABEL = "turn"
 
 
 SPAN_LABEL = "turns (span over the runs)"  # a drawn turn: from the earliest start to the latest end
+
+
+FOUND_LABEL = "manoeuvres (found in the truth)"  # a recorded flight's (recorded/maneuvers.py)
+
+
+def turn_text(scenario: Scenario) -> str:
+    """The shading's legend: the turn, the span of the runs' drawn turns, or a flight's found manoeuvres."""
+    if scenario.is_recorded:
+        return FOUND_LABEL
+    return SPAN_LABEL if scenario.is_random else TURN_LABEL
 
 
 def shade_maneuvers(ax: Axes, maneuvers: list[tuple[float, float]], label: bool = True, text: str = TURN_LABEL) -> None:
