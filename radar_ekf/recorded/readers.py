@@ -6,16 +6,17 @@
   ``vertical_rate`` (ft/min), ``icao24``, ``callsign`` and ADS-B's flags.
 - ``opensky-csv``: the OpenSky Network's state vectors: ``time`` (epoch s), ``lat``, ``lon``
   (deg), ``baroaltitude``, ``geoaltitude`` (m), ``velocity`` (m/s), ``heading`` (deg),
-  ``vertrate`` (m/s), ``icao24``, ``callsign`` and its bookkeeping columns. A row without a
-  position (an empty ``lat``) is a report of something else and is skipped.
+  ``vertrate`` (m/s), ``icao24``, ``callsign`` and its bookkeeping columns.
 - ``csv``: this project's own, units in the column names: ``t_s`` (s), ``lat_deg``,
   ``lon_deg``, ``alt_m`` (height above the ellipsoid), optional ``speed_mps``, ``track_deg``,
   ``vertical_rate_mps``, ``icao24``, ``callsign``.
 
 Every problem is an :class:`InputError` naming the file, the row (1-based as a spreadsheet
 shows it, the header being row 1; a JSON file's records from 1) or the column, and what was
-expected: an unknown column, a time that does not increase, a repeated time, a missing or
-non-finite value, an aircraft not in the file."""
+expected: an unknown column, a time that does not increase, a repeated time, a missing time,
+a value that is not a finite number, an aircraft not in the file. A row without a position
+or without the chosen altitude (ADS-B reports them in messages of their own) is a partial
+report, not a point of the trajectory: it is left out."""
 
 from __future__ import annotations
 
@@ -228,12 +229,6 @@ def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsi
             "target.recording.icao24",
             f"the file holds {len(aircraft)} aircraft: name one ({', '.join(sorted(aircraft)[:8])})",
         )
-    lat_column = spec["lat"]
-    assert lat_column is not None
-    if fmt == "opensky-csv":  # state vectors without a position report something else
-        rows = [(n, r) for n, r in rows if str(r.get(lat_column[0]) or "").strip() != ""]
-    if len(rows) < 4:
-        raise InputError(source, "", f"expected at least 4 points with a position, got {len(rows)}")
     alt_entry = spec[altitude]
     assert alt_entry is not None
     if alt_entry[0] not in columns:
@@ -245,11 +240,23 @@ def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsi
         entry = spec[key]
         assert entry is not None
         name, factor = entry
-        required = key in ("t", "lat", "lon", altitude)
+        required = key == "t"  # a missing position or altitude is a partial report (below)
         present = name in columns
         time_unit = factor if key == "t" else None
         column = [_number(r.get(name), source, n, name, required, time_unit) if present else math.nan for n, r in rows]
         values[key] = np.asarray(column, dtype=float) * factor
+    # ADS-B sends position and altitude in messages of their own: a report without both (an
+    # OpenSky state vector with no position yet, a traffic row before the altitude was decoded)
+    # is no point of the trajectory, and is left out.
+    whole = np.isfinite(values["lat"]) & np.isfinite(values["lon"]) & np.isfinite(values[altitude])
+    rows = [row for row, keep in zip(rows, whole, strict=True) if keep]
+    values = {key: column[whole] for key, column in values.items()}
+    if len(rows) < 4:
+        raise InputError(source, "", f"expected at least 4 points with a position and an altitude, got {len(rows)}")
+    for key in ("lat", "lon", altitude):
+        entry = spec[key]
+        assert entry is not None
+        name = entry[0]
         low_high = RANGES.get(key)
         if low_high is not None:
             bad = np.flatnonzero((values[key] < low_high[0]) | (values[key] > low_high[1]))

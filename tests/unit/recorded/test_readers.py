@@ -95,8 +95,8 @@ def test_the_bundled_flights_read(tmp_path: Path) -> None:
         assert flight.t.size == size and np.all(np.diff(flight.t) > 0)
     helicopter = read_flight(FLIGHTS / "rega_sg.json.gz", icao24="4B43AC", callsign="rega1")  # case-insensitive
     assert helicopter.t.size == 1080
-    with pytest.raises(InputError, match=r"geoaltitude.*expected a value"):
-        read_flight(FLIGHTS / "rega_sg.json.gz", altitude="geometric")  # null in 15 of its rows
+    geometric = read_flight(FLIGHTS / "rega_sg.json.gz", altitude="geometric")  # null in 15 of its rows
+    assert geometric.t.size == 1080 - 15 and np.isfinite(geometric.alt_m).all()
 
 
 def test_several_aircraft_are_narrowed_by_icao24_or_callsign(tmp_path: Path) -> None:
@@ -118,7 +118,7 @@ def test_several_aircraft_are_narrowed_by_icao24_or_callsign(tmp_path: Path) -> 
     [
         (lambda r: r[3].update(timestamp=r[2]["timestamp"]), r"row 4, column 'timestamp': .*a repeated time"),
         (lambda r: r[3].update(timestamp=r[1]["timestamp"]), r"row 4, column 'timestamp': .*time going back"),
-        (lambda r: r[2].update(latitude=None), r"row 3, column 'latitude': expected a value, got none"),
+        (lambda r: r[3].update(timestamp=None), r"row 4, column 'timestamp': expected a value, got none"),
         (lambda r: r[2].update(longitude="east"), r"row 3, column 'longitude': expected a number, got 'east'"),
         (lambda r: r[5].update(latitude=95.0), r"row 6, column 'latitude': expected -90 to 90 deg, got 95"),
         (lambda r: r[0].update(lattitude=1.0), r"column 'lattitude': unknown column .*did you mean 'latitude'"),
@@ -132,6 +132,17 @@ def test_a_bad_file_is_one_line_naming_row_or_column(tmp_path: Path, change, exp
     with pytest.raises(InputError, match=expected) as caught:
         read_flight(path)
     assert caught.value.source == str(path) and "\n" not in caught.value.line()
+
+
+def test_a_row_without_position_or_altitude_is_left_out(tmp_path: Path) -> None:
+    records = traffic_records()
+    records[2]["latitude"] = None
+    records[4]["altitude"] = float("nan")  # as pandas writes a missing value: null, or NaN
+    flight = read_flight(write_json(tmp_path / "partial.json", records))
+    np.testing.assert_array_equal(flight.t, [0.0, 5.0, 15.0, 25.0, 30.0, 35.0])
+    rows = opensky_rows(traffic_records())
+    rows[1]["lat"] = rows[1]["lon"] = ""  # a state vector before the first position
+    assert read_flight(write_csv(tmp_path / "partial.csv", rows)).t.size == 7
 
 
 def test_an_unreadable_file_is_one_line(tmp_path: Path) -> None:
