@@ -3,7 +3,8 @@ that differ between x86-64 CPUs are changed, one machine emulating the others.
 
     python benchmarks/numerical_contract.py [--out DIR] [--write-chaotic]
 
-Every committed result (``run`` of s1 and s2, ``compare`` of s2-compare and s2-random-turn) is
+Every committed result (``run`` of s1 and s2, ``compare`` of s2-compare, s2-random-turn and
+flight-belevingsvlucht) is
 made afresh under each setting below, in a process of its own, and compared with the default:
 
 * ``numpy baseline``: ``NPY_DISABLE_CPU_FEATURES`` turns NumPy's SIMD dispatch down to its
@@ -57,10 +58,10 @@ from tests.contract import (  # noqa: E402
 )
 
 RUNS = ("s1", "s2")
-COMPARES = ("s2-compare", "s2-random-turn")
+COMPARES = ("s2-compare", "s2-random-turn", "flight-belevingsvlucht")
 RUN_TABLES = ("track.csv", "track_fixed_q.csv", "convergence.csv", "bounds.csv")
-ONE_ULP = {"sigma_range": ("radar.sigma_range_m", 10.0), "sigma_bearing": ("radar.sigma_bearing_deg", 0.33),
-           "sigma_elevation": ("radar.sigma_elevation_deg", 0.33)}  # fmt: skip
+ONE_ULP = {"sigma_range": "radar.sigma_range_m", "sigma_bearing": "radar.sigma_bearing_deg",
+           "sigma_elevation": "radar.sigma_elevation_deg"}  # fmt: skip
 LIBM_SSE2 = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA"}
 SETTINGS: dict[str, dict[str, str]] = {
     "numpy baseline": {"NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4"},
@@ -73,22 +74,27 @@ SETTINGS: dict[str, dict[str, str]] = {
 }
 
 
-def regenerate(out: Path, env: dict[str, str], overrides: list[str], reuse: bool = False) -> None:
-    """The committed results afresh in ``out``, each command a process of its own."""
+def regenerate(out: Path, env: dict[str, str], probe: str | None = None, reuse: bool = False) -> None:
+    """The committed results afresh in ``out``, each command a process of its own; ``probe``:
+    the ONE_ULP sigma made one ulp larger in each scenario."""
     if reuse and all((out / name).is_dir() for name in (*RUNS, *COMPARES)):
         return
     full_env = dict(os.environ, **env)
-    for name in RUNS:
-        command = ["run", str(ROOT / "scenarios" / f"{name}.yaml"), "--out", str(out / name), "-q", "--force"]
-        subprocess.run([sys.executable, "-m", "radar_ekf", *command, *overrides], env=full_env, check=True, cwd=ROOT)
-    for name in COMPARES:
-        command = ["compare", str(ROOT / "scenarios" / f"{name}.yaml"), "--out", str(out / name), "-q", "--force"]
-        subprocess.run([sys.executable, "-m", "radar_ekf", *command, *overrides], env=full_env, check=True, cwd=ROOT)
+    for command_name, names in (("run", RUNS), ("compare", COMPARES)):
+        for name in names:
+            scenario = ROOT / "scenarios" / f"{name}.yaml"
+            command = [command_name, str(scenario), "--out", str(out / name), "-q", "--force"]
+            command += probe_overrides(scenario, probe) if probe else []
+            subprocess.run([sys.executable, "-m", "radar_ekf", *command], env=full_env, check=True, cwd=ROOT)
 
 
-def probe_overrides(name: str) -> list[str]:
-    path, value = ONE_ULP[name]
-    return ["--set", f"{path}={float(np.nextafter(value, np.inf))!r}"]  # the same sigmas in all four files
+def probe_overrides(scenario: Path, name: str) -> list[str]:
+    """``--set`` of the scenario's own sigma one unit in the last place larger."""
+    from radar_ekf.scenario.loading import load_scenario
+
+    path = ONE_ULP[name]
+    value = float(getattr(load_scenario(scenario).radar, path.split(".")[-1]))
+    return ["--set", f"{path}={float(np.nextafter(value, np.inf))!r}"]
 
 
 def markdown(table: pd.DataFrame) -> str:
@@ -109,13 +115,13 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as scratch:
         base = args.out or Path(scratch)
-        cases: dict[str, tuple[dict[str, str], list[str]]] = {name: (env, []) for name, env in SETTINGS.items()}
-        cases.update({f"1 ulp {name}": ({}, probe_overrides(name)) for name in ONE_ULP})
-        regenerate(base / "default", {}, [], args.reuse)
+        cases: dict[str, tuple[dict[str, str], str | None]] = {name: (env, None) for name, env in SETTINGS.items()}
+        cases.update({f"1 ulp {name}": ({}, name) for name in ONE_ULP})
+        regenerate(base / "default", {}, None, args.reuse)
         rows, moved = [], []
-        for label, (env, overrides) in cases.items():
+        for label, (env, probe) in cases.items():
             folder = base / label.replace(" ", "_")
-            regenerate(folder, env, overrides, args.reuse)
+            regenerate(folder, env, probe, args.reuse)
             for name in RUNS:
                 for table in RUN_TABLES:
                     worst = run_table_differences(folder / name / table, base / "default" / name / table)

@@ -6,7 +6,7 @@ at the draws made to check the file. Each run's own draw is checked again as it 
 
 from __future__ import annotations
 
-from radar_ekf.geometry import separation_problem
+from radar_ekf.geometry import FloatArray, separation_problem
 from radar_ekf.sampling import sample_times
 from radar_ekf.scenario.loading import with_values
 from radar_ekf.scenario.random_fields import Path, Value, check_assignments, describe_assignment
@@ -61,7 +61,22 @@ def _geometry_problems(scenario: Scenario) -> list[tuple[str, str]]:
         if problem is not None:
             drawn = f" (when {describe_assignment(values)})" if values else ""
             return [("target", problem + drawn)]
+        if not values:  # the nominal target, where the radar's coverage is checked
+            covered = coverage_problem(scenario, t, target - observer, observer)
+            if covered:
+                return covered
     return []
+
+
+def coverage_problem(scenario: Scenario, t: FloatArray, relative: FloatArray,
+                     observer: FloatArray) -> list[tuple[str, str]]:  # fmt: skip
+    """A target the radar sees at fewer than two scans (the filters cannot start)."""
+    seen = in_coverage(scenario, relative, observer)
+    if seen.sum() >= 2:
+        return []
+    where = "move observer.site, or widen the coverage" if scenario.observer.site else "widen the coverage"
+    return [("radar.coverage", f"expected the target in the radar's coverage at two scans at least, "
+             f"got {int(seen.sum())} of {t.size} ({where})")]  # fmt: skip
 
 
 def _recorded_problems(scenario: Scenario) -> list[tuple[str, str]]:
@@ -72,8 +87,4 @@ def _recorded_problems(scenario: Scenario) -> list[tuple[str, str]]:
     problem = separation_problem(t, target - observer)
     if problem is not None:
         return [("target.recording", problem)]
-    seen = in_coverage(scenario, target - observer, observer)
-    if seen.sum() < 2:
-        return [("radar.coverage", f"expected the flight in the radar's coverage at two scans at least, "
-                 f"got {int(seen.sum())} of {t.size} (move observer.site, or widen the coverage)")]  # fmt: skip
-    return []
+    return coverage_problem(scenario, t, target - observer, observer)

@@ -115,9 +115,10 @@ def test_independent_implementation_reproduces_the_estimates(name: str, table: s
     assert flags.any()
 
 
-@pytest.mark.parametrize("name", ["s2-compare", "s2-random-turn"])
+@pytest.mark.parametrize("name", ["s2-compare", "s2-random-turn", "flight-belevingsvlucht"])
 def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
-    """results/s2-compare and results/s2-random-turn (100 runs each) against a fresh comparison
+    """results/s2-compare and results/s2-random-turn (100 runs each) and
+    results/flight-belevingsvlucht (a recorded flight, 50 runs) against a fresh comparison
     of every filter (all on the fast engine, as the command runs them) and the detector
     trade-off. CPU times differ from machine to machine and are left out; every other figure is
     a deterministic function of the seed, equal under the numerical contract: FLOAT_ORDER, and
@@ -128,7 +129,8 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
 
     scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
     assert scenario.filters is not None
-    result = run_compare(scenario, 100)
+    runs = scenario.compare.runs
+    result = run_compare(scenario, runs)
     fresh = compare_table(result)
     committed = pd.read_csv(COMMITTED / name / "compare.csv", keep_default_na=False, na_values=[""])
     committed = committed[committed["filter"].isin(set(fresh["filter"]))]
@@ -152,7 +154,7 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
 
     tables = {"run_errors.csv": run_errors_table(result)}
     if scenario.is_random:
-        tables["by_draw.csv"] = by_draw_table(result, draws_frame(scenario, 100))
+        tables["by_draw.csv"] = by_draw_table(result, draws_frame(scenario, runs))
     for file, table in tables.items():
         written = pd.read_csv(COMMITTED / name / file)
         written = written[written["filter"].isin(set(table["filter"]))].reset_index(drop=True)

@@ -65,7 +65,7 @@ def test_bad_recordings_are_one_line_and_write_nothing(tmp_path: Path) -> None:
     cases = {
         "target.recording.icao24": ("ffffff", "target.recording.icao24: 'ffffff' is not in the file"),
         "target.recording.start_s": (1e6, "target.recording.start_s: expected less than the flight's length"),
-        "radar.coverage.max_range_m": (10.0, "radar.coverage: expected the flight in the radar's coverage"),
+        "radar.coverage.max_range_m": (10.0, "radar.coverage: expected the target in the radar's coverage"),
         "target.recording.file": (str(tmp_path / "none.json"), "no such file"),
     }
     for key, (value, expected) in cases.items():
@@ -82,3 +82,13 @@ def test_bad_recordings_are_one_line_and_write_nothing(tmp_path: Path) -> None:
     path.write_text(yaml.safe_dump(data), encoding="utf-8")
     result = invoke("run", str(path), "--out", str(tmp_path / "out"), "-q")
     assert result.exit_code == 2 and "observer.site: required with target.recording" in result.output
+
+
+def test_a_simulated_target_out_of_coverage_is_refused(tmp_path: Path) -> None:
+    """Coverage holds for any scenario: scenario 2's target flies level with the radar, never
+    45 deg above it."""
+    out = tmp_path / "out"
+    result = invoke("run", str(ROOT / "scenarios" / "s2.yaml"), "--set", "radar.coverage={min_elevation_deg: 45}",
+                    "--out", str(out), "-q")  # fmt: skip
+    assert result.exit_code == 2 and "radar.coverage: expected the target in the radar's coverage" in result.output
+    assert not out.exists()
