@@ -13,7 +13,8 @@ target against a simulated one of the same length.
    shows from consecutive raw points, before any smoothing.
 2. ``radar-ekf run SCENARIO --runs N`` on the fast engine for scenarios/flight-toulouse.yaml
    and for the same radar and filters on a simulated straight target with the same number of
-   scans, as whole processes (median of 3), and their ratio.
+   scans, as whole processes (median of 3) at N and 3N runs: their ratio, and the marginal cost
+   per run-step (the difference over the 2N runs' steps) of each.
 """
 
 from __future__ import annotations
@@ -102,10 +103,20 @@ def run_cost(runs: int) -> None:
         straight = Path(folder) / "simulated.yaml"
         straight.write_text(yaml.safe_dump(simulated), encoding="utf-8")
         whole_run(recorded, 10)  # numba's cache filled, the file read once by the OS
-        a, b = whole_run(recorded, runs), whole_run(straight, runs)
+        whole_run(straight, 10)
+        times = {(kind, n): whole_run(path, n) for n in (runs, 3 * runs)
+                 for kind, path in (("recorded", recorded), ("simulated", straight))}  # fmt: skip
+    scans = 721  # 3600 s every 5 s, both targets (the recorded one's coverage gaps are scans without detection)
+    print(f"\n`run --runs N` (fast engine, whole process, median of 3), N = {runs} and {3 * runs}:")
+    marginal = {}
+    for kind in ("recorded", "simulated"):
+        first, last = times[(kind, runs)], times[(kind, 3 * runs)]
+        marginal[kind] = (last - first) / (2 * runs * scans) * 1e6
+        print(f"  {kind}: {first:.2f} s and {last:.2f} s; marginal {marginal[kind]:.2f} us per run-step")
+    whole = times[("recorded", runs)] / times[("simulated", runs)]
     print(
-        f"\n`run --runs {runs}` (fast engine, whole process, median of 3): recorded flight {a:.2f} s, "
-        f"simulated straight target {b:.2f} s, ratio {a / b:.2f}"
+        f"  ratio recorded / simulated: whole process at N = {runs}: {whole:.2f}; "
+        f"marginal: {marginal['recorded'] / marginal['simulated']:.2f}"
     )
 
 

@@ -4,10 +4,14 @@ radar that never sees the flight is one line, exit 2, nothing written."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 import yaml
 from click.testing import CliRunner
 
@@ -92,3 +96,32 @@ def test_a_simulated_target_out_of_coverage_is_refused(tmp_path: Path) -> None:
                     "--out", str(out), "-q")  # fmt: skip
     assert result.exit_code == 2 and "radar.coverage: expected the target in the radar's coverage" in result.output
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_every_filter_and_the_example_plugin_run_on_every_bundled_flight(tmp_path: Path) -> None:
+    """The issue's target: each bundled flight scenario's trackers and the example plugin
+    (examples/plugin, installed into a folder of its own) give finite RMSEs in every phase."""
+    site = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(site),
+                    str(ROOT / "examples" / "plugin")], check=True)  # fmt: skip
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), str(ROOT)]))
+    singer = {"name": "singer", "kind": "plugin", "plugin": "singer", "params": {"tau_s": 20, "sigma_m_mps2": 3}}
+    for scenario in sorted((ROOT / "scenarios").glob("flight-*.yaml")):
+        data = yaml.safe_load(scenario.read_text(encoding="utf-8"))
+        data["target"]["recording"]["file"] = str((scenario.parent / data["target"]["recording"]["file"]).resolve())
+        data["filters"].append(singer)
+        path = tmp_path / scenario.name
+        path.write_text(yaml.safe_dump(data), encoding="utf-8")
+        out = tmp_path / scenario.stem
+        command = [sys.executable, "-m", "radar_ekf", "compare", str(path), "--runs", "3", "--no-tradeoff",
+                   "--jobs", "1", "--out", str(out), "-q"]  # fmt: skip
+        done = subprocess.run(command, env=env, capture_output=True, text=True)
+        assert done.returncode == 0, (scenario.name, done.stderr)
+        table = pd.read_csv(out / "compare.csv", keep_default_na=False, na_values=[""])
+        rmse = table[table["quantity"].isin(["position_rmse", "velocity_rmse"])]
+        assert set(rmse["filter"]) == {entry["name"] for entry in data["filters"]}, scenario.name
+        assert np.isfinite(rmse["value"].to_numpy(dtype=float)).all(), (
+            scenario.name,
+            rmse[~np.isfinite(rmse["value"])],
+        )
