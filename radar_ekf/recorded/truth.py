@@ -126,6 +126,8 @@ def evaluate(parts: list[Stretch], times: FloatArray) -> tuple[np.ndarray, Float
 def _truth(
     path: str, stamp: tuple[float, int], recording_json: str, origin_json: str, scan_bytes: bytes
 ) -> RecordedTruth:
+    """recorded_truth's work, cached by its arguments: ``stamp`` (the file's mtime and size) is
+    there only so that a file changed on disk is read again."""
     recording = Recording.model_validate_json(recording_json)
     origin = Origin.model_validate_json(origin_json)
     scans = np.frombuffer(scan_bytes, dtype=float)
