@@ -109,9 +109,12 @@ MIN_SEPARATION_M = 1.0  # closer than this, range or bearing is undefined at a s
 
 
 def separation_problem(t: FloatArray, relative: FloatArray) -> str | None:
-    """Why a relative track (T, 3) cannot be measured (through or right over the observer), or None."""
+    """Why a relative track (T, 3) cannot be measured (through or right over the observer), or
+    None; rows of NaN (a recorded flight's holes) are left out."""
     horizontal = np.hypot(relative[:, 0], relative[:, 1])
-    k = int(np.argmin(horizontal))
+    if not np.isfinite(horizontal).any():
+        return None
+    k = int(np.nanargmin(horizontal))
     if horizontal[k] >= MIN_SEPARATION_M:
         return None
     what = "through" if abs(relative[k, 2]) < MIN_SEPARATION_M else "directly over or under"

@@ -6,7 +6,9 @@ at the draws made to check the file. Each run's own draw is checked again as it 
 
 from __future__ import annotations
 
+from radar_ekf.errors import InputError
 from radar_ekf.geometry import FloatArray, separation_problem
+from radar_ekf.kinematics import plan_segments, trajectory
 from radar_ekf.sampling import sample_times
 from radar_ekf.scenario.loading import with_values
 from radar_ekf.scenario.random_fields import Path, Value, check_assignments, describe_assignment
@@ -16,9 +18,7 @@ from radar_ekf.simulate import (
     jittered_times,
     noise_free_truth,
     observer_start,
-    plan_segments,
     target_segments,
-    trajectory,
 )
 
 GEOMETRY_CACHE_SIZE = 256  # scenarios whose geometry verdict is kept (a sweep's cells share one)
@@ -80,11 +80,26 @@ def coverage_problem(scenario: Scenario, t: FloatArray, relative: FloatArray,
 
 
 def _recorded_problems(scenario: Scenario) -> list[tuple[str, str]]:
-    """A recorded target's truth (its file read here, so a bad file is refused before any
-    work), through or over the radar, or never in the radar's coverage."""
+    """A recorded target's truth (its files read here, so a bad file is refused before any
+    work), through or over the radar, or never in the radar's coverage; with drawn flights or
+    windows, at the ends of their ranges and at the draws made to check the file."""
     t = jittered_times(scenario)
-    target, _, observer = noise_free_truth(scenario, t)
-    problem = separation_problem(t, target - observer)
-    if problem is not None:
-        return [("target.recording", problem)]
-    return coverage_problem(scenario, t, target - observer, observer)
+    checks: list[dict[Path, Value]] = [{}]
+    if scenario.is_random:
+        checks += check_assignments(scenario.random_fields, scenario.seed)
+    for values in checks:
+        realised = with_values(scenario, values) if values else scenario
+        drawn = f" (when {describe_assignment(values)})" if values else ""
+        try:
+            target, _, observer = noise_free_truth(realised, t)
+        except InputError as error:  # a drawn window outside its flight: say which draw
+            if not values:
+                raise
+            return [(error.path, error.message + drawn)]
+        problem = separation_problem(t, target - observer)
+        if problem is not None:
+            return [(realised.target.where, problem + drawn)]  # type: ignore[union-attr]
+        covered = coverage_problem(realised, t, target - observer, observer)
+        if covered:
+            return [(where, message + drawn) for where, message in covered]
+    return []

@@ -8,106 +8,28 @@ depend on how many runs there are or in which order they are made.
 from __future__ import annotations
 
 import functools
-import math
 import typing
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from radar_ekf import portable
 from radar_ekf.errors import InputError
 from radar_ekf.geometry import (
     FloatArray,
     cartesian_to_polar,
     polar_to_cartesian,
     separation_problem,
-    velocity_from_course,
     wrap_pi,
 )
+from radar_ekf.kinematics import Segment, plan_segments, trajectory
 from radar_ekf.sampling import scan_grid
 from radar_ekf.scenario.loading import drawn_source, with_values
 from radar_ekf.scenario.random_fields import Value, describe_assignment, draw_values
 from radar_ekf.scenario.recording import RecordedTarget
-from radar_ekf.scenario.schema import Maneuver, Observer, Scenario, Target
+from radar_ekf.scenario.schema import Observer, Scenario, Target
 
 if typing.TYPE_CHECKING:
     from radar_ekf.recorded.truth import RecordedTruth
-
-
-@dataclass(frozen=True)
-class Segment:
-    """Motion from ``t_start`` to ``t_end`` at constant horizontal speed, climb rate and turn
-    rate ``omega`` (rad/s, positive = clockwise, 0 = straight leg)."""
-
-    t_start: float
-    t_end: float
-    position: FloatArray  # (3,) at t_start
-    course_rad: float  # at t_start
-    speed: float
-    climb: float
-    omega: float
-
-    def evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Exact position and velocity at times ``t`` (s, absolute) within the segment.
-
-        Straight: ``p = p0 + v tau``. Turn at rate omega: the course is ``c0 + omega tau`` and
-        the arc integrates exactly, ``x = x0 + v/omega (cos c0 - cos c)``,
-        ``y = y0 + v/omega (sin c - sin c0)``, ``z = z0 + climb tau`` (no Euler step).
-        """
-        tau = np.asarray(t, dtype=float) - self.t_start
-        course = self.course_rad + self.omega * tau
-        if self.omega == 0.0:
-            dx = self.speed * math.sin(self.course_rad) * tau
-            dy = self.speed * math.cos(self.course_rad) * tau
-        else:
-            radius = self.speed / self.omega
-            dx = radius * (math.cos(self.course_rad) - portable.cos(course))
-            dy = radius * (portable.sin(course) - math.sin(self.course_rad))
-        position = self.position + np.stack((dx, dy, self.climb * tau), axis=-1)
-        velocity = velocity_from_course(self.speed, course, self.climb)
-        return position, velocity
-
-
-def plan_segments(
-    start: FloatArray, course_deg: float, speed: float, climb: float, maneuvers: list[Maneuver]
-) -> list[Segment]:
-    """Split a mover's motion into straight legs and constant-rate turns."""
-    segments: list[Segment] = []
-    t = 0.0
-    position = np.asarray(start, dtype=float)
-    course = np.radians(course_deg)
-    for man in maneuvers:
-        leg = Segment(t, man.start_s, position, float(course), speed, climb, 0.0)
-        segments.append(leg)
-        position, _ = leg.evaluate(np.array([man.start_s]))
-        position = position[0]
-        speed = man.speed_mps if man.speed_mps is not None else speed
-        climb = man.climb_rate_mps if man.climb_rate_mps is not None else climb
-        sweep = np.radians(man.sweep_deg(float(np.degrees(course))))
-        if sweep != 0.0:
-            omega = np.sign(sweep) * np.radians(man.turn_rate_dps)
-            t_end = man.start_s + sweep / omega
-            turn = Segment(man.start_s, t_end, position, float(course), speed, climb, float(omega))
-            segments.append(turn)
-            position = turn.evaluate(np.array([t_end]))[0][0]
-            t = t_end
-        else:
-            t = man.start_s
-        # final_course_deg itself where given (not course + sweep, a rounding away from it)
-        course = course + sweep if man.final_course_deg is None else np.radians(man.final_course_deg)
-    segments.append(Segment(t, np.inf, position, float(course), speed, climb, 0.0))
-    return segments
-
-
-def trajectory(segments: list[Segment], t: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Position and velocity ``(T, 3)`` of a mover at times ``t``."""
-    position = np.empty((t.size, 3))
-    velocity = np.empty((t.size, 3))
-    for seg in segments:
-        inside = (t >= seg.t_start) & (t < seg.t_end)
-        if inside.any():
-            position[inside], velocity[inside] = seg.evaluate(t[inside])
-    return position, velocity
 
 
 def maneuver_intervals(scenario: Scenario) -> list[tuple[float, float]]:
@@ -116,7 +38,7 @@ def maneuver_intervals(scenario: Scenario) -> list[tuple[float, float]]:
         from radar_ekf.recorded.maneuvers import found_maneuvers
 
         truth = recorded(scenario)
-        return found_maneuvers(truth.t, truth.velocity, truth.acceleration, scenario.target.recording.maneuvers)
+        return found_maneuvers(truth.t, truth.velocity, truth.acceleration, scenario.target.active.maneuvers)
     segs = target_segments(scenario.target, observer_start(scenario.observer))
     starts = [m.start_s for m in scenario.target.maneuvers]
     turns = {seg.t_start: seg.t_end for seg in segs if seg.omega != 0.0}
@@ -128,16 +50,18 @@ def observer_start(observer: Observer) -> FloatArray:
 
 
 def recorded(scenario: Scenario) -> RecordedTruth:
-    """A recorded target's truth at the scenario's scans (recorded/truth.py), made once."""
+    """A recorded target's truth at the scenario's scans (recorded/truth.py; NaN at its holes),
+    of the recording it flies (a realised scenario's, for a drawn flight or start)."""
     from radar_ekf.recorded.truth import recorded_truth
 
-    assert isinstance(scenario.target, RecordedTarget) and scenario.frame_origin is not None
-    return recorded_truth(scenario.target.recording, scenario.frame_origin, scan_grid(scenario))
+    target = scenario.target
+    assert isinstance(target, RecordedTarget) and scenario.frame_origin is not None
+    return recorded_truth(target.active, scenario.frame_origin, scan_grid(scenario), target.where)
 
 
 def target_segments(target: Target | RecordedTarget, observer_origin: FloatArray) -> list[Segment]:
     """The target starts at ``initial range, bearing, elevation`` from the observer's start."""
-    if isinstance(target, RecordedTarget):  # a random scenario's target is always legs and turns
+    if isinstance(target, RecordedTarget):
         raise TypeError("a recorded target has no legs and turns: its truth comes from recorded()")
     offset = polar_to_cartesian(
         target.initial_range_m, np.radians(target.initial_bearing_deg), np.radians(target.initial_elevation_deg)
@@ -218,13 +142,9 @@ def process_noise_offsets(rng: np.random.Generator, t: FloatArray, sigma: float)
 def jittered_times(scenario: Scenario) -> FloatArray:
     """Sample times, each (but the first) moved by a uniform draw in ``[-j, j]``,
     ``j = radar.time_jitter_s`` (< dt / 2, so the order holds). The draw comes from the
-    scenario's seed alone: every run of a scenario shares one sampling schedule. A recorded
-    target's holes (recorded/truth.py) are left out."""
-    if scenario.is_recorded:
-        return recorded(scenario).t
+    scenario's seed alone: every run of a scenario shares one sampling schedule (a recorded
+    target's holes are scans without truth, recorded/truth.py)."""
     return scan_grid(scenario)
-
-
 
 
 def _child(seed: np.random.SeedSequence, index: int) -> np.random.Generator:
@@ -238,7 +158,8 @@ class BatchSimulation:
 
     The observer's true motion and the sample times are shared by all runs; the target's truth
     differs between runs only when ``target.process_noise_mps2`` > 0, the observer position
-    the filter uses only when ``observer.gps_sigma_m`` > 0.
+    the filter uses only when ``observer.gps_sigma_m`` > 0. A recorded target's truth is NaN
+    at its holes (:attr:`has_truth`), where nothing is measured and no error is scored.
     """
 
     t: FloatArray
@@ -250,10 +171,16 @@ class BatchSimulation:
     seeds: list[np.random.SeedSequence]
     observer_used: FloatArray  # (N, T, 3)
     drawn: dict[str, list[Value]] = field(default_factory=dict)  # dotted path -> each run's draw
+    seen: np.ndarray | None = None  # (N, T): where the radar sees the target (coverage, truth), if known
 
     @property
     def runs(self) -> int:
         return len(self.seeds)
+
+    @property
+    def has_truth(self) -> np.ndarray:
+        """(N, T): where the run has a truth (False at a recorded flight's holes)."""
+        return np.asarray(np.isfinite(self.target_position[..., 0]))
 
     @functools.cached_property
     def true_state(self) -> FloatArray:
@@ -273,6 +200,7 @@ class BatchSimulation:
             self.t, self.observer_position, self.target_position[idx], self.target_velocity[idx], self.z[idx],
             [self.run_maneuvers[i] for i in idx], [self.seeds[i] for i in idx], self.observer_used[idx],
             {path: [values[i] for i in idx] for path, values in self.drawn.items()},
+            None if self.seen is None else self.seen[idx],
         )  # fmt: skip
 
     def run(self, i: int) -> Simulation:
@@ -302,16 +230,17 @@ def noise_free_truth(scenario: Scenario, t: FloatArray) -> tuple[FloatArray, Flo
         truth = recorded(scenario)
         if truth.t.shape != t.shape or not np.array_equal(truth.t, t):
             raise ValueError("a recorded target's truth exists at its own scans only (jittered_times)")
-        return truth.position, truth.velocity, observer_position
+        return truth.position, truth.velocity, observer_position  # NaN at its holes
     target_position, target_velocity = trajectory(target_segments(scenario.target, origin), t)
     return target_position, target_velocity, observer_position
 
 
 def in_coverage(scenario: Scenario, relative: FloatArray, observer_position: FloatArray) -> np.ndarray:
-    """Where the radar sees the target (recorded/coverage.py); everywhere without ``radar.coverage``."""
+    """Where the radar sees the target (recorded/coverage.py): everywhere it is (not at a
+    recorded flight's holes) without ``radar.coverage``."""
     coverage = scenario.radar.coverage
     if coverage is None:
-        return np.ones(relative.shape[:-1], dtype=bool)
+        return np.asarray(np.isfinite(relative[..., 0]))
     from radar_ekf.recorded.coverage import visible
 
     origin = scenario.frame_origin
@@ -337,14 +266,22 @@ def simulate_batch(
     target_velocity = np.broadcast_to(base_velocity, (count, t.size, 3)).copy()
     run_maneuvers = [maneuver_intervals(scenario)] * count
     drawn: dict[str, list[Value]] = {f.dotted: [] for f in scenario.random_fields}
+    seen = None  # where the radar sees each run's target (a drawn flight's own, its site its own)
     if scenario.is_random:  # each run's own target, from its own draws (random_fields.py)
         origin = observer_start(obs)
         run_maneuvers = []
+        seen = np.empty((count, t.size), dtype=bool) if scenario.is_recorded else None
         for n, seed in enumerate(seeds):
             values = draw_values(scenario.random_fields, seed)
             realised = with_values(scenario, values, f"run {seed.spawn_key[-1]}")  # = realised_scenario(...)
-            target_position[n], target_velocity[n] = trajectory(target_segments(realised.target, origin), t)
+            if seen is not None:  # a recorded target has no process noise: its truth is this
+                target_position[n], target_velocity[n], _ = noise_free_truth(realised, t)
+                seen[n] = in_coverage(realised, target_position[n] - observer_position, observer_position)
+            else:
+                target_position[n], target_velocity[n] = trajectory(target_segments(realised.target, origin), t)
             problem = separation_problem(t, target_position[n] - observer_position)
+            if seen is not None and seen[n].sum() < 2:
+                problem = f"expected the target in the radar's coverage at two scans at least, got {int(seen[n].sum())}"
             if problem is not None:  # a rare draw the file's check missed: the run cannot be measured
                 where = f"run {seed.spawn_key[-1]} drew {describe_assignment(values)}"
                 raise InputError(drawn_source(scenario), "target", f"{problem} ({where})")
@@ -370,10 +307,13 @@ def simulate_batch(
     z = cartesian_to_polar(relative) + unit_noise * sigmas
     z[..., 1] = wrap_pi(z[..., 1])
     z[missed] = np.nan
-    z[~in_coverage(scenario, relative, observer_position)] = np.nan  # outside coverage: no detection
+    if seen is None:
+        seen = in_coverage(scenario, relative, observer_position)
+    z[~seen] = np.nan  # outside coverage (or in a recorded flight's hole): no detection
     return BatchSimulation(
-        t, observer_position, target_position, target_velocity, z, run_maneuvers, seeds, observer_used, drawn
-    )
+        t, observer_position, target_position, target_velocity, z, run_maneuvers, seeds, observer_used, drawn,
+        np.broadcast_to(seen, (count, t.size)),
+    )  # fmt: skip
 
 
 def realised_scenario(scenario: Scenario, seed: np.random.SeedSequence) -> Scenario:

@@ -141,7 +141,7 @@ def compare(
     )
     width = max(len(n) for n in result.filters)
     drawn_start = turn_start_drawn(result)  # times after a drawn turn: from each run's own start
-    maneuvers = bool(result.maneuvers)
+    maneuvers = result.maneuvering
     click.echo(
         f"  {'filter':<{width}}  pos RMSE {'after turn' if maneuvers else 'settled'}  "
         f"{'solution from turn' if drawn_start else 'solution after turn':>19}  "

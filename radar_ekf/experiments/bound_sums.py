@@ -56,7 +56,7 @@ class BoundSums:
         setups = filter_setups(self.scenario, batch.t, batch.z, batch.observer_used, adapt=True)
         position, velocity = planned_targets(self.scenario, batch)
         bounds = run_bounds(self.scenario, batch.t, batch.observer_position, position, velocity,
-                            batch.run_maneuvers, setups)  # fmt: skip
+                            batch.run_maneuvers, setups, batch.seen)  # fmt: skip
         for name, (pos, vel) in bounds.items():
             covered = np.isfinite(pos) & np.isfinite(vel)
             self.counts[name] += covered.sum(axis=0)

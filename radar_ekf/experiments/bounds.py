@@ -55,10 +55,20 @@ def run_bounds(
     target_velocity: FloatArray,
     run_maneuvers: list[list[tuple[float, float]]],
     setups: list[FilterSetup],
+    seen: np.ndarray | None = None,
 ) -> dict[str, tuple[FloatArray, FloatArray]]:
     """Both bounds of N runs, each along its own planned (noise-free) target motion
     ``target_position``/``target_velocity`` (N, T, 3) with its manoeuvres and from its own
-    filter start: name -> (position, velocity) bounds (N, T), NaN before a run's start."""
+    filter start: name -> (position, velocity) bounds (N, T), NaN before a run's start and at a
+    recorded flight's holes. ``seen`` (N, T): where the radar sees each run's target (the
+    simulation's, when the site is the run's own), else from ``radar.coverage``.
+
+    Through a hole the bound coasts: no measurement, the truth continued at constant velocity,
+    so the step out of the hole carries the whole hole's departure from constant velocity (what
+    a tracker coasting through it faces)."""
+    holes = ~np.isfinite(target_position[..., 0])
+    if holes.any():
+        target_position, target_velocity = coasted_through_holes(t, target_position, target_velocity)
     truth_state = np.concatenate((target_velocity, target_position - observer_position), axis=-1)
     radar = scenario.radar
     R = measurement_noise(
@@ -79,8 +89,33 @@ def run_bounds(
         "cv": (white_noise_steps(t, scenario.filter.sigma_w_mps2), None),
         "truth": (white_noise_steps(t, scenario.target.process_noise_mps2), departures),
     }
-    covered = None if radar.coverage is None else in_coverage(scenario, truth_state[..., 3:], observer_position)
-    return {
+    covered = seen
+    if covered is None and (radar.coverage is not None or holes.any()):
+        covered = in_coverage(scenario, truth_state[..., 3:], observer_position) & ~holes
+    out = {
         name: information_recursion_runs(t, truth_state, start, P0, shared, drawn, noise, radar.p_detect, covered)
         for name, (shared, drawn) in steps.items()
     }
+    for position, velocity in out.values():
+        position[holes], velocity[holes] = np.nan, np.nan
+    return out
+
+
+def coasted_through_holes(t: FloatArray, position: FloatArray, velocity: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Truth (N, T, 3) with each hole (NaN) filled at constant velocity from the last sample
+    before it (``p(k) = p(j) + (t_k - t_j) v(j)``, ``v(k) = v(j)``); a hole at a run's start is
+    continued back from the first sample after it (no bound is made there: no filter has started)."""
+    position, velocity = position.copy(), velocity.copy()
+    for n in range(position.shape[0]):
+        has = np.isfinite(position[n, :, 0])
+        if has.all() or not has.any():
+            continue
+        index = np.where(has, np.arange(t.size), -1)
+        last = np.maximum.accumulate(index)
+        first = int(np.argmax(has))
+        last[last < 0] = first
+        fill = ~has
+        j = last[fill]
+        position[n, fill] = position[n, j] + (t[fill] - t[j])[:, None] * velocity[n, j]
+        velocity[n, fill] = velocity[n, j]
+    return position, velocity

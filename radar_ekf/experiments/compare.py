@@ -53,6 +53,15 @@ class CompareResult:
     executor: str = "1 process"  # where the reference-engine filters ran (executors.describe)
     bounds: list[Bound] = field(default_factory=list)  # the PCRLBs (monte_carlo.BoundSums.bounds)
 
+    @property
+    def maneuvering(self) -> bool:
+        """Whether some run's target manoeuvres (``maneuvers`` is empty for drawn flights, whose
+        runs have manoeuvres of their own and none in common)."""
+        if self.maneuvers:
+            return True
+        spans = [f.maneuver_spans for f in self.filters.values()]
+        return bool(spans and spans[0].size and np.isfinite(spans[0][:, :, 0]).any())
+
     def bound(self, name: str) -> Bound | None:
         return next((b for b in self.bounds if b.name == name), None)
 

@@ -132,7 +132,7 @@ class FilterAccumulator:
         ``chunk``: its runs' phases and bounds)."""
         errors = parameter_errors(target_parameters(track.x), truth)
         squared = squared_errors(batch.filter_truth, track.x, errors)
-        valid = np.isfinite(track.x[..., 0])
+        valid = np.isfinite(track.x[..., 0]) & batch.has_truth  # no error is scored at a recorded flight's holes
         self.sums.add(valid, squared, track.nees, track.nis, track.maneuver)
         self.phases.add(valid, squared, chunk.phases, chunk.bounds)
         if self.modes is not None and track.mode_probability is not None:
@@ -143,7 +143,7 @@ class FilterAccumulator:
         self.parts["failed_at"].append(track.failed_at.copy())
         self.parts["reason"].append(track.reasons.copy())
         self.parts["peak"].append(peak_position_errors(self.t, squared["position"], runs))
-        self.parts["maneuvers"].append(np.array(runs, dtype=float).reshape(len(runs), -1, 2))
+        self.parts["maneuvers"].append(maneuver_array(runs))
         self.parts["run_phases"].append(run_phase_sums(valid, squared, chunk.phases))
 
     def summary(self) -> FilterSummary:
@@ -163,9 +163,28 @@ class FilterAccumulator:
             self.resolved.name, self.resolved, self.t0, self.sums, self.sums.statistics(), convergence,
             DetectorColumns.concatenate(self.parts["detector"]), np.concatenate(self.parts["failed_at"]),
             np.concatenate(self.parts["reason"]), np.concatenate(self.parts["peak"]), self.modes,
-            self.phases, np.concatenate(self.parts["maneuvers"]), np.concatenate(self.parts["run_phases"]),
+            self.phases, padded_concatenate(self.parts["maneuvers"]), np.concatenate(self.parts["run_phases"]),
             self.cpu_seconds, self.wall_seconds,
         )  # fmt: skip
+
+
+def maneuver_array(run_maneuvers: typing.Sequence[Intervals], width: int | None = None) -> FloatArray:
+    """(runs, manoeuvres, 2): each run's (start, end) times, NaN past its own count (runs of
+    drawn flights have different numbers of manoeuvres)."""
+    width = max((len(m) for m in run_maneuvers), default=0) if width is None else width
+    out = np.full((len(run_maneuvers), width, 2), np.nan)
+    for n, intervals in enumerate(run_maneuvers):
+        if intervals:
+            out[n, : len(intervals)] = intervals
+    return out
+
+
+def padded_concatenate(parts: typing.Sequence[FloatArray]) -> FloatArray:
+    """Chunks of :func:`maneuver_array` joined, the narrower padded with NaN: the same array
+    whatever the chunking."""
+    width = max((p.shape[1] for p in parts), default=0)
+    padded = [np.concatenate((p, np.full((p.shape[0], width - p.shape[1], 2), np.nan)), axis=1) for p in parts]
+    return np.concatenate(padded) if padded else np.zeros((0, 0, 2))
 
 
 def peak_position_errors(
@@ -187,6 +206,8 @@ def summaries_envelope(scenario: Scenario, filters: dict[str, FilterSummary]) ->
     the runs' (per manoeuvre, the earliest start and the latest end)."""
     if not scenario.is_random or not filters:
         return maneuver_intervals(scenario)
+    if scenario.is_recorded:  # drawn flights or windows: no manoeuvre is every run's
+        return []
     spans = next(iter(filters.values())).maneuver_spans
     return [(float(spans[:, i, 0].min()), float(spans[:, i, 1].max())) for i in range(spans.shape[1])]
 

@@ -63,7 +63,7 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
                     ratio = phases.over_bound(phase, "truth", quantity)
                     if not np.isnan(ratio):
                         add(f"{quantity}_rmse_over_bound", phase, "truth", "value", ratio, "ratio")
-    if result.maneuvers:
+    if result.maneuvering:
         # Each run's largest position error from the turn's start on (a run that failed before
         # has none and is left out: it is counted among the diverged runs).
         peak = fb.peak_position_error_m[np.isfinite(fb.peak_position_error_m)]
@@ -85,7 +85,7 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
             for side, share in (("below", a < lo), ("inside", (a >= lo) & (a <= hi)), ("above", a > hi)):
                 add("anees_band", phase, "", side, float(np.mean(share)), "fraction")
     add("anees_mean", "all", "", "value", finite_mean(anees), "")
-    if resolved.decides and result.maneuvers:
+    if resolved.decides and result.maneuvering:
         delays, already = detection_delays(fb.detector)
         q = time_quantiles(delays)
         for stat in ("median", "p10", "p90"):

@@ -10,9 +10,10 @@ interpolating spline would put that rounding into the velocity. ``lam = h^4 rho`
 ``smoothing_s`` (Silverman's equivalent kernel, Ann. Statist. 12(3), 1984); 5 s measured best
 against the recorded ground speed and vertical rate of the bundled flights (generalised
 cross-validation chose less smoothing, 10-40 times slower). The truth's position, velocity and acceleration are
-the spline and its first two derivatives. Scan times inside a gap (and outside every stretch)
-are holes: no truth, no measurement; the filters predict across them as across a recorded
-measurement file's gaps. benchmarks/recorded_flights.py measures the derived velocity against
+the spline and its first two derivatives. The whole flight is smoothed once (every window of
+it, each run's ``start_s``, reads the same splines). Scan times inside a gap (and outside every
+stretch) are holes: no truth (NaN), no measurement; the filters coast through them scan by
+scan, and no error is scored there. benchmarks/recorded_flights.py measures the derived velocity against
 the recorded ground speed, track and vertical rate.
 
 The frame conversion uses :mod:`radar_ekf.portable`'s libm sine and cosine, so the truth does
@@ -97,8 +98,9 @@ def stretches(t: FloatArray, enu: FloatArray, max_gap_s: float, smoothing_s: flo
 
 @dataclass(frozen=True)
 class RecordedTruth:
-    """The truth at the kept scan times ``t`` (s from the window's start): position, velocity
-    and acceleration (T, 3) in the local frame; ``flight`` the points it was made from."""
+    """The truth at the scan times ``t`` (s from the window's start): position, velocity and
+    acceleration (T, 3) in the local frame, NaN at a hole (``has_truth`` False: a scan in a
+    gap, before the flight's first point or past its last); ``flight`` the points it was made from."""
 
     t: FloatArray
     position: FloatArray
@@ -107,10 +109,14 @@ class RecordedTruth:
     flight: Flight
     window_start_s: float
 
+    @property
+    def has_truth(self) -> np.ndarray:
+        return np.asarray(np.isfinite(self.position[:, 0]))
+
 
 def evaluate(parts: list[Stretch], times: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray, FloatArray]:
     """Which of ``times`` (s from the first point) fall in a stretch, and the splines' value and
-    first two derivatives there."""
+    first two derivatives there (NaN elsewhere)."""
     inside = np.zeros(times.size, dtype=bool)
     out = np.full((3, times.size, 3), np.nan)
     for part in parts:
@@ -119,48 +125,75 @@ def evaluate(parts: list[Stretch], times: FloatArray) -> tuple[np.ndarray, Float
         for axis, spline in enumerate(part.splines):
             for order in range(3):
                 out[order, here, axis] = spline(times[here], nu=order)
-    return inside, out[0][inside], out[1][inside], out[2][inside]
+    return inside, out[0], out[1], out[2]
+
+
+@dataclass(frozen=True)
+class SmoothedFlight:
+    """A whole flight in the radar's frame, smoothed once: every window of it (each run's
+    ``start_s``) is read from the same splines."""
+
+    flight: Flight
+    parts: list[Stretch]
 
 
 @functools.lru_cache(maxsize=16)
-def _truth(
-    path: str, stamp: tuple[float, int], recording_json: str, origin_json: str, scan_bytes: bytes
+def _smoothed(path: str, stamp: tuple[float, int], reading_json: str, origin_json: str) -> SmoothedFlight:
+    """The flight's points read, put in the frame at the origin and smoothed (``stamp``:
+    :func:`file_stamp`)."""
+    recording = Recording.model_validate_json(reading_json)
+    origin = Origin.model_validate_json(origin_json)
+    flight = read_flight(Path(path), recording.format, recording.icao24, recording.callsign, recording.altitude)
+    enu = enu_from_geodetic(flight.lat_deg, flight.lon_deg, flight.alt_m, origin)
+    return SmoothedFlight(flight, stretches(flight.t, enu, recording.max_gap_s, recording.smoothing_s))
+
+
+def smoothed_flight(recording: Recording, origin: Origin) -> SmoothedFlight:
+    """:class:`SmoothedFlight` of ``recording`` in the frame at ``origin``, made once per process
+    for the same file and the settings that shape the splines (not the window's start)."""
+    shaping = recording.model_dump_json(include={"file", "format", "icao24", "callsign", "altitude",
+                                                 "max_gap_s", "smoothing_s"})  # fmt: skip
+    return _smoothed(recording.file, file_stamp(recording.file), shaping, origin.model_dump_json())
+
+
+def file_stamp(path: str) -> tuple[float, int]:
+    """A file's mtime and size, in a cache's key so that a file changed on disk is read again."""
+    try:
+        info = Path(path).stat()
+    except OSError:
+        return (0.0, 0)  # read_flight says what is wrong with it
+    return (info.st_mtime, info.st_size)
+
+
+def recorded_truth(
+    recording: Recording, origin: Origin, scans: FloatArray, where: str = "target.recording"
 ) -> RecordedTruth:
-    """recorded_truth's work, cached by its arguments: ``stamp`` (the file's mtime and size) is
-    there only so that a file changed on disk is read again."""
+    """The truth of ``recording`` at the scan times ``scans`` (s from ``recording.start_s``;
+    NaN at a hole), in the frame at ``origin``; ``where``: the recording's dotted path (for a
+    message). Kept for the last few windows asked for (a scenario asks for its own many times)."""
+    scan_bytes = np.ascontiguousarray(scans, dtype=float).tobytes()
+    stamp = file_stamp(recording.file)
+    return _window(recording.model_dump_json(), stamp, origin.model_dump_json(), scan_bytes, where)
+
+
+@functools.lru_cache(maxsize=32)
+def _window(
+    recording_json: str, stamp: tuple[float, int], origin_json: str, scan_bytes: bytes, where: str
+) -> RecordedTruth:
     recording = Recording.model_validate_json(recording_json)
     origin = Origin.model_validate_json(origin_json)
     scans = np.frombuffer(scan_bytes, dtype=float)
-    flight = read_flight(Path(path), recording.format, recording.icao24, recording.callsign, recording.altitude)
+    smoothed = smoothed_flight(recording, origin)
+    flight = smoothed.flight
     span = float(flight.t[-1])
     if recording.start_s >= span:
-        raise InputError(
-            path,
-            "target.recording.start_s",
-            f"expected less than the flight's length ({span:g} s), got {recording.start_s:g}",
-        )
-    duration = float(scans[-1])
-    margin = 60.0  # points a minute past the window on each side keep the spline's ends honest
-    keep = (flight.t >= recording.start_s - margin) & (flight.t <= recording.start_s + duration + margin)
-    enu = enu_from_geodetic(flight.lat_deg[keep], flight.lon_deg[keep], flight.alt_m[keep], origin)
-    parts = stretches(flight.t[keep], enu, recording.max_gap_s, recording.smoothing_s)
-    inside, position, velocity, acceleration = evaluate(parts, recording.start_s + scans)
+        raise InputError(recording.file, f"{where}.start_s",
+                         f"expected less than the flight's length ({span:g} s), got {recording.start_s:g}")  # fmt: skip
+    inside, position, velocity, acceleration = evaluate(smoothed.parts, recording.start_s + scans)
     if inside.sum() < 2:
-        raise InputError(path, "target.recording",
+        duration = float(scans[-1])
+        raise InputError(recording.file, where,
                          f"expected the flight to hold at least two scans from start_s = {recording.start_s:g} s "
                          f"for duration_s = {duration:g} s (the flight is {span:g} s long)")  # fmt: skip
-    return RecordedTruth(scans[inside].copy(), position, velocity, acceleration, flight, recording.start_s)
-
-
-def recorded_truth(recording: Recording, origin: Origin, scans: FloatArray) -> RecordedTruth:
-    """The truth of ``recording`` at the scan times ``scans`` (s from ``recording.start_s``;
-    those in a hole dropped), in the frame at ``origin``; made once per process for the same
-    file, settings and scans."""
-    path = Path(recording.file)
-    try:
-        info = path.stat()
-        stamp = (info.st_mtime, info.st_size)
-    except OSError:
-        stamp = (0.0, 0)  # read_flight says what is wrong with it
-    scan_bytes = np.ascontiguousarray(scans, dtype=float).tobytes()
-    return _truth(str(path), stamp, recording.model_dump_json(), origin.model_dump_json(), scan_bytes)
+    return RecordedTruth(np.asarray(scans, dtype=float).copy(), position, velocity, acceleration, flight,
+                         recording.start_s)  # fmt: skip

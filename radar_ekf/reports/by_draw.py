@@ -79,8 +79,9 @@ def write_run_errors(result: CompareResult, path: Path) -> None:
 def draw_groups(field: RandomField, values: pd.Series) -> list[tuple[str, float, float, np.ndarray]]:
     """Runs grouped by what they drew for ``field``: (label, lowest value, highest value, run
     indices), in order. A choice: one group per option drawn, in the file's order (lowest and
-    highest NaN for names). Otherwise the runs sorted by value (stably, so ties keep run order)
-    and split into ``min(MAX_GROUPS, runs // MIN_RUNS_PER_GROUP)`` groups, at least one."""
+    highest NaN for names). Otherwise the runs that use their draw (not NaN) sorted by value
+    (stably, so ties keep run order) and split into ``min(MAX_GROUPS, runs // MIN_RUNS_PER_GROUP)``
+    groups, at least one."""
     drawn = values.to_numpy()
     if field.distribution == "choice":
         groups = []
@@ -91,9 +92,12 @@ def draw_groups(field: RandomField, values: pd.Series) -> list[tuple[str, float,
                 groups.append((str(option) if isinstance(option, str) else f"{number:.15g}", number, number, members))
         return groups
     numbers = drawn.astype(float)
-    count = max(1, min(MAX_GROUPS, numbers.size // MIN_RUNS_PER_GROUP))
+    used = np.flatnonzero(np.isfinite(numbers))  # NaN: a draw the run does not use (another flight's)
+    count = max(1, min(MAX_GROUPS, used.size // MIN_RUNS_PER_GROUP))
     groups = []
-    for members in np.array_split(np.argsort(numbers, kind="stable"), count):
+    if used.size == 0:
+        return groups
+    for members in np.array_split(used[np.argsort(numbers[used], kind="stable")], count):
         low, high = float(numbers[members].min()), float(numbers[members].max())
         groups.append((f"{fmt_num(low)} to {fmt_num(high)}", low, high, np.sort(members)))
     return groups
@@ -178,7 +182,7 @@ def _mark_clear_lead(rows: list[dict[str, typing.Any]], influences: dict[str, np
     best["clear_lead"] = bool(math.isfinite(spread) and lead > CLEAR_LEAD * spread and not best["diverged_runs"])
 
 
-def by_draw_lines(by_draw: pd.DataFrame, names: list[str]) -> list[str]:
+def by_draw_lines(by_draw: pd.DataFrame, names: list[str], found: bool = False) -> list[str]:
     """compare.md's "By draw" section: per drawn field, the filters' position RMSE during and
     after the turn in each group of runs (empty for a fixed scenario)."""
     if by_draw.empty:
@@ -187,7 +191,8 @@ def by_draw_lines(by_draw: pd.DataFrame, names: list[str]) -> list[str]:
         "",
         "## By draw",
         "",
-        "Position RMSE during / after the turn (m), pooled over the runs of each group: the runs split by what "
+        f"Position RMSE during / after {'the manoeuvres found' if found else 'the turn'} (m), pooled over the "
+        "runs of each group: the runs split by what "
         "they drew, one field at a time (a choice: by option; a range: into groups of nearly equal size by value). "
         "± one standard error (the runs taken as independent draws; delta method, which reads low when a few runs "
         "are far worse than the rest). **Bold**: the group's lowest, "
@@ -198,9 +203,12 @@ def by_draw_lines(by_draw: pd.DataFrame, names: list[str]) -> list[str]:
     ]
     for field, part in by_draw.groupby("field", sort=False):
         groups = part.drop_duplicates("group")[["group", "drawn", "runs"]].to_numpy().tolist()
+        parts = str(field).split(".")
+        flies = parts[:2] == ["target", "flights"]  # a flight's own field: drawn by the runs that fly it
+        flown = f" (the {sum(g[2] for g in groups)} runs that fly {parts[2]})" if flies else ""
         lines += [
             "",
-            f"`{field}`:",
+            f"`{field}`{flown}:",
             "",
             "| Filter | " + " | ".join(f"{drawn} ({runs} runs)" for _, drawn, runs in groups) + " |",
             "|---|" + "---|" * len(groups),

@@ -10,7 +10,7 @@ from importlib import metadata
 import pandas as pd
 
 from radar_ekf.experiments.single import ADAPTIVE, FIXED
-from radar_ekf.scenario.random_fields import Value, draw_values
+from radar_ekf.scenario.random_fields import Value, draw_values, idle_paths
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.simulate import run_seed
 
@@ -75,11 +75,14 @@ def fmt_drawn(values: dict[str, Value]) -> str:
 
 def draws_frame(scenario: Scenario, runs: int, prefix: tuple[int, ...] = ()) -> pd.DataFrame:
     """One row per run, one column per drawn field (its dotted path): each run's draws, made
-    again from its seed (random_fields.draw_values: the values its simulation used)."""
+    again from its seed (random_fields.draw_values: the values its simulation used); empty
+    (NaN) where the run does not use its draw (the window of a flight it does not fly)."""
     fields = scenario.random_fields
     columns: dict[str, list[Value]] = {f.dotted: [] for f in fields}
+    flight = getattr(scenario.target, "flight", None)
     for i in range(runs):
         values = draw_values(fields, run_seed(scenario.seed, i, prefix))
+        idle = idle_paths(values, flight)
         for f in fields:
-            columns[f.dotted].append(values[f.path])
+            columns[f.dotted].append(math.nan if f.path in idle else values[f.path])
     return pd.DataFrame({"run": range(runs), **columns})

@@ -76,7 +76,7 @@ def delays_table(result: CompareResult) -> pd.DataFrame:
     (detection_delays.csv; such runs are left out of the delay statistics)."""
     frames = []
     for name, fb in result.filters.items():
-        if not result.resolved[name].decides or not result.maneuvers:
+        if not result.resolved[name].decides or not result.maneuvering:
             continue
         frames.append(
             pd.DataFrame({"filter": name, "run": np.arange(fb.runs), "detection_delay_s": fb.detector.detection_delay_s,
@@ -152,7 +152,7 @@ def write_compare_results(
         if not by_draw.empty:
             figures.by_draw_figure(
                 stage / "by_draw.png", f"{name}: position RMSE by what the runs drew ({result.runs} runs)", by_draw,
-                names,
+                names, result.scenario.is_recorded,
             )  # fmt: skip
         if not modes.empty:
             title = f"{name}: IMM mode probabilities over {result.runs} runs"

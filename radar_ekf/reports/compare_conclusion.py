@@ -47,9 +47,9 @@ def conclusion(result: CompareResult, table: pd.DataFrame) -> list[str]:
         ),
         None,
     )
-    if not result.maneuvers:
+    if not result.maneuvering:
         lines.append("The scenario has no manoeuvre: only the before-turn figures and false-alarm rates apply.")
-    if fixed and paper and result.maneuvers:
+    if fixed and paper and result.maneuvering:
         a, b = after_rmse(paper), after_rmse(fixed)
         sa, sb = solution(paper), solution(fixed)
         better = a < b
@@ -61,7 +61,7 @@ def conclusion(result: CompareResult, table: pd.DataFrame) -> list[str]:
             f"median solution convergence after the turn {'never' if not math.isfinite(sa) else fmt_num(sa) + ' s'} "
             f"against {'never' if not math.isfinite(sb) else fmt_num(sb) + ' s'}."
         )
-    if result.maneuvers and len(names) > 1:
+    if result.maneuvering and len(names) > 1:
         during = {n: v for n in names if math.isfinite(v := figure(table, n, "position_rmse", "during"))}
         after = {n: v for n in names if math.isfinite(v := after_rmse(n))}
         if during and after:
@@ -85,7 +85,7 @@ def conclusion(result: CompareResult, table: pd.DataFrame) -> list[str]:
     lines += _bound_sentences(result, table)
     for n in names:
         imm = res[n].imm
-        if imm is None or imm.state_dim != DIM_X or not result.maneuvers:  # CV models only: an EKF twin exists
+        if imm is None or imm.state_dim != DIM_X or not result.maneuvering:  # CV models only: an EKF twin exists
             continue
         twin = next(
             (
@@ -142,7 +142,7 @@ def conclusion(result: CompareResult, table: pd.DataFrame) -> list[str]:
             f"({engine_for(res[n], result.engine)} engine)."
         )
         if rel < UKF_SAME:
-            limit = ", the motion model's mismatch in the turn is" if result.maneuvers else ""
+            limit = ", the motion model's mismatch in the turn is" if result.maneuvering else ""
             lines.append(
                 f"The UKF `{n}` and the EKF `{twin}` (same policy) differ by at most {100 * rel:.2g} % in any RMSE "
                 f"figure: the measurement's nonlinearity is not what limits this problem{limit}. {cost}"

@@ -42,7 +42,9 @@ def turn_start_drawn(result: CompareResult) -> bool:
     """Whether the runs' first turns start at different times (a drawn start): their times
     after the turn are then also given from each run's own turn start."""
     spans = next(iter(result.filters.values())).maneuver_spans
-    return bool(spans.shape[1] > 0 and np.ptp(spans[:, 0, 0]) > 0)
+    starts = spans[:, 0, 0] if spans.shape[1] > 0 else np.zeros(0)
+    starts = starts[np.isfinite(starts)]  # a run of a drawn flight may find no manoeuvre
+    return bool(starts.size > 0 and starts.max() > starts.min())
 
 
 def recorded_sentence(maneuvers: list[tuple[float, float]]) -> str:
@@ -55,8 +57,22 @@ def recorded_sentence(maneuvers: list[tuple[float, float]]) -> str:
             "in position are not meaningful against it (data/flights/README.md).")  # fmt: skip
 
 
+def drawn_flights_sentence(result: CompareResult) -> str:
+    """Recorded flights (or windows of one) drawn per run: each run's manoeuvres are its own."""
+    spans = next(iter(result.filters.values())).maneuver_spans
+    counts = np.isfinite(spans[:, :, 0]).sum(axis=1) if spans.size else np.zeros(result.runs)
+    return (f" The targets are recorded flights, a window of one drawn per run: each run's manoeuvres are found "
+            f"in its own truth (recorded/maneuvers.py; {np.median(counts):g} per run on median, "
+            f"{int(counts.min())} to {int(counts.max())}), 'during' pools them all and 'after' is the time "
+            "outside them from each run's first one on. Its truth is what ADS-B reported, smoothed: errors below "
+            "about 30 m in position are not meaningful against it (data/flights/README.md)."
+            + randomness_sentence(result.scenario))  # fmt: skip
+
+
 def turn_sentence(result: CompareResult) -> str:
     """When the turn happens: the scenario's, or the span of the runs' drawn turns."""
+    if not result.maneuvers and result.scenario.is_recorded:
+        return drawn_flights_sentence(result)
     if not result.maneuvers:
         return randomness_sentence(result.scenario)
     start, end = result.maneuvers[0]
@@ -67,7 +83,7 @@ def turn_sentence(result: CompareResult) -> str:
     if not turn_start_drawn(result):
         return f" The target's turn starts at {fmt_seconds(start)} s and has ended by {end:.1f} s in every run." + (
             randomness_sentence(result.scenario))  # fmt: skip
-    latest = float(next(iter(result.filters.values())).maneuver_spans[:, 0, 0].max())
+    latest = float(np.nanmax(next(iter(result.filters.values())).maneuver_spans[:, 0, 0]))
     return (f" Over these runs the first turn started between {fmt_seconds(start)} s and {fmt_seconds(latest)} s "
             f"and had ended by {end:.1f} s.{randomness_sentence(result.scenario)}")  # fmt: skip
 
@@ -138,14 +154,14 @@ def compare_markdown(
         + " | ".join(f"position RMSE {p} (m)" for p in phase_cols)
         + " | "
         + " | ".join(f"velocity RMSE {p} (m/s)" for p in phase_cols)
-        + (" | peak position error after turn start (m)" if result.maneuvers else "")
+        + (" | peak position error after turn start (m)" if result.maneuvering else "")
         + " | ANEES inside 95 % band |",
-        "|---|" + "---|" * (2 * len(phase_cols) + (1 if result.maneuvers else 0) + 1),
+        "|---|" + "---|" * (2 * len(phase_cols) + (1 if result.maneuvering else 0) + 1),
     ]
     for n in names:
         cells = [fmt_num(figure(table, n, "position_rmse", p)) for p in phase_cols]
         cells += [fmt_num(figure(table, n, "velocity_rmse", p)) for p in phase_cols]
-        if result.maneuvers:
+        if result.maneuvering:
             median = figure(table, n, "peak_position_error_after_turn_start", statistic="median")
             p90 = figure(table, n, "peak_position_error_after_turn_start", statistic="p90")
             cells.append(f"{fmt_num(median)} [{fmt_num(p90)}]")
@@ -153,7 +169,7 @@ def compare_markdown(
         lines.append(f"| `{n}` | " + " | ".join(cells) + " |")
     lines += bound_lines(result, table, names, phase_cols)
     if by_draw is not None:
-        lines += by_draw_lines(by_draw, names)
+        lines += by_draw_lines(by_draw, names, sc.is_recorded)
     lines += [
         "",
         "## Manoeuvre decisions",
@@ -173,7 +189,7 @@ def compare_markdown(
     for n in names:
         if not res[n].decides:
             continue
-        if result.maneuvers:
+        if result.maneuvering:
             d = {
                 s: figure(table, n, "detection_delay", "turn_start", statistic=s)
                 for s in ("median", "p10", "p90", "detected_fraction", "flagged_at_start_fraction")
@@ -226,7 +242,7 @@ def compare_markdown(
         lines.append("- `draws.csv`: each run's drawn values, one column per field (its dotted path)")
         lines.append("- `by_draw.csv`, `by_draw.png`: the RMSEs of the runs grouped by what they drew")
     has_imm = any(r.imm is not None for r in res.values())
-    decides = bool(result.maneuvers) and any(r.decides for r in res.values())
+    decides = result.maneuvering and any(r.decides for r in res.values())
     if has_imm:
         lines.append("- `imm_modes.csv`, `imm_modes.png`: the IMM mode probabilities over runs")
     if decides:
@@ -252,7 +268,7 @@ def bound_lines(result: CompareResult, table: pd.DataFrame, names: list[str], ph
         + "), both pooled over the runs and steps of each phase. "
         + ("The bound takes a manoeuvre as noise of known timing and size whose sense is drawn anew at each step "
            "(its best-fitting Gaussian), so a tracker that models the turn could come below it during and just "
-           "after one (docs/model.md, \"Bounds\"). " if result.maneuvers else "")
+           "after one (docs/model.md, \"Bounds\"). " if result.maneuvering else "")
         + "bounds.csv also holds `cv`, the bound of a target that moved with the scenario's "
         "`filter.sigma_w_mps2` as the CV model assumes.",
         "",

@@ -16,7 +16,7 @@ from radar_ekf.errors import InputError
 from radar_ekf.scenario import random_fields
 from radar_ekf.scenario.overrides import apply_overrides
 from radar_ekf.scenario.problems import mover_problems, pydantic_problem, semantic_problems
-from radar_ekf.scenario.recording import RecordedTarget
+from radar_ekf.scenario.recording import RecordedTarget, Recording
 from radar_ekf.scenario.schema import RadarNoise, Scenario, Target, TrackConfig
 from radar_ekf.scenario.yaml_safe import read_yaml
 
@@ -58,9 +58,6 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
         InputError(source, path, f"{drawn[path].describe()} at its nominal value: {msg}" if path in drawn else msg)
         for path, msg in semantic_problems(scenario)
     ]
-    if not problems and fields and scenario.is_recorded:
-        problems = [InputError(source, fields[0].dotted, "a recorded target draws nothing per run (yet): "
-                               "write one recording per scenario")]  # fmt: skip
     if not problems and fields:
         problems = [InputError(source, path, msg) for path, msg in random_field_problems(scenario, fields)]
         fields = [f.model_copy(update={"source": source}) for f in fields]
@@ -92,15 +89,18 @@ def drawn_source(scenario: Scenario) -> str:
 
 def _target_with(
     scenario: Scenario, values: dict[random_fields.Path, random_fields.Value]
-) -> tuple[list[tuple[str, str]], Target | None]:
+) -> tuple[list[tuple[str, str]], Target | RecordedTarget | None]:
     data = {"target": scenario.target.model_dump()}
     for parts, value in values.items():
         random_fields.set_at(data, parts, value)
+    kind = type(scenario.target)
     try:
-        target = Target.model_validate(data["target"])
+        target = kind.model_validate(data["target"])
     except ValidationError as exc:
-        return [(f"target.{path}", message) for path, message in
-                (pydantic_problem(err, Target) for err in exc.errors())], None  # fmt: skip
+        return [(f"target.{path}" if path else "target", message) for path, message in
+                (pydantic_problem(err, kind) for err in exc.errors())], None  # fmt: skip
+    if isinstance(target, RecordedTarget):
+        return [], target
     return mover_problems("target", target, scenario.duration_s), target
 
 
@@ -153,12 +153,21 @@ def load_scenario(path: Path, overrides: typing.Sequence[str] = ()) -> Scenario:
 
 
 def with_recording_beside(scenario: Scenario, path: Path) -> Scenario:
-    """A recorded target's file, when relative, is read from beside the scenario file ``path``."""
+    """A recorded target's files, when relative, are read from beside the scenario file ``path``."""
     target = scenario.target
-    if not isinstance(target, RecordedTarget) or Path(target.recording.file).is_absolute():
+    if not isinstance(target, RecordedTarget):
         return scenario
-    recording = target.recording.model_copy(update={"file": str(path.parent / target.recording.file)})
-    return scenario.model_copy(update={"target": RecordedTarget(recording=recording)})
+
+    def beside(recording: Recording) -> Recording:
+        if Path(recording.file).is_absolute():
+            return recording
+        return recording.model_copy(update={"file": str(path.parent / recording.file)})
+
+    if target.recording is not None:
+        moved = target.model_copy(update={"recording": beside(target.recording)})
+    else:
+        moved = target.model_copy(update={"flights": {k: beside(v) for k, v in (target.flights or {}).items()}})
+    return scenario.model_copy(update={"target": moved})
 
 
 def check_scenario_file(

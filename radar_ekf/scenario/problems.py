@@ -12,6 +12,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from radar_ekf.scenario.filter_entries import FILTER_KINDS, EkfFilter, ImmFilter, ImmModel, PluginFilter, UkfFilter
+from radar_ekf.scenario.recording import RecordedTarget
 from radar_ekf.scenario.schema import MAX_SAMPLES, TARGET_KINDS, Observer, Scenario, Target
 
 FILTER_MODELS: dict[str, type[BaseModel]] = {
@@ -113,6 +114,8 @@ def pydantic_problem(error: Any, root: type[BaseModel] | None = None) -> tuple[s
     if kind == "missing":
         return format_path(loc), "required field is missing"
     message = str(error["msg"])
+    if kind == "value_error":  # a model's own check (recording.RecordedTarget): its message says it all
+        return format_path(loc), message.removeprefix("Value error, ")
     for prefix in ("Input should be ", "Value should be ", "Value should have ", "List should have "):
         if message.startswith(prefix):
             message = "expected " + ("a list with " if prefix.startswith("List") else "") + message[len(prefix) :]
@@ -169,16 +172,33 @@ def _site_problems(scenario: Scenario) -> list[tuple[str, str]]:
     """A fixed radar stands still at the frame's origin; a recorded target needs a geodetic frame."""
     problems: list[tuple[str, str]] = []
     observer = scenario.observer
+    target = scenario.target
+    recordings = {}
+    if isinstance(target, RecordedTarget):
+        recordings = (
+            {"target.recording": target.recording}
+            if target.recording
+            else {f"target.flights.{name}": recording for name, recording in (target.flights or {}).items()}
+        )
+    own_sites = [where for where, recording in recordings.items() if recording is not None and recording.site]
     if observer.site is not None:
+        problems += [(f"{where}.site", "expected one site: observer.site or this one, not both") for where in own_sites]
+    if observer.site is not None or own_sites:
         moving = [key for key in ("speed_mps", "climb_rate_mps") if getattr(observer, key) != 0.0]
         moving += ["maneuvers"] if observer.maneuvers else []
         moving += ["start"] if (observer.start.x_m, observer.start.y_m, observer.start.z_m) != (0.0, 0.0, 0.0) else []
         for key in moving:
-            problems.append((f"observer.{key}", "expected none with observer.site (a fixed radar at its origin)"))
+            problems.append((f"observer.{key}", "expected none with a site (a fixed radar at the frame's origin)"))
         if scenario.origin is not None:
-            problems.append(("origin", "expected no origin with observer.site (the site is the frame's origin)"))
-    if scenario.is_recorded and scenario.frame_origin is None:
-        problems.append(("observer.site", "required with target.recording (or origin): the frame to put the flight in"))
+            problems.append(("origin", "expected no origin with a site (the site is the frame's origin)"))
+    if observer.site is None and scenario.origin is None:
+        for where, recording in recordings.items():
+            if recording is not None and recording.site is None and where == "target.recording":
+                problems.append(("observer.site", "required with target.recording (or its site, or origin): "
+                                 "the frame to put the flight in"))  # fmt: skip
+            elif recording is not None and recording.site is None:
+                problems.append((f"{where}.site", "required without observer.site (or origin): "
+                                 "the radar that watched this flight, the frame to put it in"))  # fmt: skip
     return problems
 
 

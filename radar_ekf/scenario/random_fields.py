@@ -257,6 +257,13 @@ def draw_values(fields: typing.Sequence[RandomField], seed: np.random.SeedSequen
     return {f.path: f.draw(rng) for f in fields}
 
 
+def idle_paths(values: dict[Path, Value], flight: str | None) -> set[Path]:
+    """The drawn fields a run does not use: those of ``target.flights.<name>`` for every flight
+    but the one it flies (its draw of ``target.flight``, else ``flight``, the scenario's)."""
+    flown = values.get(("target", "flight"), flight)
+    return {p for p in values if len(p) > 3 and p[:2] == ("target", "flights") and p[2] != flown}
+
+
 def describe_assignment(values: dict[Path, Value]) -> str:
     """``target.maneuvers[0].start_s = 400, ...`` (for a message)."""
     return ", ".join(f"{format_parts(p)} = {v:g}" if isinstance(v, float) else f"{format_parts(p)} = {v}"

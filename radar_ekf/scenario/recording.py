@@ -4,9 +4,10 @@ the file is read by :mod:`radar_ekf.recorded` when the truth is made."""
 
 from __future__ import annotations
 
+import re
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from radar_ekf.scenario.fields import StrictModel
 
@@ -24,6 +25,14 @@ class ManeuverDetection(StrictModel):
     min_speed_mps: float = Field(
         default=5.0, ge=0.0, le=1e4, description="below this horizontal speed no turn rate is defined (a hover)"
     )
+
+
+class Site(StrictModel):
+    """A fixed radar's site (WGS-84): the origin of the local frame, the observer at rest there."""
+
+    lat_deg: float = Field(ge=-90.0, le=90.0)
+    lon_deg: float = Field(ge=-180.0, le=180.0)
+    alt_m: float = Field(default=0.0, ge=-500.0, le=10_000.0, description="antenna height above the ellipsoid, m")
 
 
 class Recording(StrictModel):
@@ -46,12 +55,56 @@ class Recording(StrictModel):
         default=5.0, gt=0.0, le=600.0, description="the smoothing spline's equivalent-kernel half-width, s"
     )
     maneuvers: ManeuverDetection = Field(default_factory=ManeuverDetection)
+    site: Site | None = Field(
+        default=None, description="the radar that watched this flight (else observer.site): the frame's origin"
+    )
+
+
+FLIGHT_NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"
 
 
 class RecordedTarget(StrictModel):
-    """A target whose truth is a recorded trajectory (recorded/truth.py), not legs and turns."""
+    """A target whose truth is a recorded trajectory (recorded/truth.py), not legs and turns:
+    one ``recording``, or named ``flights`` and the ``flight`` flown, which a scenario may draw
+    per run (``flight: {choice: [a, b]}``, scenario/random_fields.py) for a comparison over flights."""
 
-    recording: Recording
+    recording: Recording | None = None
+    flights: dict[str, Recording] | None = Field(
+        default=None, min_length=1, max_length=100, description="named recordings, one of which is the truth"
+    )
+    flight: str | None = Field(default=None, description="the name in flights of the one flown")
+
+    @model_validator(mode="after")
+    def _one_source(self) -> RecordedTarget:
+        if (self.recording is None) == (self.flights is None):
+            raise ValueError("expected either recording or flights (with flight naming one of them)")
+        if self.flights is not None:
+            bad = [name for name in self.flights if not re.match(FLIGHT_NAME, name)]
+            if bad:
+                raise ValueError(f"expected flight names of letters, digits, '.', '_' or '-', got {bad[0]!r}")
+            if self.flight is None:
+                raise ValueError(f"expected flight: one of {', '.join(self.flights)} (or a choice of them)")
+            if self.flight not in self.flights:
+                raise ValueError(
+                    f"expected flight to be one of {', '.join(self.flights)} (the names in flights), "
+                    f"got {self.flight!r}"
+                )
+        elif self.flight is not None:
+            raise ValueError("expected no flight without flights (the recording is the one flown)")
+        return self
+
+    @property
+    def active(self) -> Recording:
+        """The recording flown: ``recording``, or ``flights[flight]``."""
+        if self.recording is not None:
+            return self.recording
+        assert self.flights is not None and self.flight is not None
+        return self.flights[self.flight]
+
+    @property
+    def where(self) -> str:
+        """The dotted path of the recording flown (for a message)."""
+        return "target.recording" if self.recording is not None else f"target.flights.{self.flight}"
 
     @property
     def maneuvers(self) -> list[object]:
@@ -62,14 +115,6 @@ class RecordedTarget(StrictModel):
     def process_noise_mps2(self) -> float:
         """The recorded motion is the truth as it is: no added noise."""
         return 0.0
-
-
-class Site(StrictModel):
-    """A fixed radar's site (WGS-84): the origin of the local frame, the observer at rest there."""
-
-    lat_deg: float = Field(ge=-90.0, le=90.0)
-    lon_deg: float = Field(ge=-180.0, le=180.0)
-    alt_m: float = Field(default=0.0, ge=-500.0, le=10_000.0, description="antenna height above the ellipsoid, m")
 
 
 class Coverage(StrictModel):

@@ -100,9 +100,9 @@ class Target(StrictModel):
 
 
 def _target_kind(data: Any) -> str:
-    """A target written with ``recording`` is recorded; any other, legs and turns."""
+    """A target written with ``recording`` or ``flights`` is recorded; any other, legs and turns."""
     if isinstance(data, dict):
-        return "recorded" if "recording" in data else "legs"
+        return "recorded" if "recording" in data or "flights" in data else "legs"
     return "recorded" if isinstance(data, RecordedTarget) else "legs"
 
 
@@ -286,8 +286,10 @@ class Scenario(StrictModel):
 
     @property
     def frame_origin(self) -> Origin | None:
-        """The geodetic origin of the local frame: the radar's site, else ``origin``."""
-        site = self.observer.site
+        """The geodetic origin of the local frame: the radar's site (the flown recording's own,
+        else ``observer.site``), else ``origin``."""
+        own = self.target.active.site if isinstance(self.target, RecordedTarget) else None
+        site = own or self.observer.site
         return Origin(lat_deg=site.lat_deg, lon_deg=site.lon_deg, alt_m=site.alt_m) if site else self.origin
 
 

@@ -203,3 +203,24 @@ def test_measurement_jacobians_are_the_same_floats() -> None:
     stacked = measurement_jacobians(truth)
     for k in range(0, truth.shape[0], 37):
         np.testing.assert_array_equal(stacked[k], measurement_jacobian(truth[k]))
+
+
+def test_through_a_hole_the_truth_coasts_and_the_exit_carries_the_departure() -> None:
+    """coasted_through_holes: inside a hole constant velocity from the last sample before it,
+    so every departure from constant velocity inside it is zero and the step out of it carries
+    the whole hole's (the departure one step over the hole would have, floating point)."""
+    from radar_ekf.experiments.bounds import coasted_through_holes
+
+    t = np.arange(0.0, 40.0, 4.0)
+    rng = np.random.default_rng(3)
+    velocity = np.cumsum(rng.normal(0.0, 2.0, (1, t.size, 3)), axis=1) + 100.0
+    position = np.cumsum(velocity * 4.0, axis=1)
+    holed_p, holed_v = position.copy(), velocity.copy()
+    holed_p[0, 3:6], holed_v[0, 3:6] = np.nan, np.nan  # scans 3, 4, 5 without truth
+    filled_p, filled_v = coasted_through_holes(t, holed_p, holed_v)
+    np.testing.assert_array_equal(filled_p[0, ~np.isnan(holed_p[0, :, 0])], position[0, ~np.isnan(holed_p[0, :, 0])])
+    w = maneuver_departures(t, filled_p[0], filled_v[0], [(float(t[0]), float(t[-1]))])
+    assert np.abs(w[3:6]).max() < 1e-9 * np.abs(position).max()  # inside the hole: none
+    over = position[0, 6] - position[0, 2] - (t[6] - t[2]) * velocity[0, 2]  # one step across the hole
+    np.testing.assert_allclose(w[6, 3:], over, rtol=1e-12, atol=1e-9)
+    np.testing.assert_array_equal(w[6, :3], velocity[0, 6] - velocity[0, 2])

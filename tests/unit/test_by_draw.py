@@ -141,3 +141,20 @@ def test_an_option_written_twice_is_one_group_and_labels_keep_every_digit() -> N
     assert [(g[0], g[3].tolist()) for g in groups] == [("clockwise", [0, 2]), ("counterclockwise", [1])]
     ranges = RandomField(path=("target", "initial_range_m"), distribution="choice", values=(1000000.0, 1000001.0))
     assert [g[0] for g in draw_groups(ranges, pd.Series([1000001.0, 1000000.0]))] == ["1000000", "1000001"]
+
+
+def test_runs_that_do_not_use_their_draw_are_in_no_group() -> None:
+    """A flight's window drawn by runs that fly another flight is NaN in draws.csv
+    (random_fields.idle_paths): those runs are left out of that field's groups."""
+    from radar_ekf.scenario.random_fields import idle_paths
+
+    start = RandomField(path=("target", "flights", "vienna", "start_s"), distribution="uniform", values=(0.0, 9.0))
+    flight = ("target", "flight")
+    assert idle_paths({flight: "toulouse", start.path: 3.0}, None) == {start.path}
+    assert idle_paths({flight: "vienna", start.path: 3.0}, None) == set()
+    assert idle_paths({start.path: 3.0}, "vienna") == set()  # the flight fixed by the scenario
+    values = pd.Series([1.0, math.nan, 5.0, math.nan] * 10)
+    groups = draw_groups(start, values)
+    members = np.concatenate([g[3] for g in groups])
+    assert sorted(members.tolist()) == [i for i in range(40) if i % 2 == 0]
+    assert draw_groups(start, pd.Series([math.nan] * 4)) == []

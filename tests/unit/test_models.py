@@ -220,8 +220,8 @@ def test_ct_propagates_a_noise_free_turn_exactly() -> None:
     """Scenario 2's 3 deg/s turn (the simulator's exact arc, simulate.Segment), propagated
     from its start with ct_transition at 1 s steps over its 41 s: position within 1e-6 m and
     velocity within 1e-9 m/s at every step (floating point over 41 steps of 10-km positions)."""
+    from radar_ekf.kinematics import Segment
     from radar_ekf.models import ct_transition
-    from radar_ekf.simulate import Segment
 
     turn = Segment(300.0, 341.0, np.array([10_000.0, 20_000.0, 1_000.0]), np.radians(120.0), 300.0, 2.0,
                    np.radians(3.0))  # fmt: skip

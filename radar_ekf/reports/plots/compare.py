@@ -194,20 +194,23 @@ def tradeoff_figure(path: Path | None, title: str, tradeoff: pd.DataFrame) -> An
 
 
 BY_DRAW_ROWS = (("during", "during the turn"), ("after", "after the turn"))
+BY_DRAW_ROWS_FOUND = (("during", "during manoeuvres"), ("after", "after, outside them"))  # a recorded flight's
 
 
-def by_draw_figure(path: Path | None, title: str, by_draw: pd.DataFrame, names: list[str]) -> Any:
+def by_draw_figure(path: Path | None, title: str, by_draw: pd.DataFrame, names: list[str], found: bool = False) -> Any:
     """by_draw.csv drawn: one column of panels per drawn field, its groups of runs along x (in
     order of the drawn value, or the choice's options), the pooled position RMSE of each
-    filter's runs in a group up the (log) y axis; the turn's phases in the two rows."""
+    filter's runs in a group up the (log) y axis; the turn's phases in the two rows (``found``:
+    a recorded flight's manoeuvres, found in its truth)."""
+    rows = BY_DRAW_ROWS_FOUND if found else BY_DRAW_ROWS
     fields = list(dict.fromkeys(by_draw["field"]))
     fig, axes = plt.subplots(
-        len(BY_DRAW_ROWS), len(fields), figsize=(3.3 * len(fields) + 2.6, 7.5), sharey="row", squeeze=False
+        len(rows), len(fields), figsize=(3.3 * len(fields) + 2.6, 7.5), sharey="row", squeeze=False
     )
     for col, field in enumerate(fields):
         part = by_draw[by_draw["field"] == field]
         groups = part.drop_duplicates("group")
-        for row, (phase, phase_label) in enumerate(BY_DRAW_ROWS):
+        for row, (phase, phase_label) in enumerate(rows):
             ax = axes[row][col]
             for i, name in enumerate(names):
                 mine = part[(part["filter"] == name) & (part["phase"] == phase)].sort_values("group")

@@ -65,11 +65,15 @@ def test_the_spline_recovers_a_known_velocity(tmp_path: Path) -> None:
 
 def test_a_long_gap_is_a_hole(tmp_path: Path) -> None:
     recording = Recording(file=str(circling_flight(tmp_path / "gap.json", gap_after=200.0)), max_gap_s=20.0)
-    truth = recorded_truth(recording, ORIGIN, np.arange(0.0, 590.0, 5.0))
-    assert not ((truth.t > 200.0) & (truth.t < 262.0)).any()
-    assert ((truth.t > 150.0) & (truth.t <= 200.0)).any() and ((truth.t >= 262.0) & (truth.t < 300.0)).any()
-    bridged = recorded_truth(recording.model_copy(update={"max_gap_s": 100.0}), ORIGIN, np.arange(0.0, 590.0, 5.0))
-    assert bridged.t.size > truth.t.size
+    scans = np.arange(0.0, 590.0, 5.0)
+    truth = recorded_truth(recording, ORIGIN, scans)
+    assert np.array_equal(truth.t, scans)  # every scan is kept; a hole is a scan without truth
+    held = truth.t[truth.has_truth]
+    assert not ((held > 200.0) & (held < 262.0)).any()
+    assert np.isnan(truth.velocity[~truth.has_truth]).all() and np.isfinite(truth.velocity[truth.has_truth]).all()
+    assert ((held > 150.0) & (held <= 200.0)).any() and ((held >= 262.0) & (held < 300.0)).any()
+    bridged = recorded_truth(recording.model_copy(update={"max_gap_s": 100.0}), ORIGIN, scans)
+    assert bridged.has_truth.sum() > truth.has_truth.sum()
 
 
 def test_the_horizon_of_a_four_thirds_earth() -> None:
