@@ -58,7 +58,7 @@ from tests.contract import (  # noqa: E402
 )
 
 RUNS = ("s1", "s2")
-COMPARES = ("s2-compare", "s2-random-turn", "flight-belevingsvlucht")
+COMPARES = ("s2-compare", "s2-random-turn", "flight-belevingsvlucht", "flights-compare")
 RUN_TABLES = ("track.csv", "track_fixed_q.csv", "convergence.csv", "bounds.csv")
 ONE_ULP = {"sigma_range": "radar.sigma_range_m", "sigma_bearing": "radar.sigma_bearing_deg",
            "sigma_elevation": "radar.sigma_elevation_deg"}  # fmt: skip

@@ -115,7 +115,7 @@ def test_independent_implementation_reproduces_the_estimates(name: str, table: s
     assert flags.any()
 
 
-@pytest.mark.parametrize("name", ["s2-compare", "s2-random-turn", "flight-belevingsvlucht"])
+@pytest.mark.parametrize("name", ["s2-compare", "s2-random-turn", "flight-belevingsvlucht", "flights-compare"])
 def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
     """results/s2-compare and results/s2-random-turn (100 runs each) and
     results/flight-belevingsvlucht (a recorded flight, 50 runs) against a fresh comparison
