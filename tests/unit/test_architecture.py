@@ -26,6 +26,7 @@ STAGES: list[tuple[str, ...]] = [
         "detector",
         "initialise",
         "sampling",
+        "kinematics",
         "recorded",
         "simulate",
         "geometry_check",
