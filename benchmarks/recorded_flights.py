@@ -61,6 +61,7 @@ def flight_table(smoothing: list[float]) -> None:
         for h in smoothing:
             smooth_s, parts = best_of(3, lambda h=h, t=flight.t, enu=enu: stretches(t, enu, 20.0, h))
             inside, position, velocity, _ = evaluate(parts, flight.t)
+            position, velocity = position[inside], velocity[inside]  # NaN elsewhere
             residual = np.sqrt(np.mean(np.sum((position - enu[inside]) ** 2, axis=1)))
             speed = np.abs(np.hypot(velocity[:, 0], velocity[:, 1]) - flight.speed_mps[inside])
             climb = np.abs(velocity[:, 2] - flight.vertical_rate_mps[inside])

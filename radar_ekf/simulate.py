@@ -304,15 +304,18 @@ def simulate_batch(
         if obs.gps_sigma_m > 0.0:
             observer_used[n] += _child(seed, 3).normal(0.0, obs.gps_sigma_m, size=(t.size, 3))
     relative = target_position - observer_position
-    z = cartesian_to_polar(relative) + unit_noise * sigmas
+    # Every run has the same truth (no process noise, nothing drawn): its range, angles and
+    # coverage are computed once, the same floats as row by row.
+    shared = not (wandering or scenario.is_random)
+    z = cartesian_to_polar(relative[:1] if shared else relative) + unit_noise * sigmas
     z[..., 1] = wrap_pi(z[..., 1])
     z[missed] = np.nan
     if seen is None:
-        seen = in_coverage(scenario, relative, observer_position)
+        seen = in_coverage(scenario, relative[:1] if shared else relative, observer_position)
+    seen = np.broadcast_to(seen, (count, t.size))
     z[~seen] = np.nan  # outside coverage (or in a recorded flight's hole): no detection
     return BatchSimulation(
-        t, observer_position, target_position, target_velocity, z, run_maneuvers, seeds, observer_used, drawn,
-        np.broadcast_to(seen, (count, t.size)),
+        t, observer_position, target_position, target_velocity, z, run_maneuvers, seeds, observer_used, drawn, seen,
     )  # fmt: skip
 
 
