@@ -28,8 +28,10 @@ The table printed gives, per results folder and file, the largest difference rel
 each column's largest magnitude (``run`` tables) or to each value (``compare`` tables).
 ``--write-chaotic`` writes ``results/chaotic.csv``: the compare.csv values that a probe or a
 code path moves by more than ``FLOAT_ORDER``, and the run_errors.csv and by_draw.csv rows (per
-filter and phase) that move by more than two roundings to their 7 written digits, with the
-largest relative move seen, which the committed-results tests read
+filter and phase) that move by more than one rounding to their 7 written digits (two written
+files can differ by two roundings without a real move, but the committed-results tests allow
+a fresh table one rounding from the written one: a row moving by less than two roundings here
+may still move past that, so it is listed), with the largest relative move seen, which the committed-results tests read
 (tests/integration/test_committed_results.py).
 """
 
@@ -138,8 +140,9 @@ def main() -> None:
                     rows_diff = per_run_differences(folder / name / file, base / "default" / name / file, file)
                     rows.append({"setting": label, "results": name, "file": file,
                                  "largest": float(rows_diff["relative"].max())})  # fmt: skip
-                    # Both files keep 7 digits: two roundings apart is no sign of chaos.
-                    beyond = rows_diff["relative"] > 2 * WRITTEN_DIGITS + FLOAT_ORDER
+                    # Beyond one rounding of the 7 written digits: what the tests allow a row that is
+                    # not listed (a real move of up to two roundings can hide in two written files).
+                    beyond = rows_diff["relative"] > WRITTEN_DIGITS + FLOAT_ORDER
                     moved.append(rows_diff[beyond].assign(results=name, file=file))
         table = pd.DataFrame(rows).pivot_table(index=["results", "file"], columns="setting", values="largest",
                                                sort=False)  # fmt: skip
