@@ -21,6 +21,7 @@ nav:
   - Comparing trackers: compare.md
   - Evaluate your own tracker: own-tracker.md
   - Real aircraft as targets: recorded-flights.md
+  - Tuning a tracker: tuning.md
   - Commands: commands.md
   - Scenario files: scenarios.md
   - Output files: outputs.md

@@ -71,8 +71,12 @@ SETTINGS: dict[str, dict[str, str]] = {
     "OpenBLAS Prescott": {"OPENBLAS_CORETYPE": "Prescott"},
     "numba generic": {"NUMBA_CPU_NAME": "generic"},
     "libm without FMA": LIBM_SSE2,
-    "all of them": {"NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4", "OPENBLAS_CORETYPE": "Prescott",
-                    "NUMBA_CPU_NAME": "generic", **LIBM_SSE2},
+    "all of them": {
+        "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4",
+        "OPENBLAS_CORETYPE": "Prescott",
+        "NUMBA_CPU_NAME": "generic",
+        **LIBM_SSE2,
+    },
 }
 
 

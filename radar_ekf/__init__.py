@@ -29,6 +29,7 @@ if typing.TYPE_CHECKING:
         run_scenario,
         run_sweep,
         simulate_run,
+        tune,
     )
     from radar_ekf.errors import InputError
     from radar_ekf.scenario.schema import Scenario
@@ -43,6 +44,7 @@ _EXPORTS = {
     "run_scenario": "radar_ekf.api",
     "simulate_run": "radar_ekf.api",
     "run_sweep": "radar_ekf.api",
+    "tune": "radar_ekf.api",
     "InputError": "radar_ekf.errors",
     "Scenario": "radar_ekf.scenario.schema",
 }
@@ -59,6 +61,7 @@ __all__ = [
     "run_scenario",
     "run_sweep",
     "simulate_run",
+    "tune",
 ]
 
 

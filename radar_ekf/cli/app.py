@@ -15,6 +15,7 @@ from radar_ekf.cli.data import simulate, track
 from radar_ekf.cli.plugins import plugins
 from radar_ekf.cli.run import run
 from radar_ekf.cli.sweep import sweep
+from radar_ekf.cli.tune import tune
 from radar_ekf.cli.validate import schema, validate
 from radar_ekf.version import __version__
 
@@ -58,5 +59,5 @@ def main() -> None:
     manoeuvre detector (Jahan et al.), and report convergence, consistency and plots."""
 
 
-for command in (run, sweep, compare, simulate, track, validate, schema, plugins):
+for command in (run, sweep, compare, tune, simulate, track, validate, schema, plugins):
     main.add_command(command)

@@ -1,7 +1,7 @@
 """Every ``radar-ekf`` command shown in a code block of the README or the user guide (docs/)
 runs as written and exits 0, so the guide cannot rot. docs/api.md's Python is executed by
 test_api_docs.py. Each command runs in a fresh process from a folder holding a copy of
-``scenarios/``, ``examples/`` and ``data/``, as a user's clone would, with the example plugin installed
+``scenarios/``, ``examples/``, ``data/`` and ``studies/``, as a user's clone would, with the example plugin installed
 (into a folder of its own) for the commands that use it."""
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ def test_the_guide_shows_commands() -> None:
 @pytest.fixture(scope="module")
 def user_folder(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, str]]:
     folder = tmp_path_factory.mktemp("clone")
-    for name in ("scenarios", "examples", "data"):
+    for name in ("scenarios", "examples", "data", "studies"):
         shutil.copytree(ROOT / name, folder / name)
     site = tmp_path_factory.mktemp("site")
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(site),

@@ -49,6 +49,7 @@ CONFINED: dict[str, tuple[str, ...]] = {
     "click": ("cli",),
     "distributed": ("experiments/executors.py",),
     "dask": ("experiments/executors.py",),
+    "optuna": ("experiments/tuning.py",),
 }
 MAX_LINES = 400
 

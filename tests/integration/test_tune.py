@@ -1,0 +1,101 @@
+"""``radar-ekf tune``: a study over common tuning runs, its untuned trial equal to compare's own
+figure on the same runs, best.yaml a valid filters: entry, a resumed study that keeps its
+trials and proposes new ones, the same study twice the same, and bad study files one line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import yaml
+from click.testing import CliRunner
+
+from radar_ekf.cli import main
+from tests.conftest import ROOT
+
+SCENARIO = ROOT / "scenarios" / "s2-compare.yaml"
+
+
+def invoke(*args: str):  # type: ignore[no-untyped-def]
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def study_file(tmp_path: Path, **changes: object) -> Path:
+    """The paper's chi-square EKF of s2-compare, its sigma_w and Q factor searched on 8 runs."""
+    data = {
+        "scenario": str(SCENARIO),
+        "filter": "ekf-chi2",
+        "space": {"sigma_w_mps2": {"log_uniform": [0.03, 3]}, "q_factor": {"log_uniform": [2, 1000]}},
+        "trials": 4,
+        "runs": 8,
+        "validation_runs": 8,
+        "seed": 3,
+        **changes,
+    }
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return path
+
+
+def test_a_study_writes_its_files_and_its_first_trial_is_the_untuned_entry(tmp_path: Path) -> None:
+    out = tmp_path / "tuned"
+    result = invoke("tune", str(study_file(tmp_path)), "--out", str(out), "-q")
+    assert result.exit_code == 0, result.output
+    trials = pd.read_csv(out / "trials.csv")
+    assert list(trials["state"]) == ["COMPLETE"] * 4
+    assert trials.loc[0, "sigma_w_mps2"] == 0.1 and trials.loc[0, "q_factor"] == 10.0  # the entry's own
+    # Common random numbers: the untuned trial's objective is compare's worst ratio on the same 8 runs.
+    compared = tmp_path / "compared"
+    assert invoke("compare", str(SCENARIO), "--runs", "8", "--out", str(compared), "--no-tradeoff", "-q").exit_code == 0
+    table = pd.read_csv(compared / "compare.csv")
+    mine = table[(table["filter"] == "ekf-chi2") & table["quantity"].str.endswith("_rmse_over_bound")]
+    assert trials.loc[0, "value"] == float(f"{mine['value'].max():.7g}")
+    # best.yaml is a filters: entry as written: a scenario with it compares.
+    best = yaml.safe_load((out / "best.yaml").read_text(encoding="utf-8"))
+    scenario = yaml.safe_load(SCENARIO.read_text(encoding="utf-8"))
+    scenario["filters"] = best
+    pasted = tmp_path / "pasted.yaml"
+    pasted.write_text(yaml.safe_dump(scenario), encoding="utf-8")
+    assert invoke("validate", str(pasted)).exit_code == 0
+    text = (out / "tune.md").read_text(encoding="utf-8")
+    assert "validation runs" in text and "| `sigma_w_mps2` | 0.1 |" in text
+
+
+def test_a_resumed_study_keeps_its_trials_and_the_same_study_twice_is_the_same(tmp_path: Path) -> None:
+    path = study_file(tmp_path)
+    first, again = tmp_path / "first", tmp_path / "again"
+    assert invoke("tune", str(path), "--out", str(first), "--trials", "3", "-q").exit_code == 0
+    before = pd.read_csv(first / "trials.csv")
+    assert invoke("tune", str(path), "--out", str(first), "--trials", "5", "--resume", "-q").exit_code == 0
+    after = pd.read_csv(first / "trials.csv")
+    assert len(after) == 5 and after.iloc[:3].drop(columns="seconds").equals(before.drop(columns="seconds"))
+    params = after[["sigma_w_mps2", "q_factor"]].round(12)
+    assert not params.duplicated().any(), "a resumed study proposes new settings"
+    assert invoke("tune", str(path), "--out", str(again), "--trials", "3", "-q").exit_code == 0
+    twice = pd.read_csv(again / "trials.csv")
+    assert twice.drop(columns="seconds").equals(before.drop(columns="seconds"))
+
+
+def test_bad_studies_are_one_line(tmp_path: Path) -> None:
+    def refused(expected: str, *extra: str, **changes: object) -> None:
+        result = invoke("tune", str(study_file(tmp_path, **changes)), "--out", str(tmp_path / "never"), *extra)
+        assert result.exit_code == 2 and expected in result.output, result.output
+        assert len(result.output.strip().splitlines()) == 1
+
+    refused("filter: expected one of the scenario's filters", filter="no-such")
+    refused("space.sigma_w_mps2: at 30000", space={"sigma_w_mps2": {"uniform": [1, 30000]}})
+    refused("space.rho_typo: expected a field", space={"rho_typo": {"uniform": [0.1, 0.9]}})
+    refused("expected [lo, hi] with lo < hi", space={"sigma_w_mps2": {"uniform": [3, 1]}})
+    refused("scenario: no such file", scenario="missing.yaml")
+    out = tmp_path / "held"
+    assert invoke("tune", str(study_file(tmp_path)), "--out", str(out), "--trials", "1", "-q").exit_code == 0
+    result = invoke("tune", str(study_file(tmp_path)), "--out", str(out), "--trials", "1")
+    assert result.exit_code == 2 and "use --resume" in result.output
+
+
+def test_the_api_runs_a_study_and_returns_its_trials(tmp_path: Path) -> None:
+    import radar_ekf as rk
+
+    frame = rk.tune(study_file(tmp_path, runs=4, validation_runs=4), tmp_path / "api", trials=2)
+    assert list(frame["number"]) == [0, 1] and set(frame["state"]) == {"COMPLETE"}
+    assert (tmp_path / "api" / "tune.md").is_file() and (tmp_path / "api" / "history.png").is_file()
