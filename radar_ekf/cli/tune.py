@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from pathlib import Path
 
@@ -54,7 +56,7 @@ def tune(study_file: str, out: Path | None, trials: int | None, resume: bool, fo
     except InputError as exc:
         fail(exc.line())
 
-    from radar_ekf.experiments.tuning import run_study
+    from radar_ekf.experiments.tuning import StudyInterrupted, run_study
     from radar_ekf.reports.tune import write_tune_results
 
     target.mkdir(parents=True, exist_ok=True)
@@ -69,10 +71,24 @@ def tune(study_file: str, out: Path | None, trials: int | None, resume: bool, fo
             what = "pruned" if math.isnan(value) else f"{value:.4g}"
             click.echo(f"  trial {number}: {what} (best {best[0]:.4g})", err=True)
 
+    # Ctrl-C ends the study at the end of the running trial (Optuna's bookkeeping is not safe
+    # against an interrupt inside it); a second one stops at once.
+    stop = threading.Event()
+
+    def on_interrupt(signum: int, frame: object) -> None:
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+
+    previous = signal.signal(signal.SIGINT, on_interrupt)
     try:
-        result = run_study(study, scenario, entry, storage, trials, resume, heard)
+        result = run_study(study, scenario, entry, storage, trials, resume, heard, stop.is_set)
+    except StudyInterrupted as exc:
+        exit_interrupted(f"interrupted: the {exc.finished} finished trials are kept in {storage}; --resume goes on")
     except KeyboardInterrupt:
         exit_interrupted(f"interrupted: the finished trials are kept in {storage}; --resume goes on")
+    finally:
+        signal.signal(signal.SIGINT, previous)
     try:
         write_tune_results(result, target)
     except OSError as exc:

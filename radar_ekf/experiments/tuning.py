@@ -127,6 +127,14 @@ def ratio_table(summary: FilterSummary) -> dict[tuple[str, str], float]:
     return {(p, q): summary.phases.over_bound(p, "truth", q) for p in PHASE_NAMES for q in summary.phases.QUANTITIES}
 
 
+class StudyInterrupted(Exception):  # noqa: N818 (a stop asked for, not an error)
+    """The study stopped at a trial's end on request; its finished trials are in its storage."""
+
+    def __init__(self, finished: int) -> None:
+        super().__init__(f"{finished} finished trials")
+        self.finished = finished
+
+
 @dataclass
 class TuneResult:
     """A finished study: every trial, the best one's entry, and the validation."""
@@ -164,10 +172,14 @@ def run_study(
     trials: int | None = None,
     resume: bool = False,
     on_trial: TrialHook | None = None,
+    should_stop: typing.Callable[[], bool] | None = None,
 ) -> TuneResult:
     """Run (or go on with) the study in the SQLite file ``storage`` to ``trials`` finished
     trials (default: the study's), then validate its best. The untuned entry is trial 0 when
-    its values lie in the space (enqueued), so the search starts from it."""
+    its values lie in the space (enqueued), so the search starts from it. ``should_stop``
+    (the CLI's Ctrl-C) is asked after each trial: the study stops there, every finished trial
+    in ``storage``, and :class:`StudyInterrupted` is raised (a KeyboardInterrupt inside Optuna's
+    bookkeeping can break it: optuna 5.1 raises UnboundLocalError there)."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -204,8 +216,17 @@ def run_study(
         return value
 
     remaining = wanted - len(done)
+    stopped = [False]
+
+    def after_trial(current: typing.Any, _trial: typing.Any) -> None:
+        if should_stop is not None and should_stop():
+            stopped[0] = True
+            current.stop()
+
     if remaining > 0:
-        optuna_study.optimize(objective, n_trials=remaining, catch=())
+        optuna_study.optimize(objective, n_trials=remaining, catch=(), callbacks=[after_trial])
+    if stopped[0]:
+        raise StudyInterrupted(len([t for t in optuna_study.trials if t.state in finished]))
     best = optuna_study.best_trial
     best_params = typing.cast(dict[str, Value], dict(best.params))
     tuned = with_parameters(entry, best_params, "space")

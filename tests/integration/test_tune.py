@@ -4,9 +4,13 @@ trials and proposes new ones, the same study twice the same, and bad study files
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import pandas as pd
+import pytest
 import yaml
 from click.testing import CliRunner
 
@@ -99,3 +103,32 @@ def test_the_api_runs_a_study_and_returns_its_trials(tmp_path: Path) -> None:
     frame = rk.tune(study_file(tmp_path, runs=4, validation_runs=4), tmp_path / "api", trials=2)
     assert list(frame["number"]) == [0, 1] and set(frame["state"]) == {"COMPLETE"}
     assert (tmp_path / "api" / "tune.md").is_file() and (tmp_path / "api" / "history.png").is_file()
+
+
+@pytest.mark.slow
+def test_an_interrupted_study_keeps_its_trials_and_resumes_to_the_count(tmp_path: Path) -> None:
+    """Ctrl-C (SIGINT) after a few trials: exit 130 with one line, the finished trials kept in
+    study.db; --resume then reaches the trial count asked for."""
+    path = study_file(tmp_path, trials=40)
+    out = tmp_path / "interrupted"
+    command = [sys.executable, "-m", "radar_ekf", "tune", str(path), "--out", str(out)]
+    process = subprocess.Popen(command, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    assert process.stderr is not None
+    seen = 0
+    for line in process.stderr:
+        seen += line.startswith("  trial ")
+        if seen == 3:
+            process.send_signal(signal.SIGINT)
+            break
+    rest = process.stderr.read()
+    assert process.wait(timeout=120) == 130, rest
+    assert "finished trials are kept" in rest
+    import optuna
+
+    kept = optuna.load_study(study_name="study", storage=f"sqlite:///{out / 'study.db'}").trials
+    finished = [t for t in kept if t.state.name in ("COMPLETE", "PRUNED")]
+    assert 3 <= len(finished) < 40
+    assert invoke("tune", str(path), "--out", str(out), "--resume", "-q").exit_code == 0
+    trials = pd.read_csv(out / "trials.csv")
+    assert int(trials["state"].isin(["COMPLETE", "PRUNED"]).sum()) == 40
+    assert trials.iloc[: len(finished)]["number"].tolist() == [t.number for t in finished]
