@@ -112,16 +112,16 @@ def test_an_interrupted_study_keeps_its_trials_and_resumes_to_the_count(tmp_path
     path = study_file(tmp_path, trials=40)
     out = tmp_path / "interrupted"
     command = [sys.executable, "-m", "radar_ekf", "tune", str(path), "--out", str(out)]
-    process = subprocess.Popen(command, cwd=ROOT, stderr=subprocess.PIPE, text=True)
-    assert process.stderr is not None
-    seen = 0
-    for line in process.stderr:
-        seen += line.startswith("  trial ")
-        if seen == 3:
-            process.send_signal(signal.SIGINT)
-            break
-    rest = process.stderr.read()
-    assert process.wait(timeout=120) == 130, rest
+    with subprocess.Popen(command, cwd=ROOT, stderr=subprocess.PIPE, text=True) as process:
+        assert process.stderr is not None
+        seen = 0
+        for line in process.stderr:
+            seen += line.startswith("  trial ")
+            if seen == 3:
+                process.send_signal(signal.SIGINT)
+                break
+        rest = process.stderr.read()
+        assert process.wait(timeout=120) == 130, rest
     assert "finished trials are kept" in rest
     import optuna
 
