@@ -80,7 +80,8 @@ def tune(study_file: str, out: Path | None, trials: int | None, resume: bool, fo
             raise KeyboardInterrupt
         stop.set()
 
-    previous = signal.signal(signal.SIGINT, on_interrupt)
+    ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN  # (nohup, a background job): kept so
+    previous = signal.getsignal(signal.SIGINT) if ignored else signal.signal(signal.SIGINT, on_interrupt)
     try:
         result = run_study(study, scenario, entry, storage, trials, resume, heard, stop.is_set)
     except StudyInterrupted as exc:

@@ -112,7 +112,9 @@ def test_an_interrupted_study_keeps_its_trials_and_resumes_to_the_count(tmp_path
     path = study_file(tmp_path, trials=40)
     out = tmp_path / "interrupted"
     command = [sys.executable, "-m", "radar_ekf", "tune", str(path), "--out", str(out)]
-    with subprocess.Popen(command, cwd=ROOT, stderr=subprocess.PIPE, text=True) as process:
+    # Ctrl-C as a terminal delivers it (a runner started in the background inherits SIGINT ignored).
+    restore = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)  # noqa: E731
+    with subprocess.Popen(command, cwd=ROOT, stderr=subprocess.PIPE, text=True, preexec_fn=restore) as process:
         assert process.stderr is not None
         seen = 0
         for line in process.stderr:

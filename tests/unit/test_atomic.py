@@ -7,6 +7,7 @@ import re
 import signal
 import subprocess
 import sys
+import typing
 from pathlib import Path
 
 import pytest
@@ -15,8 +16,18 @@ from radar_ekf import atomic
 from tests.conftest import ROOT
 
 
+@pytest.fixture
+def ctrl_c_as_a_terminal_sends_it() -> typing.Iterator[None]:
+    """Python's own SIGINT handler for the test: a runner started in the background by a
+    non-interactive shell inherits SIGINT ignored, which atomic.interrupts_held rightly keeps
+    (nothing would be raised after the swap)."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
 def test_ctrl_c_between_the_two_renames_is_held_until_the_new_folder_is_in(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, ctrl_c_as_a_terminal_sends_it: None
 ) -> None:
     final = tmp_path / "results"
     final.mkdir()
