@@ -168,10 +168,10 @@ class FilterAccumulator:
         )  # fmt: skip
 
 
-def maneuver_array(run_maneuvers: typing.Sequence[Intervals], width: int | None = None) -> FloatArray:
+def maneuver_array(run_maneuvers: typing.Sequence[Intervals]) -> FloatArray:
     """(runs, manoeuvres, 2): each run's (start, end) times, NaN past its own count (runs of
     drawn flights have different numbers of manoeuvres)."""
-    width = max((len(m) for m in run_maneuvers), default=0) if width is None else width
+    width = max((len(m) for m in run_maneuvers), default=0)
     out = np.full((len(run_maneuvers), width, 2), np.nan)
     for n, intervals in enumerate(run_maneuvers):
         if intervals:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, ValidationError
+from pydantic import Field
 
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.filter_choice import default_filters
@@ -27,7 +27,7 @@ from radar_ekf.geometry_check import geometry_problems
 from radar_ekf.scenario.fields import StrictModel
 from radar_ekf.scenario.loading import validate_data
 from radar_ekf.scenario.overrides import parse_dotted_path, set_checked
-from radar_ekf.scenario.problems import pydantic_problem
+from radar_ekf.scenario.problems import validated_mapping
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.scenario.yaml_safe import read_yaml
 from radar_ekf.version import __version__
@@ -149,14 +149,7 @@ def is_sweep_data(data: Any) -> bool:
 def load_sweep(path: Path, runs: int | None = None) -> Sweep:
     """Read and validate a sweep file and every cell's resolved scenario."""
     source = str(path)
-    data = read_yaml(path)
-    if not isinstance(data, dict):
-        raise InputError(source, "", "expected a mapping of sweep keys at the top level")
-    try:
-        spec = SweepFile.model_validate(data)
-    except ValidationError as exc:
-        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
-        raise InputError(source, *pydantic_problem(errors[0], SweepFile)) from None
+    spec = validated_mapping(read_yaml(path), source, SweepFile, "sweep")
     base_path = (path.parent / spec.base).resolve()
     base_data = read_yaml(base_path)
     if not isinstance(base_data, dict):

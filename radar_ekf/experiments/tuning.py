@@ -40,12 +40,12 @@ from radar_ekf.experiments.filter_runs import run_filter
 from radar_ekf.experiments.monte_carlo import (
     ChunkFacts,
     FilterAccumulator,
-    FilterSummary,
     default_chunk_runs,
     true_parameters,
 )
 from radar_ekf.initialise import earliest_start
 from radar_ekf.phases import PHASE_NAMES, run_phase_masks
+from radar_ekf.reduction import PhaseSums
 from radar_ekf.scenario.filter_entries import FilterEntry
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.scenario.study import QuantityObjective, Study
@@ -82,11 +82,11 @@ class TuningRuns:
             facts = ChunkFacts(run_phase_masks(self.t, t0, batch.run_maneuvers), bounds.chunk(batch))
             self.chunks.append((batch, true_parameters(self.scenario, batch), facts))
 
-    def summary(self, resolved: ResolvedFilter, engine: str = "fast") -> FilterSummary:
+    def reduced(self, resolved: ResolvedFilter, engine: str = "fast") -> FilterAccumulator:
         """``resolved`` over every run, reduced as compare reduces it (the same numbers,
         whatever the chunks: monte_carlo.py)."""
         *_, accumulator = self.accumulated(resolved, engine)
-        return accumulator.summary()
+        return accumulator
 
     def accumulated(self, resolved: ResolvedFilter, engine: str = "fast") -> typing.Iterator[FilterAccumulator]:
         """The reduction of the runs filtered so far, after each chunk (the same object, grown)."""
@@ -97,10 +97,9 @@ class TuningRuns:
             yield accumulator
 
 
-def objective_value(reduced: FilterSummary | FilterAccumulator, objective: str | QuantityObjective) -> float:
-    """The study's objective for one filter's runs (module docstring); ``inf`` if a run failed."""
-    failed = reduced.failed_at if isinstance(reduced, FilterSummary) else reduced.parts["failed_at"]
-    if any(np.any(np.asarray(part) >= 0) for part in ([failed] if isinstance(failed, np.ndarray) else failed)):
+def objective_value(reduced: FilterAccumulator, objective: str | QuantityObjective) -> float:
+    """The study's objective for one filter's runs so far (module docstring); ``inf`` if a run failed."""
+    if any((part >= 0).any() for part in reduced.parts["failed_at"]):
         return math.inf
     phases = reduced.phases
     if objective == "worst_ratio":
@@ -122,9 +121,9 @@ def objective_value(reduced: FilterSummary | FilterAccumulator, objective: str |
     return phases.pooled_rmse(objective.phase, quantity)
 
 
-def ratio_table(summary: FilterSummary) -> dict[tuple[str, str], float]:
+def ratio_table(phases: PhaseSums) -> dict[tuple[str, str], float]:
     """(phase, position|velocity) -> RMSE over the truth bound."""
-    return {(p, q): summary.phases.over_bound(p, "truth", q) for p in PHASE_NAMES for q in summary.phases.QUANTITIES}
+    return {(p, q): phases.over_bound(p, "truth", q) for p in PHASE_NAMES for q in phases.QUANTITIES}
 
 
 class StudyInterrupted(Exception):  # noqa: N818 (a stop asked for, not an error)
@@ -231,18 +230,18 @@ def run_study(
     best_params = typing.cast(dict[str, Value], dict(best.params))
     tuned = with_parameters(entry, best_params, "space")
     validation = TuningRuns(scenario, study.runs, study.validation_runs)
-    summaries = {name: runs.summary(resolve_filter(scenario, chosen)) for name, runs, chosen in (
-        ("untuned", tuning, entry), ("tuned", tuning, tuned))}  # fmt: skip
-    checked = {name: validation.summary(resolve_filter(scenario, chosen))
-               for name, chosen in (("untuned", entry), ("tuned", tuned))}  # fmt: skip
+    versions = (("untuned", entry), ("tuned", tuned))
+    on_tuning = {name: tuning.reduced(resolve_filter(scenario, chosen)) for name, chosen in versions}
+    checked = {name: validation.reduced(resolve_filter(scenario, chosen)) for name, chosen in versions}
     rows = [{"number": t.number, "state": t.state.name, "value": t.value, **t.params,
              "seconds": t.duration.total_seconds() if t.duration else math.nan}
             for t in optuna_study.trials]  # fmt: skip
     return TuneResult(
         study, scenario, entry, tuned, rows, float(best.value if best.value is not None else math.inf), best_params,
-        {k: ratio_table(v) for k, v in summaries.items()}, {k: ratio_table(v) for k, v in checked.items()},
+        {k: ratio_table(v.phases) for k, v in on_tuning.items()},
+        {k: ratio_table(v.phases) for k, v in checked.items()},
         {k: objective_value(v, study.objective) for k, v in checked.items()},
-        pooled_bound(checked["tuned"]), importances(optuna_study),
+        pooled_bound(checked["tuned"].phases), importances(optuna_study),
     )  # fmt: skip
 
 
@@ -271,9 +270,8 @@ def importances(optuna_study: typing.Any) -> dict[str, float]:
     return {name: float(value) for name, value in found.items()}
 
 
-def pooled_bound(summary: FilterSummary) -> dict[tuple[str, str], float]:
-    """The truth bound pooled over a summary's cells of each phase, sqrt(mean bound^2)."""
-    phases = summary.phases
+def pooled_bound(phases: PhaseSums) -> dict[tuple[str, str], float]:
+    """The truth bound pooled over the cells of each phase, sqrt(mean bound^2)."""
     out = {}
     for p in PHASE_NAMES:
         steps = phases.in_phase[p]

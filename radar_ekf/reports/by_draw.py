@@ -24,7 +24,7 @@ import pandas as pd
 from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.phases import PHASE_NAMES
 from radar_ekf.reports.common import fmt_num
-from radar_ekf.scenario.random_fields import RandomField
+from radar_ekf.scenario.random_fields import RandomField, flight_of
 
 MAX_GROUPS = 5
 MIN_RUNS_PER_GROUP = 20  # fewer and a group's RMSE is mostly one or two runs' luck
@@ -203,9 +203,8 @@ def by_draw_lines(by_draw: pd.DataFrame, names: list[str], found: bool = False) 
     ]
     for field, part in by_draw.groupby("field", sort=False):
         groups = part.drop_duplicates("group")[["group", "drawn", "runs"]].to_numpy().tolist()
-        parts = str(field).split(".")
-        flies = parts[:2] == ["target", "flights"]  # a flight's own field: drawn by the runs that fly it
-        flown = f" (the {sum(g[2] for g in groups)} runs that fly {parts[2]})" if flies else ""
+        flight = flight_of(str(field).split("."))  # a flight's own field: used by the runs that fly it
+        flown = f" (the {sum(g[2] for g in groups)} runs that fly {flight})" if flight else ""
         lines += [
             "",
             f"`{field}`{flown}:",

@@ -3,9 +3,18 @@ quantities (with their units) that the schema's models are made of."""
 
 from __future__ import annotations
 
+import re
 from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field
+
+NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"  # a results folder's name (a scenario's, a study's, a flight's)
+
+
+def name_from_stem(stem: str, fallback: str) -> str:
+    """A file's stem as a name where it is one (:data:`NAME`), else ``fallback``."""
+    return stem if re.match(NAME, stem) else fallback
+
 
 Course = Annotated[float, Field(ge=-180.0, le=360.0, description="degrees from north, clockwise")]
 

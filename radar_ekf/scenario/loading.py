@@ -5,7 +5,6 @@ failure is an :class:`~radar_ekf.errors.InputError` naming the file and the fiel
 from __future__ import annotations
 
 import copy
-import re
 import typing
 from pathlib import Path
 from typing import Any
@@ -14,8 +13,9 @@ from pydantic import ValidationError
 
 from radar_ekf.errors import InputError
 from radar_ekf.scenario import random_fields
+from radar_ekf.scenario.fields import name_from_stem
 from radar_ekf.scenario.overrides import apply_overrides
-from radar_ekf.scenario.problems import mover_problems, pydantic_problem, semantic_problems
+from radar_ekf.scenario.problems import mover_problems, pydantic_problem, semantic_problems, validated_mapping
 from radar_ekf.scenario.recording import RecordedTarget, Recording
 from radar_ekf.scenario.schema import RadarNoise, Scenario, Target, TrackConfig
 from radar_ekf.scenario.yaml_safe import read_yaml
@@ -65,8 +65,7 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
     if problems:
         return problems, None
     if not scenario.name:
-        name = default_name if re.match(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", default_name) else "scenario"
-        scenario = scenario.model_copy(update={"name": name})
+        scenario = scenario.model_copy(update={"name": name_from_stem(default_name, "scenario")})
     return [], scenario
 
 
@@ -206,15 +205,7 @@ def load_track_config(path: Path) -> TrackConfig:
             detector=scenario.detector,
             origin=scenario.origin,
         )
-    if not isinstance(data, dict):
-        kind = "an empty file" if data is None else type(data).__name__
-        raise InputError(source, "", f"expected a mapping of track config keys at the top level, got {kind}")
-    try:
-        config = TrackConfig.model_validate(data)
-    except ValidationError as exc:
-        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
-        raise InputError(source, *pydantic_problem(errors[0], TrackConfig)) from None
+    config = validated_mapping(data, source, TrackConfig, "track config")
     if not config.name:
-        name = path.stem if re.match(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", path.stem) else "track"
-        config = config.model_copy(update={"name": name})
+        config = config.model_copy(update={"name": name_from_stem(path.stem, "track")})
     return config

@@ -9,8 +9,9 @@ import reprlib
 import typing
 from typing import Any
 
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
+from radar_ekf.errors import InputError
 from radar_ekf.scenario.filter_entries import FILTER_KINDS, EkfFilter, ImmFilter, ImmModel, PluginFilter, UkfFilter
 from radar_ekf.scenario.recording import RecordedTarget
 from radar_ekf.scenario.schema import MAX_SAMPLES, TARGET_KINDS, Observer, Scenario, Target
@@ -85,6 +86,23 @@ def _describe_input(value: Any) -> str:
     """A short, bounded rendering of a bad value (never walks a large or deep structure)."""
     text = _SHORT.repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+Model = typing.TypeVar("Model", bound=BaseModel)
+
+
+def validated_mapping(data: Any, source: str, model: type[Model], what: str) -> Model:
+    """``data`` (a parsed file) as ``model``, or its first problem as one InputError: not a
+    mapping, or pydantic's first error (an unknown key first: it usually explains a "missing"
+    one beside it, a typo). ``what`` names the file's kind (``study``, ``sweep``)."""
+    if not isinstance(data, dict):
+        kind = "an empty file" if data is None else type(data).__name__
+        raise InputError(source, "", f"expected a mapping of {what} keys at the top level, got {kind}")
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
+        raise InputError(source, *pydantic_problem(errors[0], model)) from None
 
 
 def pydantic_problem(error: Any, root: type[BaseModel] | None = None) -> tuple[str, str]:

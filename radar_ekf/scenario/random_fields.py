@@ -257,11 +257,16 @@ def draw_values(fields: typing.Sequence[RandomField], seed: np.random.SeedSequen
     return {f.path: f.draw(rng) for f in fields}
 
 
+def flight_of(path: typing.Sequence[str | int]) -> str | None:
+    """The flight a field belongs to (``target.flights.<name>...``), None for any other field."""
+    return str(path[2]) if len(path) > 3 and tuple(path[:2]) == ("target", "flights") else None
+
+
 def idle_paths(values: dict[Path, Value], flight: str | None) -> set[Path]:
     """The drawn fields a run does not use: those of ``target.flights.<name>`` for every flight
     but the one it flies (its draw of ``target.flight``, else ``flight``, the scenario's)."""
     flown = values.get(("target", "flight"), flight)
-    return {p for p in values if len(p) > 3 and p[:2] == ("target", "flights") and p[2] != flown}
+    return {p for p in values if flight_of(p) not in (None, flown)}
 
 
 def describe_assignment(values: dict[Path, Value]) -> str:

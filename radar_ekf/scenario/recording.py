@@ -60,7 +60,7 @@ class Recording(StrictModel):
     )
 
 
-FLIGHT_NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"
+FLIGHT_NAME = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"  # no '.': a flight's name is a part of dotted paths
 
 
 class RecordedTarget(StrictModel):
@@ -81,7 +81,7 @@ class RecordedTarget(StrictModel):
         if self.flights is not None:
             bad = [name for name in self.flights if not re.match(FLIGHT_NAME, name)]
             if bad:
-                raise ValueError(f"expected flight names of letters, digits, '.', '_' or '-', got {bad[0]!r}")
+                raise ValueError(f"expected flight names of letters, digits, '_' or '-', got {bad[0]!r}")
             if self.flight is None:
                 raise ValueError(f"expected flight: one of {', '.join(self.flights)} (or a choice of them)")
             if self.flight not in self.flights:

@@ -10,9 +10,10 @@ from pathlib import Path
 from pydantic import TypeAdapter, ValidationError
 
 from radar_ekf.errors import InputError
+from radar_ekf.scenario.fields import name_from_stem
 from radar_ekf.scenario.filter_entries import FILTER_KINDS, FilterEntry
 from radar_ekf.scenario.loading import load_scenario
-from radar_ekf.scenario.problems import pydantic_problem
+from radar_ekf.scenario.problems import pydantic_problem, validated_mapping
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.scenario.study import Study, path_parts
 from radar_ekf.scenario.yaml_safe import read_yaml
@@ -24,17 +25,10 @@ Value = float | int | str
 def load_study(path: Path) -> tuple[Study, Scenario, FilterEntry]:
     """The study, its scenario (read from beside the study file) and the entry it tunes, each
     path of its space checked at the ends of its range."""
-    data = read_yaml(path)
     source = str(path)
-    if not isinstance(data, dict):
-        raise InputError(source, "", "expected a mapping of study keys at the top level")
-    try:
-        study = Study.model_validate(data)
-    except ValidationError as exc:
-        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
-        raise InputError(source, *pydantic_problem(errors[0], Study)) from None
+    study = validated_mapping(read_yaml(path), source, Study, "study")
     if not study.name:
-        study = study.model_copy(update={"name": path.stem})
+        study = study.model_copy(update={"name": name_from_stem(path.stem, "study")})
     scenario_path = Path(study.scenario) if Path(study.scenario).is_absolute() else path.parent / study.scenario
     if not scenario_path.is_file():
         raise InputError(source, "scenario", f"no such file: {scenario_path}")
