@@ -327,22 +327,32 @@ def run_sweep(
     return sweep_frame(plan, records)
 
 
-def tune(path: str | Path, out: str | Path, trials: int | None = None, resume: bool = False) -> pd.DataFrame:
+def tune(
+    path: str | Path,
+    out: str | Path,
+    trials: int | None = None,
+    resume: bool = False,
+    jobs: int = 1,
+    cluster: str | None = None,
+) -> pd.DataFrame:
     """Run (or, with ``resume``, go on with) a tuning study file (``radar-ekf tune``; its
-    study.db and files under ``out``) and return trials.csv's table: one row per trial with its
-    state, objective value and parameters."""
-    from radar_ekf.experiments.tuning import run_study
+    study.db and files under ``out``), its trials on ``jobs`` worker processes or on the Dask
+    cluster ``cluster``, and return trials.csv's table: one row per trial with its state,
+    objective value(s) and parameters."""
+    from radar_ekf.experiments.filter_choice import default_filters
+    from radar_ekf.experiments.tuning_study import run_study
     from radar_ekf.reports.tune import trials_frame, write_tune_results
     from radar_ekf.scenario.study_loading import load_study
 
     if trials is not None and not 1 <= trials <= 100_000:
         raise InputError("trials", "", f"expected 1 to 100000, got {trials}")
-    study, scenario, entry = load_study(Path(path))
+    check_workers(jobs, cluster, 1)
+    study, scenario, entry = load_study(Path(path), default_filters)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     storage = folder / "study.db"
     if storage.exists() and not resume:
         raise InputError(str(folder), "", "holds a study (study.db); pass resume=True to go on with it")
-    result = run_study(study, scenario, entry, storage, trials, resume)
+    result = run_study(study, scenario, entry, storage, trials, resume, jobs=jobs, cluster=cluster)
     write_tune_results(result, folder)
     return trials_frame(result)

@@ -10,17 +10,21 @@ from pathlib import Path
 
 import click
 
+from radar_ekf.arguments import check_workers
 from radar_ekf.cli.common import (
     cannot_write,
     check_writable,
+    cluster_option,
     exit_interrupted,
     fail,
+    fail_run,
     force_option,
     guarded,
     out_folder_option,
     quiet_option,
     with_geometry_checked,
 )
+from radar_ekf.cli.progress import TerminalProgress
 from radar_ekf.errors import InputError
 
 STUDY_FILE = "study.db"
@@ -31,19 +35,30 @@ STUDY_FILE = "study.db"
 @out_folder_option("Results folder (default: results/<study name>/), which holds the study (study.db).")
 @click.option("--trials", type=int, default=None, metavar="N", help="Finished trials to reach (default: the file's).")
 @click.option("--resume", is_flag=True, help="Go on with the study in the results folder (its finished trials kept).")
+@click.option("--jobs", "jobs", type=int, default=1, show_default=True,
+              help="Worker processes: trials in rounds of this many (the same trials for the same N).")  # fmt: skip
+@cluster_option(
+    "Run the trials on a Dask cluster: a scheduler address (tcp://host:8786) or local:N "
+    '(N local worker processes), in rounds as wide as its workers. Needs pip install "radar-ekf[dask]".'
+)
 @force_option
-@quiet_option()
+@quiet_option("No progress bar, no line per trial and no summary line.")
 @guarded
-def tune(study_file: str, out: Path | None, trials: int | None, resume: bool, force: bool, quiet: bool) -> None:
+def tune(
+    study_file: str, out: Path | None, trials: int | None, resume: bool, jobs: int, cluster: str | None,
+    force: bool, quiet: bool,
+) -> None:  # fmt: skip
     """Search STUDY's filter entry's settings (Optuna) against the bound on common tuning runs,
     validate the best on runs the search never saw; write trials.csv, best.yaml and tune.md."""
     started = time.perf_counter()
+    from radar_ekf.experiments.filter_choice import default_filters
     from radar_ekf.scenario.study_loading import load_study
 
     try:
         if trials is not None and not 1 <= trials <= 100_000:
             raise InputError("--trials", "", f"expected 1 to 100000, got {trials}")
-        study, scenario, entry = load_study(Path(study_file))
+        check_workers(jobs, cluster, 1, "--jobs", "--cluster")
+        study, scenario, entry = load_study(Path(study_file), default_filters)
         scenario = with_geometry_checked(scenario, study.scenario)
         target = out if out is not None else Path("results") / study.name
         check_writable(target)
@@ -56,22 +71,33 @@ def tune(study_file: str, out: Path | None, trials: int | None, resume: bool, fo
     except InputError as exc:
         fail(exc.line())
 
-    from radar_ekf.experiments.tuning import StudyInterrupted, run_study
+    from radar_ekf.experiments.executors import ClusterError
+    from radar_ekf.experiments.tuning_study import StudyInterrupted, finished_trials, run_study
     from radar_ekf.reports.tune import write_tune_results
 
     target.mkdir(parents=True, exist_ok=True)
     if force and not resume:
         storage.unlink(missing_ok=True)
+    wanted = study.trials if trials is None else trials
     best = [math.inf]
+    progress = TerminalProgress.on_terminal(f"{study.name}: trials", quiet, lambda done, total: f"best {best[0]:.4g}")
+    heard_trials = [0]
 
-    def heard(number: int, value: float, params: dict[str, float | int | str]) -> None:
-        if not math.isnan(value):
+    def heard(number: int, value: float | None, params: dict[str, float | int | str]) -> None:
+        # On a terminal a bar (trials done, best so far); in a log a line per trial.
+        if value is not None:
             best[0] = min(best[0], value)
-        if not quiet:
-            what = "pruned" if math.isnan(value) else f"{value:.4g}"
+        heard_trials[0] += 1
+        if progress is not None:
+            progress(min(heard_trials[0] + already, wanted), wanted)
+        elif not quiet:
+            what = "pruned" if value is None else f"{value:.4g}"
             click.echo(f"  trial {number}: {what} (best {best[0]:.4g})", err=True)
 
-    # Ctrl-C ends the study at the end of the running trial (Optuna's bookkeeping is not safe
+    already = finished_trials(storage, study.name) if resume else 0  # the bar counts on from there
+    if progress is not None:
+        progress(min(already, wanted), wanted)
+    # Ctrl-C ends the study at the end of the running round of trials (Optuna's bookkeeping is not safe
     # against an interrupt inside it); a second one stops at once.
     stop = threading.Event()
 
@@ -83,11 +109,19 @@ def tune(study_file: str, out: Path | None, trials: int | None, resume: bool, fo
     ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN  # (nohup, a background job): kept so
     previous = signal.getsignal(signal.SIGINT) if ignored else signal.signal(signal.SIGINT, on_interrupt)
     try:
-        result = run_study(study, scenario, entry, storage, trials, resume, heard, stop.is_set)
+        try:
+            result = run_study(study, scenario, entry, storage, trials, resume, heard, stop.is_set, jobs, cluster)
+        finally:
+            if progress is not None:
+                progress.close()  # the bar's line ends before any message
     except StudyInterrupted as exc:
         exit_interrupted(f"interrupted: the {exc.finished} finished trials are kept in {storage}; --resume goes on")
     except KeyboardInterrupt:
         exit_interrupted(f"interrupted: the finished trials are kept in {storage}; --resume goes on")
+    except InputError as exc:
+        fail(exc.line())
+    except ClusterError as exc:
+        fail_run(f"{exc}; the finished trials are kept in {storage}; --resume goes on")
     finally:
         signal.signal(signal.SIGINT, previous)
     try:
@@ -95,8 +129,11 @@ def tune(study_file: str, out: Path | None, trials: int | None, resume: bool, fo
     except OSError as exc:
         cannot_write(f"{target}: cannot write results", exc)
     if not quiet:
+        tuned, untuned = result.best.validation_values[0], result.untuned.validation_values[0]
+        front = f"a Pareto front of {result.front_size}, {len(result.chosen)} validated; first" if len(
+            result.chosen) > 1 or result.front_size > 1 else "best"  # fmt: skip
         click.echo(
-            f"{study.name}: {len(result.trials)} trials in {time.perf_counter() - started:.1f} s; best "
-            f"{result.best_value:.4g} on the tuning runs, {result.validation_objective['tuned']:.4g} on the "
-            f"validation runs (untuned {result.validation_objective['untuned']:.4g}); wrote {target / 'tune.md'}"
+            f"{study.name}: {len(result.trials)} trials in {time.perf_counter() - started:.1f} s; {front} "
+            f"{result.best.tuning_values[0]:.4g} on the tuning runs, {tuned:.4g} on the validation runs "
+            f"(untuned {untuned:.4g}); wrote {target / 'tune.md'}"
         )

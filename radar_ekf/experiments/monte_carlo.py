@@ -146,7 +146,8 @@ class FilterAccumulator:
         self.parts["maneuvers"].append(maneuver_array(runs))
         self.parts["run_phases"].append(run_phase_sums(valid, squared, chunk.phases))
 
-    def summary(self) -> FilterSummary:
+    def convergence(self) -> dict[tuple[str, str], FloatArray]:
+        """(phase, parameter) -> each run's convergence time so far (N,), NaN = not converged."""
         # A phase with no sample in a chunk is missing from that chunk's part (all its runs turned
         # before the filter started, say): its runs get NaN there, and a phase is left out only
         # when no run of any chunk has it, so the keys and their order never depend on chunking.
@@ -154,13 +155,15 @@ class FilterAccumulator:
         sizes = [part.size for part in self.parts["failed_at"]]
         present = {key for part in parts for key in part}
         order = [(phase, name) for phase in PHASES for name in (*PARAMETERS, "solution")]
-        convergence = {
+        return {
             key: np.concatenate([part.get(key, np.full(size, np.nan)) for part, size in zip(parts, sizes, strict=True)])
             for key in order
             if key in present
         }
+
+    def summary(self) -> FilterSummary:
         return FilterSummary(
-            self.resolved.name, self.resolved, self.t0, self.sums, self.sums.statistics(), convergence,
+            self.resolved.name, self.resolved, self.t0, self.sums, self.sums.statistics(), self.convergence(),
             DetectorColumns.concatenate(self.parts["detector"]), np.concatenate(self.parts["failed_at"]),
             np.concatenate(self.parts["reason"]), np.concatenate(self.parts["peak"]), self.modes,
             self.phases, padded_concatenate(self.parts["maneuvers"]), np.concatenate(self.parts["run_phases"]),

@@ -1,36 +1,35 @@
-"""``radar-ekf tune``: a filter entry's settings searched with Optuna against the bound.
+"""What one trial of ``radar-ekf tune`` computes, wherever it runs (this process, a pool worker,
+a Dask worker): the study's tuning runs filtered with the trial's settings and reduced to its
+objectives. Optuna's side (proposals, storage, pruning decisions) is experiments/tuning_study.py.
 
-Common random numbers: the study's tuning runs (runs 0 .. runs-1 of the scenario's seed) are
-simulated once, with their phases and bounds, and every trial filters those same runs, so two
-trials differ by their settings alone (:class:`TuningRuns`). The best trial is then filtered on
-validation runs the search never saw (runs ``runs`` .. ``runs + validation_runs - 1``), beside
-the untuned entry on the same runs. Objectives (:func:`objective_value`):
+Common random numbers: the tuning runs (runs 0 .. runs-1 of the scenario's seed) are simulated
+once per process, with their phases and bounds, and every trial filters those same runs, so two
+trials differ by their settings alone (:class:`TuningRuns`). A setting of the scenario's own
+``filter`` section (``scenario.filter.*``: sigma_w, the initialisation, P0) changes when each
+run's filter starts and the bounds' P0, so those are made again for it; what is simulated never
+changes. Objectives (:func:`objective_value`), each minimised:
 
 - ``worst_ratio``: the largest RMSE over the ``truth`` bound over the phases (before, during,
   after the manoeuvre) and over position and velocity (compare.csv's ``*_rmse_over_bound``);
 - ``anees``: ``|ANEES / 6 - 1|`` pooled over the settled steps, how far the filter's own
   covariance is from its errors (Chen, Heckman, Julier and Ahmed, Fusion 2018, use NEES costs);
+- ``reference``: the distance of the median convergence times from the scenario's
+  ``reference:`` table (the paper's Table 2), :func:`reference_distance`;
 - ``{quantity, phase}``: one figure of compare.csv in one phase.
 
 A setting that loses any tuning run (a filter failure) scores ``inf``: it is not a candidate.
-Pruning: the tuning runs are filtered in :data:`PRUNING_STEPS` chunks, and after each the
-objective over the runs so far is reported; Optuna's median pruner stops a trial whose value so
-far is worse than the median of the earlier trials' at the same chunk (after
-:data:`PRUNING_STARTUP` trials and the first chunk).
-The study lives in ``study.db`` (SQLite, Optuna's RDB storage) in the results folder: finished
-trials survive an interrupt, and ``resume`` goes on to the trial count asked for. The sampler
-is Optuna's default (TPE) seeded by the study's ``seed``: one process and a seed give the same
-trials on the same machine (not across CPUs: a last-bit difference in a value can change which
-setting TPE proposes next, docs/numerical-contract.md).
+Pruning: the runs are filtered in (at least) :data:`PRUNING_STEPS` chunks; after each but the
+last the first objective over the runs so far is compared with the threshold the study sent
+for that chunk (:func:`is_pruned`).
 """
 
 from __future__ import annotations
 
 import math
+import time
 import typing
-import warnings
+from collections import OrderedDict
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -44,18 +43,18 @@ from radar_ekf.experiments.monte_carlo import (
     true_parameters,
 )
 from radar_ekf.initialise import earliest_start
+from radar_ekf.metrics import PARAMETERS, time_quantiles
 from radar_ekf.phases import PHASE_NAMES, run_phase_masks
 from radar_ekf.reduction import PhaseSums
 from radar_ekf.scenario.filter_entries import FilterEntry
-from radar_ekf.scenario.schema import Scenario
-from radar_ekf.scenario.study import QuantityObjective, Study
-from radar_ekf.scenario.study_loading import with_parameters
+from radar_ekf.scenario.schema import Reference, Scenario
+from radar_ekf.scenario.study import Objective, QuantityObjective
+from radar_ekf.scenario.study_loading import with_values
 from radar_ekf.simulate import BatchSimulation, jittered_times, simulate_batch
 
 Value = float | int | str
 PRUNING_STEPS = 4  # the tuning runs in (at least) this many chunks: a trial's objective so far after each
-PRUNING_STARTUP = 10  # trials finished before any is pruned
-TrialHook = typing.Callable[[int, float, dict[str, Value]], None]  # (trial number, value, params)
+REFERENCE_PHASES = ("before_maneuver", "after_maneuver")
 
 
 @dataclass
@@ -66,39 +65,54 @@ class TuningRuns:
     scenario: Scenario
     first: int
     count: int
-    t: np.ndarray = field(init=False)
-    chunks: list[tuple[BatchSimulation, dict[str, np.ndarray], ChunkFacts]] = field(init=False)
-
     chunk_count: int = 1  # at least this many chunks (a trial's objective so far after each, for pruning)
+    t: np.ndarray = field(init=False)
+    chunks: list[tuple[BatchSimulation, dict[str, np.ndarray]]] = field(init=False)
+    _facts: OrderedDict[str, list[ChunkFacts]] = field(init=False, default_factory=OrderedDict)
 
     def __post_init__(self) -> None:
         self.t = jittered_times(self.scenario)
-        t0 = earliest_start(self.t, self.scenario.filter.init)
-        bounds = BoundSums(self.scenario, self.t)
         size = min(default_chunk_runs(self.t.size), -(-self.count // self.chunk_count))
         self.chunks = []
         for start in range(self.first, self.first + self.count, size):
             batch = simulate_batch(self.scenario, range(start, min(start + size, self.first + self.count)))
-            facts = ChunkFacts(run_phase_masks(self.t, t0, batch.run_maneuvers), bounds.chunk(batch))
-            self.chunks.append((batch, true_parameters(self.scenario, batch), facts))
+            self.chunks.append((batch, true_parameters(self.scenario, batch)))
 
-    def reduced(self, resolved: ResolvedFilter, engine: str = "fast") -> FilterAccumulator:
+    def facts(self, scenario: Scenario) -> list[ChunkFacts]:
+        """Each chunk's phases and bounds for ``scenario`` (the runs' own, or with a tuned
+        ``filter`` section: its initialisation moves each run's start and P0, its sigma_w the
+        ``cv`` bound); the last few kept."""
+        key = scenario.filter.model_dump_json()
+        if key not in self._facts:
+            t0 = earliest_start(self.t, scenario.filter.init)
+            bounds = BoundSums(scenario, self.t)
+            self._facts[key] = [ChunkFacts(run_phase_masks(self.t, t0, batch.run_maneuvers), bounds.chunk(batch))
+                                for batch, _ in self.chunks]  # fmt: skip
+            while len(self._facts) > 4:
+                self._facts.popitem(last=False)
+        return self._facts[key]
+
+    def reduced(self, resolved: ResolvedFilter, scenario: Scenario | None = None) -> FilterAccumulator:
         """``resolved`` over every run, reduced as compare reduces it (the same numbers,
         whatever the chunks: monte_carlo.py)."""
-        *_, accumulator = self.accumulated(resolved, engine)
+        *_, accumulator = self.accumulated(resolved, scenario)
         return accumulator
 
-    def accumulated(self, resolved: ResolvedFilter, engine: str = "fast") -> typing.Iterator[FilterAccumulator]:
-        """The reduction of the runs filtered so far, after each chunk (the same object, grown)."""
-        accumulator = FilterAccumulator.for_scenario(self.scenario, resolved, self.t, ("truth",))
-        for n, (batch, truth, facts) in enumerate(self.chunks):
-            _, track, _ = run_filter(self.scenario, batch, resolved, engine, warm_up=n == 0)
+    def accumulated(
+        self, resolved: ResolvedFilter, scenario: Scenario | None = None
+    ) -> typing.Iterator[FilterAccumulator]:
+        """The reduction of the runs filtered so far, after each chunk (the same object, grown);
+        ``scenario``: the study's with the trial's own ``filter``/``detector`` sections."""
+        scenario = self.scenario if scenario is None else scenario
+        accumulator = FilterAccumulator.for_scenario(scenario, resolved, self.t, ("truth",))
+        for n, ((batch, truth), facts) in enumerate(zip(self.chunks, self.facts(scenario), strict=True)):
+            _, track, _ = run_filter(scenario, batch, resolved, "fast", warm_up=n == 0)
             accumulator.add(batch, truth, track, facts)
             yield accumulator
 
 
-def objective_value(reduced: FilterAccumulator, objective: str | QuantityObjective) -> float:
-    """The study's objective for one filter's runs so far (module docstring); ``inf`` if a run failed."""
+def objective_value(reduced: FilterAccumulator, objective: Objective, scenario: Scenario) -> float:
+    """One objective for one filter's runs so far (module docstring); ``inf`` if a run failed."""
     if any((part >= 0).any() for part in reduced.parts["failed_at"]):
         return math.inf
     phases = reduced.phases
@@ -114,6 +128,9 @@ def objective_value(reduced: FilterAccumulator, objective: str | QuantityObjecti
             settled |= phases.in_phase[phase]
         n = int(count[settled].sum())
         return abs(float(total[settled].sum()) / n / 6.0 - 1.0) if n else math.inf
+    if objective == "reference":
+        assert scenario.reference is not None  # load_study refuses the objective without one
+        return reference_distance(median_convergence(reduced), scenario.reference, scenario.radar.dt_s)
     assert isinstance(objective, QuantityObjective)
     quantity, _, over = objective.quantity.partition("_rmse")
     if over:
@@ -121,153 +138,34 @@ def objective_value(reduced: FilterAccumulator, objective: str | QuantityObjecti
     return phases.pooled_rmse(objective.phase, quantity)
 
 
+def median_convergence(reduced: FilterAccumulator) -> dict[tuple[str, str], float | None]:
+    """(phase, parameter) -> the median convergence time over the runs (None: not converged in
+    half of them), as the run and compare tables give it (metrics.time_quantiles)."""
+    return {key: time_quantiles(times)["median_s"] for key, times in reduced.convergence().items()}
+
+
+def reference_distance(medians: dict[tuple[str, str], float | None], reference: Reference, dt: float) -> float:
+    """``sqrt(mean(ln(ours / paper)^2))`` over the reference table's given cells: the RMS factor
+    (in logs) between our median convergence times and the paper's, so a 2 s time missed by
+    2 s counts as much as a 460 s one missed by 460 s. Both times are floored at one scan
+    interval ``dt`` (no time is resolved finer). ``inf`` when a median is not converged."""
+    terms = []
+    for phase in REFERENCE_PHASES:
+        table = getattr(reference, phase)
+        for parameter in (*PARAMETERS, "solution"):
+            paper = getattr(table, f"{parameter}_s")
+            if paper is None or (phase, parameter) not in medians:
+                continue
+            ours = medians[(phase, parameter)]
+            if ours is None:
+                return math.inf
+            terms.append(math.log(max(ours, dt) / max(paper, dt)) ** 2)
+    return math.sqrt(sum(terms) / len(terms)) if terms else math.inf
+
+
 def ratio_table(phases: PhaseSums) -> dict[tuple[str, str], float]:
     """(phase, position|velocity) -> RMSE over the truth bound."""
     return {(p, q): phases.over_bound(p, "truth", q) for p in PHASE_NAMES for q in phases.QUANTITIES}
-
-
-class StudyInterrupted(Exception):  # noqa: N818 (a stop asked for, not an error)
-    """The study stopped at a trial's end on request; its finished trials are in its storage."""
-
-    def __init__(self, finished: int) -> None:
-        super().__init__(f"{finished} finished trials")
-        self.finished = finished
-
-
-@dataclass
-class TuneResult:
-    """A finished study: every trial, the best one's entry, and the validation."""
-
-    study: Study
-    scenario: Scenario
-    untuned: FilterEntry
-    best: FilterEntry
-    trials: list[dict[str, typing.Any]]  # number, state, value, params..., seconds
-    best_value: float
-    best_params: dict[str, Value]
-    tuning: dict[str, dict[tuple[str, str], float]]  # "untuned"/"tuned" -> ratio table on the tuning runs
-    validation: dict[str, dict[tuple[str, str], float]]  # the same on the validation runs
-    validation_objective: dict[str, float]
-    bound: dict[tuple[str, str], float] = field(default_factory=dict)  # the pooled truth bound per phase
-    importances: dict[str, float] = field(default_factory=dict)  # PED-ANOVA over the finished trials
-
-
-def suggest(trial: typing.Any, path: str, parameter: typing.Any) -> Value:
-    """One parameter's value from an Optuna trial."""
-    if parameter.uniform is not None:
-        return float(trial.suggest_float(path, *parameter.uniform))
-    if parameter.log_uniform is not None:
-        return float(trial.suggest_float(path, *parameter.log_uniform, log=True))
-    if parameter.integer is not None:
-        return int(trial.suggest_int(path, *parameter.integer))
-    return typing.cast(Value, trial.suggest_categorical(path, parameter.choice))
-
-
-def run_study(
-    study: Study,
-    scenario: Scenario,
-    entry: FilterEntry,
-    storage: Path,
-    trials: int | None = None,
-    resume: bool = False,
-    on_trial: TrialHook | None = None,
-    should_stop: typing.Callable[[], bool] | None = None,
-) -> TuneResult:
-    """Run (or go on with) the study in the SQLite file ``storage`` to ``trials`` finished
-    trials (default: the study's), then validate its best. The untuned entry is trial 0 when
-    its values lie in the space (enqueued), so the search starts from it. ``should_stop``
-    (the CLI's Ctrl-C) is asked after each trial: the study stops there, every finished trial
-    in ``storage``, and :class:`StudyInterrupted` is raised (a KeyboardInterrupt inside Optuna's
-    bookkeeping can break it: optuna 5.1 raises UnboundLocalError there)."""
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    wanted = study.trials if trials is None else trials
-    tuning = TuningRuns(scenario, 0, study.runs, PRUNING_STEPS)
-    url = f"sqlite:///{storage}"
-    optuna_study = optuna.create_study(study_name=study.name, storage=url, direction="minimize",
-                                       load_if_exists=resume)  # fmt: skip
-    # The sampler's seed from the study's and the trials already made: a resumed study does not
-    # propose again what its first session proposed (the same study twice: the same trials).
-    seed = int(np.random.SeedSequence([study.seed, len(optuna_study.trials)]).generate_state(1)[0])
-    optuna_study.sampler = optuna.samplers.TPESampler(seed=seed)
-    optuna_study.pruner = optuna.pruners.MedianPruner(n_startup_trials=PRUNING_STARTUP, n_warmup_steps=1)
-    finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
-    done = [t for t in optuna_study.trials if t.state in finished]
-    if not optuna_study.trials:
-        start = untuned_values(study, entry, scenario)
-        if start is not None:
-            optuna_study.enqueue_trial(start)
-
-    def objective(trial: typing.Any) -> float:
-        values = {path: suggest(trial, path, parameter) for path, parameter in study.space.items()}
-        resolved = resolve_filter(scenario, with_parameters(entry, values, "space"))
-        for step, reduced in enumerate(tuning.accumulated(resolved)):
-            value = objective_value(reduced, study.objective)
-            if step < len(tuning.chunks) - 1:
-                trial.report(value, step)
-                if trial.should_prune():
-                    if on_trial is not None:
-                        on_trial(trial.number, math.nan, values)
-                    raise optuna.TrialPruned()
-        if on_trial is not None:
-            on_trial(trial.number, value, values)
-        return value
-
-    remaining = wanted - len(done)
-    stopped = [False]
-
-    def after_trial(current: typing.Any, _trial: typing.Any) -> None:
-        if should_stop is not None and should_stop():
-            stopped[0] = True
-            current.stop()
-
-    if remaining > 0:
-        optuna_study.optimize(objective, n_trials=remaining, catch=(), callbacks=[after_trial])
-    if stopped[0]:
-        raise StudyInterrupted(len([t for t in optuna_study.trials if t.state in finished]))
-    best = optuna_study.best_trial
-    best_params = typing.cast(dict[str, Value], dict(best.params))
-    tuned = with_parameters(entry, best_params, "space")
-    validation = TuningRuns(scenario, study.runs, study.validation_runs)
-    versions = (("untuned", entry), ("tuned", tuned))
-    on_tuning = {name: tuning.reduced(resolve_filter(scenario, chosen)) for name, chosen in versions}
-    checked = {name: validation.reduced(resolve_filter(scenario, chosen)) for name, chosen in versions}
-    rows = [{"number": t.number, "state": t.state.name, "value": t.value, **t.params,
-             "seconds": t.duration.total_seconds() if t.duration else math.nan}
-            for t in optuna_study.trials]  # fmt: skip
-    return TuneResult(
-        study, scenario, entry, tuned, rows, float(best.value if best.value is not None else math.inf), best_params,
-        {k: ratio_table(v.phases) for k, v in on_tuning.items()},
-        {k: ratio_table(v.phases) for k, v in checked.items()},
-        {k: objective_value(v, study.objective) for k, v in checked.items()},
-        pooled_bound(checked["tuned"].phases), importances(optuna_study),
-    )  # fmt: skip
-
-
-def importances(optuna_study: typing.Any) -> dict[str, float]:
-    """Each parameter's importance over the finished trials: Optuna's PED-ANOVA (Watanabe,
-    Bansal and Hutter, IJCAI 2023: how differently a parameter is distributed in the best
-    trials than in all, no model fitted; fANOVA would need scikit-learn). A trial that lost a
-    run counts at the worst finite value. Empty when there are too few trials to tell."""
-    import optuna
-
-    values = [t.value for t in optuna_study.trials if t.state == optuna.trial.TrialState.COMPLETE]
-    finite = [v for v in values if v is not None and math.isfinite(v)]
-    if len(finite) < 2 or len(set(finite)) < 2:
-        return {}
-    worst = max(finite)
-    evaluator = optuna.importance.PedAnovaImportanceEvaluator()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # "to achieve low target values": minimising, as wanted
-        try:
-            found = optuna.importance.get_param_importances(
-                optuna_study, evaluator=evaluator,
-                target=lambda t: t.value if t.value is not None and math.isfinite(t.value) else worst,
-            )  # fmt: skip
-        except (RuntimeError, ValueError):  # a parameter that never varied, say
-            return {}
-    return {name: float(value) for name, value in found.items()}
 
 
 def pooled_bound(phases: PhaseSums) -> dict[tuple[str, str], float]:
@@ -282,26 +180,59 @@ def pooled_bound(phases: PhaseSums) -> dict[tuple[str, str], float]:
     return out
 
 
-def untuned_values(study: Study, entry: FilterEntry, scenario: Scenario) -> dict[str, Value] | None:
-    """The entry's own values of the space's parameters (an unset top-level one from the
-    scenario's ``filter`` or ``detector`` section, as the entry inherits it), if every one is
-    known and in its range."""
-    from radar_ekf.scenario.study_loading import value_at
+@dataclass(frozen=True)
+class TrialTask:
+    """One trial, as sent to wherever it runs: the study's scenario (what is simulated), the
+    entry, the trial's values, the objectives, the tuning runs and the pruning thresholds
+    (chunk -> the value past which the trial stops there; none for a Pareto study)."""
 
-    sections = {**scenario.detector.model_dump(), **scenario.filter.model_dump()}
-    values: dict[str, Value] = {}
-    for path, parameter in study.space.items():
-        value = value_at(entry, path)
-        if value is None and path in sections and isinstance(sections[path], (int, float)):
-            value = sections[path]
-        if value is None:
-            return None
-        if parameter.choice is not None:
-            if value not in parameter.choice:
-                return None
-        else:
-            low, high = parameter.ends()
-            if not (isinstance(value, (int, float)) and float(low) <= float(value) <= float(high)):
-                return None
-        values[path] = value
-    return values
+    scenario: Scenario
+    entry: FilterEntry
+    values: dict[str, Value]
+    objectives: tuple[Objective, ...]
+    runs: int
+    thresholds: dict[int, float]
+
+
+@dataclass(frozen=True)
+class TrialOutcome:
+    steps: list[float]  # the first objective after each chunk
+    values: tuple[float, ...] | None  # every objective over all the runs; None: pruned
+    seconds: float
+
+
+def is_pruned(steps: list[float], threshold: float | None) -> bool:
+    """Optuna's median rule (MedianPruner): stop when the trial's best value so far is worse
+    than the threshold, the median of the finished trials' values at this chunk."""
+    return threshold is not None and min(steps) > threshold
+
+
+_RUNS: OrderedDict[tuple[str, int], TuningRuns] = OrderedDict()  # this process's tuning runs, per study
+
+
+def tuning_runs(scenario: Scenario, count: int) -> TuningRuns:
+    """The tuning runs of ``scenario``, simulated once in this process (a pool or Dask worker
+    keeps them for every trial it gets: the same floats wherever they are made)."""
+    key = (scenario.model_dump_json(exclude={"filter", "detector"}), count)
+    if key not in _RUNS:
+        _RUNS[key] = TuningRuns(scenario, 0, count, PRUNING_STEPS)
+        while len(_RUNS) > 2:
+            _RUNS.popitem(last=False)
+    return _RUNS[key]
+
+
+def evaluate_trial(task: TrialTask) -> TrialOutcome:
+    """Filter the tuning runs with the trial's values, chunk by chunk, stopping at a chunk where
+    :func:`is_pruned`; the objectives over all the runs if it was not."""
+    started = time.perf_counter()
+    runs = tuning_runs(task.scenario, task.runs)
+    scenario, entry = with_values(task.scenario, task.entry, task.values, "space")
+    resolved = resolve_filter(scenario, entry)
+    steps: list[float] = []
+    last = len(runs.chunks) - 1
+    for step, reduced in enumerate(runs.accumulated(resolved, scenario)):
+        steps.append(objective_value(reduced, task.objectives[0], scenario))
+        if step < last and is_pruned(steps, task.thresholds.get(step)):
+            return TrialOutcome(steps, None, time.perf_counter() - started)
+    values = (steps[-1], *(objective_value(reduced, o, scenario) for o in task.objectives[1:]))
+    return TrialOutcome(steps, values, time.perf_counter() - started)

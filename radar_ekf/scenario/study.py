@@ -8,7 +8,7 @@ numbers of trials, tuning runs and validation runs. Data only: experiments/tunin
       models[1].sigma_w_mps2: {log_uniform: [0.3, 30]}
       models[1].turn_rate_noise_dps2: {log_uniform: [0.01, 3]}
       transition[0][1]: {uniform: [0.001, 0.2]}  # its row's other entry becomes 1 - p
-    objective: worst_ratio
+    objective: worst_ratio                      # or a list of objectives: a Pareto front
     trials: 100
     runs: 100
     validation_runs: 200
@@ -25,7 +25,10 @@ from pydantic import Field, model_validator
 from radar_ekf.scenario.fields import StrictModel
 
 PATH_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
-OBJECTIVES = ("worst_ratio", "anees")
+OBJECTIVES = ("worst_ratio", "anees", "reference")
+# A space path under one of these sets the scenario's own section (the filter's side: what the
+# entry inherits, its initialisation and P0), never what is simulated: the runs stay common.
+SCENARIO_SECTIONS = ("scenario.filter.", "scenario.detector.")
 
 
 class SearchParameter(StrictModel):
@@ -70,6 +73,16 @@ class QuantityObjective(StrictModel):
     phase: Literal["before", "during", "after"]
 
 
+NamedObjective = Literal["worst_ratio", "anees", "reference"]
+Objective = NamedObjective | QuantityObjective
+OBJECTIVE_HELP = (
+    "worst_ratio: the largest RMSE over the truth bound over the phases, position and velocity; "
+    "anees: |ANEES / 6 - 1| over the settled steps (Chen et al., Fusion 2018); reference: the RMS "
+    "log ratio of the median convergence times to the scenario's reference: table (the paper's "
+    "Table 2); or {quantity, phase}; a list of two to four of these: a Pareto front"
+)
+
+
 class Study(StrictModel):
     """A tuning study (module docstring)."""
 
@@ -80,16 +93,30 @@ class Study(StrictModel):
     scenario: str = Field(min_length=1, description="the scenario file, relative to the study file")
     filter: str = Field(min_length=1, description="the filters: entry tuned (by name)")
     space: dict[str, SearchParameter] = Field(min_length=1, max_length=50)
-    objective: Literal["worst_ratio", "anees"] | QuantityObjective = Field(
-        default="worst_ratio",
-        description="worst_ratio: the largest RMSE over the truth bound over the phases, position and "
-        "velocity; anees: |ANEES / 6 - 1| over the settled steps (Chen et al., Fusion 2018); or "
-        "{quantity, phase}",
-    )
+    objective: Objective | list[Objective] = Field(default="worst_ratio", description=OBJECTIVE_HELP)
     trials: int = Field(default=100, ge=1, le=100_000)
     runs: int = Field(default=100, ge=2, le=100_000, description="tuning runs, simulated once, used by every trial")
     validation_runs: int = Field(default=200, ge=2, le=1_000_000, description="runs the search never sees")
     seed: int = Field(default=0, ge=0, lt=2**63, description="the sampler's seed")
+
+    @model_validator(mode="after")
+    def _objectives(self) -> Study:
+        if isinstance(self.objective, list):
+            if not 2 <= len(self.objective) <= 4:
+                raise ValueError(f"expected one objective or a list of 2 to 4, got {len(self.objective)}")
+            if len({objective_label(o) for o in self.objective}) < len(self.objective):
+                raise ValueError("expected different objectives, got one twice")
+        return self
+
+    @property
+    def objectives(self) -> tuple[Objective, ...]:
+        """The objectives, minimised; more than one: a Pareto front (no pruning)."""
+        return tuple(self.objective) if isinstance(self.objective, list) else (self.objective,)
+
+
+def objective_label(objective: Objective) -> str:
+    """``worst_ratio``, ``position_rmse during``: the objective's name in tables and figures."""
+    return objective if isinstance(objective, str) else f"{objective.quantity} {objective.phase}"
 
 
 def path_parts(dotted: str) -> list[str | int] | None:

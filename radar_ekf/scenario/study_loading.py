@@ -1,5 +1,6 @@
 """Reading a study file (scenario/study.py): its scenario, the entry it tunes, and the entry
-with a trial's values set at the space's dotted paths; every problem one ``InputError``."""
+(and the scenario's ``filter``/``detector`` sections, for ``scenario.`` paths) with a trial's
+values set at the space's dotted paths; every problem one ``InputError``."""
 
 from __future__ import annotations
 
@@ -13,18 +14,23 @@ from radar_ekf.errors import InputError
 from radar_ekf.scenario.fields import name_from_stem
 from radar_ekf.scenario.filter_entries import FILTER_KINDS, FilterEntry
 from radar_ekf.scenario.loading import load_scenario
-from radar_ekf.scenario.problems import pydantic_problem, validated_mapping
-from radar_ekf.scenario.schema import Scenario
-from radar_ekf.scenario.study import Study, path_parts
+from radar_ekf.scenario.problems import pydantic_problem, semantic_problems, validated_mapping
+from radar_ekf.scenario.schema import Detector, FilterConfig, Scenario
+from radar_ekf.scenario.study import SCENARIO_SECTIONS, Study, path_parts
 from radar_ekf.scenario.yaml_safe import read_yaml
 
 ENTRY = TypeAdapter(FilterEntry)
 Value = float | int | str
+SCENARIO = "scenario."
+SECTIONS: dict[str, type[FilterConfig] | type[Detector]] = {"filter": FilterConfig, "detector": Detector}
 
 
-def load_study(path: Path) -> tuple[Study, Scenario, FilterEntry]:
-    """The study, its scenario (read from beside the study file) and the entry it tunes, each
-    path of its space checked at the ends of its range."""
+def load_study(
+    path: Path, default_entries: typing.Callable[[Scenario], list[FilterEntry]] | None = None
+) -> tuple[Study, Scenario, FilterEntry]:
+    """The study, its scenario (read from beside the study file) and the entry it tunes (one
+    of the scenario's ``filters:``, or of ``default_entries(scenario)`` when it has none, as
+    compare runs it), each path of its space checked at the ends of its range."""
     source = str(path)
     study = validated_mapping(read_yaml(path), source, Study, "study")
     if not study.name:
@@ -33,19 +39,28 @@ def load_study(path: Path) -> tuple[Study, Scenario, FilterEntry]:
     if not scenario_path.is_file():
         raise InputError(source, "scenario", f"no such file: {scenario_path}")
     scenario = load_scenario(scenario_path)
-    entries = list(scenario.filters or [])
+    entries = list(scenario.filters or (default_entries(scenario) if default_entries else []))
     entry = next((e for e in entries if e.name == study.filter), None)
     if entry is None:
         names = ", ".join(e.name for e in entries) or "none: the scenario has no filters: list"
         raise InputError(source, "filter", f"expected one of the scenario's filters ({names}), got {study.filter!r}")
+    if "reference" in study.objectives and scenario.reference is None:
+        raise InputError(source, "objective", f"expected a scenario with a reference: table for the reference "
+                         f"objective; {scenario_path} has none")  # fmt: skip
     for dotted, parameter in study.space.items():
         if path_parts(dotted) is None:
             raise InputError(source, f"space.{dotted}", "expected a dotted path such as models[1].sigma_w_mps2")
-        if value_at(entry, dotted) is None and not _settable(entry, dotted):
+        if dotted.startswith(SCENARIO):
+            if not dotted.startswith(SCENARIO_SECTIONS) or not _settable(
+                scenario.model_dump(), dotted[len(SCENARIO) :]
+            ):
+                raise InputError(source, f"space.{dotted}", "expected a field of the scenario's filter or detector "
+                                 "section, such as scenario.filter.sigma_w_mps2")  # fmt: skip
+        elif value_at(entry, dotted) is None and not _settable(entry.model_dump(), dotted):
             raise InputError(source, f"space.{dotted}", f"expected a field of the {entry.kind} entry {entry.name!r}")
         for end in parameter.ends():
             try:
-                with_parameters(entry, {dotted: end}, "space", source)
+                with_values(scenario, entry, {dotted: end}, "space", source)
             except InputError as exc:
                 raise InputError(source, f"space.{dotted}", f"at {end!r}: {exc.message}") from None
     return study, scenario, entry
@@ -78,10 +93,61 @@ def value_at(entry: FilterEntry, dotted: str) -> Value | None:
     return value if isinstance(value, (int, float, str)) and not isinstance(value, bool) else None
 
 
-def _settable(entry: FilterEntry, dotted: str) -> bool:
+def scenario_value_at(scenario: Scenario, dotted: str) -> Value | None:
+    """The scenario's value at ``scenario.<dotted>`` (None if unset or not there)."""
+    parts = path_parts(dotted[len(SCENARIO) :])
+    found = _walk(scenario.model_dump(), parts) if parts else None
+    if found is None:
+        return None
+    node, last = found
+    value = node[last] if isinstance(last, int) else node.get(last)
+    return value if isinstance(value, (int, float, str)) and not isinstance(value, bool) else None
+
+
+def _settable(data: dict[str, typing.Any], dotted: str) -> bool:
     parts = path_parts(dotted)
-    found = _walk(entry.model_dump(), parts) if parts else None
+    found = _walk(data, parts) if parts else None
     return found is not None and (isinstance(found[1], int) or found[1] in found[0])
+
+
+def with_values(
+    scenario: Scenario, entry: FilterEntry, values: dict[str, Value], where: str, source: str = ""
+) -> tuple[Scenario, FilterEntry]:
+    """The scenario and the entry with a trial's ``values`` set: ``scenario.filter.*`` and
+    ``scenario.detector.*`` paths in the scenario's sections (what the entry inherits; never
+    what is simulated), the others in the entry (:func:`with_parameters`)."""
+    own = {k: v for k, v in values.items() if not k.startswith(SCENARIO)}
+    inherited = {k[len(SCENARIO) :]: v for k, v in values.items() if k.startswith(SCENARIO)}
+    return with_sections(scenario, inherited, where, source), with_parameters(entry, own, where, source)
+
+
+def with_sections(scenario: Scenario, values: dict[str, Value], where: str, source: str = "") -> Scenario:
+    """``scenario`` with ``values`` set at dotted paths into its ``filter`` and ``detector``
+    sections, each section validated and the scenario's cross-field checks run again."""
+    if not values:
+        return scenario
+    data = {name: getattr(scenario, name).model_dump() for name in SECTIONS}
+    for dotted, value in values.items():
+        parts = path_parts(dotted)
+        found = _walk(data, parts) if parts else None
+        if found is None:
+            raise InputError(source, f"{where}.{SCENARIO}{dotted}", "expected a field of the filter or detector "
+                             "section")  # fmt: skip
+        node, last = found
+        node[last] = value
+    update = {}
+    for name, model in SECTIONS.items():
+        try:
+            update[name] = model.model_validate(data[name])
+        except ValidationError as exc:
+            path, message = pydantic_problem(dict(exc.errors()[0]), None)
+            raise InputError(source, f"{where}.{SCENARIO}{name}.{path}", message) from None
+    tuned = scenario.model_copy(update=update)
+    problems = semantic_problems(tuned)
+    if problems:
+        path, message = problems[0]
+        raise InputError(source, f"{where}.{SCENARIO}{path}", message)
+    return tuned
 
 
 def with_parameters(entry: FilterEntry, values: dict[str, Value], where: str, source: str = "") -> FilterEntry:

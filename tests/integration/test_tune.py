@@ -1,14 +1,17 @@
 """``radar-ekf tune``: a study over common tuning runs, its untuned trial equal to compare's own
-figure on the same runs, best.yaml a valid filters: entry, a resumed study that keeps its
-trials and proposes new ones, the same study twice the same, and bad study files one line."""
+figure on the same runs, best.yaml valid scenario keys, a resumed study that keeps its trials
+and proposes new ones, the same study twice the same (on one job and on two), a Pareto study,
+the reference objective over the scenario's own filter section, and bad study files one line."""
 
 from __future__ import annotations
 
+import math
 import signal
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -54,15 +57,93 @@ def test_a_study_writes_its_files_and_its_first_trial_is_the_untuned_entry(tmp_p
     table = pd.read_csv(compared / "compare.csv")
     mine = table[(table["filter"] == "ekf-chi2") & table["quantity"].str.endswith("_rmse_over_bound")]
     assert trials.loc[0, "value"] == float(f"{mine['value'].max():.7g}")
-    # best.yaml is a filters: entry as written: a scenario with it compares.
+    # best.yaml is scenario keys as written: a scenario with them compares.
     best = yaml.safe_load((out / "best.yaml").read_text(encoding="utf-8"))
+    assert list(best) == ["filters"] and [e["name"] for e in best["filters"]] == ["ekf-chi2"]
     scenario = yaml.safe_load(SCENARIO.read_text(encoding="utf-8"))
-    scenario["filters"] = best
+    scenario.update(best)
     pasted = tmp_path / "pasted.yaml"
     pasted.write_text(yaml.safe_dump(scenario), encoding="utf-8")
     assert invoke("validate", str(pasted)).exit_code == 0
     text = (out / "tune.md").read_text(encoding="utf-8")
     assert "validation runs" in text and "| `sigma_w_mps2` | 0.1 |" in text
+    assert (out / "history.png").is_file() and (out / "parameters.png").is_file()
+
+
+def test_two_jobs_give_the_same_trials_twice_on_the_same_common_runs(tmp_path: Path) -> None:
+    """Rounds of two trials: the same trials every time (whichever worker is faster), and the
+    untuned trial's value the same as in this process (the workers simulate the same runs)."""
+    path = study_file(tmp_path, trials=6)
+    runs = {}
+    for name, jobs in (("one", "1"), ("two", "2"), ("again", "2")):
+        assert invoke("tune", str(path), "--out", str(tmp_path / name), "--jobs", jobs, "-q").exit_code == 0
+        runs[name] = pd.read_csv(tmp_path / name / "trials.csv").drop(columns="seconds")
+    assert runs["two"].equals(runs["again"])
+    assert runs["two"].loc[0].equals(runs["one"].loc[0])
+    assert not runs["two"][["sigma_w_mps2", "q_factor"]].round(12).duplicated().any(), "a round's trials differ"
+    result = invoke("tune", str(path), "--out", str(tmp_path / "both"), "--jobs", "2", "--cluster", "local:2")
+    assert result.exit_code == 2 and "not both" in result.output
+
+
+def test_a_pareto_study_validates_its_front_and_best_yaml_holds_each(tmp_path: Path) -> None:
+    path = study_file(tmp_path, trials=6, objective=["worst_ratio", "anees"])
+    out = tmp_path / "pareto"
+    assert invoke("tune", str(path), "--out", str(out), "-q").exit_code == 0
+    trials = pd.read_csv(out / "trials.csv")
+    assert {"value_0", "value_1"} <= set(trials.columns) and set(trials["state"]) == {"COMPLETE"}
+    values = trials[["value_0", "value_1"]].to_numpy()
+    front = [i for i in range(len(values)) if not ((values <= values[i]).all(1) & (values < values[i]).any(1)).any()]
+    best = yaml.safe_load((out / "best.yaml").read_text(encoding="utf-8"))
+    names = [e["name"] for e in best["filters"]]
+    assert names == [f"ekf-chi2-trial{n}" for n in sorted(trials.loc[front, "number"],
+                     key=lambda n: (trials.loc[n, "value_0"], n))][: len(names)] and names  # fmt: skip
+    scenario = yaml.safe_load(SCENARIO.read_text(encoding="utf-8"))
+    scenario.update(best)
+    pasted = tmp_path / "pasted.yaml"
+    pasted.write_text(yaml.safe_dump(scenario), encoding="utf-8")
+    assert invoke("validate", str(pasted)).exit_code == 0
+    assert (out / "pareto.png").is_file() and "Pareto front" in (out / "tune.md").read_text(encoding="utf-8")
+
+
+def test_the_reference_objective_over_the_scenario_filter_section_is_the_table_distance(tmp_path: Path) -> None:
+    """The paper's filter (a scenario without filters:, compare's default ekf-chi2), its
+    scenario's sigma_w and initialisation searched against the paper's Table 2: the untuned
+    trial's value is the RMS log ratio of compare's own median convergence times to the table."""
+    s2 = ROOT / "scenarios" / "s2.yaml"
+    path = study_file(tmp_path, scenario=str(s2), trials=3, objective="reference", space={
+        "scenario.filter.sigma_w_mps2": {"log_uniform": [0.03, 1]},
+        "scenario.filter.init.method": {"choice": ["two_point", "assumed"]},
+        "scenario.filter.init.assumed_speed_mps": {"uniform": [300, 500]},
+    })  # fmt: skip
+    # assumed needs its other inputs: the scenario is given them through a copy
+    data = yaml.safe_load(s2.read_text(encoding="utf-8"))
+    data["filter"]["init"].update(assumed_speed_mps=400, assumed_course_deg=170, sigma_speed_mps=50,
+                                  sigma_course_deg=20)  # fmt: skip
+    scenario = tmp_path / "s2-init.yaml"
+    scenario.write_text(yaml.safe_dump(data), encoding="utf-8")
+    study = yaml.safe_load(path.read_text(encoding="utf-8"))
+    study["scenario"] = str(scenario)
+    path.write_text(yaml.safe_dump(study), encoding="utf-8")
+    out = tmp_path / "paper"
+    assert invoke("tune", str(path), "--out", str(out), "-q").exit_code == 0
+    trials = pd.read_csv(out / "trials.csv")
+    assert trials.loc[0, "scenario.filter.init.method"] == "two_point"
+    compared = tmp_path / "compared"
+    assert invoke("compare", str(scenario), "--runs", "8", "--out", str(compared), "--no-tradeoff", "-q").exit_code == 0
+    table = pd.read_csv(compared / "compare.csv")
+    medians = table[(table["filter"] == "ekf-chi2") & (table["quantity"] == "convergence_time")
+                    & (table["statistic"] == "median")]  # fmt: skip
+    terms = []
+    for phase in ("before_maneuver", "after_maneuver"):
+        for parameter, paper in data["reference"][phase].items():
+            ours = medians[(medians["phase"] == phase) & (medians["parameter"] == parameter.removesuffix("_s"))]
+            value = float(ours["value"].iloc[0])
+            terms.append(math.inf if np.isnan(value) else math.log(max(value, 1.0) / max(paper, 1.0)) ** 2)
+    assert trials.loc[0, "value"] == pytest.approx(math.sqrt(np.mean(terms)), rel=1e-6)  # 7 written digits
+    best = yaml.safe_load((out / "best.yaml").read_text(encoding="utf-8"))
+    assert set(best) == {"filters", "filter"} and best["filter"]["init"]["method"] in ("two_point", "assumed")
+    text = (out / "tune.md").read_text(encoding="utf-8")
+    assert "## Convergence beside the reference" in text and "| before the manoeuvre | speed | 43 |" in text
 
 
 def test_a_resumed_study_keeps_its_trials_and_the_same_study_twice_is_the_same(tmp_path: Path) -> None:
@@ -91,6 +172,15 @@ def test_bad_studies_are_one_line(tmp_path: Path) -> None:
     refused("space.rho_typo: expected a field", space={"rho_typo": {"uniform": [0.1, 0.9]}})
     refused("expected [lo, hi] with lo < hi", space={"sigma_w_mps2": {"uniform": [3, 1]}})
     refused("scenario: no such file", scenario="missing.yaml")
+    refused("space.scenario.radar.dt_s: expected a field of the scenario's filter or detector section",
+            space={"scenario.radar.dt_s": {"uniform": [1, 2]}})  # fmt: skip
+    refused("space.scenario.filter.sigma_w_mps2: at -1", space={"scenario.filter.sigma_w_mps2": {"uniform": [-1, 1]}})
+    data = yaml.safe_load(SCENARIO.read_text(encoding="utf-8"))
+    del data["reference"]
+    (tmp_path / "unreferenced.yaml").write_text(yaml.safe_dump(data), encoding="utf-8")
+    refused("objective: expected a scenario with a reference", objective="reference", scenario="unreferenced.yaml")
+    refused("expected one objective or a list of 2 to 4", objective=["anees"])
+    refused("--jobs: expected 1 to", "--jobs", "0")
     out = tmp_path / "held"
     assert invoke("tune", str(study_file(tmp_path)), "--out", str(out), "--trials", "1", "-q").exit_code == 0
     result = invoke("tune", str(study_file(tmp_path)), "--out", str(out), "--trials", "1")

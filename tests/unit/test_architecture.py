@@ -49,7 +49,7 @@ CONFINED: dict[str, tuple[str, ...]] = {
     "click": ("cli",),
     "distributed": ("experiments/executors.py",),
     "dask": ("experiments/executors.py",),
-    "optuna": ("experiments/tuning.py",),
+    "optuna": ("experiments/tuning_study.py",),
 }
 MAX_LINES = 400
 
