@@ -201,10 +201,17 @@ class TrialOutcome:
     seconds: float
 
 
+def written(value: float) -> float:
+    """``value`` at the 7 significant digits trials.csv writes: what Optuna is told, so that a
+    last-bit difference between CPUs changes a proposal only where it crosses a rounding."""
+    return float(f"{value:.7g}") if math.isfinite(value) else value
+
+
 def is_pruned(steps: list[float], threshold: float | None) -> bool:
-    """Optuna's median rule (MedianPruner): stop when the trial's best value so far is worse
-    than the threshold, the median of the finished trials' values at this chunk."""
-    return threshold is not None and min(steps) > threshold
+    """Optuna's median rule (MedianPruner): stop when the trial's best value so far (as
+    :func:`written`) is worse than the threshold, the median of the finished trials' values at
+    this chunk."""
+    return threshold is not None and written(min(steps)) > threshold
 
 
 _RUNS: OrderedDict[tuple[str, int], TuningRuns] = OrderedDict()  # this process's tuning runs, per study

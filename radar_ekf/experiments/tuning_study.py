@@ -46,8 +46,13 @@ from radar_ekf.experiments.tuning import (
     pooled_bound,
     ratio_table,
     tuning_runs,
+    written,
 )
-from radar_ekf.scenario.filter_entries import FilterEntry
+from radar_ekf.scenario.filter_entries import (
+    DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS,
+    DEFAULT_TURN_RATE_NOISE_DPS2,
+    FilterEntry,
+)
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.scenario.study import Study
 from radar_ekf.scenario.study_loading import SCENARIO, scenario_value_at, value_at, with_values
@@ -191,18 +196,19 @@ def run_study(
 
 def _tell(optuna_study: typing.Any, trial: typing.Any, outcome: TrialOutcome, single: bool) -> None:
     """A trial's outcome into the study: its values after each chunk (for later thresholds; not
-    the last, which is its value), then its value, or pruned."""
+    the last, which is its value), then its value, or pruned; each as :func:`written`."""
     import optuna
 
     trial.set_user_attr("seconds", outcome.seconds)
     if single:
         reported = outcome.steps if outcome.values is None else outcome.steps[:-1]
         for step, value in enumerate(reported):
-            trial.report(value, step)
+            trial.report(written(value), step)
     if outcome.values is None:
         optuna_study.tell(trial, state=optuna.trial.TrialState.PRUNED)
     else:
-        optuna_study.tell(trial, list(outcome.values) if not single else outcome.values[0])
+        values = [written(v) for v in outcome.values]
+        optuna_study.tell(trial, values if not single else values[0])
 
 
 def _validated(
@@ -271,16 +277,28 @@ def importances(optuna_study: typing.Any) -> dict[str, float]:
     return {name: float(value) for name, value in found.items()}
 
 
+TURN_DEFAULTS = {"turn_rate_noise_dps2": DEFAULT_TURN_RATE_NOISE_DPS2,
+                 "initial_turn_rate_sigma_dps": DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS}  # fmt: skip
+
+
 def untuned_values(study: Study, entry: FilterEntry, scenario: Scenario) -> dict[str, Value] | None:
-    """The entry's own values of the space's parameters (an unset top-level one from the
-    scenario's ``filter`` or ``detector`` section, as the entry inherits it; a ``scenario.``
-    path from the scenario), if every one is known and in its range."""
+    """The entry's own values of the space's parameters, if every one is known and in its
+    range: an unset top-level one from the scenario's ``filter`` or ``detector`` section (as the
+    entry inherits it), an unset CT parameter at its default, a ``scenario.`` path from the
+    scenario. An assumed-initialisation input the scenario leaves unset while it initialises
+    from two points is left out (it changes nothing; Optuna draws it for trial 0)."""
     sections = {**scenario.detector.model_dump(), **scenario.filter.model_dump()}
     values: dict[str, Value] = {}
     for path, parameter in study.space.items():
         value = scenario_value_at(scenario, path) if path.startswith(SCENARIO) else value_at(entry, path)
+        last = path.rsplit(".", 1)[-1]
         if value is None and path in sections and isinstance(sections[path], (int, float)):
             value = sections[path]
+        if value is None and last in TURN_DEFAULTS:
+            value = TURN_DEFAULTS[last]
+        inert = path.startswith(f"{SCENARIO}filter.init.") and last != "method"
+        if value is None and inert and scenario.filter.init.method == "two_point":
+            continue
         if value is None:
             return None
         if parameter.choice is not None:

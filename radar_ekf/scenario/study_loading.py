@@ -58,9 +58,12 @@ def load_study(
                                  "section, such as scenario.filter.sigma_w_mps2")  # fmt: skip
         elif value_at(entry, dotted) is None and not _settable(entry.model_dump(), dotted):
             raise InputError(source, f"space.{dotted}", f"expected a field of the {entry.kind} entry {entry.name!r}")
+        # the other scenario. paths at their first ends: they may be needed together (an
+        # assumed initialisation's speed and course)
+        others = {k: v.ends()[0] for k, v in study.space.items() if k.startswith(SCENARIO) and k != dotted}
         for end in parameter.ends():
             try:
-                with_values(scenario, entry, {dotted: end}, "space", source)
+                with_values(scenario, entry, {**others, dotted: end}, "space", source)
             except InputError as exc:
                 raise InputError(source, f"space.{dotted}", f"at {end!r}: {exc.message}") from None
     return study, scenario, entry
