@@ -211,6 +211,31 @@ def _tell(optuna_study: typing.Any, trial: typing.Any, outcome: TrialOutcome, si
         optuna_study.tell(trial, values if not single else values[0])
 
 
+def candidate(
+    study: Study,
+    scenario: Scenario,
+    entry: FilterEntry,
+    number: int | None,
+    params: dict[str, Value],
+    validation: TuningRuns | None = None,
+) -> Candidate:
+    """Trial ``number``'s setting ``params`` (None, {}: the untuned entry) on the tuning runs and
+    on the validation runs (made here unless given)."""
+    if validation is None:
+        validation = TuningRuns(scenario, study.runs, study.validation_runs)
+    tuned_scenario, tuned_entry = with_values(scenario, entry, params, "space")
+    resolved = resolve_filter(tuned_scenario, tuned_entry)
+    on_tuning = tuning_runs(scenario, study.runs).reduced(resolved, tuned_scenario)
+    checked = validation.reduced(resolved, tuned_scenario)
+    return Candidate(
+        "untuned" if number is None else f"trial {number}", number, params, tuned_scenario, tuned_entry,
+        tuple(objective_value(on_tuning, o, tuned_scenario) for o in study.objectives),
+        tuple(objective_value(checked, o, tuned_scenario) for o in study.objectives),
+        ratio_table(on_tuning.phases), ratio_table(checked.phases), median_convergence(checked),
+        pooled_bound(checked.phases),
+    )  # fmt: skip
+
+
 def _validated(
     study: Study, scenario: Scenario, entry: FilterEntry, optuna_study: typing.Any, workers: int
 ) -> TuneResult:
@@ -222,24 +247,10 @@ def _validated(
     if len(objectives) == 1:
         front = front[:1]
     picked = [front[int(i)] for i in np.unique(np.linspace(0, len(front) - 1, min(VALIDATED, len(front))).round())]
-    tuning = tuning_runs(scenario, study.runs)
     validation = TuningRuns(scenario, study.runs, study.validation_runs)
-
-    def candidate(number: int | None, params: dict[str, Value]) -> Candidate:
-        tuned_scenario, tuned_entry = with_values(scenario, entry, params, "space")
-        resolved = resolve_filter(tuned_scenario, tuned_entry)
-        on_tuning = tuning.reduced(resolved, tuned_scenario)
-        checked = validation.reduced(resolved, tuned_scenario)
-        return Candidate(
-            "untuned" if number is None else f"trial {number}", number, params, tuned_scenario, tuned_entry,
-            tuple(objective_value(on_tuning, o, tuned_scenario) for o in objectives),
-            tuple(objective_value(checked, o, tuned_scenario) for o in objectives),
-            ratio_table(on_tuning.phases), ratio_table(checked.phases), median_convergence(checked),
-            pooled_bound(checked.phases),
-        )  # fmt: skip
-
-    untuned = candidate(None, {})
-    chosen = [candidate(t.number, typing.cast(dict[str, Value], dict(t.params))) for t in picked]
+    untuned = candidate(study, scenario, entry, None, {}, validation)
+    chosen = [candidate(study, scenario, entry, t.number, typing.cast(dict[str, Value], dict(t.params)), validation)
+              for t in picked]  # fmt: skip
     value_columns = ["value"] if len(objectives) == 1 else [f"value_{i}" for i in range(len(objectives))]
     rows = []
     for t in optuna_study.trials:

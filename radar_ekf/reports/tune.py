@@ -26,7 +26,32 @@ REFERENCE_LABELS = {"before_maneuver": "before the manoeuvre", "after_maneuver":
 
 
 def trials_frame(result: TuneResult) -> pd.DataFrame:
-    return pd.DataFrame(result.trials)
+    """trials.csv: a trial per row; its values as Optuna was told them (7 significant digits),
+    its settings at full precision (they rebuild the trial exactly), its seconds to 1 ms."""
+    frame = pd.DataFrame(result.trials)
+    if "seconds" in frame:
+        frame["seconds"] = frame["seconds"].round(3)
+    return frame
+
+
+def validation_frame(result: TuneResult) -> pd.DataFrame:
+    """validation.csv: the untuned entry and the winner(s), each on the tuning and the validation
+    runs: the objectives, RMSE over the truth bound per phase, the bound itself and the median
+    convergence times (NaN: not converged in half the runs), at full precision."""
+    rows = []
+    for c in (result.untuned, *result.chosen):
+        base = {"candidate": c.label, "trial": c.number}
+        for runs in ("tuning", "validation"):
+            for name, value in zip(objective_names(result), getattr(c, f"{runs}_values"), strict=True):
+                rows.append({**base, "runs": runs, "quantity": name, "phase": "", "value": value})
+            for (phase, q), value in getattr(c, runs).items():
+                rows.append({**base, "runs": runs, "quantity": f"{q}_rmse_over_bound", "phase": phase, "value": value})
+        for (phase, q), value in c.bound.items():
+            rows.append({**base, "runs": "validation", "quantity": f"{q}_bound", "phase": phase, "value": value})
+        for (phase, parameter), median in c.convergence.items():
+            rows.append({**base, "runs": "validation", "quantity": f"{parameter}_convergence_median_s", "phase": phase,
+                         "value": math.nan if median is None else median})  # fmt: skip
+    return pd.DataFrame(rows)
 
 
 def objective_names(result: TuneResult) -> list[str]:
@@ -176,6 +201,8 @@ def tune_markdown(result: TuneResult) -> str:
                "`importances.png`, `parameters.png`: the objective over the two most important parameters")  # fmt: skip
     lines += ["", "## Files", "",
               "- `trials.csv`: every trial: its number, state, objective value(s), parameters and seconds",
+              "- `validation.csv`: the untuned entry and the winner(s) on the tuning and the validation runs: "
+              "the objectives, RMSE over the bound, the bound, median convergence times",
               "- `best.yaml`: the tuned entry", "- `study.db`: the study (Optuna's SQLite storage; `--resume` goes on)",
               f"- `history.png`: the objective trial by trial, with the best so far; {figures}", ""]  # fmt: skip
     return "\n".join(lines)
@@ -184,7 +211,8 @@ def tune_markdown(result: TuneResult) -> str:
 def write_tune_results(result: TuneResult, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     frame = trials_frame(result)
-    write_text_atomic(out / "trials.csv", frame.to_csv(index=False, float_format="%.7g"))
+    write_text_atomic(out / "trials.csv", frame.to_csv(index=False))
+    write_text_atomic(out / "validation.csv", validation_frame(result).to_csv(index=False))
     write_text_atomic(out / "best.yaml", best_yaml(result))
     write_text_atomic(out / "tune.md", tune_markdown(result))
     from radar_ekf.reports.plots import tune as figures
