@@ -16,9 +16,10 @@ are validated.
 
 The best trial (or those of the front) is then filtered on validation runs the search never saw
 (runs ``runs`` .. ``runs + validation_runs - 1``), beside the untuned entry on the same runs.
-The study lives in ``study.db`` (SQLite, Optuna's RDB storage) in the results folder: finished
-trials survive an interrupt (a round cut short is marked failed on ``resume`` and asked again),
-and ``resume`` goes on to the trial count asked for. Across CPUs the trials are the same as long
+The study lives in ``study.db`` (SQLite, Optuna's RDB storage) in the results folder: each
+trial is written there as it finishes (the sampler works on a copy in memory), so finished
+trials survive an interrupt (a round cut short is not written, and asked again), and ``resume``
+goes on to the trial count asked for. Across CPUs the trials are the same as long
 as no last-bit difference reorders two trials' values (docs/numerical-contract.md, "Tuning").
 """
 
@@ -153,19 +154,22 @@ def run_study(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     wanted = study.trials if trials is None else trials
     objectives = study.objectives
-    url = f"sqlite:///{storage}"
-    optuna_study = optuna.create_study(study_name=study.name, storage=url, directions=["minimize"] * len(objectives),
-                                       load_if_exists=resume)  # fmt: skip
-    if len(optuna_study.directions) != len(objectives):
-        raise InputError(str(storage), "", f"holds a study of {len(optuna_study.directions)} objective(s), the file "
+    directions = [optuna.study.StudyDirection.MINIMIZE] * len(objectives)
+    # The durable study is study.db (Optuna's RDB storage), written a finished trial at a time;
+    # the sampler works on a copy in memory (an RDB write per suggestion and report cost 55 ms a
+    # trial, a third of a trial's filtering). A round an interrupt cuts short is never written.
+    durable = optuna.create_study(study_name=study.name, storage=f"sqlite:///{storage}", directions=directions,
+                                  load_if_exists=resume)  # fmt: skip
+    if len(durable.directions) != len(objectives):
+        raise InputError(str(storage), "", f"holds a study of {len(durable.directions)} objective(s), the file "
                          f"asks for {len(objectives)}; use --force to start again")  # fmt: skip
-    for left in optuna_study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-        optuna_study.tell(left.number, state=optuna.trial.TrialState.FAIL)  # a round an interrupt cut short
+    finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
+    optuna_study = optuna.create_study(study_name=study.name, directions=directions)
+    optuna_study.add_trials(durable.get_trials(deepcopy=False, states=finished))
     # The sampler's seed from the study's and the trials already made: a resumed study does not
     # propose again what its first session proposed (the same study twice: the same trials).
     seed = int(np.random.SeedSequence([study.seed, len(optuna_study.trials)]).generate_state(1)[0])
     optuna_study.sampler = optuna.samplers.TPESampler(seed=seed, constant_liar=True)
-    finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
     if not optuna_study.trials:
         start = untuned_values(study, entry, scenario)
         if start is not None:
@@ -188,15 +192,16 @@ def run_study(
                 futures = [executor.submit(evaluate_trial, task) for task in tasks]
                 outcomes = [result_of(future, cluster) for future in futures]
             for trial, task, outcome in zip(asked, tasks, outcomes, strict=True):
-                _tell(optuna_study, trial, outcome, single)
+                durable.add_trial(_tell(optuna_study, trial, outcome, single))
                 if on_trial is not None:
                     on_trial(trial.number, None if outcome.values is None else outcome.values[0], task.values)
     return _validated(study, scenario, entry, optuna_study, width)
 
 
-def _tell(optuna_study: typing.Any, trial: typing.Any, outcome: TrialOutcome, single: bool) -> None:
+def _tell(optuna_study: typing.Any, trial: typing.Any, outcome: TrialOutcome, single: bool) -> typing.Any:
     """A trial's outcome into the study: its values after each chunk (for later thresholds; not
-    the last, which is its value), then its value, or pruned; each as :func:`written`."""
+    the last, which is its value), then its value, or pruned; each as :func:`written`. Returns
+    the finished trial (Optuna's FrozenTrial)."""
     import optuna
 
     trial.set_user_attr("seconds", outcome.seconds)
@@ -205,10 +210,9 @@ def _tell(optuna_study: typing.Any, trial: typing.Any, outcome: TrialOutcome, si
         for step, value in enumerate(reported):
             trial.report(written(value), step)
     if outcome.values is None:
-        optuna_study.tell(trial, state=optuna.trial.TrialState.PRUNED)
-    else:
-        values = [written(v) for v in outcome.values]
-        optuna_study.tell(trial, values if not single else values[0])
+        return optuna_study.tell(trial, state=optuna.trial.TrialState.PRUNED)
+    values = [written(v) for v in outcome.values]
+    return optuna_study.tell(trial, values if not single else values[0])
 
 
 def candidate(

@@ -57,7 +57,7 @@ def test_a_committed_study_starts_again_with_the_same_trials(tmp_path: Path, nam
     for column in fresh.columns:
         if column in ("number", "state"):
             continue
-        if fresh[column].dtype == object or committed[column].dtype == object:
+        if not (pd.api.types.is_numeric_dtype(fresh[column]) and pd.api.types.is_numeric_dtype(committed[column])):
             assert fresh[column].fillna("").astype(str).equals(committed[column].fillna("").astype(str)), column
             continue
         moved = _relative(fresh[column].to_numpy(float), committed[column].to_numpy(float))
