@@ -17,7 +17,8 @@ from radar_ekf.reports.plots.style import finish
 
 def history_figure(path: Path | None, title: str, trials: pd.DataFrame, column: str, objective: str) -> Any:
     """Each finished trial's objective (``column``; log scale), the best so far, and the
-    untuned trial 0; a trial that lost a run (inf) is marked at the top."""
+    untuned trial 0; a trial scoring inf (a run lost; for `reference`, a median not converged) is
+    marked at the top."""
     fig, ax = plt.subplots(figsize=(9, 5))
     done = trials[trials["state"] == "COMPLETE"]
     values = done[column].to_numpy(dtype=float)
@@ -29,7 +30,7 @@ def history_figure(path: Path | None, title: str, trials: pd.DataFrame, column: 
     if (~finite).any() and finite.any():
         top = float(np.max(values[finite])) * 1.5
         ax.plot(done["number"][~finite], np.full(int((~finite).sum()), top), "x", color="tab:red",
-                label="lost a run (inf)")  # fmt: skip
+                label="inf: lost a run, or not converged")  # fmt: skip
     if len(done) and done["number"].iloc[0] == 0 and finite[0]:
         ax.axhline(values[0], color="tab:gray", linestyle="--", linewidth=1.0, label="untuned (trial 0)")
     ax.set_xlabel("Trial")
@@ -87,7 +88,7 @@ def parameters_figure(
                            norm=LogNorm(vmin=values[finite].min(), vmax=values[finite].max()))  # fmt: skip
         fig.colorbar(shown, ax=ax, label=f"{objective} (lower is better)")
     if (~finite).any():
-        ax.scatter(x[~finite], y[~finite], marker="x", color="tab:red", s=24, label="lost a run (inf)")
+        ax.scatter(x[~finite], y[~finite], marker="x", color="tab:red", s=24, label="inf: lost a run, or not converged")
     mine = (done["number"] == best).to_numpy()
     if mine.any():
         ax.scatter(x[mine], y[mine], s=160, facecolors="none", edgecolors="black", linewidths=1.6,
