@@ -94,7 +94,7 @@ def tune(
             what = "pruned" if value is None else f"{value:.4g}"
             click.echo(f"  trial {number}: {what} (best {best[0]:.4g})", err=True)
 
-    already = finished_trials(storage, study.name) if resume else 0  # the bar counts on from there
+    already, best[0] = finished_trials(storage, study.name) if resume else (0, math.inf)  # the bar goes on from there
     if progress is not None:
         progress(min(already, wanted), wanted)
     # Ctrl-C ends the study at the end of the running round of trials (Optuna's bookkeeping is not safe
@@ -128,6 +128,9 @@ def tune(
         write_tune_results(result, target)
     except OSError as exc:
         cannot_write(f"{target}: cannot write results", exc)
+    except KeyboardInterrupt:  # each file is whole or absent; the study is complete in study.db
+        exit_interrupted(f"interrupted while writing the results: the study is kept in {storage}; --resume "
+                         "writes them")  # fmt: skip
     if not quiet:
         tuned, untuned = result.best.validation_values[0], result.untuned.validation_values[0]
         front = f"a Pareto front of {result.front_size}, {len(result.chosen)} validated; first" if len(

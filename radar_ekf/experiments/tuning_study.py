@@ -205,6 +205,7 @@ def _tell(optuna_study: typing.Any, trial: typing.Any, outcome: TrialOutcome, si
     import optuna
 
     trial.set_user_attr("seconds", outcome.seconds)
+    trial.set_user_attr("chunks", len(outcome.steps))  # filtered before it finished or was pruned
     if single:
         reported = outcome.steps if outcome.values is None else outcome.steps[:-1]
         for step, value in enumerate(reported):
@@ -262,7 +263,8 @@ def _validated(
         if t.state == optuna.trial.TrialState.PRUNED:
             values = [t.value if t.value is not None else math.nan]  # its last value so far
         rows.append({"number": t.number, "state": t.state.name, **dict(zip(value_columns, values, strict=False)),
-                     **t.params, "seconds": t.user_attrs.get("seconds", math.nan)})  # fmt: skip
+                     **t.params, "chunks": t.user_attrs.get("chunks"),
+                     "seconds": t.user_attrs.get("seconds", math.nan)})  # fmt: skip
     return TuneResult(study, scenario, untuned, chosen, len(optuna_study.best_trials), rows, workers,
                       importances(optuna_study) if len(objectives) == 1 else {})  # fmt: skip
 
@@ -327,14 +329,17 @@ def untuned_values(study: Study, entry: FilterEntry, scenario: Scenario) -> dict
     return values
 
 
-def finished_trials(storage: Path, name: str) -> int:
-    """How many trials of the study ``name`` in ``storage`` are finished (complete or pruned)."""
+def finished_trials(storage: Path, name: str) -> tuple[int, float]:
+    """How many trials of the study ``name`` in ``storage`` are finished (complete or pruned),
+    and the best first objective among the complete ones (inf if none)."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
         found = optuna.load_study(study_name=name, storage=f"sqlite:///{storage}")
     except KeyError:
-        return 0
+        return 0, math.inf
     states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
-    return len(found.get_trials(deepcopy=False, states=states))
+    done = found.get_trials(deepcopy=False, states=states)
+    values = [t.values[0] for t in done if t.state == optuna.trial.TrialState.COMPLETE and t.values]
+    return len(done), min(values, default=math.inf)

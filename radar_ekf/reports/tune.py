@@ -27,7 +27,8 @@ REFERENCE_LABELS = {"before_maneuver": "before the manoeuvre", "after_maneuver":
 
 def trials_frame(result: TuneResult) -> pd.DataFrame:
     """trials.csv: a trial per row; its values as Optuna was told them (7 significant digits),
-    its settings at full precision (they rebuild the trial exactly), its seconds to 1 ms."""
+    its settings at full precision (they rebuild the trial exactly), the chunks of tuning runs
+    it filtered (fewer than all: pruned there), its seconds to 1 ms."""
     frame = pd.DataFrame(result.trials)
     if "seconds" in frame:
         frame["seconds"] = frame["seconds"].round(3)

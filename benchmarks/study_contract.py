@@ -1,0 +1,115 @@
+"""The numerical contract of the committed tuning studies (docs/numerical-contract.md, "Tuning
+studies"): every committed trial of results/<study>/trials.csv filtered again at its settings,
+in a process of its own under each code path of numerical_contract.py (NumPy's baseline,
+OpenBLAS's older kernels, numba's generic x86-64, glibc's libm without FMA, all of them), and
+its value (at the chunk where it finished or was pruned, at the 7 digits Optuna was told)
+compared with the committed one.
+
+A trial whose value moves by more than one unit of its 7th digit under some code path is
+chaotic at its settings (a CT model whose turn rate spins off, say): ``--write-chaotic`` lists
+them with the largest move seen in ``results/<study>/chaotic_trials.csv``, which
+tests/integration/test_committed_studies.py allows three times that move, as it does
+results/chaotic.csv's values.
+
+    python benchmarks/study_contract.py [--write-chaotic]     # about 15 minutes on 2 cores
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from numerical_contract import SETTINGS  # noqa: E402
+
+from tests.contract import WRITTEN_DIGITS  # noqa: E402
+
+STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2")
+ONE_WRITTEN_UNIT = 2 * WRITTEN_DIGITS
+
+
+def committed_settings(row: pd.Series, space: dict[str, object]) -> dict[str, float | int | str]:
+    """A trials.csv row's settings, typed as the study's space gives them."""
+    out: dict[str, float | int | str] = {}
+    for path, parameter in space.items():
+        value = row[path]
+        if getattr(parameter, "choice", None) is not None:
+            out[path] = value if isinstance(value, str) else float(value)
+        elif getattr(parameter, "integer", None) is not None:
+            out[path] = int(value)
+        else:
+            out[path] = float(value)
+    return out
+
+
+def evaluate(out: Path) -> None:
+    """Every committed trial of every study filtered again here: study, number, value."""
+    from radar_ekf.experiments.filter_choice import default_filters
+    from radar_ekf.experiments.tuning import TrialTask, evaluate_trial, written
+    from radar_ekf.scenario.study_loading import load_study
+
+    rows = []
+    for name in STUDIES:
+        study, scenario, entry = load_study(ROOT / "studies" / f"{name}.yaml", default_filters)
+        trials = pd.read_csv(ROOT / "results" / name / "trials.csv")
+        for _, row in trials.iterrows():
+            task = TrialTask(scenario, entry, committed_settings(row, study.space), study.objectives, study.runs, {})
+            steps = evaluate_trial(task).steps
+            rows.append({"study": name, "number": int(row["number"]), "value": written(steps[int(row["chunks"]) - 1])})
+    pd.DataFrame(rows).to_csv(out, index=False)
+
+
+def moves(fresh: pd.DataFrame) -> pd.DataFrame:
+    """Each trial's relative move from its committed value."""
+    parts = []
+    for name in STUDIES:
+        committed = pd.read_csv(ROOT / "results" / name / "trials.csv")
+        mine = fresh[fresh["study"] == name].set_index("number")["value"].reindex(committed["number"])
+        x, y = mine.to_numpy(dtype=float), committed["value"].to_numpy(dtype=float)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            relative = np.where(x == y, 0.0, np.abs(x - y) / np.maximum(np.abs(x), np.abs(y)))
+        parts.append(pd.DataFrame({"study": name, "number": committed["number"], "relative": relative}))
+    return pd.concat(parts, ignore_index=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--write-chaotic", action="store_true", help="write results/<study>/chaotic_trials.csv")
+    parser.add_argument("--evaluate", type=Path, help=argparse.SUPPRESS)  # one code path, in this process
+    args = parser.parse_args()
+    if args.evaluate is not None:
+        evaluate(args.evaluate)
+        return
+    seen = []
+    with tempfile.TemporaryDirectory() as scratch:
+        for label, env in {"default": {}, **SETTINGS}.items():
+            out = Path(scratch) / f"{label.replace(' ', '_')}.csv"
+            full_env = dict(os.environ, **env)  # numba's cache keys its code by the CPU it targets
+            subprocess.run([sys.executable, __file__, "--evaluate", str(out)], env=full_env, check=True, cwd=ROOT)
+            moved = moves(pd.read_csv(out)).assign(setting=label)
+            seen.append(moved)
+            worst = moved.groupby("study")["relative"].max()
+            chaotic = moved[moved["relative"] > ONE_WRITTEN_UNIT].groupby("study").size()
+            print(f"{label}: largest move " + ", ".join(f"{s} {worst[s]:.2g} ({chaotic.get(s, 0)} trials past one "
+                                                         "written unit)" for s in STUDIES), flush=True)  # fmt: skip
+    table = pd.concat(seen, ignore_index=True)
+    if args.write_chaotic:
+        for name in STUDIES:
+            mine = table[(table["study"] == name) & (table["relative"] > ONE_WRITTEN_UNIT)]
+            listed = mine.groupby("number")["relative"].max().rename("largest_relative_move").reset_index()
+            listed.to_csv(ROOT / "results" / name / "chaotic_trials.csv", index=False, float_format="%.3g")
+            print(f"results/{name}/chaotic_trials.csv: {len(listed)} trials")
+
+
+if __name__ == "__main__":
+    main()
