@@ -114,6 +114,24 @@ def test_comparison_on_a_cluster_equals_one_process(tmp_path: Path) -> None:
     assert a[keep].reset_index(drop=True).equals(b[keep].reset_index(drop=True))
 
 
+def test_a_study_on_a_cluster_of_two_makes_the_trials_of_two_jobs(tmp_path: Path) -> None:
+    """tune on a LocalCluster of 2 workers asks rounds of 2, as --jobs 2 does: the same trials."""
+    import yaml
+
+    study = tmp_path / "study.yaml"
+    study.write_text(yaml.safe_dump({
+        "scenario": str(SCENARIOS / "s2-compare.yaml"), "filter": "ekf-chi2", "trials": 4, "runs": 8,
+        "validation_runs": 4, "seed": 3,
+        "space": {"sigma_w_mps2": {"log_uniform": [0.03, 3]}, "q_factor": {"log_uniform": [2, 1000]}},
+    }), encoding="utf-8")  # fmt: skip
+    for name, where in (("jobs", ["--jobs", "2"]), ("dask", ["--cluster", "local:2"])):
+        done = subprocess.run(cli("tune", str(study), "--out", str(tmp_path / name), "-q", *where), env=ENV,
+                              capture_output=True, text=True)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+    a, b = (pd.read_csv(tmp_path / name / "trials.csv").drop(columns="seconds") for name in ("jobs", "dask"))
+    assert a.equals(b) and len(a) == 4
+
+
 def test_cluster_without_dask_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     result = CliRunner().invoke(main, ["sweep", str(NOISE_SWEEP), "--out", str(tmp_path / "x"), "--cluster", "local:2"])
