@@ -5,7 +5,8 @@ OpenBLAS's older kernels, numba's generic x86-64, glibc's libm without FMA, all 
 its value (at the chunk where it finished or was pruned, at the 7 digits Optuna was told)
 compared with the committed one.
 
-A trial whose value moves by more than one unit of its 7th digit under some code path is
+A trial whose value moves by more than 1e-6 relative (one unit of its 7th digit for a leading
+digit 1, up to ten for a leading 9) under some code path is
 chaotic at its settings (a CT model whose turn rate spins off, say): ``--write-chaotic`` lists
 them with the largest move seen in ``results/<study>/chaotic_trials.csv``, which
 tests/integration/test_committed_studies.py allows three times that move, as it does

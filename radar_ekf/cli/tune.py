@@ -94,7 +94,10 @@ def tune(
             what = "pruned" if value is None else f"{value:.4g}"
             click.echo(f"  trial {number}: {what} (best {best[0]:.4g})", err=True)
 
-    already, best[0] = finished_trials(storage, study.name) if resume else (0, math.inf)  # the bar goes on from there
+    try:
+        already, best[0] = finished_trials(storage, study.name) if resume else (0, math.inf)  # the bar goes on
+    except InputError as exc:
+        fail(exc.line())
     if progress is not None:
         progress(min(already, wanted), wanted)
     # Ctrl-C ends the study at the end of the running round of trials (Optuna's bookkeeping is not safe
@@ -133,8 +136,8 @@ def tune(
                          "writes them")  # fmt: skip
     if not quiet:
         tuned, untuned = result.best.validation_values[0], result.untuned.validation_values[0]
-        front = f"a Pareto front of {result.front_size}, {len(result.chosen)} validated; first" if len(
-            result.chosen) > 1 or result.front_size > 1 else "best"  # fmt: skip
+        pareto = len(study.objectives) > 1
+        front = f"a Pareto front of {result.front_size}, {len(result.chosen)} validated; first" if pareto else "best"
         click.echo(
             f"{study.name}: {len(result.trials)} trials in {time.perf_counter() - started:.1f} s; {front} "
             f"{result.best.tuning_values[0]:.4g} on the tuning runs, {tuned:.4g} on the validation runs "

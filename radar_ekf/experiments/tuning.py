@@ -17,7 +17,9 @@ changes. Objectives (:func:`objective_value`), each minimised:
   ``reference:`` table (the paper's Table 2), :func:`reference_distance`;
 - ``{quantity, phase}``: one figure of compare.csv in one phase.
 
-A setting that loses any tuning run (a filter failure) scores ``inf``: it is not a candidate.
+A setting that loses any tuning run (a filter failure), or whose values the scenario refuses
+together (each range's ends are checked when the study is read, one path at a time), scores
+``inf``: it is not a candidate.
 Pruning: the runs are filtered in (at least) :data:`PRUNING_STEPS` chunks; after each but the
 last the first objective over the runs so far is compared with the threshold the study sent
 for that chunk (:func:`is_pruned`).
@@ -33,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from radar_ekf.errors import InputError
 from radar_ekf.experiments.bound_sums import BoundSums
 from radar_ekf.experiments.filter_choice import ResolvedFilter, resolve_filter
 from radar_ekf.experiments.filter_runs import run_filter
@@ -112,7 +115,14 @@ class TuningRuns:
 
 
 def objective_value(reduced: FilterAccumulator, objective: Objective, scenario: Scenario) -> float:
-    """One objective for one filter's runs so far (module docstring); ``inf`` if a run failed."""
+    """One objective for one filter's runs so far (module docstring); ``inf`` if a run failed
+    or the objective has nothing to measure yet (a phase no run has reached: NaN would make
+    Optuna fail the trial)."""
+    value = _objective_value(reduced, objective, scenario)
+    return math.inf if math.isnan(value) else value
+
+
+def _objective_value(reduced: FilterAccumulator, objective: Objective, scenario: Scenario) -> float:
     if any((part >= 0).any() for part in reduced.parts["failed_at"]):
         return math.inf
     phases = reduced.phases
@@ -233,7 +243,10 @@ def evaluate_trial(task: TrialTask) -> TrialOutcome:
     :func:`is_pruned`; the objectives over all the runs if it was not."""
     started = time.perf_counter()
     runs = tuning_runs(task.scenario, task.runs)
-    scenario, entry = with_values(task.scenario, task.entry, task.values, "space")
+    try:
+        scenario, entry = with_values(task.scenario, task.entry, task.values, "space")
+    except InputError:  # a combination of values the scenario refuses (the ends were checked one by one)
+        return TrialOutcome([math.inf], tuple(math.inf for _ in task.objectives), time.perf_counter() - started)
     resolved = resolve_filter(scenario, entry)
     steps: list[float] = []
     last = len(runs.chunks) - 1

@@ -128,7 +128,8 @@ def pruning_thresholds(optuna_study: typing.Any) -> dict[int, float]:
     if len(complete) < PRUNING_STARTUP:
         return {}
     steps = {s for t in complete for s in t.intermediate_values if s >= 1}
-    return {s: float(np.median([t.intermediate_values[s] for t in complete if s in t.intermediate_values]))
+    # nanmedian: Optuna's percentile over the trials ignores NaN (none is told here: objective_value)
+    return {s: float(np.nanmedian([t.intermediate_values[s] for t in complete if s in t.intermediate_values]))
             for s in sorted(steps)}  # fmt: skip
 
 
@@ -158,11 +159,12 @@ def run_study(
     # The durable study is study.db (Optuna's RDB storage), written a finished trial at a time;
     # the sampler works on a copy in memory (an RDB write per suggestion and report cost 55 ms a
     # trial, a third of a trial's filtering). A round an interrupt cuts short is never written.
-    durable = optuna.create_study(study_name=study.name, storage=f"sqlite:///{storage}", directions=directions,
-                                  load_if_exists=resume)  # fmt: skip
-    if len(durable.directions) != len(objectives):
-        raise InputError(str(storage), "", f"holds a study of {len(durable.directions)} objective(s), the file "
-                         f"asks for {len(objectives)}; use --force to start again")  # fmt: skip
+    durable = _open_storage(storage, study.name, directions, resume)
+    defined = definition(study, scenario, entry)
+    if durable.user_attrs.get("definition", defined) != defined:
+        raise InputError(str(storage), "", "holds a study of another definition (its scenario, filter, space, "
+                         "objectives, runs or seed changed); use --force to start again")  # fmt: skip
+    durable.set_user_attr("definition", defined)
     finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
     optuna_study = optuna.create_study(study_name=study.name, directions=directions)
     optuna_study.add_trials(durable.get_trials(deepcopy=False, states=finished))
@@ -195,7 +197,39 @@ def run_study(
                 durable.add_trial(_tell(optuna_study, trial, outcome, single))
                 if on_trial is not None:
                     on_trial(trial.number, None if outcome.values is None else outcome.values[0], task.values)
+    if should_stop is not None and should_stop():  # asked for during the last round: no validation
+        raise StudyInterrupted(len(optuna_study.get_trials(deepcopy=False, states=finished)))
     return _validated(study, scenario, entry, optuna_study, width)
+
+
+def definition(study: Study, scenario: Scenario, entry: FilterEntry) -> str:
+    """A digest of what a study's trials depend on (not its trial count, validation runs or
+    description): a resumed study must be the same study."""
+    import hashlib
+
+    parts = [study.model_dump_json(include={"space", "objective", "runs", "seed"}), scenario.model_dump_json(),
+             entry.model_dump_json()]  # fmt: skip
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
+
+
+def _open_storage(storage: Path, name: str, directions: list[typing.Any], resume: bool) -> typing.Any:
+    """The study in ``storage`` (SQLite), made if new; an unreadable file is one InputError."""
+    import optuna
+
+    try:
+        durable = optuna.create_study(study_name=name, storage=f"sqlite:///{storage}", directions=directions,
+                                      load_if_exists=resume)  # fmt: skip
+    except (optuna.exceptions.DuplicatedStudyError, optuna.exceptions.StorageInternalError, RuntimeError,
+            ValueError) as exc:  # fmt: skip
+        raise InputError(str(storage), "", f"cannot use it as a study ({type(exc).__name__}: {exc}); use --force "
+                         "to start again") from None  # fmt: skip
+    except Exception as exc:  # SQLAlchemy's: not an SQLite file, locked, another schema
+        raise InputError(str(storage), "", f"cannot open it as a study ({type(exc).__name__}); use --force to "
+                         "start again") from None  # fmt: skip
+    if len(durable.directions) != len(directions):
+        raise InputError(str(storage), "", f"holds a study of {len(durable.directions)} objective(s), the file "
+                         f"asks for {len(directions)}; use --force to start again")  # fmt: skip
+    return durable
 
 
 def _tell(optuna_study: typing.Any, trial: typing.Any, outcome: TrialOutcome, single: bool) -> typing.Any:
@@ -339,6 +373,9 @@ def finished_trials(storage: Path, name: str) -> tuple[int, float]:
         found = optuna.load_study(study_name=name, storage=f"sqlite:///{storage}")
     except KeyError:
         return 0, math.inf
+    except Exception as exc:  # SQLAlchemy's or Optuna's: not a study file
+        raise InputError(str(storage), "", f"cannot open it as a study ({type(exc).__name__}); use --force to "
+                         "start again") from None  # fmt: skip
     states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
     done = found.get_trials(deepcopy=False, states=states)
     values = [t.values[0] for t in done if t.state == optuna.trial.TrialState.COMPLETE and t.values]

@@ -2,9 +2,9 @@
 with one job) hold what the code computes today, under the numerical contract
 (docs/numerical-contract.md, "Tuning studies"):
 
-- their first 12 trials (the 10 random start-up trials and TPE's first proposals) and their
+- their first 12 trials (the untuned trial 0, 9 random start-up trials and TPE's first two proposals) and their
   first 4 pruned ones, each filtered again at its committed settings: its value (at the chunk where it
-  finished or was pruned) within one unit of the 7th digit Optuna was told, or, for a trial
+  finished or was pruned) within 1e-6 relative of the value Optuna was told (at 7 digits), or, for a trial
   benchmarks/study_contract.py found chaotic at its settings (results/<study>/chaotic_trials.csv),
   within three times the largest move seen there;
 - the untuned entry and the winner filtered again, on the tuning and the validation runs:
@@ -35,7 +35,9 @@ from tests.contract import CHAOTIC_MARGIN, FLOAT_ORDER, WRITTEN_DIGITS
 STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2")
 FIRST_TRIALS = 12  # past the 10 random start-up trials: TPE's own proposals begin
 PRUNED_TRIALS = 4  # and the first pruned ones (pruning starts once 10 trials are complete)
-ONE_WRITTEN_UNIT = 2 * WRITTEN_DIGITS  # two values each rounded to 7 digits: one unit of the 7th apart at most
+# two values each rounded to 7 significant digits: 1e-6 relative is one unit of the 7th digit
+# for a value with leading digit 1, and up to ten units for a leading 9 (a looser check there)
+ONE_WRITTEN_UNIT = 2 * WRITTEN_DIGITS
 
 
 def _relative(fresh: np.ndarray, committed: np.ndarray) -> np.ndarray:
@@ -86,6 +88,8 @@ def test_the_committed_winner_validates_as_committed(name: str) -> None:
     committed = pd.read_csv(ROOT / "results" / name / "validation.csv", keep_default_na=False, na_values=[""])
     trials = pd.read_csv(ROOT / "results" / name / "trials.csv").set_index("number")
     numbers = [int(n) for n in committed["trial"].dropna().unique()]
+    complete = trials[trials["state"] == "COMPLETE"]
+    assert numbers == [int(complete["value"].idxmin())], "validation.csv holds trials.csv's best trial"
     untuned = candidate(study, scenario, entry, None, {})
     chosen = [candidate(study, scenario, entry, n, settings_of(trials.loc[n], study.space)) for n in numbers]
     fresh = validation_frame(TuneResult(study, scenario, untuned, chosen, len(chosen), [], 1))

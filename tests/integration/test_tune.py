@@ -71,18 +71,36 @@ def test_a_study_writes_its_files_and_its_first_trial_is_the_untuned_entry(tmp_p
 
 
 def test_two_jobs_give_the_same_trials_twice_on_the_same_common_runs(tmp_path: Path) -> None:
-    """Rounds of two trials: the same trials every time (whichever worker is faster), and the
-    untuned trial's value the same as in this process (the workers simulate the same runs)."""
-    path = study_file(tmp_path, trials=6)
+    """Rounds of two trials: the same trials every time (whichever worker is faster), the
+    untuned trial's value the same as in this process (the workers simulate the same runs), and
+    past the 10 start-up trials other proposals than one job's (a round is proposed before
+    either of its values is known)."""
+    path = study_file(tmp_path, trials=14)
     runs = {}
     for name, jobs in (("one", "1"), ("two", "2"), ("again", "2")):
         assert invoke("tune", str(path), "--out", str(tmp_path / name), "--jobs", jobs, "-q").exit_code == 0
         runs[name] = pd.read_csv(tmp_path / name / "trials.csv").drop(columns="seconds")
     assert runs["two"].equals(runs["again"])
     assert runs["two"].loc[0].equals(runs["one"].loc[0])
-    assert not runs["two"][["sigma_w_mps2", "q_factor"]].round(12).duplicated().any(), "a round's trials differ"
+    settings = ["sigma_w_mps2", "q_factor"]
+    assert not runs["two"][settings].round(12).duplicated().any(), "a round's trials differ"
+    assert runs["two"][settings].iloc[:10].equals(runs["one"][settings].iloc[:10]), "the start-up trials are one draw"
+    assert not runs["two"][settings].iloc[10:].equals(runs["one"][settings].iloc[10:])
     result = invoke("tune", str(path), "--out", str(tmp_path / "both"), "--jobs", "2", "--cluster", "local:2")
     assert result.exit_code == 2 and "not both" in result.output
+
+
+def test_an_objective_with_nothing_to_measure_scores_inf_and_the_study_ends(tmp_path: Path) -> None:
+    """A scenario without a manoeuvre has no 'during' phase: the objective is inf (NaN would
+    make Optuna fail every trial, and the study would never reach its count)."""
+    data = yaml.safe_load(SCENARIO.read_text(encoding="utf-8"))
+    data["target"]["maneuvers"] = []
+    (tmp_path / "straight.yaml").write_text(yaml.safe_dump(data), encoding="utf-8")
+    path = study_file(tmp_path, scenario="straight.yaml", trials=3, objective={"quantity": "position_rmse",
+                                                                             "phase": "during"})  # fmt: skip
+    assert invoke("tune", str(path), "--out", str(tmp_path / "inf"), "-q").exit_code == 0
+    trials = pd.read_csv(tmp_path / "inf" / "trials.csv")
+    assert list(trials["state"]) == ["COMPLETE"] * 3 and np.isinf(trials["value"]).all()
 
 
 def test_a_pareto_study_validates_its_front_and_best_yaml_holds_each(tmp_path: Path) -> None:
@@ -185,6 +203,16 @@ def test_bad_studies_are_one_line(tmp_path: Path) -> None:
     assert invoke("tune", str(study_file(tmp_path)), "--out", str(out), "--trials", "1", "-q").exit_code == 0
     result = invoke("tune", str(study_file(tmp_path)), "--out", str(out), "--trials", "1")
     assert result.exit_code == 2 and "use --resume" in result.output
+    # resuming with another objective, or from a file that is no study: one line, nothing mixed in
+    changed = invoke("tune", str(study_file(tmp_path, objective="anees")), "--out", str(out), "--resume")
+    assert changed.exit_code == 2 and "another definition" in changed.output, changed.output
+    assert len(changed.output.strip().splitlines()) == 1
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "study.db").write_text("not a database", encoding="utf-8")
+    result = invoke("tune", str(study_file(tmp_path)), "--out", str(broken), "--resume")
+    assert result.exit_code == 2 and "cannot open it as a study" in result.output, result.output
+    assert len(result.output.strip().splitlines()) == 1
 
 
 def test_the_api_runs_a_study_and_returns_its_trials(tmp_path: Path) -> None:
