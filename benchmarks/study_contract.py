@@ -24,7 +24,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,24 +32,11 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from numerical_contract import SETTINGS  # noqa: E402
 
-from tests.contract import WRITTEN_DIGITS  # noqa: E402
+from tests.contract import WRITTEN_DIGITS, relative_moves  # noqa: E402
+from tests.integration.test_committed_studies import settings_of  # noqa: E402
 
 STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2")
 ONE_WRITTEN_UNIT = 2 * WRITTEN_DIGITS
-
-
-def committed_settings(row: pd.Series, space: dict[str, object]) -> dict[str, float | int | str]:
-    """A trials.csv row's settings, typed as the study's space gives them."""
-    out: dict[str, float | int | str] = {}
-    for path, parameter in space.items():
-        value = row[path]
-        if getattr(parameter, "choice", None) is not None:
-            out[path] = value if isinstance(value, str) else float(value)
-        elif getattr(parameter, "integer", None) is not None:
-            out[path] = int(value)
-        else:
-            out[path] = float(value)
-    return out
 
 
 def evaluate(out: Path) -> None:
@@ -64,7 +50,7 @@ def evaluate(out: Path) -> None:
         study, scenario, entry = load_study(ROOT / "studies" / f"{name}.yaml", default_filters)
         trials = pd.read_csv(ROOT / "results" / name / "trials.csv")
         for _, row in trials.iterrows():
-            task = TrialTask(scenario, entry, committed_settings(row, study.space), study.objectives, study.runs, {})
+            task = TrialTask(scenario, entry, settings_of(row, study.space), study.objectives, study.runs, {})
             steps = evaluate_trial(task).steps
             rows.append({"study": name, "number": int(row["number"]), "value": written(steps[int(row["chunks"]) - 1])})
     pd.DataFrame(rows).to_csv(out, index=False)
@@ -76,9 +62,7 @@ def moves(fresh: pd.DataFrame) -> pd.DataFrame:
     for name in STUDIES:
         committed = pd.read_csv(ROOT / "results" / name / "trials.csv")
         mine = fresh[fresh["study"] == name].set_index("number")["value"].reindex(committed["number"])
-        x, y = mine.to_numpy(dtype=float), committed["value"].to_numpy(dtype=float)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            relative = np.where(x == y, 0.0, np.abs(x - y) / np.maximum(np.abs(x), np.abs(y)))
+        relative = relative_moves(mine.to_numpy(dtype=float), committed["value"].to_numpy(dtype=float))
         parts.append(pd.DataFrame({"study": name, "number": committed["number"], "relative": relative}))
     return pd.concat(parts, ignore_index=True)
 

@@ -72,12 +72,16 @@ def compare_differences(fresh: Path | pd.DataFrame, committed: Path | pd.DataFra
     if not a[COMPARE_KEYS].fillna("").astype(str).equals(b[COMPARE_KEYS].fillna("").astype(str)):
         raise AssertionError("the two compare tables do not hold the same rows")
     x, y = a["value"].to_numpy(dtype=float), b["value"].to_numpy(dtype=float)
+    return b[COMPARE_KEYS].assign(relative=relative_moves(x, y), fresh=x, committed=y)
+
+
+def relative_moves(fresh: np.ndarray, committed: np.ndarray) -> np.ndarray:
+    """Element by element ``|x - y| / max(|x|, |y|)``: 0 where equal (two zeros, two infs) or
+    both NaN, inf for NaN against a number."""
+    x, y = np.asarray(fresh, dtype=float), np.asarray(committed, dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.maximum(np.abs(x), np.abs(y))
-        relative = np.where(x == y, 0.0, np.abs(x - y) / scale)
-    both_nan = np.isnan(x) & np.isnan(y)
-    relative = np.where(both_nan, 0.0, np.where(np.isnan(x) != np.isnan(y), np.inf, relative))
-    return b[COMPARE_KEYS].assign(relative=relative, fresh=x, committed=y)
+        relative = np.where(x == y, 0.0, np.abs(x - y) / np.maximum(np.abs(x), np.abs(y)))
+    return np.where(np.isnan(x) & np.isnan(y), 0.0, np.where(np.isnan(x) != np.isnan(y), np.inf, relative))
 
 
 def per_run_differences(fresh: Path | pd.DataFrame, committed: Path | pd.DataFrame, file: str) -> pd.DataFrame:
@@ -91,10 +95,7 @@ def per_run_differences(fresh: Path | pd.DataFrame, committed: Path | pd.DataFra
     if not a[keys].astype(str).equals(b[keys].astype(str)):
         raise AssertionError(f"the two {file} tables do not hold the same rows")
     figures = [c for c in PER_RUN_FIGURES if c in b.columns]
-    x, y = a[figures].to_numpy(dtype=float), b[figures].to_numpy(dtype=float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        relative = np.where(x == y, 0.0, np.abs(x - y) / np.maximum(np.abs(x), np.abs(y)))
-    relative = np.where(np.isnan(x) & np.isnan(y), 0.0, np.where(np.isnan(x) != np.isnan(y), np.inf, relative))
+    relative = relative_moves(a[figures].to_numpy(dtype=float), b[figures].to_numpy(dtype=float))
     return b[["filter", "phase"]].assign(relative=relative.max(axis=1))
 
 

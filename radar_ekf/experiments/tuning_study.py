@@ -157,8 +157,8 @@ def run_study(
     objectives = study.objectives
     directions = [optuna.study.StudyDirection.MINIMIZE] * len(objectives)
     # The durable study is study.db (Optuna's RDB storage), written a finished trial at a time;
-    # the sampler works on a copy in memory (an RDB write per suggestion and report cost 55 ms a
-    # trial, a third of a trial's filtering). A round an interrupt cuts short is never written.
+    # the sampler works on a copy in memory (an RDB write per suggestion and report cost 52 ms a
+    # trial more than in memory, a third of a trial's filtering). A round an interrupt cuts short is never written.
     durable = _open_storage(storage, study.name, directions, resume)
     defined = definition(study, scenario, entry)
     if durable.user_attrs.get("definition", defined) != defined:

@@ -25,7 +25,6 @@ from pydantic import Field, model_validator
 from radar_ekf.scenario.fields import StrictModel
 
 PATH_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
-OBJECTIVES = ("worst_ratio", "anees", "reference")
 # A space path under one of these sets the scenario's own section (the filter's side: what the
 # entry inherits, its initialisation and P0), never what is simulated: the runs stay common.
 SCENARIO_SECTIONS = ("scenario.filter.", "scenario.detector.")
@@ -55,6 +54,14 @@ class SearchParameter(StrictModel):
     @property
     def kind(self) -> str:
         return next(k for k in ("uniform", "log_uniform", "integer", "choice") if getattr(self, k) is not None)
+
+    def typed(self, value: object) -> float | int | str:
+        """``value`` (a trials.csv cell, say) as this parameter's kind gives it to a trial."""
+        if self.choice is not None:
+            return value if isinstance(value, str) else float(value)  # type: ignore[arg-type]
+        if self.integer is not None:
+            return int(value)  # type: ignore[call-overload,no-any-return]
+        return float(value)  # type: ignore[arg-type]
 
     def ends(self) -> list[float | int | str]:
         """The values that bound the range (every option of a choice)."""

@@ -87,19 +87,17 @@ def _walk(data: typing.Any, parts: list[str | int]) -> tuple[typing.Any, str | i
 
 def value_at(entry: FilterEntry, dotted: str) -> Value | None:
     """The entry's value at ``dotted`` (None if unset or not there)."""
-    parts = path_parts(dotted)
-    found = _walk(entry.model_dump(), parts) if parts else None
-    if found is None:
-        return None
-    node, last = found
-    value = node[last] if isinstance(last, int) else node.get(last)
-    return value if isinstance(value, (int, float, str)) and not isinstance(value, bool) else None
+    return _value_in(entry.model_dump(), dotted)
 
 
 def scenario_value_at(scenario: Scenario, dotted: str) -> Value | None:
     """The scenario's value at ``scenario.<dotted>`` (None if unset or not there)."""
-    parts = path_parts(dotted[len(SCENARIO) :])
-    found = _walk(scenario.model_dump(), parts) if parts else None
+    return _value_in(scenario.model_dump(), dotted[len(SCENARIO) :])
+
+
+def _value_in(data: dict[str, typing.Any], dotted: str) -> Value | None:
+    parts = path_parts(dotted)
+    found = _walk(data, parts) if parts else None
     if found is None:
         return None
     node, last = found

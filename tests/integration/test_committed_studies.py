@@ -17,8 +17,6 @@ branch on another CPU), so the proposals themselves are checked on one machine o
 
 from __future__ import annotations
 
-import typing
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -30,7 +28,7 @@ from radar_ekf.reports.tune import validation_frame
 from radar_ekf.scenario.study import SearchParameter
 from radar_ekf.scenario.study_loading import load_study
 from tests.conftest import ROOT
-from tests.contract import CHAOTIC_MARGIN, FLOAT_ORDER, WRITTEN_DIGITS
+from tests.contract import CHAOTIC_MARGIN, FLOAT_ORDER, WRITTEN_DIGITS, relative_moves
 
 STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2")
 FIRST_TRIALS = 12  # past the 10 random start-up trials: TPE's own proposals begin
@@ -40,25 +38,9 @@ PRUNED_TRIALS = 4  # and the first pruned ones (pruning starts once 10 trials ar
 ONE_WRITTEN_UNIT = 2 * WRITTEN_DIGITS
 
 
-def _relative(fresh: np.ndarray, committed: np.ndarray) -> np.ndarray:
-    with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.maximum(np.abs(fresh), np.abs(committed))
-        out = np.where(fresh == committed, 0.0, np.abs(fresh - committed) / scale)
-    differ = np.isnan(fresh) != np.isnan(committed)
-    return np.where(np.isnan(fresh) & np.isnan(committed), 0.0, np.where(differ, np.inf, out))
-
-
 def settings_of(row: pd.Series, space: dict[str, SearchParameter]) -> dict[str, float | int | str]:
     """A trials.csv row's settings, typed as the study's space gives them."""
-    return {path: _setting(row[path], parameter) for path, parameter in space.items()}
-
-
-def _setting(value: typing.Any, parameter: SearchParameter) -> float | int | str:
-    if parameter.choice is not None:
-        return value if isinstance(value, str) else float(value)
-    if parameter.integer is not None:
-        return int(value)
-    return float(value)
+    return {path: parameter.typed(row[path]) for path, parameter in space.items()}
 
 
 @pytest.mark.parametrize("name", STUDIES)
@@ -72,7 +54,7 @@ def test_the_committed_trials_have_the_committed_values(name: str) -> None:
     for _, row in committed.iterrows():
         task = TrialTask(scenario, entry, settings_of(row, study.space), study.objectives, study.runs, {})
         fresh.append(written(evaluate_trial(task).steps[int(row["chunks"]) - 1]))
-    moved = _relative(np.array(fresh), committed["value"].to_numpy(dtype=float))
+    moved = relative_moves(np.array(fresh), committed["value"].to_numpy(dtype=float))
     chaotic = pd.read_csv(ROOT / "results" / name / "chaotic_trials.csv")
     seen = chaotic.set_index("number")["largest_relative_move"].reindex(committed["number"]).fillna(0.0)
     allowed = np.maximum(ONE_WRITTEN_UNIT, CHAOTIC_MARGIN * seen.to_numpy(dtype=float))
@@ -95,7 +77,7 @@ def test_the_committed_winner_validates_as_committed(name: str) -> None:
     fresh = validation_frame(TuneResult(study, scenario, untuned, chosen, len(chosen), [], 1))
     keys = ["candidate", "runs", "quantity", "phase"]
     assert fresh[keys].fillna("").astype(str).equals(committed[keys].fillna("").astype(str))
-    moved = _relative(fresh["value"].to_numpy(float), committed["value"].to_numpy(float))
+    moved = relative_moves(fresh["value"].to_numpy(float), committed["value"].to_numpy(float))
     worst = int(np.argmax(moved))
     where = list(committed.iloc[worst][keys])
     assert moved[worst] <= FLOAT_ORDER, f"{name}: {where} moved by {moved[worst]:.3g}"
