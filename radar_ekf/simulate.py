@@ -28,6 +28,8 @@ from radar_ekf.scenario.random_fields import Value, describe_assignment, draw_va
 from radar_ekf.scenario.recording import RecordedTarget
 from radar_ekf.scenario.schema import Observer, Scenario, Target
 
+CLUTTER_STREAM = 5  # the child of a run's seed its false alarms draw from (random fields draw from 4)
+
 if typing.TYPE_CHECKING:
     from radar_ekf.recorded.truth import RecordedTruth
 
@@ -97,6 +99,8 @@ class Simulation:
     seed: np.random.SeedSequence
     observer_used: FloatArray
     drawn: dict[str, Value] = field(default_factory=dict)  # this run's drawn fields (dotted path -> value)
+    clutter: FloatArray | None = None  # (T, M, 3) false alarms, NaN past clutter_count (clutter.py)
+    clutter_count: np.ndarray | None = None  # (T,)
 
     @property
     def detected(self) -> np.ndarray:
@@ -172,6 +176,8 @@ class BatchSimulation:
     observer_used: FloatArray  # (N, T, 3)
     drawn: dict[str, list[Value]] = field(default_factory=dict)  # dotted path -> each run's draw
     seen: np.ndarray | None = None  # (N, T): where the radar sees the target (coverage, truth), if known
+    clutter: FloatArray | None = None  # (N, T, M, 3): each scan's false alarms, NaN past clutter_count
+    clutter_count: np.ndarray | None = None  # (N, T)
 
     @property
     def runs(self) -> int:
@@ -201,6 +207,8 @@ class BatchSimulation:
             [self.run_maneuvers[i] for i in idx], [self.seeds[i] for i in idx], self.observer_used[idx],
             {path: [values[i] for i in idx] for path, values in self.drawn.items()},
             None if self.seen is None else self.seen[idx],
+            None if self.clutter is None else self.clutter[idx],
+            None if self.clutter_count is None else self.clutter_count[idx],
         )  # fmt: skip
 
     def run(self, i: int) -> Simulation:
@@ -215,6 +223,8 @@ class BatchSimulation:
             self.seeds[i],
             self.observer_used[i],
             {path: values[i] for path, values in self.drawn.items()},
+            None if self.clutter is None else self.clutter[i],
+            None if self.clutter_count is None else self.clutter_count[i],
         )
 
 
@@ -253,8 +263,8 @@ def simulate_batch(
 ) -> BatchSimulation:
     """Truth and noisy measurements of the runs ``run_indices`` of ``scenario``, vectorised
     over runs. Run ``i`` draws from its own streams (``run_seed``; child 0: truth process
-    noise, 1: measurement noise, 2: missed detections, 3: GPS error), so its numbers are the
-    same whichever other runs are simulated with it, in whatever order."""
+    noise, 1: measurement noise, 2: missed detections, 3: GPS error, 5: clutter), so its
+    numbers are the same whichever other runs are simulated with it, in whatever order."""
     seeds = [run_seed(scenario.seed, i, prefix) for i in run_indices]
     t = jittered_times(scenario)
     obs = scenario.observer
@@ -307,15 +317,25 @@ def simulate_batch(
     # Every run has the same truth (no process noise, nothing drawn): its range, angles and
     # coverage are computed once, the same floats as row by row.
     shared = not (wandering or scenario.is_random)
-    z = cartesian_to_polar(relative[:1] if shared else relative) + unit_noise * sigmas
+    h_true = cartesian_to_polar(relative[:1] if shared else relative)
+    z = h_true + unit_noise * sigmas
     z[..., 1] = wrap_pi(z[..., 1])
     z[missed] = np.nan
     if seen is None:
         seen = in_coverage(scenario, relative[:1] if shared else relative, observer_position)
     seen = np.broadcast_to(seen, (count, t.size))
     z[~seen] = np.nan  # outside coverage (or in a recorded flight's hole): no detection
+    clutter, clutter_count = None, None
+    if radar.clutter is not None:  # false alarms wherever the run has a truth, seen or not
+        from radar_ekf.clutter import draw_scan_clutter, padded
+
+        scans = [draw_scan_clutter(_child(seed, CLUTTER_STREAM), h_true[0 if shared else n], sigmas, radar.clutter)
+                 for n, seed in enumerate(seeds)]  # fmt: skip
+        clutter_count = np.stack([counts for _, counts in scans]) if scans else np.zeros((0, t.size), dtype=np.int64)
+        clutter = padded([points for points, _ in scans], clutter_count)
     return BatchSimulation(
         t, observer_position, target_position, target_velocity, z, run_maneuvers, seeds, observer_used, drawn, seen,
+        clutter, clutter_count,
     )  # fmt: skip
 
 

@@ -41,12 +41,15 @@ class BoundSums:
     totals: dict[str, tuple[FloatArray, FloatArray]] = field(init=False)
     counts: dict[str, np.ndarray] = field(init=False)
 
-    NAMES = ("cv", "truth")
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The bounds made: ``cv`` and ``truth``, and ``clutter`` in a scenario with clutter."""
+        return ("cv", "truth", "clutter") if self.scenario.radar.clutter is not None else ("cv", "truth")
 
     def __post_init__(self) -> None:
         self.fixed = None if self.scenario.is_random else first_run_bounds(self.scenario, self.prefix)
-        self.totals = {name: (np.zeros(self.t.size), np.zeros(self.t.size)) for name in self.NAMES}
-        self.counts = {name: np.zeros(self.t.size, dtype=np.int64) for name in self.NAMES}
+        self.totals = {name: (np.zeros(self.t.size), np.zeros(self.t.size)) for name in self.names}
+        self.counts = {name: np.zeros(self.t.size, dtype=np.int64) for name in self.names}
 
     def chunk(self, batch: BatchSimulation) -> dict[str, tuple[FloatArray, FloatArray]]:
         """Each bound's (position, velocity) per run and step of ``batch`` (runs, T), NaN where none."""
@@ -68,7 +71,7 @@ class BoundSums:
         if self.fixed is not None:
             return self.fixed
         out = []
-        for name in self.NAMES:
+        for name in self.names:
             count = self.counts[name]
             has = count > 0
             position, velocity = (np.sqrt(total[has] / count[has]) for total in self.totals[name])

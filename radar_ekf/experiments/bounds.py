@@ -1,4 +1,4 @@
-"""A scenario's two PCRLBs (bounds.py) along its planned trajectory, from run 0's start:
+"""A scenario's PCRLBs (bounds.py) along its planned trajectory, from run 0's start:
 
 - ``cv``: the filter's own model, the scenario's base Q (``filter.sigma_w_mps2``) at every
   step: what a tracker could reach if the target moved as the filter assumes;
@@ -21,7 +21,7 @@ from radar_ekf.bounds import Bound, information_recursion_runs, maneuver_departu
 from radar_ekf.filters.base import FilterSetup
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, measurement_noise, process_noise
-from radar_ekf.scenario.schema import Scenario
+from radar_ekf.scenario.schema import Scenario, radar_sigmas
 from radar_ekf.simulate import in_coverage, maneuver_intervals, noise_free_truth
 
 
@@ -92,13 +92,29 @@ def run_bounds(
     covered = seen
     if covered is None and (radar.coverage is not None or holes.any()):
         covered = in_coverage(scenario, truth_state[..., 3:], observer_position) & ~holes
+    detection = {"cv": radar.p_detect, "truth": radar.p_detect}
+    if radar.clutter is not None:  # the truth's bound with the clutter's information reduction factor
+        steps["clutter"] = steps["truth"]
+        detection["clutter"] = clutter_information_factor(scenario)
     out = {
-        name: information_recursion_runs(t, truth_state, start, P0, shared, drawn, noise, radar.p_detect, covered)
+        name: information_recursion_runs(t, truth_state, start, P0, shared, drawn, noise, detection[name], covered)
         for name, (shared, drawn) in steps.items()
     }
     for position, velocity in out.values():
         position[holes], velocity[holes] = np.nan, np.nan
     return out
+
+
+def clutter_information_factor(scenario: Scenario) -> float:
+    """q of clutter_bound.py for the scenario's clutter density (whitened by R: lambda
+    sigma_r sigma_b sigma_e), ``radar.p_detect`` and ``radar.clutter.bound_gate_probability``."""
+    from radar_ekf.clutter_bound import information_reduction_factor
+
+    radar = scenario.radar
+    assert radar.clutter is not None
+    sigmas = radar_sigmas(radar)
+    whitened = radar.clutter.density(sigmas) * float(np.prod(sigmas))
+    return information_reduction_factor(whitened, radar.p_detect, radar.clutter.bound_gate_probability)[0]
 
 
 def coasted_through_holes(t: FloatArray, position: FloatArray, velocity: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -9,10 +9,17 @@ import typing
 from dataclasses import dataclass
 
 from radar_ekf.detector import DetectorSettings
-from radar_ekf.filters.base import ImmSettings, TurnModel
+from radar_ekf.filters.base import (
+    ASSOCIATION_METHODS,
+    NEAREST_NEIGHBOUR,
+    AssociationSettings,
+    ImmSettings,
+    TurnModel,
+)
 from radar_ekf.scenario.filter_entries import (
     DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS,
     DEFAULT_TURN_RATE_NOISE_DPS2,
+    Association,
     EkfFilter,
     FilterEntry,
     ImmFilter,
@@ -21,7 +28,7 @@ from radar_ekf.scenario.filter_entries import (
     TurnSettings,
     UkfFilter,
 )
-from radar_ekf.scenario.schema import Scenario
+from radar_ekf.scenario.schema import Scenario, radar_sigmas
 
 DEFAULT_RHO = 0.8  # Bar-Shalom et al. 2001, sec. 11.2.2: effective window 1 / (1 - rho) = 5
 
@@ -64,6 +71,7 @@ class ResolvedFilter:
     plugin: str | None = None  # an installed plugin's name (kind "plugin")
     params: tuple[tuple[str, typing.Any], ...] = ()  # the plugin's params, in the file's order
     factory: typing.Any = None  # a plugin factory handed to the API directly (extra_filters)
+    association: AssociationSettings | None = None  # picks from the scan; None: given the target's detection
 
     @property
     def decides(self) -> bool:
@@ -86,6 +94,8 @@ class ResolvedFilter:
             )
             return f"IMM, {levels}"
         base = f"{kind}{'-CT' if self.turn else ''}, {describe_motion(self.sigma_w, self.turn)}"
+        if self.association is not None:
+            base = f"{base}, {describe_association(self.association)}"
         if self.q_policy == "fixed":
             return f"{base}, fixed Q"
         if self.q_policy == "chi2_window":
@@ -100,6 +110,31 @@ def describe_motion(sigma_w: float, turn: TurnModel | None) -> str:
         return text
     noise, sigma0 = math.degrees(turn.turn_rate_noise), math.degrees(turn.initial_turn_rate_sigma)
     return f"CT {text}, sigma_omega {noise:g} deg/s^2, omega0 sigma {sigma0:g} deg/s"
+
+
+def describe_association(association: AssociationSettings) -> str:
+    """``PDA gate 0.99, P_D 1, lambda 94.2 /(m rad^2)`` or ``NN gate 0.99``."""
+    gate = f"gate {association.gate_probability:g}"
+    if association.method == NEAREST_NEIGHBOUR:
+        return f"NN {gate}"
+    density = "estimated" if association.clutter_density <= 0.0 else f"{association.clutter_density:.4g} /(m rad^2)"
+    return f"PDA {gate}, P_D {association.p_detect:g}, lambda {density}"
+
+
+def association_settings(scenario: Scenario, entry: Association | None) -> AssociationSettings | None:
+    """An entry's association with its defaults from the scenario: P_D from ``radar.p_detect``,
+    the density from ``radar.clutter`` (0 without clutter; ``estimated``: 0, the kernels' code for it)."""
+    if entry is None:
+        return None
+    radar = scenario.radar
+    if entry.clutter_density == "estimated":
+        density = 0.0
+    elif entry.clutter_density is not None:
+        density = float(entry.clutter_density)
+    else:
+        density = 0.0 if radar.clutter is None else radar.clutter.density(radar_sigmas(radar))
+    p_detect = radar.p_detect if entry.p_detect is None else entry.p_detect
+    return AssociationSettings(ASSOCIATION_METHODS[entry.method], entry.gate_probability, p_detect, density)
 
 
 def turn_model(entry: TurnSettings, motion: str) -> TurnModel | None:
@@ -157,7 +192,9 @@ def resolve_filter(scenario: Scenario, entry: FilterEntry) -> ResolvedFilter:
         sp = entry.sigma_points
         points = (sp.alpha, sp.beta, sp.kappa)
     turn = turn_model(entry, entry.motion) if isinstance(entry, EkfFilter) else None
-    return ResolvedFilter(entry.name, entry.kind, entry.q_policy, sigma_w, detector, sigma_points=points, turn=turn)
+    association = association_settings(scenario, entry.association) if isinstance(entry, EkfFilter) else None
+    return ResolvedFilter(entry.name, entry.kind, entry.q_policy, sigma_w, detector, sigma_points=points, turn=turn,
+                          association=association)  # fmt: skip
 
 
 def resolved_filters(scenario: Scenario) -> list[ResolvedFilter]:

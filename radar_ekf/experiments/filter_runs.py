@@ -5,6 +5,7 @@ or the filterpy reference run by run (here, on a process pool or on Dask). The M
 from __future__ import annotations
 
 import time
+import typing
 from concurrent.futures import Executor
 
 import numpy as np
@@ -30,10 +31,13 @@ def scenario_filter(scenario: Scenario, name: str) -> ResolvedFilter:
 
 
 def reference_tracks(
-    resolved: ResolvedFilter, t: FloatArray, z: FloatArray, observer: FloatArray, setups: list[FilterSetup]
-) -> tuple[list[FilterTrack], float]:
+    resolved: ResolvedFilter, t: FloatArray, z: FloatArray, observer: FloatArray, setups: list[FilterSetup],
+    clutter: FloatArray | None = None, clutter_count: np.ndarray | None = None,
+) -> tuple[list[FilterTrack], float]:  # fmt: skip
     """Runs ``z`` (n, T, 3) of one filter on the filterpy reference engine, one after the
-    other; returns the tracks and the CPU seconds this process spent (a worker's unit of work)."""
+    other (with their false alarms ``clutter`` (n, T, M, 3), ``clutter_count`` (n, T), read by
+    a filter that associates); returns the tracks and the CPU seconds this process spent (a
+    worker's unit of work)."""
     started = time.process_time()
     if resolved.kind == "plugin":
         from radar_ekf.experiments.plugins import load_factory
@@ -58,7 +62,12 @@ def reference_tracks(
     else:
         from radar_ekf.filters.reference.ekf import run_filterpy_ekf
 
-        tracks = [run_filterpy_ekf(t, z[i], observer[i], s) for i, s in enumerate(setups)]
+        def scans(i: int) -> dict[str, typing.Any]:
+            if clutter is None or clutter_count is None:
+                return {}
+            return {"clutter": clutter[i], "clutter_count": clutter_count[i]}
+
+        tracks = [run_filterpy_ekf(t, z[i], observer[i], s, **scans(i)) for i, s in enumerate(setups)]
     return tracks, time.process_time() - started
 
 
@@ -90,17 +99,22 @@ def run_engine(
         else:
             from radar_ekf.filters.fast.ekf import run_fast_ekf
 
-            track = run_fast_ekf(t, z, obs, truth, setups)
+            track = run_fast_ekf(t, z, obs, truth, setups, clutter=batch.clutter, clutter_count=batch.clutter_count)
         return track, time.process_time() - started
     if engine != "filterpy":
         raise ValueError(f"unknown engine {engine!r}")
     runs = len(setups)
     if executor is None or runs < 2:
-        tracks, cpu = reference_tracks(resolved, t, z, obs, setups)
+        tracks, cpu = reference_tracks(resolved, t, z, obs, setups, batch.clutter, batch.clutter_count)
     else:
         parts_of = max(1, min(workers, runs))
         chunks = [c for c in np.array_split(np.arange(runs), parts_of) if c.size]
-        futures = [executor.submit(reference_tracks, resolved, t, z[c], obs[c], [setups[i] for i in c]) for c in chunks]
+        scans = (batch.clutter, batch.clutter_count)
+        futures = [
+            executor.submit(reference_tracks, resolved, t, z[c], obs[c], [setups[i] for i in c],
+                            *(None if a is None else a[c] for a in scans))
+            for c in chunks
+        ]  # fmt: skip
         parts = [result_of(f, cluster) for f in futures]
         tracks = [tr for part, _ in parts for tr in part]
         cpu = sum(seconds for _, seconds in parts)
@@ -123,7 +137,7 @@ def run_filter(
     loaded). ``executor``/``workers``: where and in how many parts the reference engine's runs go."""
     setups = filter_setups(
         scenario, batch.t, batch.z, batch.observer_used, resolved.detector.adapt,
-        detector=resolved.detector, sigma_w=resolved.sigma_w, turn=resolved.turn,
+        detector=resolved.detector, sigma_w=resolved.sigma_w, turn=resolved.turn, association=resolved.association,
     )  # fmt: skip
     engine = engine_for(resolved, engine)
     if engine == "fast" and warm_up:

@@ -39,21 +39,29 @@ from radar_ekf.metrics import (
 )
 from radar_ekf.phases import Intervals, run_phase_masks
 from radar_ekf.reduction import PhaseSums, ProbabilityHistograms, StepSums, run_phase_sums, squared_errors
-from radar_ekf.scenario.schema import Scenario
+from radar_ekf.scenario.clutter import TrackLoss
+from radar_ekf.scenario.schema import Scenario, radar_sigmas
 from radar_ekf.simulate import (
     BatchSimulation,
     jittered_times,
     maneuver_intervals,
     simulate_batch,
 )
+from radar_ekf.track_loss import loss_steps, measurement_distances
 
 CHUNK_BYTES = 96 * 2**20  # working set of one chunk: truth, measurements, a track and its metrics
 BYTES_PER_RUN_STEP = 8 * 64  # ~64 float64 per run and sample while a chunk is evaluated (measured)
 
 
-def default_chunk_runs(steps: int) -> int:
-    """Runs per chunk: as many as fit ``CHUNK_BYTES`` at ``steps`` samples a run."""
-    return max(1, CHUNK_BYTES // (BYTES_PER_RUN_STEP * max(steps, 1)))
+def default_chunk_runs(steps: int, scenario: Scenario | None = None) -> int:
+    """Runs per chunk: as many as fit ``CHUNK_BYTES`` at ``steps`` samples a run, with a
+    scenario's clutter padded to its widest scan (the mean plus 6 Poisson sigmas, 24 bytes each)."""
+    per_step = BYTES_PER_RUN_STEP
+    clutter = None if scenario is None else scenario.radar.clutter
+    if scenario is not None and clutter is not None:
+        mean = clutter.expected_per_scan(radar_sigmas(scenario.radar))
+        per_step += int(24 * (mean + 6.0 * mean**0.5 + 1.0))
+    return max(1, CHUNK_BYTES // (per_step * max(steps, 1)))
 
 
 REDUCERS = 2  # filters whose chunk tracks are reduced side by side (threads)
@@ -80,6 +88,7 @@ class FilterSummary:
     phases: PhaseSums  # per-phase sums with each run's own phases (compare.csv's RMSEs and ratios)
     maneuver_spans: FloatArray  # (N, manoeuvres, 2): each run's (start, end) times, its own when drawn
     run_phases: FloatArray  # (N, phases, 3): each run's phase sums (reduction.run_phase_sums)
+    lost_at: np.ndarray  # (N,) sample from which run n's track is lost (track_loss.py), -1 if never
     cpu_seconds: float = 0.0  # of the filtering (all threads and worker processes)
     wall_seconds: float = 0.0
 
@@ -104,6 +113,7 @@ class FilterAccumulator:
     t: FloatArray
     t0: float
     tolerances: dict[str, float]
+    loss: tuple[FloatArray, TrackLoss]  # R's standard deviations (m, rad, rad) and the loss definition
     bound_names: tuple[str, ...] = ()
     sums: StepSums = field(init=False)
     phases: PhaseSums = field(init=False)
@@ -117,7 +127,8 @@ class FilterAccumulator:
         cls, scenario: Scenario, resolved: ResolvedFilter, t: FloatArray, bound_names: tuple[str, ...] = ()
     ) -> FilterAccumulator:
         """Phases start at the earliest time any run's filter can start, whatever the chunk holds."""
-        return cls(resolved, t, earliest_start(t, scenario.filter.init), tolerances_of(scenario), bound_names)
+        loss = (np.array(radar_sigmas(scenario.radar)), scenario.track_loss)
+        return cls(resolved, t, earliest_start(t, scenario.filter.init), tolerances_of(scenario), loss, bound_names)
 
     def __post_init__(self) -> None:
         self.sums = StepSums(self.t.size)
@@ -125,7 +136,7 @@ class FilterAccumulator:
         if self.resolved.imm is not None:
             self.modes = ProbabilityHistograms(self.t.size, self.resolved.imm.models)
         self.parts = {"convergence": [], "detector": [], "failed_at": [], "reason": [], "peak": [], "maneuvers": [],
-                      "run_phases": []}  # fmt: skip
+                      "run_phases": [], "lost_at": []}  # fmt: skip
 
     def add(self, batch: BatchSimulation, truth: dict[str, FloatArray], track: BatchTrack, chunk: ChunkFacts) -> None:
         """Reduce one chunk's track (``truth``: the chunk's true course, speed, elevation;
@@ -145,6 +156,9 @@ class FilterAccumulator:
         self.parts["peak"].append(peak_position_errors(self.t, squared["position"], runs))
         self.parts["maneuvers"].append(maneuver_array(runs))
         self.parts["run_phases"].append(run_phase_sums(valid, squared, chunk.phases))
+        sigmas, loss = self.loss
+        distance = measurement_distances(track.x, batch.filter_truth, sigmas)
+        self.parts["lost_at"].append(loss_steps(distance, track.failed_at, loss.sigmas, loss.scans))
 
     def convergence(self) -> dict[tuple[str, str], FloatArray]:
         """(phase, parameter) -> each run's convergence time so far (N,), NaN = not converged."""
@@ -167,7 +181,7 @@ class FilterAccumulator:
             DetectorColumns.concatenate(self.parts["detector"]), np.concatenate(self.parts["failed_at"]),
             np.concatenate(self.parts["reason"]), np.concatenate(self.parts["peak"]), self.modes,
             self.phases, padded_concatenate(self.parts["maneuvers"]), np.concatenate(self.parts["run_phases"]),
-            self.cpu_seconds, self.wall_seconds,
+            np.concatenate(self.parts["lost_at"]), self.cpu_seconds, self.wall_seconds,
         )  # fmt: skip
 
 
@@ -270,8 +284,8 @@ def stream_runs(
     ``passes`` filter passes in ``progress(done, total, now)``; ``bounds`` gathers each chunk's
     bounds, and each filter's errors are pooled against its ``truth`` bound per phase."""
     t = jittered_times(scenario)
-    size = default_chunk_runs(t.size) if chunk_runs is None else chunk_runs
-    bound_names = ("truth",) if bounds is not None else ()
+    size = default_chunk_runs(t.size, scenario) if chunk_runs is None else chunk_runs
+    bound_names = tuple(n for n in bounds.names if n != "cv") if bounds is not None else ()
     accumulators = [FilterAccumulator.for_scenario(scenario, r, t, bound_names) for r in chosen]
     t0 = earliest_start(t, scenario.filter.init)
     passes = len(chosen) + (extra[0] if extra else 0)
@@ -333,7 +347,7 @@ def run_monte_carlo(
     chosen = [scenario_filter(scenario, f) if isinstance(f, str) else f for f in wanted]
     filters = stream_runs(scenario, runs, chosen, engine, prefix, chunk_runs, progress=progress)
     t = jittered_times(scenario)
-    size = default_chunk_runs(t.size) if chunk_runs is None else chunk_runs
+    size = default_chunk_runs(t.size, scenario) if chunk_runs is None else chunk_runs
     seconds = sum(f.wall_seconds for f in filters.values())
     return MonteCarloResult(
         scenario, t, summaries_envelope(scenario, filters), runs, engine, filters, seconds, prefix, min(size, runs)
@@ -366,7 +380,7 @@ def pooled_bounds(
     t = jittered_times(scenario)
     sums = BoundSums(scenario, t, prefix)
     if sums.fixed is None:
-        size = default_chunk_runs(t.size) if chunk_runs is None else chunk_runs
+        size = default_chunk_runs(t.size, scenario) if chunk_runs is None else chunk_runs
         for first in range(0, runs, size):
             sums.chunk(simulate_batch(scenario, range(first, min(first + size, runs)), prefix))
     return sums.bounds()

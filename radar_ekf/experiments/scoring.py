@@ -8,12 +8,15 @@ run-step."""
 
 from __future__ import annotations
 
+import math
 import typing
 
 import numpy as np
 import pandas as pd
 
 from radar_ekf.experiments.compare import CompareResult
+from radar_ekf.experiments.monte_carlo import FilterSummary
+from radar_ekf.geometry import FloatArray
 from radar_ekf.metrics import detection_delays, time_quantiles
 from radar_ekf.phases import PHASE_NAMES, settled_steps
 from radar_ekf.stats import finite_mean
@@ -56,13 +59,17 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
         if phases.in_phase[phase].any():
             add("position_rmse", phase, "", "value", phases.pooled_rmse(phase, "position"), "m")
             add("velocity_rmse", phase, "", "value", phases.pooled_rmse(phase, "velocity"), "m/s")
-            if "truth" in phases.bound_names and result.bound("truth") is not None:
-                # RMSE over the truth bound pooled the same way (runs x steps of the phase), over
+            for bound in phases.bound_names:
+                if result.bound(bound) is None:
+                    continue
+                # RMSE over the bound pooled the same way (runs x steps of the phase), over
                 # the cells the bound covers (run 0's from its t0, or each run's own from its own)
                 for quantity in ("position", "velocity"):
-                    ratio = phases.over_bound(phase, "truth", quantity)
+                    ratio = phases.over_bound(phase, bound, quantity)
                     if not np.isnan(ratio):
-                        add(f"{quantity}_rmse_over_bound", phase, "truth", "value", ratio, "ratio")
+                        add(f"{quantity}_rmse_over_bound", phase, bound, "value", ratio, "ratio")
+    if result.scenario.radar.clutter is not None:
+        add_track_loss(add, t, fb)
     if result.maneuvering:
         # Each run's largest position error from the turn's start on (a run that failed before
         # has none and is left out: it is counted among the diverged runs).
@@ -100,6 +107,24 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
     add("cpu_per_step", "all", "", "value", 1e6 * cpu / filtered_steps if filtered_steps else None, "us")
     add("diverged_runs", "all", "", "count", int(fb.diverged.sum()), "runs")
     return rows
+
+
+def add_track_loss(add: typing.Callable[..., None], t: FloatArray, fb: FilterSummary) -> None:
+    """The share of runs whose track is lost (track_loss.py), when (p10, median, p90 of the loss
+    times of the lost runs) and the phase RMSEs over the runs never lost."""
+    lost = fb.lost_at >= 0
+    add("track_lost", "all", "", "fraction", float(lost.mean()) if lost.size else None, "fraction")
+    times = t[fb.lost_at[lost]]
+    for stat, p in (("p10", 10), ("median", 50), ("p90", 90)):
+        add("track_loss_time", "all", "", stat, float(np.percentile(times, p)) if times.size else None, "s")
+    held = fb.run_phases[~lost]
+    for j, phase in enumerate(PHASE_NAMES):
+        steps = held[:, j, 2].sum()
+        if not fb.phases.in_phase[phase].any():
+            continue
+        for column, quantity, unit in ((0, "position", "m"), (1, "velocity", "m/s")):
+            value = math.sqrt(held[:, j, column].sum() / steps) if steps else None  # None: every run lost
+            add(f"{quantity}_rmse_held", phase, "", "value", value, unit)
 
 
 def compare_table(result: CompareResult) -> pd.DataFrame:

@@ -12,7 +12,7 @@ from radar_ekf.bounds import Bound
 from radar_ekf.detector import DetectorSettings
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.bounds import scenario_bounds
-from radar_ekf.filters.base import FilterSetup, FilterTrack, TurnModel
+from radar_ekf.filters.base import AssociationSettings, FilterSetup, FilterTrack, TurnModel
 from radar_ekf.filters.reference.ekf import run_filterpy_ekf
 from radar_ekf.geometry import FloatArray
 from radar_ekf.initialise import initial_estimates
@@ -56,11 +56,13 @@ def filter_setups(
     detector: DetectorSettings | None = None,
     sigma_w: float | None = None,
     turn: TurnModel | None = None,
+    association: AssociationSettings | None = None,
 ) -> list[FilterSetup]:
     """The numeric setup of one filter on each run of ``z`` (N, T, 3): initial estimate, R,
     sigma_w, detector (the scenario's unless ``detector`` / ``sigma_w`` are given), the CT
-    model's settings ``turn`` (None: constant velocity). The
-    initialisation is computed for all runs at once."""
+    model's settings ``turn`` (None: constant velocity), its ``association`` in clutter. The
+    initialisation is computed for all runs at once, from the target's own detections ``z``
+    (a track is started on the target: track initiation in clutter is not modelled)."""
     radar = scenario.radar
     R = measurement_noise(
         radar.sigma_range_m, np.radians(radar.sigma_bearing_deg), np.radians(radar.sigma_elevation_deg)
@@ -80,6 +82,7 @@ def filter_setups(
             detector,
             observer_sigma,
             turn,
+            association,
         )
         for n in range(z.shape[0])
     ]

@@ -75,7 +75,7 @@ class TuningRuns:
 
     def __post_init__(self) -> None:
         self.t = jittered_times(self.scenario)
-        size = min(default_chunk_runs(self.t.size), -(-self.count // self.chunk_count))
+        size = min(default_chunk_runs(self.t.size, self.scenario), -(-self.count // self.chunk_count))
         self.chunks = []
         for start in range(self.first, self.first + self.count, size):
             batch = simulate_batch(self.scenario, range(start, min(start + size, self.first + self.count)))

@@ -10,6 +10,7 @@ import numpy as np
 from radar_ekf.detector import DetectorSettings
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_CT, DIM_X
+from radar_ekf.stats import chi2_quantile
 
 # Why a filter run stopped (failed_reason); 0 = it did not.
 FAILED_NON_FINITE = 1
@@ -59,6 +60,37 @@ def augment_state(x: FloatArray, P: FloatArray, omega_variance: float = 0.0) -> 
     return x7, P7
 
 
+NEAREST_NEIGHBOUR = 1  # AssociationSettings.method codes, read by both engines
+PROBABILISTIC = 2
+ASSOCIATION_METHODS = {"nn": NEAREST_NEIGHBOUR, "pda": PROBABILISTIC}
+
+
+@dataclass(frozen=True)
+class AssociationSettings:
+    """How a filter picks its measurement from a scan of several detections (docs/clutter.md).
+
+    Every detection's innovation ``y_i`` against the prior, ``d_i^2 = y_i^T S^-1 y_i``, is
+    validated when ``d_i^2 <= gamma = chi2_3(gate_probability)`` (the gate of probability
+    P_G). ``NEAREST_NEIGHBOUR``: the EKF update with the validated detection of least d^2.
+    ``PROBABILISTIC``: the PDAF (Bar-Shalom and Tse 1975; Bar-Shalom, Daum and Huang 2009,
+    eqs. 7-13) with Poisson clutter of density lambda (``clutter_density``, per m x rad x rad;
+    0: estimated each scan as m / V, the gate's count over its volume, the nonparametric PDAF):
+    ``beta_i = P_D N_i / b``, ``beta_0 = (1 - P_D P_G) lambda / b``, ``b = (1 - P_D P_G) lambda + P_D sum_j N_j``,
+    ``N_i = N(y_i; 0, S)``; ``x = x- + K sum_i beta_i y_i`` and
+    ``P = beta_0 P- + (1 - beta_0) P_c + K (sum_i beta_i y_i y_i^T - y y^T) K^T`` with P_c the
+    Joseph-form update. No validated detection: the prior is the estimate (a missed scan).
+    Either way the detector's NIS is the nearest validated detection's d^2."""
+
+    method: int
+    gate_probability: float
+    p_detect: float
+    clutter_density: float
+
+    @property
+    def gate_threshold(self) -> float:
+        return chi2_quantile(self.gate_probability, 3)
+
+
 @dataclass(frozen=True)
 class FilterSetup:
     """Everything numeric a filter run needs, as written to run.json's ``"filter"``.
@@ -77,6 +109,7 @@ class FilterSetup:
     detector: DetectorSettings
     observer_sigma: float = 0.0  # the filter's model of white error in the observer position (m)
     turn: TurnModel | None = None  # the CT model's settings; None: constant velocity
+    association: AssociationSettings | None = None  # None: the scan's measurement is the target's (z)
 
 
 @dataclass

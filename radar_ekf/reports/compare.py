@@ -20,6 +20,7 @@ from radar_ekf.reports.bounds import bound_columns, bounds_table
 from radar_ekf.reports.by_draw import by_draw_table, write_run_errors
 from radar_ekf.reports.common import draws_frame, library_versions
 from radar_ekf.reports.compare_summary import compare_markdown
+from radar_ekf.track_loss import lost_share_by_step
 
 
 def steps_table(result: CompareResult) -> pd.DataFrame:
@@ -29,6 +30,9 @@ def steps_table(result: CompareResult) -> pd.DataFrame:
     bounds = bound_columns(result.bounds, result.t)
     for name, fb in result.filters.items():
         s = fb.steps
+        loss = {}
+        if result.scenario.radar.clutter is not None:  # the share of runs lost by each step (track_loss.py)
+            loss = {"lost_share": lost_share_by_step(fb.lost_at, result.t.size)}
         frames.append(
             pd.DataFrame(
                 {
@@ -42,6 +46,7 @@ def steps_table(result: CompareResult) -> pd.DataFrame:
                     "anees_high": s["anees_high"],
                     "flag_rate": s["flag_rate"],
                 }
+                | loss
                 | bounds
             )
         )
@@ -149,6 +154,11 @@ def write_compare_results(
         figures.compare_anees_figure(
             stage / "compare_anees.png", f"{name}: ANEES over {result.runs} runs", steps, names, maneuvers, label
         )
+        if "lost_share" in steps:
+            figures.track_loss_figure(
+                stage / "track_loss.png", f"{name}: runs whose track is lost, over {result.runs} runs", steps, names,
+                maneuvers, label,
+            )  # fmt: skip
         if not by_draw.empty:
             figures.by_draw_figure(
                 stage / "by_draw.png", f"{name}: position RMSE by what the runs drew ({result.runs} runs)", by_draw,

@@ -14,6 +14,7 @@ from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import figure
 from radar_ekf.reports.by_draw import by_draw_lines
 from radar_ekf.reports.common import fmt_num, fmt_pct, fmt_seconds, randomness_sentence
+from radar_ekf.reports.compare_clutter import track_loss_lines
 from radar_ekf.reports.compare_conclusion import conclusion
 
 PHASE_TITLES = {"before_maneuver": "before", "after_maneuver": "after"}
@@ -206,6 +207,9 @@ def compare_markdown(
         nominal = "–" if res[n].imm is not None else f"{res[n].detector.alpha:g}"
         alarms = fmt_pct(figure(table, n, "false_alarm_rate", "before"))
         lines.append(f"| `{n}` | {delay} | {detected} | {already} | {alarms} | {nominal} |")
+    lines += []
+    if result.scenario.radar.clutter is not None:
+        lines += track_loss_lines(result, table, names)
     lines += [
         "",
         "## Cost",
@@ -233,7 +237,9 @@ def compare_markdown(
         "(filter, quantity, phase, parameter, statistic, value, unit)",
         "- `compare_steps.csv`: per filter and step, RMSE and ANEES with its band, and the bounds; "
         "`compare_rmse.png`, `compare_anees.png`",
-        "- `bounds.csv`: the PCRLBs `cv` and `truth` per step"
+        "- `bounds.csv`: the PCRLBs `cv` and `truth`"
+        + (" and `clutter`" if result.scenario.radar.clutter is not None else "")
+        + " per step"
         + (" (each run's own, pooled over the runs as the RMSE is)" if result.scenario.is_random else ""),
         "- `detection_delays.csv`: per deciding filter and run, the detection delay",
         "- `run_errors.csv`: per filter, run and phase, the run's own position and velocity RMSE",
@@ -249,6 +255,8 @@ def compare_markdown(
         lines.append("- `detection_delay.png`: the detection delays' distributions")
     if result.tradeoff is not None and not result.tradeoff.empty:
         lines.append("- `tradeoff.csv`, `tradeoff.png`: the detector trade-off")
+    if result.scenario.radar.clutter is not None:
+        lines.append("- `track_loss.png`: the share of runs lost by each time (`lost_share` in `compare_steps.csv`)")
     lines += ["- `compare.json`: the command, the resolved filters, library versions and timings", ""]
     return "\n".join(lines)
 
@@ -278,17 +286,19 @@ def bound_lines(result: CompareResult, table: pd.DataFrame, names: list[str], ph
     ]  # fmt: skip
     first = names[0]
     bound_cells = [
-        fmt_num(figure(table, first, "position_rmse", p) / figure(table, first, "position_rmse_over_bound", p)) + " m"
+        fmt_num(figure(table, first, "position_rmse", p) / figure(table, first, "position_rmse_over_bound", p, "truth"))
+        + " m"
         for p in phases
     ]
     bound_cells += [
-        fmt_num(figure(table, first, "velocity_rmse", p) / figure(table, first, "velocity_rmse_over_bound", p)) + " m/s"
+        fmt_num(figure(table, first, "velocity_rmse", p) / figure(table, first, "velocity_rmse_over_bound", p, "truth"))
+        + " m/s"
         for p in phases
     ]
     lines.append("| the bound | " + " | ".join(bound_cells) + " |")
     for n in names:
-        cells = [f"{figure(table, n, q, p):.2f}" for q in ("position_rmse_over_bound", "velocity_rmse_over_bound")
-                 for p in phases]  # fmt: skip
+        ratios = ("position_rmse_over_bound", "velocity_rmse_over_bound")
+        cells = [f"{figure(table, n, q, p, 'truth'):.2f}" for q in ratios for p in phases]
         lines.append(f"| `{n}` | " + " | ".join(cells) + " |")
     return lines
 

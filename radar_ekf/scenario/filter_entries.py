@@ -75,13 +75,33 @@ class TurnSettings(StrictModel):
     )
 
 
+class Association(StrictModel):
+    """How a tracker picks its measurement from a scan of several detections (docs/clutter.md):
+    a validation gate of probability ``gate_probability`` (P_G) around the predicted measurement,
+    then the nearest validated detection (``nn``) or the probabilistic data association filter
+    (``pda``, Bar-Shalom and Tse 1975) with the clutter density and P_D it assumes."""
+
+    method: Literal["nn", "pda"]
+    gate_probability: float = Field(default=0.99, gt=0.0, lt=1.0, description="P_G: the gate chi2_3(P_G)")
+    p_detect: float | None = Field(default=None, gt=0.0, le=1.0, description="pda: P_D assumed; default radar.p_detect")
+    clutter_density: float | Literal["estimated"] | None = Field(
+        default=None,
+        description="pda: the clutter density assumed, false alarms per m x rad x rad; default the scenario's "
+        "(radar.clutter); estimated: each scan's count in the gate over its volume (nonparametric PDAF)",
+    )
+
+
 class EkfFilter(SinglePolicy, TurnSettings):
     """filterpy's ExtendedKalmanFilter (or the fast engine's equal) with a Q policy, on the
     constant-velocity model (``motion: cv``, MODEL.md) or the coordinated-turn model (``ct``),
-    whose Q the policy scales whole."""
+    whose Q the policy scales whole; with ``association``, a tracker that picks its measurement
+    from the scan (nearest neighbour or PDA); without, it is given the target's own detection."""
 
     kind: Literal["ekf"]
     motion: Motion = Field(default="cv", description="cv: constant velocity; ct: coordinated turn")
+    association: Association | None = Field(
+        default=None, description="gate and association in clutter; none: the target's own detection is used"
+    )
 
 
 class SigmaPoints(StrictModel):

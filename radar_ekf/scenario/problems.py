@@ -12,9 +12,10 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from radar_ekf.errors import InputError
+from radar_ekf.scenario.clutter import MAX_DETECTIONS_PER_SCAN
 from radar_ekf.scenario.filter_entries import FILTER_KINDS, EkfFilter, ImmFilter, ImmModel, PluginFilter, UkfFilter
 from radar_ekf.scenario.recording import RecordedTarget
-from radar_ekf.scenario.schema import MAX_SAMPLES, TARGET_KINDS, Observer, Scenario, Target
+from radar_ekf.scenario.schema import MAX_SAMPLES, TARGET_KINDS, Observer, Scenario, Target, radar_sigmas
 
 FILTER_MODELS: dict[str, type[BaseModel]] = {
     "ekf": EkfFilter,
@@ -176,6 +177,7 @@ def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
     if isinstance(scenario.target, Target):
         problems += mover_problems("target", scenario.target, scenario.duration_s)
     problems += _site_problems(scenario)
+    problems += _clutter_problems(scenario)
     problems += mover_problems("observer", scenario.observer, scenario.duration_s)
     problems += _filter_problems(scenario)
     init = scenario.filter.init
@@ -184,6 +186,19 @@ def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
             if getattr(init, key) is None:
                 problems.append((f"filter.init.{key}", "required when filter.init.method is 'assumed'"))
     return problems
+
+
+def _clutter_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """A scan's mean count of false alarms within the stated limit (the padded arrays' width)."""
+    radar = scenario.radar
+    if radar.clutter is None:
+        return []
+    mean = radar.clutter.expected_per_scan(radar_sigmas(radar))
+    if mean <= MAX_DETECTIONS_PER_SCAN:
+        return []
+    return [("radar.clutter", f"expected at most {MAX_DETECTIONS_PER_SCAN} false alarms a scan on average over the "
+             f"region of {2 * radar.clutter.region_sigmas:g} sigmas a side, got {mean:.4g} (lower the density or "
+             "region_sigmas)")]  # fmt: skip
 
 
 def _site_problems(scenario: Scenario) -> list[tuple[str, str]]:

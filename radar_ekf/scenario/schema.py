@@ -15,11 +15,13 @@ filters of ``radar-ekf compare``.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, Tag
 
 from radar_ekf.geometry import turn_sweep_deg
+from radar_ekf.scenario.clutter import Clutter, TrackLoss
 from radar_ekf.scenario.fields import (
     AngleSigma,
     Coordinate,
@@ -142,6 +144,14 @@ class Radar(StrictModel):
         default=0.0, ge=0.0, description="sample times moved by a uniform draw in [-j, j] (j < dt_s / 2)"
     )
     coverage: Coverage | None = Field(default=None, description="range and line-of-sight limits; none: sees everywhere")
+    clutter: Clutter | None = Field(
+        default=None, description="false alarms in every scan (docs/clutter.md); none: no clutter"
+    )
+
+
+def radar_sigmas(radar: Radar | RadarNoise) -> tuple[float, float, float]:
+    """The measurement noise's standard deviations in the filters' units: m, rad, rad."""
+    return (radar.sigma_range_m, math.radians(radar.sigma_bearing_deg), math.radians(radar.sigma_elevation_deg))
 
 
 class Initialisation(StrictModel):
@@ -259,6 +269,7 @@ class Scenario(StrictModel):
     filter: FilterConfig
     detector: Detector = Field(default_factory=Detector)
     convergence: Convergence = Field(default_factory=Convergence)
+    track_loss: TrackLoss = Field(default_factory=TrackLoss)
     reference: Reference | None = None
     origin: Origin | None = Field(default=None, description="geodetic origin of the local frame (optional)")
     filters: list[FilterEntry] | None = Field(

@@ -31,9 +31,10 @@ STAGES: list[tuple[str, ...]] = [
         "simulate",
         "geometry_check",
         "measurements",
+        "clutter",
     ),  # the maths and the data
     ("filters",),
-    ("metrics", "phases", "reduction", "bounds"),
+    ("metrics", "phases", "reduction", "bounds", "clutter_bound", "track_loss"),
     ("experiments",),
     ("reports",),
     ("api", "cli"),  # the faces

@@ -25,12 +25,14 @@ from radar_ekf.filters.base import (
     FAILED_NIS,
     FAILED_NON_FINITE,
     FAILED_SINGULAR_S,
+    NEAREST_NEIGHBOUR,
     NIS_IMPLAUSIBLE,
     BatchTrack,
     FilterSetup,
 )
+from radar_ekf.filters.fast.association import gate_scan, nearest, pda_covariance, pda_innovation
 from radar_ekf.filters.fast.linalg import copy_block, mahalanobis, quadratic3
-from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads, size_marker
+from radar_ekf.filters.fast.marshal import association_inputs, kernel_inputs, run_in_threads, size_marker
 from radar_ekf.filters.fast.steps import (
     ct_predict,
     ct_process_noise_into,
@@ -73,6 +75,9 @@ def _filter_one_run(
     q_out: FloatArray,
     nees_out: FloatArray,
     state_marker: tuple[int, ...],
+    clutter: FloatArray,
+    clutter_count: np.ndarray,
+    association: FloatArray,
 ) -> tuple[int, int]:
     """Filter one run in place into the ``*_out`` rows; return the first sample where the
     filter failed and why (a ``FAILED_*`` code of filters.base), or (-1, 0).
@@ -82,7 +87,10 @@ def _filter_one_run(
     scale carry over (as in the reference engine). ``fading``: the detector is the
     fading-memory sum ``D = rho D + eps`` (detector.FadingMemoryChi2Detector), decided once
     ``window`` values are in; otherwise the sliding window of the last ``window`` values.
-    ``n_x`` = 7: the CT model (x0 and P0 hold its seven states); the track holds the first six."""
+    ``n_x`` = 7: the CT model (x0 and P0 hold its seven states); the track holds the first six.
+    ``association`` = [method, gamma, P_G, P_D, lambda] (filters.base.AssociationSettings; method
+    0: none, the scan's measurement is ``z[k]``); with one, scan k is ``z[k]`` (when detected) and
+    ``clutter[k, :clutter_count[k]]``, and a scan with none in the gate is a missed one."""
     n_x, n_z = len(state_marker), DIM_Z  # n_x: a compile-time constant (marshal.size_marker)
     turn = n_x == DIM_CT
     x = x0.copy()
@@ -110,6 +118,16 @@ def _filter_one_run(
     q_scale = 1.0
     manoeuvring = False
     cached_dt = np.nan
+    method = int(association[0])
+    gate, gate_probability, p_detect, density = association[1], association[2], association[3], association[4]
+    width = clutter.shape[1] + 1
+    ys = np.zeros((width, n_z))
+    d2s = np.zeros(width)
+    h = np.zeros(n_z)
+    half_width = np.zeros(n_z)
+    spread = np.zeros((n_z, n_z))
+    KS = np.zeros((n_x, n_z))
+    P_prior = np.zeros((n_x, n_x))
     for k in range(start + 1, t.size):
         dt = t[k] - t[k - 1]
         if dt != cached_dt:
@@ -125,8 +143,16 @@ def _filter_one_run(
         else:
             predict(x, P, Q, q_scale, dt, shift, x_prior, tmp)
         q_out[k] = q_scale
-        if not (np.isfinite(z[k, 0]) and np.isfinite(z[k, 1]) and np.isfinite(z[k, 2])):
-            # Missed detection: the prior is the estimate; no NIS, no new decision.
+        detected = np.isfinite(z[k, 0]) and np.isfinite(z[k, 1]) and np.isfinite(z[k, 2])
+        kept = 0
+        row = k if sigma_rows.shape[0] > 1 else 0
+        if method != 0 and (detected or clutter_count[k] > 0):
+            det = innovation(x_prior, P, z[k], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
+            if not (det > 0.0 and np.isfinite(det)):
+                return k, FAILED_SINGULAR_S
+            kept = gate_scan(x_prior, z[k], clutter[k], clutter_count[k], S, SI, gate, h, half_width, ys, d2s)
+        if (method == 0 and not detected) or (method != 0 and kept == 0):
+            # Missed detection (or none in the gate): the prior is the estimate; no NIS, no new decision.
             for i in range(n_x):
                 if not np.isfinite(x_prior[i]):
                     return k, FAILED_NON_FINITE
@@ -139,14 +165,32 @@ def _filter_one_run(
                 copy_block(P, P_out[k])
             flag_out[k] = manoeuvring
             continue
-        row = k if sigma_rows.shape[0] > 1 else 0
-        det = innovation(x_prior, P, z[k], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
-        if not (det > 0.0 and np.isfinite(det)):
-            return k, FAILED_SINGULAR_S
-        status = update(x_prior, P, x, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero, n_x)
-        if status != 0:
-            return k, status
-        nis = quadratic3(SI, y)
+        if method == 0:
+            det = innovation(x_prior, P, z[k], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
+            if not (det > 0.0 and np.isfinite(det)):
+                return k, FAILED_SINGULAR_S
+            status = update(x_prior, P, x, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero, n_x)
+            if status != 0:
+                return k, status
+            nis = quadratic3(SI, y)
+        else:
+            best = nearest(d2s, kept)
+            nis = d2s[best]
+            if method == NEAREST_NEIGHBOUR:
+                for i in range(n_z):
+                    y[i] = ys[best, i]
+                status = update(x_prior, P, x, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero, n_x)
+                if status != 0:
+                    return k, status
+            else:
+                beta_0 = pda_innovation(ys, d2s, kept, det, gate, gate_probability, p_detect, density, y, spread)
+                for i in range(n_x):
+                    for j in range(n_x):
+                        P_prior[i, j] = P[i, j]
+                status = update(x_prior, P, x, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero, n_x)
+                if status != 0:
+                    return k, status
+                pda_covariance(P, P_prior, K, spread, beta_0, KS, n_x)
         if not nis <= NIS_IMPLAUSIBLE:
             return k, FAILED_NIS
         window_sum, manoeuvring = detector_push(nis, ring, state, window, threshold, fading, rho, manoeuvring)
@@ -193,6 +237,9 @@ def _filter_runs(
     failed_at: np.ndarray,
     failed_reason: np.ndarray,
     state_marker: tuple[int, ...],
+    clutter: FloatArray,
+    clutter_count: np.ndarray,
+    association: FloatArray,
     first: int,
     last: int,
 ) -> None:
@@ -205,10 +252,12 @@ def _filter_runs(
         # observer and sigma_rows are (N, ...) or (1, ...): shared by all runs.
         own = np.int64(n) if observer.shape[0] > 1 else np.int64(0)
         rows = np.int64(n) if sigma_rows.shape[0] > 1 else np.int64(0)
+        scans = np.int64(n) if clutter.shape[0] > 1 else np.int64(0)  # (1, 1, 0, 3): no clutter
         failed_at[n], failed_reason[n] = _filter_one_run(
             t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma, sigma_w,
             turn_rate_noise, window, threshold, q_factor, adapt, fading, rho,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n], state_marker,
+            clutter[scans], clutter_count[scans], association,
         )  # fmt: skip
 
 
@@ -223,11 +272,15 @@ def run_fast_ekf(
     setups: list[FilterSetup],
     store_covariance_runs: int = 1,
     sigma_rows: FloatArray | None = None,
+    clutter: FloatArray | None = None,
+    clutter_count: np.ndarray | None = None,
 ) -> BatchTrack:
     """Filter ``N`` runs: ``z`` and ``truth`` are ``(N, T, 3)`` and ``(N, T, 6)``, ``observer``
     ``(N, T, 3)`` or ``(T, 3)`` (shared), ``sigma_rows`` (optional) ``(N or 1, T, 3)`` per-row
     sigmas, one :class:`FilterSetup` per run (they share R, sigma_w, the observer sigma, the
-    motion model and the detector). Full covariances are kept for the first ``store_covariance_runs`` runs only."""
+    motion model, the detector and the association). Full covariances are kept for the first
+    ``store_covariance_runs`` runs only. ``clutter`` (N, T, M, 3) and ``clutter_count`` (N, T):
+    each scan's false alarms, read by a filter with an association only."""
     count, steps = z.shape[0], t.size
     first = setups[0]
     det = first.detector
@@ -255,5 +308,6 @@ def run_fast_ekf(
         track.failed_at,
         track.reasons,
         size_marker(DIM_X if turn is None else DIM_CT),
+        *association_inputs(first.association, steps, clutter, clutter_count),
     )
     return track

@@ -13,6 +13,7 @@ import numba
 import numpy as np
 
 from radar_ekf.filters.base import (
+    AssociationSettings,
     FilterSetup,
 )
 from radar_ekf.geometry import FloatArray
@@ -53,6 +54,23 @@ def kernel_inputs(
         np.ascontiguousarray(rows, dtype=np.float64),
         float(first.observer_sigma),
     )
+
+
+def association_inputs(
+    association: AssociationSettings | None, steps: int, clutter: FloatArray | None, clutter_count: np.ndarray | None
+) -> tuple[FloatArray, np.ndarray, FloatArray]:
+    """The kernels' clutter (N, T, M, 3), counts (N, T) and association settings
+    ``[method, gamma, P_G, P_D, lambda]`` (method 0: none; the clutter then (1, 1, 0, 3), unread)."""
+    if association is None or clutter is None or clutter_count is None:
+        scans, counts = np.zeros((1, steps, 0, 3)), np.zeros((1, steps), dtype=np.int64)
+    else:
+        scans = np.ascontiguousarray(clutter, dtype=np.float64)
+        counts = np.ascontiguousarray(clutter_count, dtype=np.int64)
+    if association is None:
+        return scans, counts, np.zeros(5)
+    settings = np.array([association.method, association.gate_threshold, association.gate_probability,
+                         association.p_detect, association.clutter_density], dtype=np.float64)  # fmt: skip
+    return scans, counts, settings
 
 
 def size_marker(n_x: int) -> tuple[int, ...]:

@@ -20,6 +20,7 @@ turn-rate noise with the acceleration's. The track holds the six MODEL.md states
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -122,17 +123,22 @@ def update_noise(setup: FilterSetup, sigma_row: FloatArray | None, x_prior: Floa
 
 
 def run_filterpy_ekf(
-    t: FloatArray, z: FloatArray, observer: FloatArray, setup: FilterSetup, sigma_rows: FloatArray | None = None
-) -> FilterTrack:
+    t: FloatArray, z: FloatArray, observer: FloatArray, setup: FilterSetup, sigma_rows: FloatArray | None = None,
+    clutter: FloatArray | None = None, clutter_count: np.ndarray | None = None,
+) -> FilterTrack:  # fmt: skip
     """Filter the measurements ``z`` (T, 3) taken from ``observer`` (T, 3) at times ``t``.
 
     A row of ``z`` with a NaN is a missed detection: the filter predicts only, and the row
     enters neither the NIS statistics nor the detector's window (which holds the last L
     *received* measurements); the manoeuvre decision and Q scale carry over. ``sigma_rows``
     (T, 3), optional, overrides R row by row. Rows up to ``setup.start_index`` (the
-    initialisation) are left NaN in the track.
+    initialisation) are left NaN in the track. With ``setup.association`` the scan at k is
+    ``z[k]`` (when detected) and ``clutter[k, :clutter_count[k]]``, (T, M, 3) and (T,), and the
+    filter picks from it (reference/association.py); a scan with none in the gate is a missed one.
     """
     track = empty_track(t.size, setup.detector.threshold)
+    if setup.association is not None:
+        from radar_ekf.filters.reference.association import associated_update, scan_at
     turn = setup.turn
     ekf = make_ekf(setup.x0, setup.P0, setup.R, turn)
     detector = make_detector(setup.detector)
@@ -157,23 +163,17 @@ def run_filterpy_ekf(
             ekf.Q = q_scale * q_base
             ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
             track.q_scale[k] = q_scale
-            if np.isfinite(z[k]).all():
+            nis = math.nan  # a missed scan (or none in the gate): no NIS, no new decision
+            if setup.association is not None or np.isfinite(z[k]).all():
                 R = update_noise(setup, None if sigma_rows is None else sigma_rows[k], ekf.x[:, 0])
-                if not innovation_covariance_ok(ekf, R):
-                    track.failed_at, track.failed_reason = k, FAILED_SINGULAR_S  # later rows stay NaN
+                if setup.association is None:
+                    failed, nis = update_with(ekf, z[k], R)
+                else:
+                    failed, nis = associated_update(ekf, scan_at(z, clutter, clutter_count, k), R, setup.association)
+                if failed:
+                    track.failed_at, track.failed_reason = k, failed  # later rows stay NaN
                     break
-                ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=hjacobian, Hx=hx, R=R, residual=residual_column)
-                if not np.isfinite(ekf.x).all():
-                    track.failed_at, track.failed_reason = k, FAILED_NON_FINITE
-                    break
-                ekf.P = 0.5 * (ekf.P + ekf.P.T)  # keep P exactly symmetric (round-off drifts the halves)
-                if not positive_definite(ekf.P):
-                    track.failed_at, track.failed_reason = k, FAILED_NOT_PD
-                    break
-                nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
-                if not nis <= NIS_IMPLAUSIBLE:
-                    track.failed_at, track.failed_reason = k, FAILED_NIS
-                    break
+            if np.isfinite(nis):
                 window_sum, manoeuvring = detector.push(nis)
                 track.nis[k] = nis
                 track.window_sum[k] = window_sum
@@ -185,6 +185,21 @@ def run_filterpy_ekf(
             track.P[k] = ekf.P[:DIM_X, :DIM_X]
             track.maneuver[k] = manoeuvring
     return track
+
+
+def update_with(ekf: ExtendedKalmanFilter, z_k: FloatArray, R: FloatArray) -> tuple[int, float]:
+    """filterpy's update with the measurement ``z_k`` (3,): 0 or the FAILED_* code that stops the
+    run (S singular, a non-finite state, P not positive definite, an implausible NIS), and the NIS."""
+    if not innovation_covariance_ok(ekf, R):
+        return FAILED_SINGULAR_S, math.nan
+    ekf.update(z_k.reshape(DIM_Z, 1), HJacobian=hjacobian, Hx=hx, R=R, residual=residual_column)
+    if not np.isfinite(ekf.x).all():
+        return FAILED_NON_FINITE, math.nan
+    ekf.P = 0.5 * (ekf.P + ekf.P.T)  # keep P exactly symmetric (round-off drifts the halves)
+    if not positive_definite(ekf.P):
+        return FAILED_NOT_PD, math.nan
+    nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
+    return (0 if nis <= NIS_IMPLAUSIBLE else FAILED_NIS), nis
 
 
 def positive_definite(P: FloatArray) -> bool:

@@ -14,8 +14,9 @@ from matplotlib.axes import Axes
 from radar_ekf.reports.plots.style import TURN_LABEL, finish, shade_maneuvers
 
 COMPARE_LINESTYLES = ("-", "--", "-.", ":")
-BOUND_STYLES = (("truth", "black"), ("cv", "0.6"))
-BOUND_LABELS = {"truth": "truth (best-fitting Gaussian turn)", "cv": "filter's CV model"}
+BOUND_STYLES = (("truth", "black"), ("cv", "0.6"), ("clutter", "saddlebrown"))
+BOUND_LABELS = {"truth": "truth (best-fitting Gaussian turn)", "cv": "filter's CV model",
+                "clutter": "truth in clutter (information reduction factor)"}  # fmt: skip
 
 
 def compare_style(index: int) -> dict[str, Any]:
@@ -62,6 +63,25 @@ def compare_rmse_figure(
     axes[0].legend(loc="upper left", fontsize=8, ncol=2)
     axes[1].set_xlabel("Time (s)")
     axes[0].set_title(title)
+    return finish(fig, path)
+
+
+def track_loss_figure(
+    path: Path | None, title: str, steps: pd.DataFrame, names: list[str], maneuvers: list[tuple[float, float]],
+    turn_label: str = TURN_LABEL,
+) -> Any:  # fmt: skip
+    """The share of runs whose track is lost by each time (track_loss.py), one line per filter."""
+    fig, ax = plt.subplots(figsize=(10, 4.8))
+    shade_maneuvers(ax, maneuvers, text=turn_label)
+    for i, name in enumerate(names):
+        part = steps[steps["filter"] == name]
+        ax.plot(part["t"], 100.0 * part["lost_share"], **compare_style(i) | {"label": name})
+    ax.set_ylim(-2.0, 102.0)
+    ax.set_ylabel("Runs lost (%)")
+    ax.set_xlabel("Time (s)")
+    _compare_time_axes(ax, steps)
+    ax.legend(loc="upper left", fontsize=8, ncol=2)
+    ax.set_title(title)
     return finish(fig, path)
 
 

@@ -10,10 +10,10 @@ import numpy as np
 from radar_ekf.filters.base import BatchTrack
 
 
-def assert_engines_agree(fast: BatchTrack, ref: BatchTrack) -> None:
+def assert_engines_agree(fast: BatchTrack, ref: BatchTrack, velocity_atol: float = 1e-8) -> None:
     assert np.array_equal(np.isnan(ref.x), np.isnan(fast.x))
     np.testing.assert_allclose(fast.x[..., 3:], ref.x[..., 3:], rtol=0, atol=1e-6, equal_nan=True)
-    np.testing.assert_allclose(fast.x[..., :3], ref.x[..., :3], rtol=0, atol=1e-8, equal_nan=True)
+    np.testing.assert_allclose(fast.x[..., :3], ref.x[..., :3], rtol=0, atol=velocity_atol, equal_nan=True)
     np.testing.assert_array_equal(fast.maneuver, ref.maneuver)
     np.testing.assert_array_equal(fast.q_scale, ref.q_scale)
     np.testing.assert_allclose(fast.nis, ref.nis, rtol=1e-7, equal_nan=True)

@@ -1,0 +1,69 @@
+"""False detections (clutter) in a scan: how many, where, and in which arrays.
+
+A scan's false alarms are a Poisson number of points uniform in (range, bearing, elevation)
+of density lambda per m x rad x rad (Bar-Shalom, Daum and Huang, "The probabilistic data
+association filter", IEEE Control Systems Magazine 29(6), 2009, sec. "Clutter model").
+
+Where. A real radar's false alarms cover its whole coverage: at the densities that matter to a
+tracker (a few per gate) that is of the order of 1e9 a scan, of which a tracker only ever
+looks at the few near its track. So they are simulated in the radar's cells around the target
+only: a lattice of cells ``side = region_sigmas`` standard deviations of each measurement wide
+(fixed in measurement space, the same for every run), and the region is the 2 x 2 x 2 block of
+cells around the lattice node nearest the target's noise-free measurement. The target then lies
+at least ``side / 2`` standard deviations inside the region, and the region does not move with
+every wobble of the truth: its centre is a lattice node, so the clutter's mean tells a tracker
+nothing about where the target is (a region centred on the truth would pull a wide gate onto
+it). A gate larger than the region sees less clutter than the density says; docs/clutter.md
+says when that happens. Ranges below 0 are cut off (the region shrinks, and its count with it).
+
+Arrays, never a Python object per detection: a chunk's clutter is ``(runs, T, M, 3)`` padded
+with NaN to ``M``, the largest count of the chunk, and ``count`` (runs, T) says how many of
+each scan's rows hold detections. The target's own detection stays in the simulation's ``z``.
+"""
+
+from __future__ import annotations
+
+import typing
+
+import numpy as np
+
+from radar_ekf.geometry import FloatArray, wrap_pi
+from radar_ekf.scenario.clutter import Clutter
+
+
+def clutter_regions(h_true: FloatArray, sigmas: FloatArray, side_sigmas: float) -> tuple[FloatArray, FloatArray]:
+    """The low and high corners (..., 3) of each scan's region: the lattice node nearest the
+    noise-free measurement ``h_true`` (..., 3) plus or minus one cell (``side_sigmas`` sigmas)."""
+    cell = side_sigmas * sigmas
+    node = np.round(h_true / cell) * cell
+    low, high = node - cell, node + cell
+    low[..., 0] = np.maximum(low[..., 0], 0.0)
+    return low, high
+
+
+def draw_scan_clutter(
+    rng: np.random.Generator, h_true: FloatArray, sigmas: FloatArray, clutter: Clutter
+) -> tuple[FloatArray, np.ndarray]:
+    """One run's false alarms: all its detections (P, 3), scan after scan, and each scan's
+    count (T,); none where the run has no truth (NaN ``h_true``: a recorded flight's hole).
+    The counts are drawn first, for every scan, then the points in scan order, from ``rng`` alone."""
+    density = clutter.density((float(sigmas[0]), float(sigmas[1]), float(sigmas[2])))
+    has = np.asarray(np.isfinite(h_true).all(axis=-1))
+    low, high = clutter_regions(np.where(has[:, None], h_true, 0.0), sigmas, clutter.region_sigmas)
+    volume = np.where(has, np.prod(np.maximum(high - low, 0.0), axis=-1), 0.0)
+    counts = rng.poisson(density * volume)
+    points = low.repeat(counts, axis=0) + rng.random((int(counts.sum()), 3)) * (high - low).repeat(counts, axis=0)
+    points[:, 1] = wrap_pi(points[:, 1])
+    return points, counts
+
+
+def padded(points: typing.Sequence[FloatArray], counts: np.ndarray) -> FloatArray:
+    """Each run's detections (P_n, 3), scan after scan, with their counts (runs, T), as one
+    (runs, T, M, 3) array, NaN past each scan's count (M: the largest count)."""
+    runs, steps = counts.shape
+    out = np.full((runs, steps, int(counts.max(initial=0)), 3), np.nan)
+    for n in range(runs):
+        scan = np.repeat(np.arange(steps), counts[n])
+        first = np.cumsum(counts[n]) - counts[n]
+        out[n, scan, np.arange(scan.size) - first[scan]] = points[n]
+    return out

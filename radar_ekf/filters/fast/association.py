@@ -1,0 +1,134 @@
+"""The fast engine's data association, compiled: a scan's detections gated against the prior,
+then nearest neighbour or the PDAF, the equations of filters.base.AssociationSettings in the
+order of filters/reference/association.py (detections in scan order: the target's first when
+it was detected, then the false alarms; sums in that order).
+
+A detection is first tested coordinate by coordinate against the box that holds the gate
+(``|y_i| <= sqrt(gamma S_ii)``, which every point of ``y^T S^-1 y <= gamma`` satisfies), so the
+full d^2 is computed for the few near the track only: the box test rejects none that the gate
+would keep, and costs three comparisons a false alarm.
+
+Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from radar_ekf.filters.fast.linalg import quadratic3, wrap_pi
+from radar_ekf.geometry import FloatArray
+from radar_ekf.models import DIM_Z
+
+NORMAL_CONSTANT_3 = (2.0 * math.pi) ** 1.5
+UNIT_BALL_3 = 4.0 / 3.0 * math.pi
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _take(z_i: FloatArray, h: FloatArray, half_width: FloatArray, SI: FloatArray, gate: float,
+          ys: FloatArray, d2s: FloatArray, kept: int) -> int:  # fmt: skip
+    """Detection ``z_i`` into ``ys[kept]``/``d2s[kept]`` if it is inside the gate; the new count."""
+    y0 = z_i[0] - h[0]
+    if abs(y0) > half_width[0]:
+        return kept
+    y1 = wrap_pi(z_i[1] - h[1])
+    if abs(y1) > half_width[1]:
+        return kept
+    y2 = z_i[2] - h[2]
+    if abs(y2) > half_width[2]:
+        return kept
+    ys[kept, 0], ys[kept, 1], ys[kept, 2] = y0, y1, y2
+    d2 = quadratic3(SI, ys[kept])
+    if d2 <= gate:
+        d2s[kept] = d2
+        return kept + 1
+    return kept
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def gate_scan(
+    x_prior: FloatArray, z_k: FloatArray, clutter_k: FloatArray, count: int, S: FloatArray, SI: FloatArray,
+    gate: float, h: FloatArray, half_width: FloatArray, ys: FloatArray, d2s: FloatArray,
+) -> int:  # fmt: skip
+    """The validated detections' innovations into ``ys`` and their d^2 into ``d2s``, in scan
+    order; returns how many. h(x-) as steps.innovation computes it, so each residual is the
+    floats it would give; ``z_k`` NaN: the target was not detected."""
+    rx, ry, rz = x_prior[3], x_prior[4], x_prior[5]
+    hxy = np.hypot(rx, ry)
+    h[0] = np.sqrt(hxy * hxy + rz * rz)
+    h[1] = np.arctan2(rx, ry)
+    h[2] = np.arctan2(rz, hxy)
+    for i in range(DIM_Z):
+        half_width[i] = np.sqrt(gate * S[i, i])
+    kept = 0
+    if np.isfinite(z_k[0]) and np.isfinite(z_k[1]) and np.isfinite(z_k[2]):
+        kept = _take(z_k, h, half_width, SI, gate, ys, d2s, kept)
+    for i in range(count):
+        kept = _take(clutter_k[i], h, half_width, SI, gate, ys, d2s, kept)
+    return kept
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def nearest(d2s: FloatArray, kept: int) -> int:
+    """The validated detection of least d^2 (the first of equals)."""
+    best = 0
+    for i in range(1, kept):
+        if d2s[i] < d2s[best]:
+            best = i
+    return best
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def pda_innovation(
+    ys: FloatArray, d2s: FloatArray, kept: int, det_S: float, gate: float, gate_probability: float, p_detect: float,
+    density: float, y: FloatArray, spread: FloatArray,
+) -> float:  # fmt: skip
+    """The combined innovation ``y = sum_i beta_i y_i`` and ``spread = sum_i beta_i y_i y_i^T - y y^T``
+    of ``kept`` >= 1 validated detections; returns beta_0."""
+    if density <= 0.0:  # nonparametric: the gate's own count over its volume
+        density = kept / (UNIT_BALL_3 * gate**1.5 * np.sqrt(det_S))
+    scale = NORMAL_CONSTANT_3 * np.sqrt(det_S)
+    miss = (1.0 - p_detect * gate_probability) * density
+    total = miss
+    for i in range(kept):
+        d2s[i] = np.exp(-0.5 * d2s[i]) / scale  # d2s now holds N_i
+        total += p_detect * d2s[i]
+    for i in range(DIM_Z):
+        y[i] = 0.0
+        for j in range(DIM_Z):
+            spread[i, j] = 0.0
+    for m in range(kept):
+        beta = p_detect * d2s[m] / total
+        for i in range(DIM_Z):
+            y[i] += beta * ys[m, i]
+            for j in range(DIM_Z):
+                spread[i, j] += beta * (ys[m, i] * ys[m, j])
+    for i in range(DIM_Z):
+        for j in range(DIM_Z):
+            spread[i, j] -= y[i] * y[j]
+    return miss / total
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def pda_covariance(
+    P: FloatArray, P_prior: FloatArray, K: FloatArray, spread: FloatArray, beta_0: float, KS: FloatArray, n_x: int
+) -> None:  # fmt: skip
+    """P = beta_0 P- + (1 - beta_0) P_c + K spread K^T in place (P holds P_c), symmetrised."""
+    for i in range(n_x):
+        for j in range(DIM_Z):
+            acc = 0.0
+            for m in range(DIM_Z):
+                acc += K[i, m] * spread[m, j]
+            KS[i, j] = acc
+    for i in range(n_x):
+        for j in range(n_x):
+            acc = 0.0
+            for m in range(DIM_Z):
+                acc += KS[i, m] * K[j, m]
+            P[i, j] = beta_0 * P_prior[i, j] + (1.0 - beta_0) * P[i, j] + acc
+    for i in range(n_x):
+        for j in range(i + 1, n_x):
+            mean = 0.5 * (P[i, j] + P[j, i])
+            P[i, j] = mean
+            P[j, i] = mean

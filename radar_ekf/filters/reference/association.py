@@ -1,0 +1,87 @@
+"""The reference engine's data association: a scan's detections gated against filterpy's
+prior, then nearest neighbour or the PDAF (filters.base.AssociationSettings gives the
+equations; Bar-Shalom, Daum and Huang, IEEE Control Systems Magazine 29(6), 2009).
+
+The gate and the weights are computed here from the prior (H, S and the innovations); the
+update itself is filterpy's: for nearest neighbour its EKF update with the chosen detection,
+for the PDAF its update with the combined innovation (``z = h(x-) + sum_i beta_i y_i``, whose
+residual is that innovation to rounding), giving K and the Joseph-form P_c, then
+``P = beta_0 P- + (1 - beta_0) P_c + K (sum_i beta_i y_i y_i^T - y y^T) K^T``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from radar_ekf.filters.base import FAILED_SINGULAR_S, NEAREST_NEIGHBOUR, AssociationSettings
+from radar_ekf.filters.reference.ekf import hjacobian, innovation_covariance_ok, update_with
+from radar_ekf.geometry import FloatArray
+from radar_ekf.models import measurement_function, measurement_residual
+
+NORMAL_CONSTANT_3 = (2.0 * math.pi) ** 1.5  # N(y; 0, S) = exp(-d^2 / 2) / ((2 pi)^(3/2) |S|^(1/2))
+UNIT_BALL_3 = 4.0 / 3.0 * math.pi  # c_3, the unit ball's volume: the gate's is c_3 gamma^(3/2) |S|^(1/2)
+
+
+def scan_at(z: FloatArray, clutter: FloatArray | None, clutter_count: np.ndarray | None, k: int) -> FloatArray:
+    """The detections of scan k, (m, 3): the target's ``z[k]`` first when it was detected, then
+    the false alarms (the order both engines read them in; no tracker is told which is which)."""
+    others = np.zeros((0, 3)) if clutter is None or clutter_count is None else clutter[k, : int(clutter_count[k])]
+    return np.vstack((z[k : k + 1], others)) if np.isfinite(z[k]).all() else others
+
+
+def pda_weights(d2: FloatArray, det_S: float, association: AssociationSettings) -> tuple[float, FloatArray]:
+    """beta_0 and beta_i of the validated detections' ``d2`` (m,), m >= 1 (base.AssociationSettings)."""
+    p_d = association.p_detect
+    density = association.clutter_density
+    if density <= 0.0:  # nonparametric: the gate's own count over its volume
+        density = d2.size / (UNIT_BALL_3 * association.gate_threshold**1.5 * math.sqrt(det_S))
+    normal = np.array([math.exp(-0.5 * value) for value in d2]) / (NORMAL_CONSTANT_3 * math.sqrt(det_S))
+    miss = (1.0 - p_d * association.gate_probability) * density
+    total = miss
+    for value in normal:  # summed in detection order, as the fast engine does
+        total += p_d * value
+    return miss / total, p_d * normal / total
+
+
+def associated_update(
+    ekf: ExtendedKalmanFilter, scan: FloatArray, R: FloatArray, association: AssociationSettings
+) -> tuple[int, float]:
+    """Gate ``scan`` (m, 3) against the prior in ``ekf`` and update it (nearest neighbour or PDA);
+    returns 0 or a FAILED_* code, and the nearest validated detection's d^2 (NaN: none in the
+    gate, the prior kept)."""
+    if scan.shape[0] == 0:
+        return 0, math.nan
+    if not innovation_covariance_ok(ekf, R):
+        return FAILED_SINGULAR_S, math.nan
+    x_prior = ekf.x[:, 0]
+    H = hjacobian(ekf.x)
+    S = H @ ekf.P @ H.T + R
+    SI = np.linalg.inv(S)
+    predicted = measurement_function(x_prior)
+    innovations = np.array([measurement_residual(z_i, predicted) for z_i in scan])
+    d2 = np.einsum("mi,ij,mj->m", innovations, SI, innovations)
+    inside = np.flatnonzero(d2 <= association.gate_threshold)
+    if inside.size == 0:
+        return 0, math.nan
+    nearest = int(inside[np.argmin(d2[inside])])  # the first of equals
+    if association.method == NEAREST_NEIGHBOUR:
+        failed, _ = update_with(ekf, scan[nearest], R)
+        return failed, float(d2[nearest])
+    beta_0, beta = pda_weights(d2[inside], float(np.linalg.det(S)), association)
+    y = np.zeros(3)
+    spread = np.zeros((3, 3))
+    for b, y_i in zip(beta, innovations[inside], strict=True):
+        y = y + b * y_i
+        spread = spread + b * np.outer(y_i, y_i)
+    spread = spread - np.outer(y, y)
+    P_prior = ekf.P.copy()
+    failed, _ = update_with(ekf, predicted + y, R)
+    if failed:
+        return failed, math.nan
+    K = ekf.K
+    P = beta_0 * P_prior + (1.0 - beta_0) * ekf.P + K @ spread @ K.T
+    ekf.P = 0.5 * (P + P.T)
+    return 0, float(d2[nearest])
