@@ -7,14 +7,15 @@ association filter", IEEE Control Systems Magazine 29(6), 2009, sec. "Clutter mo
 Where. A real radar's false alarms cover its whole coverage: at the densities that matter to a
 tracker (a few per gate) that is of the order of 1e9 a scan, of which a tracker only ever
 looks at the few near its track. So they are simulated in the radar's cells around the target
-only: a lattice of cells ``side = region_sigmas`` standard deviations of each measurement wide
-(fixed in measurement space, the same for every run), and the region is the 2 x 2 x 2 block of
-cells around the lattice node nearest the target's noise-free measurement. The target then lies
-at least ``side / 2`` standard deviations inside the region, and the region does not move with
-every wobble of the truth: its centre is a lattice node, so the clutter's mean tells a tracker
-nothing about where the target is (a region centred on the truth would pull a wide gate onto
-it). A gate larger than the region sees less clutter than the density says; docs/clutter.md
-says when that happens. Ranges below 0 are cut off (the region shrinks, and its count with it).
+only: a lattice of cells ``cell_sigmas`` standard deviations of range, bearing and elevation
+wide (fixed in measurement space, the same for every run), and the region is the 2 x 2 x 2
+block of cells around the lattice node nearest the target's noise-free measurement. The target
+then lies at least half a cell inside the region, and the region does not move with every
+wobble of the truth: its centre is a lattice node. A gate that reaches past the region's edge
+sees clutter on the target's side only, which pulls a PDA estimate back towards the target;
+the default cells (40 sigmas of range, 12 of each angle) are wide enough that scenario 2's
+held tracks never see that edge (docs/clutter.md, "The simulated region", shows the results
+with smaller cells). Ranges below 0 are cut off (the region shrinks, and its count with it).
 
 Arrays, never a Python object per detection: a chunk's clutter is ``(runs, T, M, 3)`` padded
 with NaN to ``M``, the largest count of the chunk, and ``count`` (runs, T) says how many of
@@ -31,9 +32,9 @@ from radar_ekf.geometry import FloatArray, wrap_pi
 from radar_ekf.scenario.clutter import Clutter
 
 
-def clutter_regions(h_true: FloatArray, sigmas: FloatArray, side_sigmas: float) -> tuple[FloatArray, FloatArray]:
+def clutter_regions(h_true: FloatArray, sigmas: FloatArray, side_sigmas: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The low and high corners (..., 3) of each scan's region: the lattice node nearest the
-    noise-free measurement ``h_true`` (..., 3) plus or minus one cell (``side_sigmas`` sigmas)."""
+    noise-free measurement ``h_true`` (..., 3) plus or minus one cell (``side_sigmas`` (3,) sigmas)."""
     cell = side_sigmas * sigmas
     node = np.round(h_true / cell) * cell
     low, high = node - cell, node + cell
@@ -49,7 +50,7 @@ def draw_scan_clutter(
     The counts are drawn first, for every scan, then the points in scan order, from ``rng`` alone."""
     density = clutter.density((float(sigmas[0]), float(sigmas[1]), float(sigmas[2])))
     has = np.asarray(np.isfinite(h_true).all(axis=-1))
-    low, high = clutter_regions(np.where(has[:, None], h_true, 0.0), sigmas, clutter.region_sigmas)
+    low, high = clutter_regions(np.where(has[:, None], h_true, 0.0), sigmas, np.array(clutter.cell_sigmas))
     volume = np.where(has, np.prod(np.maximum(high - low, 0.0), axis=-1), 0.0)
     counts = rng.poisson(density * volume)
     points = low.repeat(counts, axis=0) + rng.random((int(counts.sum()), 3)) * (high - low).repeat(counts, axis=0)

@@ -56,6 +56,16 @@ def loss_steps(distance: FloatArray, failed_at: np.ndarray, sigmas: float, scans
     return lost
 
 
+def regained(distance: FloatArray, lost_at: np.ndarray, sigmas: float) -> np.ndarray:
+    """The lost runs (N,) whose last estimate lies within ``sigmas`` again: a loss that a tracker
+    which kept the track going would have come back from (a turn's lag, not a wrong target)."""
+    out = np.zeros(lost_at.size, dtype=bool)
+    for n in np.flatnonzero(lost_at >= 0):
+        finite = distance[n][np.isfinite(distance[n])]
+        out[n] = bool(finite.size and finite[-1] <= sigmas)
+    return out
+
+
 def held_runs(lost_at: np.ndarray) -> np.ndarray:
     """The runs never lost (N,) bool."""
     return np.asarray(lost_at == NEVER)

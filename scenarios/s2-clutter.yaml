@@ -1,10 +1,10 @@
-# Scenario 2 (s2.yaml) in clutter: 2 false alarms on average inside the radar's 99 % noise gate
-# in every scan, uniform in range x bearing x elevation (docs/clutter.md). A tracker must find
-# the target's detection among them; which tracker keeps the track through the close pass and
-# the 3 deg/s turn is what this comparison shows (docs/clutter.md, "What the comparison shows").
+# Scenario 2 (s2.yaml) in clutter: 0.1 false alarms on average inside the radar's 99 % noise
+# gate in every scan, uniform in range x bearing x elevation (docs/clutter.md). A tracker must
+# find the target's detection among them; which tracker keeps the track through the close pass
+# and the 2 g turn is what this comparison shows (docs/clutter.md, "What the comparison shows").
 schema_version: 1
 name: s2-clutter
-description: "Jahan et al. scenario 2, in clutter of 2 false alarms per noise gate"
+description: "Jahan et al. scenario 2, in clutter of 0.1 false alarms per noise gate"
 duration_s: 800
 seed: 2
 
@@ -32,7 +32,7 @@ radar:
   sigma_bearing_deg: 0.33
   sigma_elevation_deg: 0.33
   clutter:
-    per_gate: 2            # lambda = 37.6 false alarms per m rad^2; 51 a scan in the simulated region
+    per_gate: 0.1          # lambda = 1.88 false alarms per m rad^2; 28.8 a scan in the simulated region
 
 filter:
   sigma_w_mps2: 0.1
@@ -79,4 +79,12 @@ filters:
     motion: ct
     q_policy: fixed
     sigma_w_mps2: 1
+    association: {method: pda, gate_probability: 0.9999}
+  - name: imm-pda          # IMM-PDAF: a quiet CV model and a CT model for the turn, one gate on the combined prior
+    kind: imm
+    models:
+      - {name: cv, sigma_w_mps2: 0.1}
+      - {name: ct, sigma_w_mps2: 20, motion: ct}
+    transition: [[0.95, 0.05], [0.05, 0.95]]
+    initial_probabilities: [0.9, 0.1]
     association: {method: pda, gate_probability: 0.9999}

@@ -92,7 +92,8 @@ class ResolvedFilter:
             levels = ", ".join(
                 f"{name} {describe_motion(imm.sigma_w[j], imm.turn(j))}" for j, name in enumerate(self.model_names)
             )
-            return f"IMM, {levels}"
+            tail = "" if self.association is None else f", {describe_association(self.association)}"
+            return f"IMM, {levels}{tail}"
         base = f"{kind}{'-CT' if self.turn else ''}, {describe_motion(self.sigma_w, self.turn)}"
         if self.association is not None:
             base = f"{base}, {describe_association(self.association)}"
@@ -177,6 +178,7 @@ def resolve_filter(scenario: Scenario, entry: FilterEntry) -> ResolvedFilter:
             detector,
             imm=imm,
             model_names=tuple(m.name for m in entry.models),
+            association=association_settings(scenario, entry.association),
         )
     alpha = det.alpha if entry.alpha is None else entry.alpha
     q_factor = det.q_factor if entry.q_factor is None else entry.q_factor

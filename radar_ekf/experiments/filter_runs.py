@@ -39,6 +39,13 @@ def reference_tracks(
     a filter that associates); returns the tracks and the CPU seconds this process spent (a
     worker's unit of work)."""
     started = time.process_time()
+
+    def scans(i: int) -> dict[str, typing.Any]:
+        """Run i's false alarms, for a filter that associates."""
+        if clutter is None or clutter_count is None:
+            return {}
+        return {"clutter": clutter[i], "clutter_count": clutter_count[i]}
+
     if resolved.kind == "plugin":
         from radar_ekf.experiments.plugins import load_factory
         from radar_ekf.filters.plugin import run_plugin_filter
@@ -58,14 +65,10 @@ def reference_tracks(
     elif resolved.imm is not None:
         from radar_ekf.filters.reference.imm import run_filterpy_imm
 
-        tracks = [run_filterpy_imm(t, z[i], observer[i], s, resolved.imm) for i, s in enumerate(setups)]
+        imm = resolved.imm
+        tracks = [run_filterpy_imm(t, z[i], observer[i], s, imm, **scans(i)) for i, s in enumerate(setups)]
     else:
         from radar_ekf.filters.reference.ekf import run_filterpy_ekf
-
-        def scans(i: int) -> dict[str, typing.Any]:
-            if clutter is None or clutter_count is None:
-                return {}
-            return {"clutter": clutter[i], "clutter_count": clutter_count[i]}
 
         tracks = [run_filterpy_ekf(t, z[i], observer[i], s, **scans(i)) for i, s in enumerate(setups)]
     return tracks, time.process_time() - started
@@ -90,7 +93,9 @@ def run_engine(
         if resolved.imm is not None:
             from radar_ekf.filters.fast.imm import run_fast_imm
 
-            track = run_fast_imm(t, z, obs, truth, setups, resolved.imm)
+            track = run_fast_imm(
+                t, z, obs, truth, setups, resolved.imm, clutter=batch.clutter, clutter_count=batch.clutter_count
+            )
         elif resolved.kind == "ukf":
             from radar_ekf.filters.fast.ukf import run_fast_ukf
 

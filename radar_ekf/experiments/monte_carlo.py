@@ -47,7 +47,7 @@ from radar_ekf.simulate import (
     maneuver_intervals,
     simulate_batch,
 )
-from radar_ekf.track_loss import loss_steps, measurement_distances
+from radar_ekf.track_loss import loss_steps, measurement_distances, regained
 
 CHUNK_BYTES = 96 * 2**20  # working set of one chunk: truth, measurements, a track and its metrics
 BYTES_PER_RUN_STEP = 8 * 64  # ~64 float64 per run and sample while a chunk is evaluated (measured)
@@ -89,6 +89,7 @@ class FilterSummary:
     maneuver_spans: FloatArray  # (N, manoeuvres, 2): each run's (start, end) times, its own when drawn
     run_phases: FloatArray  # (N, phases, 3): each run's phase sums (reduction.run_phase_sums)
     lost_at: np.ndarray  # (N,) sample from which run n's track is lost (track_loss.py), -1 if never
+    regained: np.ndarray  # (N,) a lost run whose last estimate is within the loss distance again
     cpu_seconds: float = 0.0  # of the filtering (all threads and worker processes)
     wall_seconds: float = 0.0
 
@@ -136,7 +137,7 @@ class FilterAccumulator:
         if self.resolved.imm is not None:
             self.modes = ProbabilityHistograms(self.t.size, self.resolved.imm.models)
         self.parts = {"convergence": [], "detector": [], "failed_at": [], "reason": [], "peak": [], "maneuvers": [],
-                      "run_phases": [], "lost_at": []}  # fmt: skip
+                      "run_phases": [], "lost_at": [], "regained": []}  # fmt: skip
 
     def add(self, batch: BatchSimulation, truth: dict[str, FloatArray], track: BatchTrack, chunk: ChunkFacts) -> None:
         """Reduce one chunk's track (``truth``: the chunk's true course, speed, elevation;
@@ -158,7 +159,9 @@ class FilterAccumulator:
         self.parts["run_phases"].append(run_phase_sums(valid, squared, chunk.phases))
         sigmas, loss = self.loss
         distance = measurement_distances(track.x, batch.filter_truth, sigmas)
-        self.parts["lost_at"].append(loss_steps(distance, track.failed_at, loss.sigmas, loss.scans))
+        lost_at = loss_steps(distance, track.failed_at, loss.sigmas, loss.scans)
+        self.parts["lost_at"].append(lost_at)
+        self.parts["regained"].append(regained(distance, lost_at, loss.sigmas))
 
     def convergence(self) -> dict[tuple[str, str], FloatArray]:
         """(phase, parameter) -> each run's convergence time so far (N,), NaN = not converged."""
@@ -181,7 +184,8 @@ class FilterAccumulator:
             DetectorColumns.concatenate(self.parts["detector"]), np.concatenate(self.parts["failed_at"]),
             np.concatenate(self.parts["reason"]), np.concatenate(self.parts["peak"]), self.modes,
             self.phases, padded_concatenate(self.parts["maneuvers"]), np.concatenate(self.parts["run_phases"]),
-            np.concatenate(self.parts["lost_at"]), self.cpu_seconds, self.wall_seconds,
+            np.concatenate(self.parts["lost_at"]), np.concatenate(self.parts["regained"]), self.cpu_seconds,
+            self.wall_seconds,
         )  # fmt: skip
 
 

@@ -114,6 +114,7 @@ def add_track_loss(add: typing.Callable[..., None], t: FloatArray, fb: FilterSum
     times of the lost runs) and the phase RMSEs over the runs never lost."""
     lost = fb.lost_at >= 0
     add("track_lost", "all", "", "fraction", float(lost.mean()) if lost.size else None, "fraction")
+    add("track_lost_regained", "all", "", "fraction", float(fb.regained.mean()) if lost.size else None, "fraction")
     times = t[fb.lost_at[lost]]
     for stat, p in (("p10", 10), ("median", 50), ("p90", 90)):
         add("track_loss_time", "all", "", stat, float(np.percentile(times, p)) if times.size else None, "s")

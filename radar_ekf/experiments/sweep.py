@@ -12,6 +12,7 @@ rest, so a sweep killed at any moment and resumed ends with the same outputs.
 from __future__ import annotations
 
 import json
+import math
 import re
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
@@ -24,7 +25,7 @@ from radar_ekf.atomic import remove_stale_temporaries, write_text_atomic
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.executors import executor_for, result_of
 from radar_ekf.experiments.filter_choice import resolved_filters
-from radar_ekf.experiments.monte_carlo import MonteCarloResult, run_monte_carlo
+from radar_ekf.experiments.monte_carlo import FilterSummary, MonteCarloResult, run_monte_carlo
 from radar_ekf.experiments.sweep_plan import LEGACY_FILTERS, Cell, Sweep
 from radar_ekf.metrics import time_quantiles
 from radar_ekf.stats import finite_mean
@@ -56,12 +57,32 @@ def summarise_cell(mc: MonteCarloResult) -> list[dict[str, Any]]:
             if ok.any()
             else None,
             "false_alarm_rate": None if np.isnan(false_alarms) else false_alarms,
-            "detection_rate": float(np.mean(fb.detector.detection_rate)) if np.isfinite(start) else None,
+            "detection_rate": _none_if_nan(float(np.mean(fb.detector.detection_rate))) if np.isfinite(start) else None,
             "diverged_runs": int(fb.diverged.sum()),
         }
+        if mc.scenario.radar.clutter is not None:  # in clutter: the share lost, and the RMSE of the runs held
+            common |= clutter_figures(fb)
         for (phase, parameter), values in fb.convergence.items():
             rows.append({"filter": fb.name, "phase": phase, "parameter": parameter, **time_quantiles(values), **common})
     return rows
+
+
+def _none_if_nan(value: float) -> float | None:
+    """JSON has no NaN: a figure with nothing to measure (every run lost before the turn, say) is None."""
+    return None if math.isnan(value) else value
+
+
+def clutter_figures(fb: FilterSummary) -> dict[str, float | None]:
+    """The share of runs whose track is lost (track_loss.py) and the position and velocity RMSE
+    pooled over the phases (compare.csv's) of the runs never lost (None: every run lost)."""
+    held = fb.run_phases[fb.lost_at < 0]
+    steps = float(held[:, :, 2].sum())
+    return {
+        "track_lost_fraction": float(np.mean(fb.lost_at >= 0)),
+        "track_lost_regained_fraction": float(np.mean(fb.regained)),
+        "held_position_rmse_m": math.sqrt(held[:, :, 0].sum() / steps) if steps else None,
+        "held_velocity_rmse_mps": math.sqrt(held[:, :, 1].sum() / steps) if steps else None,
+    }
 
 
 def compute_cell(cell: Cell, runs: int, engine: str, filters: list[str]) -> dict[str, Any]:

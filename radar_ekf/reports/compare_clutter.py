@@ -33,16 +33,19 @@ def track_loss_lines(result: CompareResult, table: pd.DataFrame, names: list[str
         "",
         f"Every scan holds a Poisson number of false alarms, {clutter.density(sigmas):.4g} per m x rad x rad of "
         f"(range, bearing, elevation): {clutter.expected_per_scan(sigmas):.4g} a scan on average over the simulated "
-        f"region of {2 * clutter.region_sigmas:g} sigmas a side, and "
+        f"region of {' x '.join(f'{2 * c:g}' for c in clutter.cell_sigmas)} sigmas of range, bearing and elevation, "
+        "and "
         f"{clutter.density(sigmas) * _noise_gate_volume(sigmas):.3g} inside the radar's 99 % noise gate. A filter with "
         "an association picks its measurement from the scan; one without is given the target's own detection "
         "(the yardstick). A track is lost from the first of "
         f"{loss.scans} scans in a row at which the estimate's predicted measurement lies more than {loss.sigmas:g} "
         "standard deviations of R from the truth's (docs/clutter.md, \"Track loss\"); a failed filter is lost "
-        "where it fails. The bound in clutter is `clutter` in bounds.csv: the `truth` bound with the information "
+        "where it fails, and lost stays lost; \"regained\" counts the lost runs whose last estimate is back within "
+        f"{loss.sigmas:g} sigmas (a tracker that had kept the track going would have come back: a lag, not a wrong "
+        "target). The bound in clutter is `clutter` in bounds.csv: the `truth` bound with the information "
         "reduction factor of the density, P_D and P_G.",
         "",
-        "| Filter | association | runs lost | lost at, s (p10 / median / p90) | position RMSE of the held runs "
+        "| Filter | association | runs lost (regained) | lost at, s (p10 / median / p90) | position RMSE of the held runs "
         + " / ".join(phases) + " | velocity RMSE of the held runs " + " / ".join(phases)
         + " | position / clutter bound " + " / ".join(phases) + " |",
         "|---|---|---|---|---|---|---|",
@@ -58,6 +61,7 @@ def track_loss_lines(result: CompareResult, table: pd.DataFrame, names: list[str
         ]
         ratio = " / ".join(f"{figure(table, n, 'position_rmse_over_bound', p, 'clutter'):.2f}" for p in phases)
         lost = fmt_pct(figure(table, n, "track_lost", "all", statistic="fraction"))
+        lost += f" ({fmt_pct(figure(table, n, 'track_lost_regained', 'all', statistic='fraction'))})"
         lines.append(f"| `{n}` | {how} | {lost} | {when} | {held[0]} m | {held[1]} m/s | {ratio} |")
     return lines
 

@@ -76,6 +76,8 @@ def sweep_markdown(sweep: Sweep, frame: pd.DataFrame) -> str:
             f"{_pct(first['anees_inside_fraction'])} | "
             f"{_pct(first['false_alarm_rate'])} | {_pct(first['detection_rate'])} |"
         )
+    if "track_lost_fraction" in frame:
+        lines += clutter_table(frame, show)
     lines += [
         "",
         f"Phases: {', '.join(PHASE_LABELS.values())}. Files: `sweep.csv` (every cell, filter, phase and "
@@ -84,6 +86,30 @@ def sweep_markdown(sweep: Sweep, frame: pd.DataFrame) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def clutter_table(frame: pd.DataFrame, show: list[str]) -> list[str]:
+    """A sweep in clutter: per cell and filter, the share of runs lost and the RMSE of the held ones."""
+    lines = [
+        "",
+        "## Track loss",
+        "",
+        "The share of runs whose track is lost (docs/clutter.md, \"Track loss\") and the position and velocity "
+        "RMSE of the runs held, pooled over the phases (`sweep_track_loss.png`).",
+        "",
+        "| " + " | ".join(show) + " | Filter | Runs lost | Position RMSE held (m) | Velocity RMSE held (m/s) |",
+        "|" + "---:|" * len(show) + "---|" + "---:|" * 3,
+    ]
+    for (_, filter_name), part in frame.groupby(["cell", "filter"], sort=True):
+        first = part.iloc[0]
+        values = " | ".join(f"{first[k]:g}" if isinstance(first[k], float) else str(first[k]) for k in show)
+        position, velocity = (first[c] for c in ("held_position_rmse_m", "held_velocity_rmse_mps"))
+        lines.append(
+            f"| {values} | {FILTER_LABELS.get(str(filter_name), str(filter_name))} | "
+            f"{_pct(first['track_lost_fraction'])} | {_pct(first['track_lost_regained_fraction'])} | {'-' if pd.isna(position) else f'{position:.1f}'} | "
+            f"{'-' if pd.isna(velocity) else f'{velocity:.2f}'} |"
+        )
+    return lines
 
 
 def write_sweep_outputs(

@@ -8,6 +8,7 @@ expected number inside the radar's noise gate. docs/clutter.md gives the definit
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 from pydantic import Field, model_validator
 
@@ -20,9 +21,9 @@ NOISE_GATE_PROBABILITY = 0.99  # the gate of ``per_gate``: (z - h)^T R^-1 (z - h
 
 class Clutter(StrictModel):
     """False alarms: a Poisson number per scan, uniform in (range, bearing, elevation) over a
-    region of ``2 region_sigmas`` standard deviations of each measurement noise a side (the
-    radar's cells around the target, radar_ekf/clutter.py). Give exactly one of
-    ``density_per_m_rad2`` and ``per_gate``."""
+    region of two lattice cells a side, ``cell_sigmas`` standard deviations of each
+    measurement wide (the radar's cells around the target, radar_ekf/clutter.py). Give exactly
+    one of ``density_per_m_rad2`` and ``per_gate``."""
 
     density_per_m_rad2: float | None = Field(
         default=None, ge=0.0, le=1e12, description="false alarms per m x rad x rad of (range, bearing, elevation)"
@@ -34,12 +35,12 @@ class Clutter(StrictModel):
         description="expected false alarms inside the radar's noise gate (z - h)^T R^-1 (z - h) <= chi2_3(0.99) "
         "(the ellipsoid of volume 4/3 pi 11.34^1.5 sigma_r sigma_b sigma_e)",
     )
-    region_sigmas: float = Field(
-        default=8.0,
-        ge=2.0,
-        le=100.0,
-        description="the side of the cells clutter is simulated in, in standard deviations of each measurement: "
-        "the target lies at least region_sigmas / 2 of them inside the region",
+    cell_sigmas: list[Annotated[float, Field(ge=2.0, le=500.0)]] = Field(
+        default_factory=lambda: [40.0, 12.0, 12.0],
+        min_length=3,
+        max_length=3,
+        description="the side of the lattice cells clutter is simulated in, in standard deviations of range, "
+        "bearing and elevation: the region is 2 cells a side, and the target lies at least half a cell inside it",
     )
     bound_gate_probability: float = Field(
         default=0.99, gt=0.0, lt=1.0, description="P_G of the clutter bound's information reduction factor"
@@ -54,8 +55,8 @@ class Clutter(StrictModel):
         return float(self.per_gate or 0.0) / float(gate)
 
     def expected_per_scan(self, sigmas: tuple[float, float, float]) -> float:
-        """The mean count of false alarms in a scan's whole region, (2 region_sigmas)^3 sigma^3 in volume."""
-        return self.density(sigmas) * math.prod(2.0 * self.region_sigmas * s for s in sigmas)
+        """The mean count of false alarms in a scan's whole region, prod(2 cell_sigmas sigma) in volume."""
+        return self.density(sigmas) * math.prod(2.0 * c * s for c, s in zip(self.cell_sigmas, sigmas, strict=True))
 
     @model_validator(mode="after")
     def _one_density(self) -> Clutter:

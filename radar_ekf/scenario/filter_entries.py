@@ -142,6 +142,9 @@ class ImmFilter(StrictModel):
         lt=1.0,
         description="the manoeuvre model (the highest-noise CT model, else the highest-noise one) above this is a flag",
     )
+    association: Association | None = Field(
+        default=None, description="gate and association in clutter (pda: the IMM-PDAF); none: the target's detection"
+    )
 
 
 PluginParameter = Annotated[float, Field(allow_inf_nan=False)] | int | bool | str

@@ -197,8 +197,8 @@ def _clutter_problems(scenario: Scenario) -> list[tuple[str, str]]:
     if mean <= MAX_DETECTIONS_PER_SCAN:
         return []
     return [("radar.clutter", f"expected at most {MAX_DETECTIONS_PER_SCAN} false alarms a scan on average over the "
-             f"region of {2 * radar.clutter.region_sigmas:g} sigmas a side, got {mean:.4g} (lower the density or "
-             "region_sigmas)")]  # fmt: skip
+             f"region of {' x '.join(f'{2 * c:g}' for c in radar.clutter.cell_sigmas)} sigmas, got {mean:.4g} (lower "
+             "the density or cell_sigmas)")]  # fmt: skip
 
 
 def _site_problems(scenario: Scenario) -> list[tuple[str, str]]:

@@ -38,16 +38,16 @@ def test_false_alarms_are_poisson_and_uniform_in_their_region(clutter_batch) -> 
     counts = batch.clutter_count
     assert abs(counts.mean() - mean) <= 4 * math.sqrt(mean / counts.size)
     h_true = cartesian_to_polar(batch.target_position - batch.observer_position)
-    low, high = clutter_regions(h_true, sigmas, clutter.region_sigmas)
+    low, high = clutter_regions(h_true, sigmas, np.array(clutter.cell_sigmas))
     valid = ~np.isnan(batch.clutter[..., 0])
     assert np.array_equal(valid.sum(axis=-1), counts)
     place = (batch.clutter - low[:, :, None, :]) / (high - low)[:, :, None, :]
     inside = place[valid]
     assert np.all((inside >= 0.0) & (inside <= 1.0))
     assert np.all(np.abs(inside.mean(axis=0) - 0.5) <= 4 / math.sqrt(12 * inside.shape[0]))
-    # the target lies at least region_sigmas / 2 sigmas inside its region
+    # the target lies at least half a cell inside its region
     margin = np.minimum(h_true - low, high - h_true) / sigmas
-    assert margin.min() >= clutter.region_sigmas / 2 - 1e-9
+    assert np.all(margin.min(axis=(0, 1)) >= np.array(clutter.cell_sigmas) / 2 - 1e-9)
 
 
 def test_a_runs_clutter_is_its_own(clutter_batch) -> None:  # type: ignore[no-untyped-def]

@@ -27,8 +27,9 @@ UNIT_BALL_3 = 4.0 / 3.0 * math.pi
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _take(z_i: FloatArray, h: FloatArray, half_width: FloatArray, SI: FloatArray, gate: float,
-          ys: FloatArray, d2s: FloatArray, kept: int) -> int:  # fmt: skip
-    """Detection ``z_i`` into ``ys[kept]``/``d2s[kept]`` if it is inside the gate; the new count."""
+          ys: FloatArray, d2s: FloatArray, kept: int, index: np.ndarray, which: int) -> int:  # fmt: skip
+    """Detection ``z_i`` into ``ys[kept]``/``d2s[kept]`` (and its place in the scan, ``which``,
+    into ``index[kept]``) if it is inside the gate; the new count."""
     y0 = z_i[0] - h[0]
     if abs(y0) > half_width[0]:
         return kept
@@ -42,6 +43,7 @@ def _take(z_i: FloatArray, h: FloatArray, half_width: FloatArray, SI: FloatArray
     d2 = quadratic3(SI, ys[kept])
     if d2 <= gate:
         d2s[kept] = d2
+        index[kept] = which
         return kept + 1
     return kept
 
@@ -49,24 +51,44 @@ def _take(z_i: FloatArray, h: FloatArray, half_width: FloatArray, SI: FloatArray
 @njit(cache=True, inline="always", error_model="numpy")
 def gate_scan(
     x_prior: FloatArray, z_k: FloatArray, clutter_k: FloatArray, count: int, S: FloatArray, SI: FloatArray,
-    gate: float, h: FloatArray, half_width: FloatArray, ys: FloatArray, d2s: FloatArray,
+    gate: float, h: FloatArray, half_width: FloatArray, ys: FloatArray, d2s: FloatArray, index: np.ndarray,
 ) -> int:  # fmt: skip
-    """The validated detections' innovations into ``ys`` and their d^2 into ``d2s``, in scan
-    order; returns how many. h(x-) as steps.innovation computes it, so each residual is the
-    floats it would give; ``z_k`` NaN: the target was not detected."""
+    """The validated detections' innovations into ``ys``, their d^2 into ``d2s`` and their places
+    in the scan into ``index`` (0: ``z_k``, i + 1: clutter row i), in scan order; returns how
+    many. ``z_k`` NaN: the target was not detected."""
+    predicted_measurement(x_prior, h)
+    for i in range(DIM_Z):
+        half_width[i] = np.sqrt(gate * S[i, i])
+    kept = 0
+    if np.isfinite(z_k[0]) and np.isfinite(z_k[1]) and np.isfinite(z_k[2]):
+        kept = _take(z_k, h, half_width, SI, gate, ys, d2s, kept, index, 0)
+    for i in range(count):
+        kept = _take(clutter_k[i], h, half_width, SI, gate, ys, d2s, kept, index, i + 1)
+    return kept
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def predicted_measurement(x_prior: FloatArray, h: FloatArray) -> None:
+    """h(x-) as steps.innovation computes it, so each residual ``z_i - h`` is the floats it gives."""
     rx, ry, rz = x_prior[3], x_prior[4], x_prior[5]
     hxy = np.hypot(rx, ry)
     h[0] = np.sqrt(hxy * hxy + rz * rz)
     h[1] = np.arctan2(rx, ry)
     h[2] = np.arctan2(rz, hxy)
-    for i in range(DIM_Z):
-        half_width[i] = np.sqrt(gate * S[i, i])
-    kept = 0
-    if np.isfinite(z_k[0]) and np.isfinite(z_k[1]) and np.isfinite(z_k[2]):
-        kept = _take(z_k, h, half_width, SI, gate, ys, d2s, kept)
-    for i in range(count):
-        kept = _take(clutter_k[i], h, half_width, SI, gate, ys, d2s, kept)
-    return kept
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def residual(z_i: FloatArray, h: FloatArray, y: FloatArray) -> None:
+    """y = z_i - h, the bearing wrapped (steps.innovation's residual)."""
+    y[0] = z_i[0] - h[0]
+    y[1] = wrap_pi(z_i[1] - h[1])
+    y[2] = z_i[2] - h[2]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def scan_row(z_k: FloatArray, clutter_k: FloatArray, which: int) -> FloatArray:
+    """The detection at place ``which`` of the scan (gate_scan's ``index``)."""
+    return z_k if which == 0 else clutter_k[which - 1]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -83,9 +105,10 @@ def nearest(d2s: FloatArray, kept: int) -> int:
 def pda_innovation(
     ys: FloatArray, d2s: FloatArray, kept: int, det_S: float, gate: float, gate_probability: float, p_detect: float,
     density: float, y: FloatArray, spread: FloatArray,
-) -> float:  # fmt: skip
+) -> tuple[float, float]:  # fmt: skip
     """The combined innovation ``y = sum_i beta_i y_i`` and ``spread = sum_i beta_i y_i y_i^T - y y^T``
-    of ``kept`` >= 1 validated detections; returns beta_0."""
+    of ``kept`` >= 1 validated detections; returns beta_0 and the scan's likelihood
+    ``b = (1 - P_D P_G) lambda + P_D sum_i N_i`` (reference.association.pda_weights)."""
     if density <= 0.0:  # nonparametric: the gate's own count over its volume
         density = kept / (UNIT_BALL_3 * gate**1.5 * np.sqrt(det_S))
     scale = NORMAL_CONSTANT_3 * np.sqrt(det_S)
@@ -107,7 +130,7 @@ def pda_innovation(
     for i in range(DIM_Z):
         for j in range(DIM_Z):
             spread[i, j] -= y[i] * y[j]
-    return miss / total
+    return miss / total, total
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -123,6 +123,7 @@ def _filter_one_run(
     width = clutter.shape[1] + 1
     ys = np.zeros((width, n_z))
     d2s = np.zeros(width)
+    index = np.zeros(width, dtype=np.int64)
     h = np.zeros(n_z)
     half_width = np.zeros(n_z)
     spread = np.zeros((n_z, n_z))
@@ -150,7 +151,7 @@ def _filter_one_run(
             det = innovation(x_prior, P, z[k], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
             if not (det > 0.0 and np.isfinite(det)):
                 return k, FAILED_SINGULAR_S
-            kept = gate_scan(x_prior, z[k], clutter[k], clutter_count[k], S, SI, gate, h, half_width, ys, d2s)
+            kept = gate_scan(x_prior, z[k], clutter[k], clutter_count[k], S, SI, gate, h, half_width, ys, d2s, index)
         if (method == 0 and not detected) or (method != 0 and kept == 0):
             # Missed detection (or none in the gate): the prior is the estimate; no NIS, no new decision.
             for i in range(n_x):
@@ -183,7 +184,7 @@ def _filter_one_run(
                 if status != 0:
                     return k, status
             else:
-                beta_0 = pda_innovation(ys, d2s, kept, det, gate, gate_probability, p_detect, density, y, spread)
+                beta_0, _ = pda_innovation(ys, d2s, kept, det, gate, gate_probability, p_detect, density, y, spread)
                 for i in range(n_x):
                     for j in range(n_x):
                         P_prior[i, j] = P[i, j]

@@ -16,14 +16,25 @@ from radar_ekf.filters.base import (
     FAILED_NIS,
     FAILED_NON_FINITE,
     FAILED_SINGULAR_S,
+    NEAREST_NEIGHBOUR,
     NIS_IMPLAUSIBLE,
     BatchTrack,
     FilterSetup,
     ImmSettings,
     augment_state,
 )
-from radar_ekf.filters.fast.linalg import copy_block, copy_vector, mahalanobis, quadratic3
-from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads, size_marker
+from radar_ekf.filters.fast.association import (
+    UNIT_BALL_3,
+    gate_scan,
+    nearest,
+    pda_covariance,
+    pda_innovation,
+    predicted_measurement,
+    residual,
+    scan_row,
+)
+from radar_ekf.filters.fast.linalg import copy_block, copy_vector, mahalanobis, mix_into, quadratic3
+from radar_ekf.filters.fast.marshal import association_inputs, kernel_inputs, run_in_threads, size_marker
 from radar_ekf.filters.fast.steps import (
     ct_predict,
     ct_process_noise_into,
@@ -34,24 +45,6 @@ from radar_ekf.filters.fast.steps import (
 )
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import DIM_X, DIM_Z
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _mix(xs: FloatArray, Ps: FloatArray, weights: FloatArray, x_out: FloatArray, P_out: FloatArray) -> None:
-    """x = sum_i w_i x_i, P = sum_i w_i [P_i + (x_i - x)(x_i - x)^T], summed in model order
-    from zero (reference.imm.mix)."""
-    n = xs.shape[1]
-    for a in range(n):
-        acc = 0.0
-        for i in range(xs.shape[0]):
-            acc = acc + weights[i] * xs[i, a]
-        x_out[a] = acc
-    for a in range(n):
-        for b in range(n):
-            acc = 0.0
-            for i in range(xs.shape[0]):
-                acc = acc + weights[i] * (Ps[i, a, b] + (xs[i, a] - x_out[a]) * (xs[i, b] - x_out[b]))
-            P_out[a, b] = acc
 
 
 @njit(cache=True, error_model="numpy")
@@ -84,11 +77,18 @@ def _imm_one_run(
     nees_out: FloatArray,
     mode_out: FloatArray,
     state_marker: tuple[int, ...],
+    clutter: FloatArray,
+    clutter_count: np.ndarray,
+    association: FloatArray,
 ) -> tuple[int, int]:
     """The IMM cycle of reference.imm.run_filterpy_imm (mixing, mode-matched EKFs with the
     kernels above, mode probabilities from log-likelihoods, combination) for one run.
     ``x0``/``P0`` are in the mixing states (seven with a CT model, omega's variance 0 until
-    ``initial_omega_variance`` sets each model's); ``n_x`` their number."""
+    ``initial_omega_variance`` sets each model's); ``n_x`` their number. ``association``,
+    ``clutter``, ``clutter_count``: as the EKF kernel's; the scan is gated against the combined
+    prior, and nearest neighbour updates every model with the nearest validated detection, the
+    PDAF each model with the validated set, its likelihood ``b_j`` the mode likelihood
+    (reference.imm.run_filterpy_imm)."""
     n_x, n_z = len(state_marker), DIM_Z  # n_x: a compile-time constant (marshal.size_marker)
     models = sigma_ws.size
     log_2pi = n_z * np.log(2.0 * np.pi)
@@ -128,6 +128,18 @@ def _imm_one_run(
     shift = np.zeros(3)
     R_k = np.zeros((n_z, n_z))
     cached_dt = np.nan
+    method = int(association[0])
+    gate, gate_probability, p_detect, density = association[1], association[2], association[3], association[4]
+    width = clutter.shape[1] + 1
+    ys = np.zeros((width, n_z))
+    d2s = np.zeros(width)
+    index = np.zeros(width, dtype=np.int64)
+    zs = np.zeros((width, n_z))
+    h = np.zeros(n_z)
+    half_width = np.zeros(n_z)
+    spread = np.zeros((n_z, n_z))
+    KS = np.zeros((n_x, n_z))
+    P_prior = np.zeros((n_x, n_x))
     for k in range(start + 1, t.size):
         dt = t[k] - t[k - 1]
         if dt != cached_dt:
@@ -149,7 +161,7 @@ def _imm_one_run(
             if predicted[j] > 0.0:
                 for i in range(models):
                     weights[i] = transition[i, j] * mu[i] / predicted[j]
-                _mix(xs, Ps, weights, mixed_x[j], mixed_P[j])
+                mix_into(xs, Ps, weights, mixed_x[j], mixed_P[j])
             else:
                 copy_vector(xs[j], mixed_x[j])
                 copy_block(Ps[j], mixed_P[j])
@@ -165,17 +177,67 @@ def _imm_one_run(
                         Ps[j, i, m] = 0.0
                         Ps[j, m, i] = 0.0
         q_out[k] = np.nan
-        measured = np.isfinite(z[k, 0]) and np.isfinite(z[k, 1]) and np.isfinite(z[k, 2])
-        if measured:
-            row = k if sigma_rows.shape[0] > 1 else 0
-            # The NIS of the combined prior (reference.imm.prior_nis).
-            _mix(xs, Ps, predicted, x, P)
-            det = innovation(x, P, z[k], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
-            nis = quadratic3(SI, y) if (det > 0.0 and np.isfinite(det)) else np.nan
+        row = k if sigma_rows.shape[0] > 1 else 0
+        z_k = z[k]
+        measured = np.isfinite(z_k[0]) and np.isfinite(z_k[1]) and np.isfinite(z_k[2])
+        kept = 0
+        nis = np.nan
+        density_k = density
+        if method != 0:  # the scan gated against the combined prior
+            if measured or clutter_count[k] > 0:
+                mix_into(xs, Ps, predicted, x, P)
+                det = innovation(x, P, z_k, R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
+                if not (det > 0.0 and np.isfinite(det)):
+                    return k, FAILED_SINGULAR_S
+                kept = gate_scan(x, z_k, clutter[k], clutter_count[k], S, SI, gate, h, half_width, ys, d2s, index)
+            measured = False
+            if kept > 0:
+                best = nearest(d2s, kept)
+                nis = d2s[best]
+                if method == NEAREST_NEIGHBOUR:
+                    z_k = scan_row(z[k], clutter[k], index[best])
+                    measured, kept = True, 0
+                else:
+                    if density <= 0.0:  # nonparametric: m over the combined prior's gate volume
+                        density_k = kept / (UNIT_BALL_3 * gate**1.5 * np.sqrt(det))
+                    else:
+                        density_k = density
+                    for v in range(kept):
+                        copy_vector(scan_row(z[k], clutter[k], index[v]), zs[v])
+        if kept > 0:  # the IMM-PDAF: each model's PDA update with the validated set
             for j in range(models):
                 for i in range(n_x):
                     x_prior[i] = xs[j, i]
-                det = innovation(x_prior, Ps[j], z[k], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
+                det = innovation(x_prior, Ps[j], zs[0], R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
+                if not (det > 0.0 and np.isfinite(det)):
+                    return k, FAILED_SINGULAR_S
+                predicted_measurement(x_prior, h)
+                for v in range(kept):
+                    residual(zs[v], h, ys[v])
+                    d2s[v] = quadratic3(SI, ys[v])
+                beta_0, total = pda_innovation(
+                    ys, d2s, kept, det, gate, gate_probability, p_detect, density_k, y, spread
+                )
+                copy_block(Ps[j], P_prior)
+                pd_test = zero if turn_models[j] else zero_cv
+                status = update(
+                    x_prior, Ps[j], x_post, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, pd_test, n_x
+                )
+                if status != 0:
+                    return k, status
+                pda_covariance(Ps[j], P_prior, K, spread, beta_0, KS, n_x)
+                copy_vector(x_post, xs[j])
+                log_likelihood[j] = np.log(total) if total > 0.0 else -np.inf
+        elif measured:
+            if method == 0:
+                # The NIS of the combined prior (reference.imm.prior_nis).
+                mix_into(xs, Ps, predicted, x, P)
+                det = innovation(x, P, z_k, R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
+                nis = quadratic3(SI, y) if (det > 0.0 and np.isfinite(det)) else np.nan
+            for j in range(models):
+                for i in range(n_x):
+                    x_prior[i] = xs[j, i]
+                det = innovation(x_prior, Ps[j], z_k, R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
                 if not (det > 0.0 and np.isfinite(det)):
                     return k, FAILED_SINGULAR_S
                 pd_test = zero if turn_models[j] else zero_cv
@@ -186,6 +248,7 @@ def _imm_one_run(
                     return k, status
                 copy_vector(x_post, xs[j])
                 log_likelihood[j] = -0.5 * (quadratic3(SI, y) + np.log(det) + log_2pi)
+        if kept > 0 or measured:
             if not nis <= NIS_IMPLAUSIBLE:
                 return k, FAILED_NIS
             nis_out[k] = nis
@@ -195,17 +258,21 @@ def _imm_one_run(
             for j in range(models):
                 if predicted[j] > 0.0:
                     best = max(best, log_likelihood[j])
-            total = 0.0
-            for j in range(models):
-                mu[j] = predicted[j] * np.exp(log_likelihood[j] - best) if predicted[j] > 0.0 else 0.0
-                total += mu[j]
-            for j in range(models):
-                mu[j] = mu[j] / total
+            if np.isfinite(best):  # else every model's likelihood is 0 (a PDA scan far from all): nothing learnt
+                total = 0.0
+                for j in range(models):
+                    mu[j] = predicted[j] * np.exp(log_likelihood[j] - best) if predicted[j] > 0.0 else 0.0
+                    total += mu[j]
+                for j in range(models):
+                    mu[j] = mu[j] / total
+            else:
+                for j in range(models):
+                    mu[j] = predicted[j]
         else:
             for j in range(models):
                 mu[j] = predicted[j]
         # 4. Combination.
-        _mix(xs, Ps, mu, x, P)
+        mix_into(xs, Ps, mu, x, P)
         for i in range(n_x):
             if not np.isfinite(x[i]):
                 return k, FAILED_NON_FINITE
@@ -253,6 +320,9 @@ def _imm_runs(
     failed_at: np.ndarray,
     failed_reason: np.ndarray,
     state_marker: tuple[int, ...],
+    clutter: FloatArray,
+    clutter_count: np.ndarray,
+    association: FloatArray,
     first: int,
     last: int,
 ) -> None:
@@ -264,12 +334,13 @@ def _imm_runs(
         slot = np.int64(n) if keep else np.int64(0)
         own = np.int64(n) if observer.shape[0] > 1 else np.int64(0)
         rows = np.int64(n) if sigma_rows.shape[0] > 1 else np.int64(0)
+        scans = np.int64(n) if clutter.shape[0] > 1 else np.int64(0)  # (1, T, 0, 3): no clutter
         failed_at[n], failed_reason[n] = _imm_one_run(
             t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma,
             sigma_ws, turn_models, turn_rate_noise, initial_omega_variance, transition, initial_probability, high,
             flag_probability,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n], mode_out[n],
-            state_marker,
+            state_marker, clutter[scans], clutter_count[scans], association,
         )  # fmt: skip
 
 
@@ -285,6 +356,8 @@ def run_fast_imm(
     imm: ImmSettings,
     store_covariance_runs: int = 1,
     sigma_rows: FloatArray | None = None,
+    clutter: FloatArray | None = None,
+    clutter_count: np.ndarray | None = None,
 ) -> BatchTrack:
     """:func:`run_fast_ekf`'s batch interface for the IMM ``imm`` (the setups' sigma_w and
     detector are not used); the track's ``mode_probability`` is (N, T, M)."""
@@ -316,5 +389,6 @@ def run_fast_imm(
         track.failed_at,
         track.reasons,
         size_marker(imm.state_dim),
+        *association_inputs(setups[0].association, steps, clutter, clutter_count),
     )
     return track

@@ -112,3 +112,21 @@ def quadratic3(SI: FloatArray, y: FloatArray) -> float:
             acc += SI[i, m] * y[m]
         nis += y[i] * acc
     return nis
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def mix_into(xs: FloatArray, Ps: FloatArray, weights: FloatArray, x_out: FloatArray, P_out: FloatArray) -> None:
+    """x = sum_i w_i x_i, P = sum_i w_i [P_i + (x_i - x)(x_i - x)^T], summed in model order
+    from zero (reference.imm.mix), for the IMM."""
+    n = xs.shape[1]
+    for a in range(n):
+        acc = 0.0
+        for i in range(xs.shape[0]):
+            acc = acc + weights[i] * xs[i, a]
+        x_out[a] = acc
+    for a in range(n):
+        for b in range(n):
+            acc = 0.0
+            for i in range(xs.shape[0]):
+                acc = acc + weights[i] * (Ps[i, a, b] + (xs[i, a] - x_out[a]) * (xs[i, b] - x_out[b]))
+            P_out[a, b] = acc

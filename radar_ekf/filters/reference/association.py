@@ -19,7 +19,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from radar_ekf.filters.base import FAILED_SINGULAR_S, NEAREST_NEIGHBOUR, AssociationSettings
 from radar_ekf.filters.reference.ekf import hjacobian, innovation_covariance_ok, update_with
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import measurement_function, measurement_residual
+from radar_ekf.models import measurement_function, measurement_jacobian, measurement_residual
 
 NORMAL_CONSTANT_3 = (2.0 * math.pi) ** 1.5  # N(y; 0, S) = exp(-d^2 / 2) / ((2 pi)^(3/2) |S|^(1/2))
 UNIT_BALL_3 = 4.0 / 3.0 * math.pi  # c_3, the unit ball's volume: the gate's is c_3 gamma^(3/2) |S|^(1/2)
@@ -32,18 +32,72 @@ def scan_at(z: FloatArray, clutter: FloatArray | None, clutter_count: np.ndarray
     return np.vstack((z[k : k + 1], others)) if np.isfinite(z[k]).all() else others
 
 
-def pda_weights(d2: FloatArray, det_S: float, association: AssociationSettings) -> tuple[float, FloatArray]:
-    """beta_0 and beta_i of the validated detections' ``d2`` (m,), m >= 1 (base.AssociationSettings)."""
+def pda_weights(d2: FloatArray, det_S: float, association: AssociationSettings,
+                density: float | None = None) -> tuple[float, FloatArray, float]:  # fmt: skip
+    """beta_0, beta_i of the validated detections' ``d2`` (m,), m >= 1, and the scan's likelihood
+    up to a factor common to every model, ``b = (1 - P_D P_G) lambda + P_D sum_i N_i``
+    (base.AssociationSettings). ``density``: lambda, when the caller has it (an IMM's, from its
+    combined prior); else the entry's, or m / V of this gate when the entry estimates it."""
     p_d = association.p_detect
-    density = association.clutter_density
-    if density <= 0.0:  # nonparametric: the gate's own count over its volume
-        density = d2.size / (UNIT_BALL_3 * association.gate_threshold**1.5 * math.sqrt(det_S))
+    if density is None:
+        density = association.clutter_density
+        if density <= 0.0:  # nonparametric: the gate's own count over its volume
+            density = estimated_density(d2.size, association, det_S)
     normal = np.array([math.exp(-0.5 * value) for value in d2]) / (NORMAL_CONSTANT_3 * math.sqrt(det_S))
     miss = (1.0 - p_d * association.gate_probability) * density
     total = miss
     for value in normal:  # summed in detection order, as the fast engine does
         total += p_d * value
-    return miss / total, p_d * normal / total
+    return miss / total, p_d * normal / total, total
+
+
+def estimated_density(count: int, association: AssociationSettings, det_S: float) -> float:
+    """m / V: the validated count over the gate's volume c_3 gamma^(3/2) |S|^(1/2)."""
+    return count / (UNIT_BALL_3 * association.gate_threshold**1.5 * math.sqrt(det_S))
+
+
+def gated(
+    ekf_x: FloatArray, P: FloatArray, scan: FloatArray, R: FloatArray, gate: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The validated detections of ``scan`` against the prior (``ekf_x`` (n, 1), ``P``): their
+    indices in the scan, their innovations and d^2 (scan order), and S."""
+    H = measurement_jacobian(ekf_x[:, 0])
+    S = H @ P @ H.T + R
+    SI = np.linalg.inv(S)
+    predicted = measurement_function(ekf_x[:, 0])
+    innovations = np.array([measurement_residual(z_i, predicted) for z_i in scan]).reshape(-1, 3)
+    d2 = np.einsum("mi,ij,mj->m", innovations, SI, innovations)
+    inside = np.flatnonzero(d2 <= gate)
+    return inside, d2, S
+
+
+def pda_update(
+    ekf: ExtendedKalmanFilter, detections: FloatArray, R: FloatArray, association: AssociationSettings,
+    density: float | None = None,
+) -> tuple[int, float]:  # fmt: skip
+    """The PDAF's update of ``ekf`` with the validated ``detections`` (m >= 1, 3): 0 or a FAILED_*
+    code, and the scan's likelihood ``b`` (pda_weights)."""
+    x_prior = ekf.x[:, 0]
+    H = hjacobian(ekf.x)
+    S = H @ ekf.P @ H.T + R
+    SI = np.linalg.inv(S)
+    predicted = measurement_function(x_prior)
+    innovations = np.array([measurement_residual(z_i, predicted) for z_i in detections])
+    d2 = np.einsum("mi,ij,mj->m", innovations, SI, innovations)
+    beta_0, beta, total = pda_weights(d2, float(np.linalg.det(S)), association, density)
+    y = np.zeros(3)
+    spread = np.zeros((3, 3))
+    for b, y_i in zip(beta, innovations, strict=True):
+        y = y + b * y_i
+        spread = spread + b * np.outer(y_i, y_i)
+    spread = spread - np.outer(y, y)
+    P_prior = ekf.P.copy()
+    failed, _ = update_with(ekf, predicted + y, R)
+    if failed:
+        return failed, math.nan
+    P = beta_0 * P_prior + (1.0 - beta_0) * ekf.P + ekf.K @ spread @ ekf.K.T
+    ekf.P = 0.5 * (P + P.T)
+    return 0, total
 
 
 def associated_update(
@@ -56,32 +110,12 @@ def associated_update(
         return 0, math.nan
     if not innovation_covariance_ok(ekf, R):
         return FAILED_SINGULAR_S, math.nan
-    x_prior = ekf.x[:, 0]
-    H = hjacobian(ekf.x)
-    S = H @ ekf.P @ H.T + R
-    SI = np.linalg.inv(S)
-    predicted = measurement_function(x_prior)
-    innovations = np.array([measurement_residual(z_i, predicted) for z_i in scan])
-    d2 = np.einsum("mi,ij,mj->m", innovations, SI, innovations)
-    inside = np.flatnonzero(d2 <= association.gate_threshold)
+    inside, d2, _ = gated(ekf.x, ekf.P, scan, R, association.gate_threshold)
     if inside.size == 0:
         return 0, math.nan
     nearest = int(inside[np.argmin(d2[inside])])  # the first of equals
     if association.method == NEAREST_NEIGHBOUR:
         failed, _ = update_with(ekf, scan[nearest], R)
-        return failed, float(d2[nearest])
-    beta_0, beta = pda_weights(d2[inside], float(np.linalg.det(S)), association)
-    y = np.zeros(3)
-    spread = np.zeros((3, 3))
-    for b, y_i in zip(beta, innovations[inside], strict=True):
-        y = y + b * y_i
-        spread = spread + b * np.outer(y_i, y_i)
-    spread = spread - np.outer(y, y)
-    P_prior = ekf.P.copy()
-    failed, _ = update_with(ekf, predicted + y, R)
-    if failed:
-        return failed, math.nan
-    K = ekf.K
-    P = beta_0 * P_prior + (1.0 - beta_0) * ekf.P + K @ spread @ K.T
-    ekf.P = 0.5 * (P + P.T)
-    return 0, float(d2[nearest])
+    else:
+        failed, _ = pda_update(ekf, scan[inside], R, association)
+    return failed, (math.nan if failed else float(d2[nearest]))

@@ -47,13 +47,16 @@ from radar_ekf.filters.base import (
     FAILED_NON_FINITE,
     FAILED_NOT_PD,
     FAILED_SINGULAR_S,
+    NEAREST_NEIGHBOUR,
     NIS_IMPLAUSIBLE,
+    AssociationSettings,
     FilterSetup,
     FilterTrack,
     ImmSettings,
     augment_state,
     empty_track,
 )
+from radar_ekf.filters.reference.association import estimated_density, gated, pda_update, scan_at
 from radar_ekf.filters.reference.ekf import (
     base_process_noise,
     hjacobian,
@@ -98,6 +101,8 @@ def mode_posterior(predicted: FloatArray, log_likelihood: FloatArray) -> FloatAr
     A model with ``c_j = 0`` (a zero in the transition matrix) keeps probability 0."""
     live = predicted > 0.0
     best = log_likelihood[live].max()
+    if not np.isfinite(best):  # every model's likelihood 0 (a PDA scan far from all): nothing learnt
+        return predicted.copy()
     scaled = np.where(live, predicted * portable.exp(np.where(live, log_likelihood - best, 0.0)), 0.0)
     posterior: FloatArray = scaled / scaled.sum()
     return posterior
@@ -130,6 +135,40 @@ def prior_nis(
         return float("nan")
 
 
+def combined_gate(
+    setup: FilterSetup, sigma_row: FloatArray | None, mean: FloatArray, cov: FloatArray, scan: FloatArray
+) -> tuple[int, FloatArray | None, float]:
+    """The scan gated against the combined prior (``mean``, ``cov``): 0 or FAILED_SINGULAR_S, the
+    validated detections (the nearest first for nearest neighbour, else in scan order; None if
+    none) and the nearest one's d^2 (the track's NIS)."""
+    assert setup.association is not None
+    R = update_noise(setup, sigma_row, mean)
+    H = measurement_jacobian(mean)
+    S = H @ (cov @ H.T) + R
+    if not (np.isfinite(S).all() and float(np.linalg.det(S)) > 0.0):
+        return FAILED_SINGULAR_S, None, math.nan
+    inside, d2, _ = gated(mean.reshape(-1, 1), cov, scan, R, setup.association.gate_threshold)
+    if inside.size == 0:
+        return 0, None, math.nan
+    nearest = int(inside[np.argmin(d2[inside])])
+    if setup.association.method == NEAREST_NEIGHBOUR:
+        return 0, scan[nearest : nearest + 1], float(d2[nearest])
+    return 0, scan[inside], float(d2[nearest])
+
+
+def combined_density(
+    association: AssociationSettings, count: int, mean: FloatArray, cov: FloatArray, setup: FilterSetup,
+    sigma_row: FloatArray | None,
+) -> float:  # fmt: skip
+    """The IMM's lambda: the entry's, or m over the combined prior's gate volume (every model
+    shares it, so the models' likelihoods differ by their own Gaussians only)."""
+    if association.clutter_density > 0.0:
+        return association.clutter_density
+    H = measurement_jacobian(mean)
+    S = H @ (cov @ H.T) + update_noise(setup, sigma_row, mean)
+    return estimated_density(count, association, float(np.linalg.det(S)))
+
+
 def run_filterpy_imm(
     t: FloatArray,
     z: FloatArray,
@@ -137,11 +176,20 @@ def run_filterpy_imm(
     setup: FilterSetup,
     imm: ImmSettings,
     sigma_rows: FloatArray | None = None,
+    clutter: FloatArray | None = None,
+    clutter_count: np.ndarray | None = None,
 ) -> FilterTrack:
     """Filter ``z`` (T, 3) taken from ``observer`` (T, 3) at times ``t`` with the IMM ``imm``;
     initial estimate, R and observer error model from ``setup`` (its ``sigma_w`` and detector
     are not used). Missed detections (NaN rows) predict only. Returns a track whose
-    ``mode_probability`` is (T, M); ``q_scale`` is NaN (there is no single Q)."""
+    ``mode_probability`` is (T, M); ``q_scale`` is NaN (there is no single Q).
+
+    With ``setup.association`` (the IMM-PDAF of Houles and Bar-Shalom, IEEE TAES 25(2), 1989):
+    scan k (``z[k]`` and ``clutter[k, :clutter_count[k]]``) is gated once, against the combined
+    prior; nearest neighbour updates every model with the nearest validated detection, the PDAF
+    updates each model with the validated set (association.pda_update) and takes the scan's
+    likelihood under it, ``b_j = (1 - P_D P_G) lambda + P_D sum_i N(y_ij; 0, S_j)``, as the mode
+    likelihood. A scan with none validated predicts only; the NIS is the nearest one's d^2."""
     models = imm.models
     track = empty_track(t.size, imm.flag_probability)
     track.mode_probability = np.full((t.size, models), np.nan)
@@ -180,8 +228,35 @@ def run_filterpy_imm(
                 ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
             track.q_scale[k] = np.nan
             failed = 0
-            if np.isfinite(z[k]).all():
-                row = None if sigma_rows is None else sigma_rows[k]
+            row = None if sigma_rows is None else sigma_rows[k]
+            z_k, validated = z[k], None
+            if setup.association is not None:  # the scan gated against the combined prior (association.py)
+                scan = scan_at(z, clutter, clutter_count, k)
+                z_k = np.full(DIM_Z, np.nan)
+                if scan.shape[0]:
+                    prior_mean, prior_cov = mix(*mixing_estimates(filters, dim), predicted)
+                    failed, validated, nis = combined_gate(setup, row, prior_mean, prior_cov, scan)
+                    if failed:
+                        track.failed_at, track.failed_reason = k, failed
+                        break
+                    if validated is not None and setup.association.method == NEAREST_NEIGHBOUR:
+                        z_k, validated = validated[0], None  # the nearest: an IMM update with it
+            if validated is not None:
+                assert setup.association is not None
+                log_likelihood = np.zeros(models)
+                density = combined_density(setup.association, validated.shape[0], prior_mean, prior_cov, setup, row)
+                for j, ekf in enumerate(filters):
+                    failed, total = pda_update(ekf, validated, update_noise(setup, row, ekf.x[:, 0]),
+                                               setup.association, density)  # fmt: skip
+                    if failed:
+                        break
+                    log_likelihood[j] = math.log(total) if total > 0.0 else -math.inf
+                if failed:
+                    track.failed_at, track.failed_reason = k, failed
+                    break
+                track.nis[k] = nis
+                mu = mode_posterior(predicted, log_likelihood)
+            elif np.isfinite(z_k).all():
                 prior_mean, prior_cov = mix(*mixing_estimates(filters, dim), predicted)
                 log_likelihood = np.zeros(models)
                 for j, ekf in enumerate(filters):
@@ -189,7 +264,7 @@ def run_filterpy_imm(
                     if not innovation_covariance_ok(ekf, R):
                         failed = FAILED_SINGULAR_S
                         break
-                    ekf.update(z[k].reshape(DIM_Z, 1), HJacobian=hjacobian, Hx=hx, R=R, residual=residual_column)
+                    ekf.update(z_k.reshape(DIM_Z, 1), HJacobian=hjacobian, Hx=hx, R=R, residual=residual_column)
                     if not np.isfinite(ekf.x).all():
                         failed = FAILED_NON_FINITE
                         break
@@ -202,7 +277,7 @@ def run_filterpy_imm(
                 if failed:
                     track.failed_at, track.failed_reason = k, failed
                     break
-                nis = prior_nis(setup, z[k], row, prior_mean, prior_cov)
+                nis = prior_nis(setup, z_k, row, prior_mean, prior_cov)
                 if not nis <= NIS_IMPLAUSIBLE:
                     track.failed_at, track.failed_reason = k, FAILED_NIS
                     break

@@ -166,3 +166,19 @@ def draw_sweep_figures(
         "consistency and detector",
         reference={"anees_inside_fraction": 0.95, "false_alarm_rate": alpha},
     )
+    if "track_lost_fraction" in frame:  # a sweep in clutter: the classic curve
+        sweep_metric_figure(
+            folder / "sweep_track_loss.png",
+            name,
+            frame,
+            axis_name,
+            axis_values,
+            others,
+            labels,
+            [
+                ("track_lost_fraction", "Share of runs whose track is lost", False),
+                ("held_position_rmse_m", "Position RMSE of the runs held (m)", True),
+                ("held_velocity_rmse_mps", "Velocity RMSE of the runs held (m/s)", True),
+            ],
+            "track loss and the RMSE of the tracks held",
+        )

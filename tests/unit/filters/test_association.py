@@ -1,4 +1,5 @@
-"""The fast engine's association (nearest neighbour, PDA, on the CV and the CT model) computes
+"""The fast engine's association (nearest neighbour, PDA, on the CV and the CT model, and in
+the CV-CT IMM: the IMM-PDAF and its nearest-neighbour twin) computes
 the reference's: on 20 seeds of scenario 2 in clutter through its turn, every held sample's
 state within engine_agreement's tolerances, and identical decisions (detector flags, Q scales,
 which samples got an update) at every sample."""
@@ -12,6 +13,7 @@ from radar_ekf.experiments.filter_choice import resolved_filters
 from radar_ekf.experiments.filter_runs import run_filter
 from radar_ekf.filters.base import PROBABILISTIC, AssociationSettings, BatchTrack
 from radar_ekf.filters.reference.association import pda_weights
+from radar_ekf.scenario.filter_entries import ImmFilter
 from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.scenario.schema import radar_sigmas
 from radar_ekf.simulate import simulate_batch
@@ -38,10 +40,16 @@ def held_part(track: BatchTrack, lost_at: np.ndarray) -> BatchTrack:
 @pytest.fixture(scope="module")
 def clutter_runs():  # type: ignore[no-untyped-def]
     scenario = load_scenario(SCENARIOS / "s2-clutter.yaml", overrides=["duration_s=400"])
+    assert scenario.filters is not None
+    imm_pda = next(e for e in scenario.filters if e.name == "imm-pda")
+    assert isinstance(imm_pda, ImmFilter) and imm_pda.association is not None
+    imm_nn = imm_pda.model_copy(update={"name": "imm-nn", "association": imm_pda.association.model_copy(
+        update={"method": "nn"})})  # fmt: skip
+    scenario = scenario.model_copy(update={"filters": [*scenario.filters, imm_nn]})
     return scenario, simulate_batch(scenario, SEEDS)
 
 
-@pytest.mark.parametrize("name", ["nn-chi2", "nn-wide", "pda-chi2", "pda-wide", "pda-ct"])
+@pytest.mark.parametrize("name", ["nn-chi2", "nn-wide", "pda-chi2", "pda-wide", "pda-ct", "imm-pda", "imm-nn"])
 def test_fast_association_equals_the_reference_in_clutter(clutter_runs, name: str) -> None:  # type: ignore[no-untyped-def]
     """A lost track (track_loss.py) is compared up to its loss: past it a CT track wanders among
     the false alarms, where differences of the last bit grow (the PDA weights are exponentials
@@ -68,7 +76,7 @@ def test_pda_weights_sum_to_one_and_follow_the_formula() -> None:
     association = AssociationSettings(PROBABILISTIC, 0.99, 0.9, 40.0)
     d2 = np.array([0.5, 3.0, 9.0])
     det_S = 2.5e-7
-    beta_0, beta = pda_weights(d2, det_S, association)
+    beta_0, beta, total = pda_weights(d2, det_S, association)
     assert beta_0 + beta.sum() == pytest.approx(1.0, abs=1e-15)
     assert beta[0] / beta[1] == pytest.approx(np.exp(-0.5 * (0.5 - 3.0)), rel=1e-12)
     normal = np.exp(-0.5 * d2[0]) / ((2 * np.pi) ** 1.5 * np.sqrt(det_S))
