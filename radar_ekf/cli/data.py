@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import time
+import typing
 from pathlib import Path
 
 import click
@@ -27,6 +28,9 @@ from radar_ekf.cli.common import (
     write_report,
 )
 from radar_ekf.errors import InputError
+
+if typing.TYPE_CHECKING:
+    from radar_ekf.measurements import Measurements
 
 
 @click.command()
@@ -81,7 +85,7 @@ def simulate(
 
     sim = simulate_run(scenario, run_index)
     texts = (
-        measurements_csv(sim.t, sim.z, sim.observer_used, scenario.origin, geodetic),
+        measurements_csv(sim.t, sim.z, sim.observer_used, scenario.origin, geodetic, sim.clutter, sim.clutter_count),
         truth_csv(sim.t, sim.target_position, sim.target_velocity, sim.observer_position, scenario.origin),
     )
     try:
@@ -90,7 +94,17 @@ def simulate(
         cannot_write(f"{meas_path}: cannot write", exc)
     if not quiet:
         missed = int(sim.t.size - sim.detected.sum())
-        click.echo(f"{scenario.name}: wrote {meas_path} ({sim.t.size} rows, {missed} missed) and {truth_path}")
+        false = "" if sim.clutter_count is None else f", {int(sim.clutter_count.sum())} false alarms"
+        click.echo(f"{scenario.name}: wrote {meas_path} ({sim.t.size} scans, {missed} missed{false}) and {truth_path}")
+
+
+def tracked(meas: Measurements) -> str:
+    """``rows (721 detections)``, or for scans of several ``scans (2 with a known target
+    detection, 23929 other detections)``."""
+    if meas.clutter_count is None:
+        return f"rows ({int(meas.detected.sum())} detections)"
+    return (f"scans ({int(meas.detected.sum())} with a known target detection, {int(meas.clutter_count.sum())} "
+            "other detections)")  # fmt: skip
 
 
 @click.command()
@@ -126,6 +140,10 @@ def track(
     try:
         config = load_track_config(Path(config_file))
         meas = read_measurements(Path(measurement_file), config.origin, config_file)
+        if meas.clutter is not None and config.association is None:
+            raise InputError(config_file, "association", f"required: the scans of {measurement_file} hold several "
+                             f"detections (from row {meas.first_crowded_row}); give association: {{method: nn or "
+                             "pda}")  # fmt: skip
         target = out if out is not None else Path("results") / f"{Path(measurement_file).stem}-track"
         check_writable(target)
         check_replaceable(target, "track", config.name, force)
@@ -147,6 +165,6 @@ def track(
         write_report(report, meas.t, meas.observer, primary.track, meas.detected, config.origin, report_every)
     if not quiet:
         click.echo(
-            f"{config.name}: tracked {meas.t.size} rows ({int(meas.detected.sum())} detections) of "
+            f"{config.name}: tracked {meas.t.size} {tracked(meas)} of "
             f"{measurement_file}; wrote {target}{os.sep} in {time.perf_counter() - started:.1f} s"
         )

@@ -28,7 +28,7 @@ from radar_ekf.scenario.filter_entries import (
     TurnSettings,
     UkfFilter,
 )
-from radar_ekf.scenario.schema import Scenario, radar_sigmas
+from radar_ekf.scenario.schema import Scenario, TrackConfig, radar_sigmas
 
 DEFAULT_RHO = 0.8  # Bar-Shalom et al. 2001, sec. 11.2.2: effective window 1 / (1 - rho) = 5
 
@@ -122,19 +122,20 @@ def describe_association(association: AssociationSettings) -> str:
     return f"PDA {gate}, P_D {association.p_detect:g}, lambda {density}"
 
 
-def association_settings(scenario: Scenario, entry: Association | None) -> AssociationSettings | None:
-    """An entry's association with its defaults from the scenario: P_D from ``radar.p_detect``,
-    the density from ``radar.clutter`` (0 without clutter; ``estimated``: 0, the kernels' code for it)."""
+def association_settings(scenario: Scenario | TrackConfig, entry: Association | None) -> AssociationSettings | None:
+    """An entry's association with its defaults from the scenario: P_D from ``radar.p_detect``
+    (1 for a track config), the density from ``radar.clutter``; ``estimated``, a density of 0 and
+    a track config without one: 0, the kernels' code for the nonparametric PDAF (lambda = m / V)."""
     if entry is None:
         return None
-    radar = scenario.radar
+    clutter = getattr(scenario.radar, "clutter", None)
     if entry.clutter_density == "estimated":
         density = 0.0
     elif entry.clutter_density is not None:
         density = float(entry.clutter_density)
     else:
-        density = 0.0 if radar.clutter is None else radar.clutter.density(radar_sigmas(radar))
-    p_detect = radar.p_detect if entry.p_detect is None else entry.p_detect
+        density = 0.0 if clutter is None else clutter.density(radar_sigmas(scenario.radar))
+    p_detect = getattr(scenario.radar, "p_detect", 1.0) if entry.p_detect is None else entry.p_detect
     return AssociationSettings(ASSOCIATION_METHODS[entry.method], entry.gate_probability, p_detect, density)
 
 

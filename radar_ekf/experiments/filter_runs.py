@@ -54,7 +54,8 @@ def reference_tracks(
         factory = resolved.factory if resolved.factory is not None else load_factory(str(resolved.plugin))
         params = dict(resolved.params)
         tracks = [
-            run_plugin_filter(t, z[i], observer[i], s, factory, resolved.name, params) for i, s in enumerate(setups)
+            run_plugin_filter(t, z[i], observer[i], s, factory, resolved.name, params, **scans(i))
+            for i, s in enumerate(setups)
         ]
     elif resolved.kind == "ukf":
         from radar_ekf.filters.reference.ukf import SigmaPointParameters, run_filterpy_ukf

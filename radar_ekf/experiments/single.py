@@ -200,16 +200,30 @@ class TrackResult:
 def track_measurements(config: TrackConfig, meas: Measurements, engine: str = "filterpy") -> TrackResult:
     """Filter a recorded measurement file with each configured filter (adaptive and fixed Q)."""
     filters: dict[str, TrackedFilter] = {}
+    association = None
+    if config.association is not None:
+        from radar_ekf.experiments.filter_choice import association_settings
+
+        association = association_settings(config, config.association)
     for name, adapt in filters_to_run(config).items():
-        setup = filter_setups(config, meas.t, meas.z[None], meas.observer[None], adapt, meas.sigma_rows)[0]
+        setup = filter_setups(
+            config, meas.t, meas.z[None], meas.observer[None], adapt, meas.sigma_rows, association=association
+        )[0]
         if engine == "fast":
             from radar_ekf.filters.fast.ekf import run_fast_ekf
 
             no_truth = np.zeros((1, meas.t.size, 6))  # NEES needs a truth; recorded data has none
             rows = None if meas.sigma_rows is None else meas.sigma_rows[None]
-            track = run_fast_ekf(meas.t, meas.z[None], meas.observer[None], no_truth, [setup], sigma_rows=rows).run(0)
+            clutter = None if meas.clutter is None else meas.clutter[None]
+            counts = None if meas.clutter_count is None else meas.clutter_count[None]
+            track = run_fast_ekf(
+                meas.t, meas.z[None], meas.observer[None], no_truth, [setup], sigma_rows=rows, clutter=clutter,
+                clutter_count=counts,
+            ).run(0)  # fmt: skip
         elif engine == "filterpy":
-            track = run_filterpy_ekf(meas.t, meas.z, meas.observer, setup, meas.sigma_rows)
+            track = run_filterpy_ekf(
+                meas.t, meas.z, meas.observer, setup, meas.sigma_rows, meas.clutter, meas.clutter_count
+            )
         else:
             raise ValueError(f"unknown engine {engine!r}")
         filters[name] = TrackedFilter(

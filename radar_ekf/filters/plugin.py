@@ -13,6 +13,13 @@ radar-ekf calls, for each sample after ``setup.t0``:
   ``P`` their 6 x 6 covariance and ``nis`` the normalised innovation squared;
 - or, after a missed detection, ``estimate() -> (x, P)``.
 
+In a scenario with clutter (``radar.clutter``, docs/clutter.md), a filter object that has
+``update_scan(detections, R) -> (x, P, nis)`` is given every scan whole instead: ``detections``
+(m, 3), m >= 0, the target's detection among the false alarms in order of range (which one is
+the target's is never said), and ``nis`` may be NaN (nothing in its gate). A filter object
+without it is given the target's own detection through ``update``, as a built-in filter without
+an association is.
+
 A factory or a call that raises, or returns a wrong shape or a non-finite number, stops that
 run only: it is recorded as failed (``FAILED_PLUGIN``) from that sample on, like a built-in
 filter that diverges; the other runs and filters go on.
@@ -54,6 +61,8 @@ class PluginSetup:
 
 
 class PluginFilterObject(typing.Protocol):
+    """What a plugin's filter does each step (``update_scan``, optional, in clutter: the module docstring)."""
+
     def predict(self, dt: float, observer_shift: FloatArray) -> None: ...
 
     def update(self, z: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray, float]: ...
@@ -78,6 +87,14 @@ def checked_estimate(x: typing.Any, P: typing.Any) -> tuple[FloatArray, FloatArr
     return x_arr, P_arr
 
 
+def scan_by_range(z_k: FloatArray, clutter_k: FloatArray, count: int) -> FloatArray:
+    """A scan's detections (m, 3) in order of range: the target's (when detected) among the false alarms."""
+    scan = clutter_k[:count]
+    if np.isfinite(z_k).all():
+        scan = np.vstack((z_k[None], scan))
+    return np.ascontiguousarray(scan[np.argsort(scan[:, 0], kind="stable")], dtype=float)
+
+
 def run_plugin_filter(
     t: FloatArray,
     z: FloatArray,
@@ -86,10 +103,13 @@ def run_plugin_filter(
     factory: Factory,
     name: str,
     params: Mapping[str, typing.Any],
+    clutter: FloatArray | None = None,
+    clutter_count: np.ndarray | None = None,
 ) -> FilterTrack:
     """Filter one run with the plugin ``factory`` (the module docstring's protocol); rows up to
     the start are NaN, as for every filter. The track's ``maneuver`` stays False and ``q_scale``
-    NaN: a plugin makes no decision radar-ekf can read."""
+    NaN: a plugin makes no decision radar-ekf can read. ``clutter`` (T, M, 3) and
+    ``clutter_count`` (T,): each scan's false alarms, for a filter object with ``update_scan``."""
     track = empty_track(t.size, np.nan)
     R = setup.R
     plugin_setup = PluginSetup(
@@ -101,10 +121,17 @@ def run_plugin_filter(
     except Exception:  # a plugin's own bug must not stop the other runs and filters
         track.failed_at, track.failed_reason = setup.start_index + 1, FAILED_PLUGIN
         return track
+    scans = clutter is not None and clutter_count is not None and hasattr(tracker, "update_scan")
     for k in range(setup.start_index + 1, t.size):
+        needs_nis = not scans and np.isfinite(z[k]).all()
         try:
             tracker.predict(float(t[k] - t[k - 1]), np.asarray(observer[k] - observer[k - 1], dtype=float))
-            if np.isfinite(z[k]).all():
+            if scans:
+                assert clutter is not None and clutter_count is not None
+                detections = scan_by_range(z[k], clutter[k], int(clutter_count[k]))
+                x, P, nis = typing.cast(typing.Any, tracker).update_scan(detections, R.copy())
+                nis = float(nis)
+            elif needs_nis:
                 x, P, nis = tracker.update(np.asarray(z[k], dtype=float).reshape(DIM_Z), R.copy())
                 nis = float(nis)
             else:
@@ -114,7 +141,7 @@ def run_plugin_filter(
             track.failed_at, track.failed_reason = k, FAILED_PLUGIN
             break
         estimate = checked_estimate(x, P)
-        if estimate is None or (np.isfinite(z[k]).all() and not np.isfinite(nis)):
+        if estimate is None or (needs_nis and not np.isfinite(nis)):
             track.failed_at, track.failed_reason = k, FAILED_PLUGIN
             break
         track.x[k], track.P[k] = estimate

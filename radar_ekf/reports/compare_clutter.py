@@ -45,9 +45,9 @@ def track_loss_lines(result: CompareResult, table: pd.DataFrame, names: list[str
         "target). The bound in clutter is `clutter` in bounds.csv: the `truth` bound with the information "
         "reduction factor of the density, P_D and P_G.",
         "",
-        "| Filter | association | runs lost (regained) | lost at, s (p10 / median / p90) | position RMSE of the held runs "
-        + " / ".join(phases) + " | velocity RMSE of the held runs " + " / ".join(phases)
-        + " | position / clutter bound " + " / ".join(phases) + " |",
+        "| Filter | association | runs lost (regained) | lost at, s (p10 / median / p90) | "
+        + f"position RMSE of the held runs {' / '.join(phases)} | velocity RMSE of the held runs {' / '.join(phases)} "
+        + f"| position / clutter bound {' / '.join(phases)} |",
         "|---|---|---|---|---|---|---|",
     ]  # fmt: skip
     for n in names:

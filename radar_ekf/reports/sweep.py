@@ -94,21 +94,20 @@ def clutter_table(frame: pd.DataFrame, show: list[str]) -> list[str]:
         "",
         "## Track loss",
         "",
-        "The share of runs whose track is lost (docs/clutter.md, \"Track loss\") and the position and velocity "
+        'The share of runs whose track is lost (docs/clutter.md, "Track loss") and the position and velocity '
         "RMSE of the runs held, pooled over the phases (`sweep_track_loss.png`).",
         "",
-        "| " + " | ".join(show) + " | Filter | Runs lost | Position RMSE held (m) | Velocity RMSE held (m/s) |",
-        "|" + "---:|" * len(show) + "---|" + "---:|" * 3,
+        "| " + " | ".join(show) + " | Filter | Runs lost | of which regained | Position RMSE held (m) | "
+        "Velocity RMSE held (m/s) |",
+        "|" + "---:|" * len(show) + "---|" + "---:|" * 4,
     ]
     for (_, filter_name), part in frame.groupby(["cell", "filter"], sort=True):
         first = part.iloc[0]
         values = " | ".join(f"{first[k]:g}" if isinstance(first[k], float) else str(first[k]) for k in show)
         position, velocity = (first[c] for c in ("held_position_rmse_m", "held_velocity_rmse_mps"))
-        lines.append(
-            f"| {values} | {FILTER_LABELS.get(str(filter_name), str(filter_name))} | "
-            f"{_pct(first['track_lost_fraction'])} | {_pct(first['track_lost_regained_fraction'])} | {'-' if pd.isna(position) else f'{position:.1f}'} | "
-            f"{'-' if pd.isna(velocity) else f'{velocity:.2f}'} |"
-        )
+        held = f"{'-' if pd.isna(position) else f'{position:.1f}'} | {'-' if pd.isna(velocity) else f'{velocity:.2f}'}"
+        lost = f"{_pct(first['track_lost_fraction'])} | {_pct(first['track_lost_regained_fraction'])}"
+        lines.append(f"| {values} | {FILTER_LABELS.get(str(filter_name), str(filter_name))} | {lost} | {held} |")
     return lines
 
 

@@ -34,7 +34,7 @@ from radar_ekf.scenario.fields import (
     Speed,
     StrictModel,
 )
-from radar_ekf.scenario.filter_entries import FilterEntry
+from radar_ekf.scenario.filter_entries import Association, FilterEntry
 from radar_ekf.scenario.random_fields import RandomField
 from radar_ekf.scenario.recording import Coverage, RecordedTarget, Site
 
@@ -322,6 +322,9 @@ class TrackConfig(StrictModel):
     radar: RadarNoise
     filter: FilterConfig
     detector: Detector = Field(default_factory=Detector)
+    association: Association | None = Field(
+        default=None, description="gate and association, for scans of several detections (docs/clutter.md)"
+    )
     origin: Origin | None = None
 
 

@@ -192,16 +192,14 @@ def _imm_one_run(
                 kept = gate_scan(x, z_k, clutter[k], clutter_count[k], S, SI, gate, h, half_width, ys, d2s, index)
             measured = False
             if kept > 0:
-                best = nearest(d2s, kept)
-                nis = d2s[best]
+                closest = nearest(d2s, kept)
+                nis = d2s[closest]
                 if method == NEAREST_NEIGHBOUR:
-                    z_k = scan_row(z[k], clutter[k], index[best])
+                    z_k = scan_row(z[k], clutter[k], index[closest])
                     measured, kept = True, 0
                 else:
-                    if density <= 0.0:  # nonparametric: m over the combined prior's gate volume
-                        density_k = kept / (UNIT_BALL_3 * gate**1.5 * np.sqrt(det))
-                    else:
-                        density_k = density
+                    # nonparametric: m over the combined prior's gate volume
+                    density_k = density if density > 0.0 else kept / (UNIT_BALL_3 * gate**1.5 * np.sqrt(det))
                     for v in range(kept):
                         copy_vector(scan_row(z[k], clutter[k], index[v]), zs[v])
         if kept > 0:  # the IMM-PDAF: each model's PDA update with the validated set

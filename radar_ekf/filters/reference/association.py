@@ -53,14 +53,14 @@ def pda_weights(d2: FloatArray, det_S: float, association: AssociationSettings,
 
 def estimated_density(count: int, association: AssociationSettings, det_S: float) -> float:
     """m / V: the validated count over the gate's volume c_3 gamma^(3/2) |S|^(1/2)."""
-    return count / (UNIT_BALL_3 * association.gate_threshold**1.5 * math.sqrt(det_S))
+    return float(count / (UNIT_BALL_3 * association.gate_threshold**1.5 * math.sqrt(det_S)))
 
 
 def gated(
     ekf_x: FloatArray, P: FloatArray, scan: FloatArray, R: FloatArray, gate: float
-) -> tuple[FloatArray, FloatArray, FloatArray]:
+) -> tuple[np.ndarray, FloatArray, FloatArray]:
     """The validated detections of ``scan`` against the prior (``ekf_x`` (n, 1), ``P``): their
-    indices in the scan, their innovations and d^2 (scan order), and S."""
+    indices in the scan, every detection's d^2 (scan order), and S."""
     H = measurement_jacobian(ekf_x[:, 0])
     S = H @ P @ H.T + R
     SI = np.linalg.inv(S)

@@ -72,7 +72,8 @@ def test_fast_association_equals_the_reference_in_clutter(clutter_runs, name: st
 
 
 def test_pda_weights_sum_to_one_and_follow_the_formula() -> None:
-    """beta_0 + sum beta_i = 1; beta_i over beta_j = N_i / N_j; beta_0 / beta_i as written."""
+    """beta_0 + sum beta_i = 1; beta_i over beta_j = N_i / N_j; beta_0 / beta_i and the scan's
+    likelihood b as written (relative 1e-12: a few roundings of a few operations)."""
     association = AssociationSettings(PROBABILISTIC, 0.99, 0.9, 40.0)
     d2 = np.array([0.5, 3.0, 9.0])
     det_S = 2.5e-7
@@ -81,3 +82,5 @@ def test_pda_weights_sum_to_one_and_follow_the_formula() -> None:
     assert beta[0] / beta[1] == pytest.approx(np.exp(-0.5 * (0.5 - 3.0)), rel=1e-12)
     normal = np.exp(-0.5 * d2[0]) / ((2 * np.pi) ** 1.5 * np.sqrt(det_S))
     assert beta_0 / beta[0] == pytest.approx((1 - 0.9 * 0.99) * 40.0 / (0.9 * normal), rel=1e-12)
+    normals = np.exp(-0.5 * d2) / ((2 * np.pi) ** 1.5 * np.sqrt(det_S))
+    assert total == pytest.approx((1 - 0.9 * 0.99) * 40.0 + 0.9 * normals.sum(), rel=1e-12)

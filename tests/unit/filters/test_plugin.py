@@ -71,3 +71,46 @@ def test_a_factory_that_raises_or_a_wrong_shape_fails_the_run(runs) -> None:  # 
 
     track = run_plugin_filter(batch.t, batch.z[0], batch.observer_used[0], setups[0], ThreeStates, "f", {})
     assert track.failed_reason == FAILED_PLUGIN and not track.estimated.any()
+
+
+class _ScanRecorder:
+    """A plugin filter that keeps its start and records the scans it is given."""
+
+    def __init__(self, setup) -> None:  # type: ignore[no-untyped-def]
+        self.x, self.P, self.scans = setup.x0, setup.P0, []
+
+    def predict(self, dt, observer_shift) -> None:  # type: ignore[no-untyped-def]
+        pass
+
+    def update_scan(self, detections, R):  # type: ignore[no-untyped-def]
+        self.scans.append(detections)
+        return self.x, self.P, float("nan")
+
+    def estimate(self):  # type: ignore[no-untyped-def]
+        return self.x, self.P
+
+
+def test_a_plugin_with_update_scan_is_given_each_scan_whole() -> None:
+    """In clutter, update_scan gets the target's detection among the false alarms, every scan,
+    in order of range (never first by construction); a NaN NIS is allowed there."""
+    scenario = load_scenario(SCENARIOS / "s2-clutter.yaml", ["duration_s=60", "target.maneuvers=[]"])
+    batch = simulate_batch(scenario, [0])
+    setup = filter_setups(scenario, batch.t, batch.z, batch.observer_used, adapt=False)[0]
+    made = []
+
+    def factory(plugin_setup):  # type: ignore[no-untyped-def]
+        made.append(_ScanRecorder(plugin_setup))
+        return made[-1]
+
+    assert batch.clutter is not None and batch.clutter_count is not None
+    track = run_plugin_filter(batch.t, batch.z[0], batch.observer_used[0], setup, factory, "scan", {},
+                              batch.clutter[0], batch.clutter_count[0])  # fmt: skip
+    assert track.failed_at == -1
+    scans = made[0].scans
+    assert len(scans) == batch.t.size - setup.start_index - 1
+    for k, scan in zip(range(setup.start_index + 1, batch.t.size), scans, strict=True):
+        assert scan.shape == (int(batch.clutter_count[0, k]) + 1, 3)  # p_detect 1: the target is in every scan
+        assert np.all(np.diff(scan[:, 0]) >= 0)
+        assert any(np.array_equal(row, batch.z[0, k]) for row in scan)
+    steps = range(setup.start_index + 1, batch.t.size)
+    assert not all(np.array_equal(scan[0], batch.z[0, k]) for k, scan in zip(steps, scans, strict=True))
