@@ -22,6 +22,7 @@ nav:
   - Evaluate your own tracker: own-tracker.md
   - Real aircraft as targets: recorded-flights.md
   - Tuning a tracker: tuning.md
+  - A radar in clutter: clutter.md
   - Commands: commands.md
   - Scenario files: scenarios.md
   - Output files: outputs.md

@@ -3,8 +3,8 @@ that differ between x86-64 CPUs are changed, one machine emulating the others.
 
     python benchmarks/numerical_contract.py [--out DIR] [--write-chaotic]
 
-Every committed result (``run`` of s1 and s2, ``compare`` of s2-compare, s2-random-turn and
-flight-belevingsvlucht) is
+Every committed result (``run`` of s1 and s2, ``compare`` of s2-compare, s2-random-turn,
+flight-belevingsvlucht, flights-compare and s2-clutter) is
 made afresh under each setting below, in a process of its own, and compared with the default:
 
 * ``numpy baseline``: ``NPY_DISABLE_CPU_FEATURES`` turns NumPy's SIMD dispatch down to its
@@ -60,7 +60,7 @@ from tests.contract import (  # noqa: E402
 )
 
 RUNS = ("s1", "s2")
-COMPARES = ("s2-compare", "s2-random-turn", "flight-belevingsvlucht", "flights-compare")
+COMPARES = ("s2-compare", "s2-random-turn", "flight-belevingsvlucht", "flights-compare", "s2-clutter")
 RUN_TABLES = ("track.csv", "track_fixed_q.csv", "convergence.csv", "bounds.csv")
 ONE_ULP = {"sigma_range": "radar.sigma_range_m", "sigma_bearing": "radar.sigma_bearing_deg",
            "sigma_elevation": "radar.sigma_elevation_deg"}  # fmt: skip

@@ -115,7 +115,9 @@ def test_independent_implementation_reproduces_the_estimates(name: str, table: s
     assert flags.any()
 
 
-@pytest.mark.parametrize("name", ["s2-compare", "s2-random-turn", "flight-belevingsvlucht", "flights-compare"])
+@pytest.mark.parametrize(
+    "name", ["s2-compare", "s2-random-turn", "flight-belevingsvlucht", "flights-compare", "s2-clutter"]
+)
 def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
     """results/s2-compare and results/s2-random-turn (100 runs each) and
     results/flight-belevingsvlucht (a recorded flight, 50 runs) against a fresh comparison
@@ -162,6 +164,17 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
         allowed = allowed_per_run(rows, chaotic_values(name, CHAOTIC, file))
         beyond = rows[~(rows["relative"] <= allowed)]
         assert beyond.empty, f"{file}: {len(beyond)} rows beyond the contract:\n{beyond.head(20).to_string()}"
+
+
+def test_the_committed_clutter_comparison_says_what_the_guide_says() -> None:
+    """docs/clutter.md's reading of results/s2-clutter (200 runs): the IMM-PDAF keeps the track
+    in at least 95 % of the runs where nearest neighbour keeps it in at most half, and no
+    tracker's RMSE is below 0.8 times the bound in clutter in any phase."""
+    table = pd.read_csv(COMMITTED / "s2-clutter" / "compare.csv")
+    lost = table[table["quantity"] == "track_lost"].set_index("filter")["value"]
+    assert lost["imm-pda"] <= 0.05 and lost["nn-wide"] >= 0.5 and lost["nn-chi2"] >= 0.5
+    ratios = table[(table["quantity"].str.endswith("_rmse_over_bound")) & (table["parameter"] == "clutter")]
+    assert len(ratios) == 7 * 3 * 2 and ratios["value"].min() >= 0.8
 
 
 def test_a_real_change_breaks_the_contract(tmp_path: Path) -> None:

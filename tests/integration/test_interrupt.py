@@ -76,7 +76,10 @@ def test_interrupted_sweeps_resume_to_identical_outputs(sig: int, tmp_path: Path
         done = signal_after(cli("sweep", str(SLOW), "--out", str(out), "-q"), float(delay), sig)
         if sig == signal.SIGINT and done.returncode == 130:
             lines = done.stderr.strip().splitlines()
-            assert len(lines) == 1 and "run again with --resume" in lines[0], done.stderr
+            assert len(lines) == 1 and lines[0].startswith("interrupted:"), done.stderr
+            if list((out / "cells").glob("cell-*.json")):  # a cell was kept: --resume is the way on
+                assert "run again with --resume" in lines[0], done.stderr
+            # else the signal came during start-up (a loaded machine), before any cell: nothing to resume
         assert done.returncode in (0, 130, -signal.SIGKILL), done.stderr
         if done.returncode != 0:
             assert not (out / "sweep.csv").exists() or folder_bytes(out)["sweep.csv"] == expected["sweep.csv"]

@@ -10,6 +10,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.ticker import NullFormatter
 
+from radar_ekf.reports.plots.compare import compare_style
 from radar_ekf.reports.plots.style import FILTER_STYLES, save
 
 
@@ -29,7 +30,8 @@ def _sweep_series(
                 suffix = ", " + ", ".join(
                     f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in zip(others, vals, strict=True)
                 )
-            style = dict(FILTER_STYLES[f_index % len(FILTER_STYLES)])
+            # the two Q policies of run keep their styles; more filters (compare's entries) one colour each
+            style = dict(FILTER_STYLES[f_index] if len(labels) <= len(FILTER_STYLES) else compare_style(f_index))
             style["marker"] = "os^vD"[g_index % 5]
             series.append((labels[name] + suffix, style, rows))
     return series
@@ -39,10 +41,17 @@ def _x_axis(ax: Axes, values: list[float | str], axis_name: str) -> None:
     numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
     if numeric:
         positive = [float(v) for v in values if float(v) > 0]
-        if len(positive) == len(values) and max(positive) / min(positive) >= 10:
+        spread = len(positive) > 1 and max(positive) / min(positive) >= 10
+        if spread and len(positive) == len(values):
             ax.set_xscale("log")
             ax.set_xticks(sorted(set(positive)))
             ax.set_xticklabels([f"{v:g}" for v in sorted(set(positive))])
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        elif spread and len(positive) == len(values) - values.count(0):  # a 0 among them: log past the smallest
+            ticks = sorted({float(v) for v in values})
+            ax.set_xscale("symlog", linthresh=min(positive))
+            ax.set_xticks(ticks)
+            ax.set_xticklabels([f"{v:g}" for v in ticks])
             ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(axis_name)
 
@@ -177,6 +186,7 @@ def draw_sweep_figures(
             labels,
             [
                 ("track_lost_fraction", "Share of runs whose track is lost", False),
+                ("track_lost_regained_fraction", "Share lost, then back within the loss distance", False),
                 ("held_position_rmse_m", "Position RMSE of the runs held (m)", True),
                 ("held_velocity_rmse_mps", "Velocity RMSE of the runs held (m/s)", True),
             ],
