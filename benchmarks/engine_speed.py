@@ -6,7 +6,8 @@ performance table shows.
 1. Kernel level: microseconds per run-step (one run, one sample) of one filter over a batch of
    runs of scenario 2 (800 steps, adaptive Q), best of a few repetitions: the filterpy
    reference against the fast (numba) engine, for the EKF, the IMM, the UKF, the
-   coordinated-turn EKF and the IMM of a CV and a CT model.
+   coordinated-turn EKF and the IMM of a CV and a CT model, and in clutter for nearest
+   neighbour, the PDAF and the IMM-PDAF (s2-clutter.yaml, 200 fast runs).
 2. CLI level: the marginal cost per run-step of ``radar-ekf run scenarios/s2.yaml --runs N``
    (both filters, simulation, reduction and files included), from two whole-process timings
    at different N, on each engine, and their ratio.
@@ -47,6 +48,7 @@ from radar_ekf.simulate import simulate_batch  # noqa: E402
 
 S2 = ROOT / "scenarios" / "s2.yaml"
 S2_COMPARE = ROOT / "scenarios" / "s2-compare.yaml"
+S2_CLUTTER = ROOT / "scenarios" / "s2-clutter.yaml"
 PROBE = (
     "import resource, subprocess, sys, time; started = time.perf_counter(); "
     "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); "
@@ -72,22 +74,28 @@ def best_seconds(fn: Callable[[], object], repeat: int) -> float:
 
 
 def kernel_rows() -> list[tuple[str, float, float | None]]:
-    """(filter, filterpy us/run-step, fast us/run-step) for the EKF, the IMM and the UKF, and the
-    coordinated-turn EKF and CV-CT IMM."""
-    scenario = load_scenario(S2_COMPARE)
-    chosen: dict[str, ResolvedFilter] = {r.name: r for r in resolved_filters(scenario)}
+    """(filter, filterpy us/run-step, fast us/run-step) for the EKF, the IMM and the UKF, the
+    coordinated-turn EKF and CV-CT IMM, and in clutter (s2-clutter.yaml, 0.1 false alarms per
+    noise gate, 28.8 a scan) nearest neighbour, the PDAF and the IMM-PDAF."""
     rows = []
-    for label, name, reference_runs in (("EKF, chi-square window", "ekf-chi2", 40), ("IMM, 2 models", "imm", 10),
-                                        ("UKF, chi-square window", "ukf", 10), ("EKF-CT, chi-square", "ekf-ct", 20),
-                                        ("IMM, CV and CT", "imm-cv-ct", 10)):  # fmt: skip
-        resolved = chosen[name]
-        batch = simulate_batch(scenario, range(2000))
-        small = simulate_batch(scenario, range(reference_runs))
-        steps = batch.t.size - 1
-        run_filter(scenario, small, resolved, "fast")  # compile or load the kernel
-        fast = best_seconds(lambda b=batch, r=resolved: run_filter(scenario, b, r, "fast", warm_up=False), 5)
-        reference = best_seconds(lambda b=small, r=resolved: run_filter(scenario, b, r, "filterpy"), 1)
-        rows.append((label, 1e6 * reference / (reference_runs * steps), 1e6 * fast / (2000 * steps)))
+    for path, fast_runs, entries in (
+        (S2_COMPARE, 2000, (("EKF, chi-square window", "ekf-chi2", 40), ("IMM, 2 models", "imm", 10),
+                            ("UKF, chi-square window", "ukf", 10), ("EKF-CT, chi-square", "ekf-ct", 20),
+                            ("IMM, CV and CT", "imm-cv-ct", 10))),
+        (S2_CLUTTER, 200, (("NN, in clutter", "nn-wide", 10), ("PDAF, in clutter", "pda-wide", 10),
+                           ("IMM-PDAF, in clutter", "imm-pda", 5))),
+    ):  # fmt: skip
+        scenario = load_scenario(path)
+        chosen: dict[str, ResolvedFilter] = {r.name: r for r in resolved_filters(scenario)}
+        batch = simulate_batch(scenario, range(fast_runs))
+        for label, name, reference_runs in entries:
+            resolved = chosen[name]
+            small = simulate_batch(scenario, range(reference_runs))
+            steps = batch.t.size - 1
+            run_filter(scenario, small, resolved, "fast")  # compile or load the kernel
+            fast = best_seconds(lambda s=scenario, b=batch, r=resolved: run_filter(s, b, r, "fast", warm_up=False), 5)
+            reference = best_seconds(lambda s=scenario, b=small, r=resolved: run_filter(s, b, r, "filterpy"), 1)
+            rows.append((label, 1e6 * reference / (reference_runs * steps), 1e6 * fast / (fast_runs * steps)))
     return rows
 
 
@@ -107,7 +115,9 @@ def main() -> None:
     usable = len(os.sched_getaffinity(0))
     print(f"machine: {os.cpu_count()} CPUs ({usable} usable), {cpu}, Python {platform.python_version()}")
     print()
-    print("1. Kernel level, one filter, us per run-step (fast: 2000 runs, best of 5; filterpy: 10-40 runs)")
+    print(
+        "1. Kernel level, one filter, us per run-step (fast: 2000 runs, 200 in clutter, best of 5; filterpy: 5-40 runs)"
+    )
     print(f"   {'filter':<24} {'filterpy':>10} {'fast':>8} {'ratio':>7}")
     for label, reference, fast in kernel_rows():
         print(f"   {label:<24} {reference:>10.1f} {fast:>8.3f} {reference / fast:>6.0f}x")

@@ -5,7 +5,7 @@ of density lambda per m x rad x rad (Bar-Shalom, Daum and Huang, "The probabilis
 association filter", IEEE Control Systems Magazine 29(6), 2009, sec. "Clutter model").
 
 Where. A real radar's false alarms cover its whole coverage: at the densities that matter to a
-tracker (a few per gate) that is of the order of 1e9 a scan, of which a tracker only ever
+tracker (a few per gate) that is millions a scan, of which a tracker only ever
 looks at the few near its track. So they are simulated in the radar's cells around the target
 only: a lattice of cells ``cell_sigmas`` standard deviations of range, bearing and elevation
 wide (fixed in measurement space, the same for every run), and the region is the 2 x 2 x 2
@@ -19,7 +19,8 @@ with smaller cells). Ranges below 0 are cut off (the region shrinks, and its cou
 
 Arrays, never a Python object per detection: a chunk's clutter is ``(runs, T, M, 3)`` padded
 with NaN to ``M``, the largest count of the chunk, and ``count`` (runs, T) says how many of
-each scan's rows hold detections. The target's own detection stays in the simulation's ``z``.
+each scan's rows hold detections, in order of range (so a gate's range window is found by
+bisection, filters/fast/association.py). The target's own detection stays in the simulation's ``z``.
 """
 
 from __future__ import annotations
@@ -55,7 +56,9 @@ def draw_scan_clutter(
     counts = rng.poisson(density * volume)
     points = low.repeat(counts, axis=0) + rng.random((int(counts.sum()), 3)) * (high - low).repeat(counts, axis=0)
     points[:, 1] = wrap_pi(points[:, 1])
-    return points, counts
+    # each scan's in order of range: the fast engine's gate finds its range window by bisection
+    scan = np.repeat(np.arange(counts.size), counts)
+    return points[np.lexsort((points[:, 0], scan))], counts
 
 
 def padded(points: typing.Sequence[FloatArray], counts: np.ndarray) -> FloatArray:

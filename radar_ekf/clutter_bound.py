@@ -20,10 +20,12 @@ clutter's places (uniform in the gate) and the target's detection (with P_D, N(m
 the gate or not). A scan with nothing validated has score 0. q has no closed form: it is the
 mean of |s|^2 / 3 over ``samples`` scans drawn from a Generator with a seed of its own
 (:data:`IRF_SEED`), so the bound is a function of (lambda sqrt|R|, P_D, P_G) alone, with its
-Monte Carlo standard error returned beside it (about 0.2 % at the default 400 000 scans).
+Monte Carlo standard error returned beside it (about 0.13 % of q at the default 400 000 scans).
 Without clutter, q = P_D P(chi2_5 <= gamma) exactly (E[|z|^2; |z|^2 <= gamma] = 3 P(chi2_5 <= gamma)),
-which tests/unit/test_clutter_bound.py checks, with a second estimator that sums over the
-clutter count by count.
+which tests/unit/test_clutter.py checks, with an estimator written apart from this one (a scan at
+a time) and one that sums over the clutter count count by count. R here is the radar's alone:
+with ``observer.gps_sigma_m`` > 0 the `truth` bound's R also holds the observer's error, which
+this whitening leaves out.
 """
 
 from __future__ import annotations

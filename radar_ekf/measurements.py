@@ -287,7 +287,8 @@ def scans_of(
         own = [i for i in range(a, b) if (scan_marks[i - a] == 1 if marked else b - a == 1)]
         if own and detected[own[0]]:
             target[k] = z[own[0]]
-        others.append(z[[i for i in range(a, b) if detected[i] and i not in own]])
+        rest = z[[i for i in range(a, b) if detected[i] and i not in own]]
+        others.append(rest[np.argsort(rest[:, 0], kind="stable")])  # in order of range, as simulated ones are
         if b - a > 1 and not crowded:
             crowded = rows[a]
     clutter, clutter_count = None, None

@@ -56,11 +56,12 @@ def loss_steps(distance: FloatArray, failed_at: np.ndarray, sigmas: float, scans
     return lost
 
 
-def regained(distance: FloatArray, lost_at: np.ndarray, sigmas: float) -> np.ndarray:
+def regained(distance: FloatArray, lost_at: np.ndarray, sigmas: float, failed_at: np.ndarray) -> np.ndarray:
     """The lost runs (N,) whose last estimate lies within ``sigmas`` again: a loss that a tracker
-    which kept the track going would have come back from (a turn's lag, not a wrong target)."""
+    which kept the track going would have come back from (a turn's lag, not a wrong target). A
+    run whose filter failed did not keep going, and is never regained."""
     out = np.zeros(lost_at.size, dtype=bool)
-    for n in np.flatnonzero(lost_at >= 0):
+    for n in np.flatnonzero((lost_at >= 0) & (failed_at < 0)):
         finite = distance[n][np.isfinite(distance[n])]
         out[n] = bool(finite.size and finite[-1] <= sigmas)
     return out

@@ -161,7 +161,7 @@ class FilterAccumulator:
         distance = measurement_distances(track.x, batch.filter_truth, sigmas)
         lost_at = loss_steps(distance, track.failed_at, loss.sigmas, loss.scans)
         self.parts["lost_at"].append(lost_at)
-        self.parts["regained"].append(regained(distance, lost_at, loss.sigmas))
+        self.parts["regained"].append(regained(distance, lost_at, loss.sigmas, track.failed_at))
 
     def convergence(self) -> dict[tuple[str, str], FloatArray]:
         """(phase, parameter) -> each run's convergence time so far (N,), NaN = not converged."""

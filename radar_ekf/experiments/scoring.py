@@ -119,13 +119,21 @@ def add_track_loss(add: typing.Callable[..., None], t: FloatArray, fb: FilterSum
     for stat, p in (("p10", 10), ("median", 50), ("p90", 90)):
         add("track_loss_time", "all", "", stat, float(np.percentile(times, p)) if times.size else None, "s")
     held = fb.run_phases[~lost]
+    phases = fb.phases
     for j, phase in enumerate(PHASE_NAMES):
         steps = held[:, j, 2].sum()
-        if not fb.phases.in_phase[phase].any():
+        if not phases.in_phase[phase].any():
             continue
         for column, quantity, unit in ((0, "position", "m"), (1, "velocity", "m/s")):
             value = math.sqrt(held[:, j, column].sum() / steps) if steps else None  # None: every run lost
             add(f"{quantity}_rmse_held", phase, "", "value", value, unit)
+            # over each bound pooled over the phase's cells of every run: a fixed target's bound is
+            # every run's, so this is the held runs' own; for a drawn target, an approximation
+            for bound in phases.bound_names:
+                ratio = phases.over_bound(phase, bound, quantity)
+                rmse = phases.pooled_rmse(phase, quantity)
+                if value is not None and ratio > 0.0 and rmse > 0.0:
+                    add(f"{quantity}_rmse_held_over_bound", phase, bound, "value", value / (rmse / ratio), "ratio")
 
 
 def compare_table(result: CompareResult) -> pd.DataFrame:

@@ -47,8 +47,9 @@ def track_loss_lines(result: CompareResult, table: pd.DataFrame, names: list[str
         "",
         "| Filter | association | runs lost (regained) | lost at, s (p10 / median / p90) | "
         + f"position RMSE of the held runs {' / '.join(phases)} | velocity RMSE of the held runs {' / '.join(phases)} "
-        + f"| position / clutter bound {' / '.join(phases)} |",
-        "|---|---|---|---|---|---|---|",
+        + f"| position of the held runs / clutter bound {' / '.join(phases)} | position of all runs / clutter bound "
+        + f"{' / '.join(phases)} |",
+        "|---|---|---|---|---|---|---|---|",
     ]  # fmt: skip
     for n in names:
         association = result.resolved[n].association
@@ -59,10 +60,11 @@ def track_loss_lines(result: CompareResult, table: pd.DataFrame, names: list[str
         held = [
             " / ".join(fmt_num(figure(table, n, f"{q}_rmse_held", p)) for p in phases) for q in ("position", "velocity")
         ]
-        ratio = " / ".join(f"{figure(table, n, 'position_rmse_over_bound', p, 'clutter'):.2f}" for p in phases)
+        ratio = " / ".join(f"{figure(table, n, 'position_rmse_held_over_bound', p, 'clutter'):.2f}" for p in phases)
+        ratio += " | " + " / ".join(f"{figure(table, n, 'position_rmse_over_bound', p, 'clutter'):.2f}" for p in phases)
         lost = fmt_pct(figure(table, n, "track_lost", "all", statistic="fraction"))
         lost += f" ({fmt_pct(figure(table, n, 'track_lost_regained', 'all', statistic='fraction'))})"
-        lines.append(f"| `{n}` | {how} | {lost} | {when} | {held[0]} m | {held[1]} m/s | {ratio} |")
+        lines.append(f"| `{n}` | {how} | {lost} | {when} | {held[0]} m | {held[1]} m/s | {ratio} |".replace("nan", "–"))
     return lines
 
 

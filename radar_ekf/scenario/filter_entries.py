@@ -84,7 +84,7 @@ class Association(StrictModel):
     method: Literal["nn", "pda"]
     gate_probability: float = Field(default=0.99, gt=0.0, lt=1.0, description="P_G: the gate chi2_3(P_G)")
     p_detect: float | None = Field(default=None, gt=0.0, le=1.0, description="pda: P_D assumed; default radar.p_detect")
-    clutter_density: float | Literal["estimated"] | None = Field(
+    clutter_density: Annotated[float, Field(ge=0.0, le=1e12)] | Literal["estimated"] | None = Field(
         default=None,
         description="pda: the clutter density assumed, false alarms per m x rad x rad; default the scenario's "
         "(radar.clutter); estimated: each scan's count in the gate over its volume (nonparametric PDAF)",

@@ -169,12 +169,16 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
 def test_the_committed_clutter_comparison_says_what_the_guide_says() -> None:
     """docs/clutter.md's reading of results/s2-clutter (200 runs): the IMM-PDAF keeps the track
     in at least 95 % of the runs where nearest neighbour keeps it in at most half, and no
-    tracker's RMSE is below 0.8 times the bound in clutter in any phase."""
+    tracker's RMSE is below 0.8 times the bound in clutter in any phase, over all its runs or over
+    the runs it held (the issue's two targets)."""
     table = pd.read_csv(COMMITTED / "s2-clutter" / "compare.csv")
     lost = table[table["quantity"] == "track_lost"].set_index("filter")["value"]
     assert lost["imm-pda"] <= 0.05 and lost["nn-wide"] >= 0.5 and lost["nn-chi2"] >= 0.5
-    ratios = table[(table["quantity"].str.endswith("_rmse_over_bound")) & (table["parameter"] == "clutter")]
-    assert len(ratios) == 7 * 3 * 2 and ratios["value"].min() >= 0.8
+    clutter = table[table["parameter"] == "clutter"]
+    ratios = clutter[clutter["quantity"].str.endswith("_rmse_over_bound")]
+    held = clutter[clutter["quantity"].str.endswith("_rmse_held_over_bound")]
+    assert len(ratios) == 7 * 3 * 2 and ratios["value"].min() >= 0.8  # over all runs
+    assert set(held["filter"]) >= {"imm-pda", "pda-wide"} and held["value"].min() >= 0.8  # over the runs held
 
 
 def test_a_real_change_breaks_the_contract(tmp_path: Path) -> None:

@@ -66,6 +66,11 @@ def test_a_shown_command_runs_as_written(user_folder: tuple[Path, dict[str, str]
         pytest.skip("names the user's own cluster (tests/integration/test_dask.py runs it on a LocalCluster)")
     folder, env = user_folder
     words = shlex.split(command)
+    if words[1] == "track" and not (folder / words[2]).exists():  # the file a simulate shown before it writes
+        makes = [c for p, c in shown_commands() if p == page and c.startswith("radar-ekf simulate") and words[2] in c]
+        assert makes, f"{page}: {command} reads {words[2]}, which no command shown on the page writes"
+        subprocess.run([sys.executable, "-m", "radar_ekf", *shlex.split(makes[0])[1:]], cwd=folder, env=env,
+                       check=True, capture_output=True, timeout=600)  # fmt: skip
     done = subprocess.run([sys.executable, "-m", "radar_ekf", *words[1:]], cwd=folder, env=env,
                           capture_output=True, text=True, timeout=600)  # fmt: skip
     assert done.returncode == 0, f"{page}: {command}\n{done.stderr[-2000:]}"

@@ -80,6 +80,37 @@ def test_the_information_reduction_factor_without_clutter_is_exact() -> None:
         assert abs(q - exact) <= 4 * error
 
 
+def test_the_information_reduction_factor_agrees_with_a_scan_by_scan_estimator() -> None:
+    """An estimator written apart from clutter_bound.scan_scores, a scan at a time from the
+    definition: the Poisson count, the false alarms uniform in the gate's ball by rejection from
+    its cube, the target detected with P_D and kept if inside the gate, the score
+    P_D sum_i N_i z_i / ((1 - P_D P_G) lambda + P_D sum_i N_i). Within 4 combined standard errors."""
+    p_detect, gate, density = 0.8, 0.95, 0.03
+    gamma = chi2_quantile(gate, 3)
+    radius = math.sqrt(gamma)
+    mean_count = density * 4 / 3 * math.pi * gamma**1.5
+    rng = np.random.default_rng(7)
+    values = []
+    for _ in range(20_000):
+        points = []
+        for _ in range(int(rng.poisson(mean_count))):
+            while True:
+                point = rng.uniform(-radius, radius, 3)
+                if point @ point <= gamma:
+                    points.append(point)
+                    break
+        target = rng.standard_normal(3)
+        if rng.random() < p_detect and target @ target <= gamma:
+            points.append(target)
+        weights = [math.exp(-0.5 * (p @ p)) / (2 * math.pi) ** 1.5 for p in points]
+        denominator = (1 - p_detect * gate) * density + p_detect * sum(weights)
+        score = p_detect * sum((w * p for w, p in zip(weights, points, strict=True)), np.zeros(3)) / denominator
+        values.append(score @ score / 3)
+    mine, mine_error = float(np.mean(values)), float(np.std(values, ddof=1) / math.sqrt(len(values)))
+    q, error = information_reduction_factor(density, p_detect, gate, samples=200_000)
+    assert abs(q - mine) <= 4 * math.hypot(error, mine_error), (q, mine, error, mine_error)
+
+
 def test_the_information_reduction_factor_agrees_with_a_count_by_count_estimator() -> None:
     """A second estimator: the scans drawn count by count (Poisson weights summed exactly up to a
     tail of 1e-12) and with the target in the gate or not (weights P_D P_G and 1 - P_D P_G),

@@ -6,7 +6,9 @@ it was detected, then the false alarms; sums in that order).
 A detection is first tested coordinate by coordinate against the box that holds the gate
 (``|y_i| <= sqrt(gamma S_ii)``, which every point of ``y^T S^-1 y <= gamma`` satisfies), so the
 full d^2 is computed for the few near the track only: the box test rejects none that the gate
-would keep, and costs three comparisons a false alarm.
+would keep. A scan's false alarms come in order of range (clutter.py, measurements.py), so only
+those inside the box's range window are visited, found by bisection: the cost of a scan grows
+with the false alarms near the track, not with all of the scan's.
 
 Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``)."""
 
@@ -62,7 +64,17 @@ def gate_scan(
     kept = 0
     if np.isfinite(z_k[0]) and np.isfinite(z_k[1]) and np.isfinite(z_k[2]):
         kept = _take(z_k, h, half_width, SI, gate, ys, d2s, kept, index, 0)
-    for i in range(count):
+    # the false alarms are in order of range: bisect to the first inside the range window, stop past it
+    low, high = 0, count
+    while low < high:
+        middle = (low + high) // 2
+        if clutter_k[middle, 0] < h[0] - half_width[0]:
+            low = middle + 1
+        else:
+            high = middle
+    for i in range(low, count):
+        if clutter_k[i, 0] > h[0] + half_width[0]:
+            break
         kept = _take(clutter_k[i], h, half_width, SI, gate, ys, d2s, kept, index, i + 1)
     return kept
 

@@ -1,5 +1,6 @@
 """The fast engine's association (nearest neighbour, PDA, on the CV and the CT model, and in
-the CV-CT IMM: the IMM-PDAF and its nearest-neighbour twin) computes
+the CV-CT IMM: the IMM-PDAF and its nearest-neighbour twin; the nonparametric PDAF and
+IMM-PDAF, lambda = m / V) computes
 the reference's: on 20 seeds of scenario 2 in clutter through its turn, every held sample's
 state within engine_agreement's tolerances, and identical decisions (detector flags, Q scales,
 which samples got an update) at every sample."""
@@ -13,7 +14,7 @@ from radar_ekf.experiments.filter_choice import resolved_filters
 from radar_ekf.experiments.filter_runs import run_filter
 from radar_ekf.filters.base import PROBABILISTIC, AssociationSettings, BatchTrack
 from radar_ekf.filters.reference.association import pda_weights
-from radar_ekf.scenario.filter_entries import ImmFilter
+from radar_ekf.scenario.filter_entries import EkfFilter, ImmFilter
 from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.scenario.schema import radar_sigmas
 from radar_ekf.simulate import simulate_batch
@@ -43,13 +44,25 @@ def clutter_runs():  # type: ignore[no-untyped-def]
     assert scenario.filters is not None
     imm_pda = next(e for e in scenario.filters if e.name == "imm-pda")
     assert isinstance(imm_pda, ImmFilter) and imm_pda.association is not None
-    imm_nn = imm_pda.model_copy(update={"name": "imm-nn", "association": imm_pda.association.model_copy(
-        update={"method": "nn"})})  # fmt: skip
-    scenario = scenario.model_copy(update={"filters": [*scenario.filters, imm_nn]})
+    wide = next(e for e in scenario.filters if e.name == "pda-wide")
+    assert isinstance(wide, EkfFilter) and wide.association is not None
+
+    def variant(entry, name, **association):  # type: ignore[no-untyped-def]
+        assert entry.association is not None
+        return entry.model_copy(update={"name": name, "association": entry.association.model_copy(update=association)})
+
+    extra = [
+        variant(imm_pda, "imm-nn", method="nn"),
+        variant(wide, "pda-est", clutter_density="estimated"),
+        variant(imm_pda, "imm-pda-est", clutter_density="estimated"),
+    ]  # the nonparametric PDAF, m / V
+    scenario = scenario.model_copy(update={"filters": [*scenario.filters, *extra]})
     return scenario, simulate_batch(scenario, SEEDS)
 
 
-@pytest.mark.parametrize("name", ["nn-chi2", "nn-wide", "pda-chi2", "pda-wide", "pda-ct", "imm-pda", "imm-nn"])
+@pytest.mark.parametrize(
+    "name", ["nn-chi2", "nn-wide", "pda-chi2", "pda-wide", "pda-ct", "imm-pda", "imm-nn", "pda-est", "imm-pda-est"]
+)
 def test_fast_association_equals_the_reference_in_clutter(clutter_runs, name: str) -> None:  # type: ignore[no-untyped-def]
     """A lost track (track_loss.py) is compared up to its loss: past it a CT track wanders among
     the false alarms, where differences of the last bit grow (the PDA weights are exponentials
