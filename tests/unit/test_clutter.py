@@ -16,7 +16,7 @@ from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.scenario.schema import radar_sigmas
 from radar_ekf.simulate import simulate_batch
 from radar_ekf.stats import chi2_quantile
-from radar_ekf.track_loss import NEVER, loss_steps, lost_share_by_step
+from radar_ekf.track_loss import NEVER, loss_steps, lost_share_by_step, regained
 from tests.conftest import SCENARIOS
 
 
@@ -70,6 +70,14 @@ def test_loss_is_the_first_of_enough_scans_past_the_limit() -> None:
     lost = loss_steps(d, np.array([-1, -1, 6, -1]), 10.0, 3)
     np.testing.assert_array_equal(lost, [5, 2, 6, NEVER])
     np.testing.assert_allclose(lost_share_by_step(lost, 10), [0, 0, 0.25, 0.25, 0.25, 0.5, 0.75, 0.75, 0.75, 0.75])
+
+
+def test_a_lost_run_is_regained_when_it_ends_within_the_limit_and_did_not_fail() -> None:
+    d = np.array([[np.nan, 12, 12, 12, 3], [np.nan, 12, 12, 12, 12], [np.nan, 1, 1, 3, np.nan], [np.nan, 1, 1, 1, 1]])
+    failed = np.array([-1, -1, 4, -1])
+    lost = loss_steps(d, failed, 10.0, 3)
+    np.testing.assert_array_equal(lost, [1, 1, 4, NEVER])
+    np.testing.assert_array_equal(regained(d, lost, 10.0, failed), [True, False, False, False])
 
 
 def test_the_information_reduction_factor_without_clutter_is_exact() -> None:
