@@ -40,7 +40,7 @@ def held_part(track: BatchTrack, lost_at: np.ndarray) -> BatchTrack:
 
 @pytest.fixture(scope="module")
 def clutter_runs():  # type: ignore[no-untyped-def]
-    scenario = load_scenario(SCENARIOS / "s2-clutter.yaml", overrides=["duration_s=400"])
+    scenario = load_scenario(SCENARIOS / "s2-clutter.yaml", overrides=["duration_s=360"])  # the turn ends at 341.7 s
     assert scenario.filters is not None
     imm_pda = next(e for e in scenario.filters if e.name == "imm-pda")
     assert isinstance(imm_pda, ImmFilter) and imm_pda.association is not None
@@ -66,8 +66,8 @@ def clutter_runs():  # type: ignore[no-untyped-def]
 def test_fast_association_equals_the_reference_in_clutter(clutter_runs, name: str) -> None:  # type: ignore[no-untyped-def]
     """A lost track (track_loss.py) is compared up to its loss: past it a CT track wanders among
     the false alarms, where differences of the last bit grow (the PDA weights are exponentials
-    of d^2 in a gate grown to hundreds of sigmas): measured up to 4 m apart (1e-3 relative) at
-    the end of the 400 s, with the same decisions. Velocities are held to 1e-7 m/s rather than
+    of d^2 in a gate grown to hundreds of sigmas): measured up to 4 m apart (1e-3 relative) by
+    400 s, with the same decisions. Velocities are held to 1e-7 m/s rather than
     engine_agreement's 1e-8: a held CT track in clutter was measured 1.2e-8 m/s apart (run 10,
     sample 309, its estimate already 4 sigmas off); positions keep the 1e-6 m contract."""
     scenario, batch = clutter_runs
