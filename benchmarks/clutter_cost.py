@@ -47,11 +47,11 @@ def validated_false_alarms(name: str, per_gate: float, runs: int = 6) -> float:
     counts: list[int] = []
     original = association.gated
 
-    def counting(ekf_x, P, scan, R, gate):  # type: ignore[no-untyped-def]
-        inside, d2, S = original(ekf_x, P, scan, R, gate)
+    def counting(x_column, P, scan, R, gate):  # type: ignore[no-untyped-def]
+        inside, innovations = original(x_column, P, scan, R, gate)
         target_inside = 1 if (inside.size and scan.shape[0] and inside[0] == 0 and np.isfinite(scan[0]).all()) else 0
         counts.append(int(inside.size) - target_inside)  # the target's detection is first in the scan when detected
-        return inside, d2, S
+        return inside, innovations
 
     overrides = [*STRAIGHT, f"radar.clutter.per_gate={per_gate}"]
     scenario = load_scenario(ROOT / "scenarios" / "s2-clutter.yaml", overrides)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from radar_ekf.geometry import FloatArray, cartesian_to_polar, wrap_pi
+from radar_ekf.scenario.clutter import TrackLoss
 
 NEVER = -1
 
@@ -67,9 +68,17 @@ def regained(distance: FloatArray, lost_at: np.ndarray, sigmas: float, failed_at
     return out
 
 
-def held_runs(lost_at: np.ndarray) -> np.ndarray:
-    """The runs never lost (N,) bool."""
-    return np.asarray(lost_at == NEVER)
+def track_losses(
+    estimate: FloatArray, truth: FloatArray, failed_at: np.ndarray, loss: tuple[FloatArray, TrackLoss] | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each run's loss sample and whether it was regained, (N,) each, for ``loss`` = (R's
+    standard deviations, the scenario's ``track_loss``); without one, no run is lost."""
+    if loss is None:
+        return np.full(failed_at.size, NEVER, dtype=np.int64), np.zeros(failed_at.size, dtype=bool)
+    sigmas, rule = loss
+    distance = measurement_distances(estimate, truth, sigmas)
+    lost_at = loss_steps(distance, failed_at, rule.sigmas, rule.scans)
+    return lost_at, regained(distance, lost_at, rule.sigmas, failed_at)
 
 
 def lost_share_by_step(lost_at: np.ndarray, steps: int) -> FloatArray:

@@ -47,7 +47,7 @@ from radar_ekf.simulate import (
     maneuver_intervals,
     simulate_batch,
 )
-from radar_ekf.track_loss import loss_steps, measurement_distances, regained
+from radar_ekf.track_loss import track_losses
 
 CHUNK_BYTES = 96 * 2**20  # working set of one chunk: truth, measurements, a track and its metrics
 BYTES_PER_RUN_STEP = 8 * 64  # ~64 float64 per run and sample while a chunk is evaluated (measured)
@@ -114,7 +114,9 @@ class FilterAccumulator:
     t: FloatArray
     t0: float
     tolerances: dict[str, float]
-    loss: tuple[FloatArray, TrackLoss]  # R's standard deviations (m, rad, rad) and the loss definition
+    # R's standard deviations (m, rad, rad) and the loss definition; None without clutter, where
+    # no report reads track loss (its distances cost more than a CV kernel's pass over the chunk)
+    loss: tuple[FloatArray, TrackLoss] | None
     bound_names: tuple[str, ...] = ()
     sums: StepSums = field(init=False)
     phases: PhaseSums = field(init=False)
@@ -128,7 +130,7 @@ class FilterAccumulator:
         cls, scenario: Scenario, resolved: ResolvedFilter, t: FloatArray, bound_names: tuple[str, ...] = ()
     ) -> FilterAccumulator:
         """Phases start at the earliest time any run's filter can start, whatever the chunk holds."""
-        loss = (np.array(radar_sigmas(scenario.radar)), scenario.track_loss)
+        loss = None if scenario.radar.clutter is None else (np.array(radar_sigmas(scenario.radar)), scenario.track_loss)
         return cls(resolved, t, earliest_start(t, scenario.filter.init), tolerances_of(scenario), loss, bound_names)
 
     def __post_init__(self) -> None:
@@ -157,11 +159,9 @@ class FilterAccumulator:
         self.parts["peak"].append(peak_position_errors(self.t, squared["position"], runs))
         self.parts["maneuvers"].append(maneuver_array(runs))
         self.parts["run_phases"].append(run_phase_sums(valid, squared, chunk.phases))
-        sigmas, loss = self.loss
-        distance = measurement_distances(track.x, batch.filter_truth, sigmas)
-        lost_at = loss_steps(distance, track.failed_at, loss.sigmas, loss.scans)
+        lost_at, regained = track_losses(track.x, batch.filter_truth, track.failed_at, self.loss)
         self.parts["lost_at"].append(lost_at)
-        self.parts["regained"].append(regained(distance, lost_at, loss.sigmas, track.failed_at))
+        self.parts["regained"].append(regained)
 
     def convergence(self) -> dict[tuple[str, str], FloatArray]:
         """(phase, parameter) -> each run's convergence time so far (N,), NaN = not converged."""

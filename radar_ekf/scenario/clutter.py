@@ -13,7 +13,6 @@ from typing import Annotated
 from pydantic import Field, model_validator
 
 from radar_ekf.scenario.fields import StrictModel
-from radar_ekf.stats import chi2_quantile
 
 MAX_DETECTIONS_PER_SCAN = 2000  # a scan past this (simulated on average, or read from a file) is refused
 NOISE_GATE_PROBABILITY = 0.99  # the gate of ``per_gate``: (z - h)^T R^-1 (z - h) <= chi2_3(0.99) = 11.34
@@ -51,6 +50,8 @@ class Clutter(StrictModel):
         or ``per_gate`` over the noise gate's volume c_3 gamma^(3/2) sigma_r sigma_b sigma_e."""
         if self.density_per_m_rad2 is not None:
             return float(self.density_per_m_rad2)
+        from radar_ekf.stats import chi2_quantile  # scipy.special: 0.3 s, paid by scenarios with clutter only
+
         gate = 4.0 / 3.0 * math.pi * chi2_quantile(NOISE_GATE_PROBABILITY, 3) ** 1.5 * math.prod(sigmas)
         return float(self.per_gate or 0.0) / float(gate)
 

@@ -28,6 +28,20 @@ UNIT_BALL_3 = 4.0 / 3.0 * math.pi
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def scan_buffers(association: FloatArray, width: int, n_x: int):  # type: ignore[no-untyped-def]
+    """What a kernel's association needs, once per run: the settings ``[method, gamma, P_G, P_D,
+    lambda]`` unpacked (marshal.association_inputs) and the buffers for ``width`` detections a
+    scan (innovations, d^2, places in the scan, their measurements, h, the gate's box, the PDA
+    spread, K times it and the prior covariance)."""
+    settings = (int(association[0]), association[1], association[2], association[3], association[4])
+    buffers = (
+        np.zeros((width, DIM_Z)), np.zeros(width), np.zeros(width, dtype=np.int64), np.zeros((width, DIM_Z)),
+        np.zeros(DIM_Z), np.zeros(DIM_Z), np.zeros((DIM_Z, DIM_Z)), np.zeros((n_x, DIM_Z)), np.zeros((n_x, n_x)),
+    )  # fmt: skip
+    return settings, buffers
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _take(z_i: FloatArray, h: FloatArray, half_width: FloatArray, SI: FloatArray, gate: float,
           ys: FloatArray, d2s: FloatArray, kept: int, index: np.ndarray, which: int) -> int:  # fmt: skip
     """Detection ``z_i`` into ``ys[kept]``/``d2s[kept]`` (and its place in the scan, ``which``,

@@ -30,7 +30,7 @@ from radar_ekf.filters.base import (
     BatchTrack,
     FilterSetup,
 )
-from radar_ekf.filters.fast.association import gate_scan, nearest, pda_covariance, pda_innovation
+from radar_ekf.filters.fast.association import gate_scan, nearest, pda_covariance, pda_innovation, scan_buffers
 from radar_ekf.filters.fast.linalg import copy_block, mahalanobis, quadratic3
 from radar_ekf.filters.fast.marshal import association_inputs, kernel_inputs, run_in_threads, size_marker
 from radar_ekf.filters.fast.steps import (
@@ -118,17 +118,9 @@ def _filter_one_run(
     q_scale = 1.0
     manoeuvring = False
     cached_dt = np.nan
-    method = int(association[0])
-    gate, gate_probability, p_detect, density = association[1], association[2], association[3], association[4]
-    width = clutter.shape[1] + 1
-    ys = np.zeros((width, n_z))
-    d2s = np.zeros(width)
-    index = np.zeros(width, dtype=np.int64)
-    h = np.zeros(n_z)
-    half_width = np.zeros(n_z)
-    spread = np.zeros((n_z, n_z))
-    KS = np.zeros((n_x, n_z))
-    P_prior = np.zeros((n_x, n_x))
+    settings, buffers = scan_buffers(association, clutter.shape[1] + 1, n_x)
+    method, gate, gate_probability, p_detect, density = settings
+    ys, d2s, index, _, h, half_width, spread, KS, P_prior = buffers
     for k in range(start + 1, t.size):
         dt = t[k] - t[k - 1]
         if dt != cached_dt:

@@ -31,6 +31,7 @@ from radar_ekf.filters.fast.association import (
     pda_innovation,
     predicted_measurement,
     residual,
+    scan_buffers,
     scan_row,
 )
 from radar_ekf.filters.fast.linalg import copy_block, copy_vector, mahalanobis, mix_into, quadratic3
@@ -128,18 +129,9 @@ def _imm_one_run(
     shift = np.zeros(3)
     R_k = np.zeros((n_z, n_z))
     cached_dt = np.nan
-    method = int(association[0])
-    gate, gate_probability, p_detect, density = association[1], association[2], association[3], association[4]
-    width = clutter.shape[1] + 1
-    ys = np.zeros((width, n_z))
-    d2s = np.zeros(width)
-    index = np.zeros(width, dtype=np.int64)
-    zs = np.zeros((width, n_z))
-    h = np.zeros(n_z)
-    half_width = np.zeros(n_z)
-    spread = np.zeros((n_z, n_z))
-    KS = np.zeros((n_x, n_z))
-    P_prior = np.zeros((n_x, n_x))
+    settings, buffers = scan_buffers(association, clutter.shape[1] + 1, n_x)
+    method, gate, gate_probability, p_detect, density = settings
+    ys, d2s, index, zs, h, half_width, spread, KS, P_prior = buffers
     for k in range(start + 1, t.size):
         dt = t[k] - t[k - 1]
         if dt != cached_dt:

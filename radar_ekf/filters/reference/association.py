@@ -12,12 +12,13 @@ residual is that innovation to rounding), giving K and the Joseph-form P_c, then
 from __future__ import annotations
 
 import math
+import typing
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from radar_ekf.filters.base import FAILED_SINGULAR_S, NEAREST_NEIGHBOUR, AssociationSettings
-from radar_ekf.filters.reference.ekf import hjacobian, innovation_covariance_ok, update_with
+from radar_ekf.filters.reference.ekf import innovation_covariance_ok, update_with
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import measurement_function, measurement_jacobian, measurement_residual
 
@@ -56,43 +57,53 @@ def estimated_density(count: int, association: AssociationSettings, det_S: float
     return float(count / (UNIT_BALL_3 * association.gate_threshold**1.5 * math.sqrt(det_S)))
 
 
-def gated(
-    ekf_x: FloatArray, P: FloatArray, scan: FloatArray, R: FloatArray, gate: float
-) -> tuple[np.ndarray, FloatArray, FloatArray]:
-    """The validated detections of ``scan`` against the prior (``ekf_x`` (n, 1), ``P``): their
-    indices in the scan, every detection's d^2 (scan order), and S."""
-    H = measurement_jacobian(ekf_x[:, 0])
+class Innovations(typing.NamedTuple):
+    """Detections against a prior: h(x-), the innovations y_i (m, 3), d_i^2 (m,) and S."""
+
+    predicted: FloatArray
+    y: FloatArray
+    d2: FloatArray
+    S: FloatArray
+
+    def of(self, chosen: np.ndarray) -> Innovations:
+        """Those of the detections ``chosen`` (indices), in their order."""
+        return Innovations(self.predicted, self.y[chosen], self.d2[chosen], self.S)
+
+
+def innovations_of(x_column: FloatArray, P: FloatArray, detections: FloatArray, R: FloatArray) -> Innovations:
+    """The detections (m, 3) against the prior (``x_column`` (n, 1), ``P``): S = H P H^T + R."""
+    H = measurement_jacobian(x_column[:, 0])
     S = H @ P @ H.T + R
     SI = np.linalg.inv(S)
-    predicted = measurement_function(ekf_x[:, 0])
-    innovations = np.array([measurement_residual(z_i, predicted) for z_i in scan]).reshape(-1, 3)
-    d2 = np.einsum("mi,ij,mj->m", innovations, SI, innovations)
-    inside = np.flatnonzero(d2 <= gate)
-    return inside, d2, S
+    predicted = measurement_function(x_column[:, 0])
+    y = np.array([measurement_residual(z_i, predicted) for z_i in detections]).reshape(-1, 3)
+    return Innovations(predicted, y, np.einsum("mi,ij,mj->m", y, SI, y), S)
+
+
+def gated(
+    x_column: FloatArray, P: FloatArray, scan: FloatArray, R: FloatArray, gate: float
+) -> tuple[np.ndarray, Innovations]:
+    """The indices of the detections of ``scan`` inside the gate ``d^2 <= gate``, and every
+    detection's innovation (scan order)."""
+    innovations = innovations_of(x_column, P, scan, R)
+    return np.flatnonzero(innovations.d2 <= gate), innovations
 
 
 def pda_update(
-    ekf: ExtendedKalmanFilter, detections: FloatArray, R: FloatArray, association: AssociationSettings,
+    ekf: ExtendedKalmanFilter, validated: Innovations, R: FloatArray, association: AssociationSettings,
     density: float | None = None,
 ) -> tuple[int, float]:  # fmt: skip
-    """The PDAF's update of ``ekf`` with the validated ``detections`` (m >= 1, 3): 0 or a FAILED_*
-    code, and the scan's likelihood ``b`` (pda_weights)."""
-    x_prior = ekf.x[:, 0]
-    H = hjacobian(ekf.x)
-    S = H @ ekf.P @ H.T + R
-    SI = np.linalg.inv(S)
-    predicted = measurement_function(x_prior)
-    innovations = np.array([measurement_residual(z_i, predicted) for z_i in detections])
-    d2 = np.einsum("mi,ij,mj->m", innovations, SI, innovations)
-    beta_0, beta, total = pda_weights(d2, float(np.linalg.det(S)), association, density)
+    """The PDAF's update of ``ekf`` with the ``validated`` detections' innovations against its
+    prior (m >= 1): 0 or a FAILED_* code, and the scan's likelihood ``b`` (pda_weights)."""
+    beta_0, beta, total = pda_weights(validated.d2, float(np.linalg.det(validated.S)), association, density)
     y = np.zeros(3)
     spread = np.zeros((3, 3))
-    for b, y_i in zip(beta, innovations, strict=True):
+    for b, y_i in zip(beta, validated.y, strict=True):
         y = y + b * y_i
         spread = spread + b * np.outer(y_i, y_i)
     spread = spread - np.outer(y, y)
     P_prior = ekf.P.copy()
-    failed, _ = update_with(ekf, predicted + y, R)
+    failed, _ = update_with(ekf, validated.predicted + y, R)
     if failed:
         return failed, math.nan
     P = beta_0 * P_prior + (1.0 - beta_0) * ekf.P + ekf.K @ spread @ ekf.K.T
@@ -110,12 +121,12 @@ def associated_update(
         return 0, math.nan
     if not innovation_covariance_ok(ekf, R):
         return FAILED_SINGULAR_S, math.nan
-    inside, d2, _ = gated(ekf.x, ekf.P, scan, R, association.gate_threshold)
+    inside, innovations = gated(ekf.x, ekf.P, scan, R, association.gate_threshold)
     if inside.size == 0:
         return 0, math.nan
-    nearest = int(inside[np.argmin(d2[inside])])  # the first of equals
+    nearest = int(inside[np.argmin(innovations.d2[inside])])  # the first of equals
     if association.method == NEAREST_NEIGHBOUR:
         failed, _ = update_with(ekf, scan[nearest], R)
     else:
-        failed, _ = pda_update(ekf, scan[inside], R, association)
-    return failed, (math.nan if failed else float(d2[nearest]))
+        failed, _ = pda_update(ekf, innovations.of(inside), R, association)
+    return failed, (math.nan if failed else float(innovations.d2[nearest]))

@@ -56,7 +56,13 @@ from radar_ekf.filters.base import (
     augment_state,
     empty_track,
 )
-from radar_ekf.filters.reference.association import estimated_density, gated, pda_update, scan_at
+from radar_ekf.filters.reference.association import (
+    estimated_density,
+    gated,
+    innovations_of,
+    pda_update,
+    scan_at,
+)
 from radar_ekf.filters.reference.ekf import (
     base_process_noise,
     hjacobian,
@@ -147,9 +153,10 @@ def combined_gate(
     S = H @ (cov @ H.T) + R
     if not (np.isfinite(S).all() and float(np.linalg.det(S)) > 0.0):
         return FAILED_SINGULAR_S, None, math.nan
-    inside, d2, _ = gated(mean.reshape(-1, 1), cov, scan, R, setup.association.gate_threshold)
+    inside, innovations = gated(mean.reshape(-1, 1), cov, scan, R, setup.association.gate_threshold)
     if inside.size == 0:
         return 0, None, math.nan
+    d2 = innovations.d2
     nearest = int(inside[np.argmin(d2[inside])])
     if setup.association.method == NEAREST_NEIGHBOUR:
         return 0, scan[nearest : nearest + 1], float(d2[nearest])
@@ -246,8 +253,9 @@ def run_filterpy_imm(
                 log_likelihood = np.zeros(models)
                 density = combined_density(setup.association, validated.shape[0], prior_mean, prior_cov, setup, row)
                 for j, ekf in enumerate(filters):
-                    failed, total = pda_update(ekf, validated, update_noise(setup, row, ekf.x[:, 0]),
-                                               setup.association, density)  # fmt: skip
+                    R = update_noise(setup, row, ekf.x[:, 0])
+                    each = innovations_of(ekf.x, ekf.P, validated, R)  # against this model's own prior
+                    failed, total = pda_update(ekf, each, R, setup.association, density)
                     if failed:
                         break
                     log_likelihood[j] = math.log(total) if total > 0.0 else -math.inf

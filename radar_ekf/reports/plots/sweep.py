@@ -145,50 +145,25 @@ def draw_sweep_figures(
     alpha: float,
 ) -> None:
     sweep_convergence_figure(folder / "sweep_convergence.png", name, frame, axis_name, axis_values, others, labels)
-    sweep_metric_figure(
-        folder / "sweep_rmse.png",
-        name,
-        frame,
-        axis_name,
-        axis_values,
-        others,
-        labels,
-        [
+    panels = [
+        ("sweep_rmse.png", "RMSE", [
             ("position_rmse_m", "Position RMSE (m), time average", True),
             ("velocity_rmse_mps", "Velocity RMSE (m/s), time average", True),
-        ],
-        "RMSE",
-    )
-    sweep_metric_figure(
-        folder / "sweep_consistency.png",
-        name,
-        frame,
-        axis_name,
-        axis_values,
-        others,
-        labels,
-        [
+        ], None),
+        ("sweep_consistency.png", "consistency and detector", [
             ("anees_inside_fraction", "Share of steps with ANEES in its 95 % band", False),
             ("false_alarm_rate", "False-alarm rate before the manoeuvre", False),
             ("detection_rate", "Detection rate during the turn", False),
-        ],
-        "consistency and detector",
-        reference={"anees_inside_fraction": 0.95, "false_alarm_rate": alpha},
-    )
+        ], {"anees_inside_fraction": 0.95, "false_alarm_rate": alpha}),
+    ]  # fmt: skip
     if "track_lost_fraction" in frame:  # a sweep in clutter: the classic curve
+        panels.append(("sweep_track_loss.png", "track loss and the RMSE of the tracks held", [
+            ("track_lost_fraction", "Share of runs whose track is lost", False),
+            ("track_lost_regained_fraction", "Share lost, then back within the loss distance", False),
+            ("held_position_rmse_m", "Position RMSE of the runs held (m)", True),
+            ("held_velocity_rmse_mps", "Velocity RMSE of the runs held (m/s)", True),
+        ], None))  # fmt: skip
+    for file, title, metrics, reference in panels:
         sweep_metric_figure(
-            folder / "sweep_track_loss.png",
-            name,
-            frame,
-            axis_name,
-            axis_values,
-            others,
-            labels,
-            [
-                ("track_lost_fraction", "Share of runs whose track is lost", False),
-                ("track_lost_regained_fraction", "Share lost, then back within the loss distance", False),
-                ("held_position_rmse_m", "Position RMSE of the runs held (m)", True),
-                ("held_velocity_rmse_mps", "Velocity RMSE of the runs held (m/s)", True),
-            ],
-            "track loss and the RMSE of the tracks held",
+            folder / file, name, frame, axis_name, axis_values, others, labels, metrics, title, reference
         )
