@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 
-from radar_ekf.reports.plots.style import TURN_LABEL, finish, shade_maneuvers
+from radar_ekf.reports.plots.style import TURN_LABEL, finish, shade_maneuvers, with_label
 
 COMPARE_LINESTYLES = ("-", "--", "-.", ":")
 BOUND_STYLES = (("truth", "black"), ("cv", "0.6"), ("clutter", "saddlebrown"))
@@ -52,7 +52,7 @@ def compare_rmse_figure(
         shade_maneuvers(ax, maneuvers, text=turn_label)
         for i, name in enumerate(names):
             part = steps[steps["filter"] == name]
-            ax.semilogy(part["t"], part[column], **compare_style(i) | {"label": name})
+            ax.semilogy(part["t"], part[column], **with_label(compare_style(i), name))
         for bound, color in BOUND_STYLES:
             key = f"{kind}_bound_{bound}_{'m' if kind == 'position' else 'mps'}"
             if key in first:
@@ -75,7 +75,7 @@ def track_loss_figure(
     shade_maneuvers(ax, maneuvers, text=turn_label)
     for i, name in enumerate(names):
         part = steps[steps["filter"] == name]
-        ax.plot(part["t"], 100.0 * part["lost_share"], **compare_style(i) | {"label": name})
+        ax.plot(part["t"], 100.0 * part["lost_share"], **with_label(compare_style(i), name))
     ax.set_ylim(-2.0, 102.0)
     ax.set_ylabel("Runs lost (%)")
     ax.set_xlabel("Time (s)")
@@ -101,7 +101,7 @@ def compare_anees_figure(
     ax.axhline(6.0, color="tab:green", linewidth=0.8)
     for i, name in enumerate(names):
         part = steps[steps["filter"] == name]
-        ax.semilogy(part["t"], part["anees"], **compare_style(i) | {"label": name})
+        ax.semilogy(part["t"], part["anees"], **with_label(compare_style(i), name))
     ax.set_yscale("log")
     ax.set_ylabel("ANEES (consistent: 6)")
     ax.set_xlabel("Time (s)")
@@ -129,7 +129,7 @@ def imm_modes_figure(
             rows = part[part["model"] == model]
             style = compare_style(i)
             ax.fill_between(rows["t"], rows["p10"], rows["p90"], color=style["color"], alpha=0.18)
-            ax.plot(rows["t"], rows["mean"], **style | {"label": f"{model} (mean, 10-90 % band)"})
+            ax.plot(rows["t"], rows["mean"], **with_label(style, f"{model} (mean, 10-90 % band)"))
         ax.set_ylim(-0.02, 1.02)
         ax.set_ylabel(f"{name}\nmode probability")
         ax.grid(True, alpha=0.25)
@@ -195,8 +195,8 @@ def tradeoff_figure(path: Path | None, title: str, tradeoff: pd.DataFrame) -> An
         x = rows["false_alarm_rate"].to_numpy(dtype=float)
         y = rows["delay_mean_s"].to_numpy(dtype=float)
         err = 2.0 * rows["delay_mean_se_s"].to_numpy(dtype=float)
-        left.errorbar(x, y, yerr=err, marker="o", markersize=4, capsize=2, **style | {"label": label})
-        right.loglog(rows["alpha"], np.maximum(x, 1e-5), marker="o", markersize=4, **style | {"label": label})
+        left.errorbar(x, y, yerr=err, marker="o", markersize=4, capsize=2, **with_label(style, label))
+        right.loglog(rows["alpha"], np.maximum(x, 1e-5), marker="o", markersize=4, **with_label(style, label))
     # A short calm before the first manoeuvre (a recorded flight's) may flag no step at all.
     left.set_xscale("log" if (tradeoff["false_alarm_rate"] > 0).any() else "linear")
     left.set_xlabel("Measured false-alarm rate before the turn (flagged share of steps)")

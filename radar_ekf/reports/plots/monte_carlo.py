@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from radar_ekf.reports.plots.style import FILTER_STYLES, TURN_LABEL, save, shade_maneuvers, turn_text
+from radar_ekf.reports.plots.style import FILTER_STYLES, TURN_LABEL, save, shade_maneuvers, turn_text, with_label
 from radar_ekf.scenario.schema import Scenario
 
 
@@ -39,7 +39,7 @@ def _over_runs_figure(
                             alpha=0.2, label="95 % band")  # fmt: skip
             ax.axhline(dof, color="tab:green", linewidth=0.8)
         for style, name, part in _per_filter(consistency, labels):
-            ax.semilogy(part["t"], part[column], **style | {"label": labels[name]})
+            ax.semilogy(part["t"], part[column], **with_label(style, labels[name]))
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(loc="upper right", fontsize=8)

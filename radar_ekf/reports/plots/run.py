@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 
-from radar_ekf.reports.plots.style import FILTER_STYLES, TRUTH_STYLE, save, settled_limits, shade_maneuvers
+from radar_ekf.reports.plots.style import FILTER_STYLES, TRUTH_STYLE, save, settled_limits, shade_maneuvers, with_label
 from radar_ekf.scenario.schema import Detector, Scenario
 
 
@@ -58,11 +58,11 @@ def trajectory_figure(path: Path, run: RunFigures) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 6.5))
     ax.plot(first["obs_x"] / 1e3, first["obs_y"] / 1e3, color="tab:green", linewidth=2.0, label="observer")
     if run.has_truth:
-        ax.plot(first["tgt_x"] / 1e3, first["tgt_y"] / 1e3, **TRUTH_STYLE | {"label": "target, truth"})
+        ax.plot(first["tgt_x"] / 1e3, first["tgt_y"] / 1e3, **with_label(TRUTH_STYLE, "target, truth"))
     for style, name, table in run.styled():
         est_x = (table["obs_x"] + table["est_rx"]) / 1e3
         est_y = (table["obs_y"] + table["est_ry"]) / 1e3
-        ax.plot(est_x, est_y, **style | {"label": f"target, {run.labels[name]} estimate"})
+        ax.plot(est_x, est_y, **with_label(style, f"target, {run.labels[name]} estimate"))
     ax.plot(first["obs_x"].iloc[0] / 1e3, first["obs_y"].iloc[0] / 1e3, "o", color="tab:green")
     if run.has_truth:
         ax.plot(first["tgt_x"].iloc[0] / 1e3, first["tgt_y"].iloc[0] / 1e3, "o", color="black")
@@ -121,7 +121,7 @@ def parameter_figure(path: Path, run: RunFigures, column: str, ylabel: str, titl
         if truth is None and parameter == "course":
             estimate = np.degrees(np.unwrap(np.radians(estimate)))  # no 360 deg jumps
         curves.append(estimate)
-        ax.plot(t, estimate, **style | {"label": f"{run.labels[name]} estimate"})
+        ax.plot(t, estimate, **with_label(style, f"{run.labels[name]} estimate"))
         sigma_column = f"sigma_{column}"
         if table is run.first and sigma_column in table.columns:
             band = 2 * table[sigma_column].to_numpy()
@@ -164,7 +164,7 @@ def errors_figure(path: Path, run: RunFigures) -> None:
         shade_maneuvers(ax, run.maneuvers, label=parameter == "course")
         ax.axhspan(-tol, tol, color="tab:green", alpha=0.12, label=f"tolerance +-{tol:g}")
         for style, name, table in run.styled():
-            ax.plot(table["t"], table[column], **style | {"label": run.labels[name]})
+            ax.plot(table["t"], table[column], **with_label(style, run.labels[name]))
             hits = conv_table[(conv_table["filter"] == name) & (conv_table["parameter"] == parameter)]
             for _, row in hits.iterrows():
                 if pd.notna(row["converged_at_s"]):

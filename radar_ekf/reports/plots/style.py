@@ -89,3 +89,8 @@ def finish(fig: Any, path: Path | None) -> Any:
         return fig
     save(fig, path)
     return None
+
+
+def with_label(style: dict[str, Any], label: str) -> dict[str, Any]:
+    """``style`` with a legend label (typed as matplotlib's keyword arguments are)."""
+    return {**style, "label": label}
