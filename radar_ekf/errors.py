@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report it
 INTERRUPTED = "interrupted: nothing half-written was kept (results are written whole or not at all)"
 
@@ -37,19 +35,8 @@ def printable(text: str) -> str:
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
 
 
-def read_input_text(path: Path, what: str, encoding: str = "utf-8") -> str:
-    """The text of a user's input file; a missing, unreadable or non-UTF-8 file is an
-    :class:`InputError` naming it (``what``: "a YAML file", "a CSV file")."""
-    source = str(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(source, "", "no such file") from None
-    except IsADirectoryError:
-        raise InputError(source, "", f"is a directory, expected {what}") from None
-    except OSError as exc:
-        raise InputError(source, "", f"cannot read file ({exc.strerror})") from None
-    try:
-        return raw.decode(encoding)
-    except UnicodeDecodeError as exc:
-        raise InputError(source, "", f"not UTF-8 text (bad byte at offset {exc.start})") from None
+def shown(value: object, width: int = 40) -> str:
+    """``repr(value)`` cut to ``width`` characters: a hostile cell of a megabyte is named, not
+    printed whole in the one line."""
+    text = repr(value)
+    return text if len(text) <= width else f"{text[: width - 3]}... ({len(text)} characters)"

@@ -36,8 +36,9 @@ from pathlib import Path
 import numpy as np
 
 from radar_ekf.atomic import write_text_atomic
-from radar_ekf.errors import InputError, read_input_text
+from radar_ekf.errors import InputError, shown
 from radar_ekf.geometry import FloatArray, wrap_360
+from radar_ekf.input_files import read_input_text
 from radar_ekf.scenario.clutter import MAX_DETECTIONS_PER_SCAN
 from radar_ekf.scenario.schema import Origin
 
@@ -105,9 +106,9 @@ def _number(text: str, source: str, row: int, column: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise InputError(source, f"row {row}, column {column}", f"expected a number, got {text!r}") from None
+        raise InputError(source, f"row {row}, column {column}", f"expected a number, got {shown(text)}") from None
     if not math.isfinite(value):
-        raise InputError(source, f"row {row}, column {column}", f"expected a finite number, got {text!r}")
+        raise InputError(source, f"row {row}, column {column}", f"expected a finite number, got {shown(text)}")
     return value
 
 
@@ -115,12 +116,12 @@ def _check_header(header: list[str], source: str) -> None:
     seen: set[str] = set()
     for name in header:
         if name in seen:
-            raise InputError(source, f"row 1, column {name}", "duplicate column")
+            raise InputError(source, f"row 1, column {name[:40]}", "duplicate column")
         seen.add(name)
         if name not in KNOWN:
             close = difflib.get_close_matches(name, KNOWN, n=1, cutoff=0.6)
             hint = f" (did you mean '{close[0]}'?)" if close else f"; expected columns from: {', '.join(KNOWN)}"
-            raise InputError(source, f"row 1, column {name or '(empty)'}", f"unknown column{hint}")
+            raise InputError(source, f"row 1, column {name[:40] or '(empty)'}", f"unknown column{hint}")
     for name in ("t", *MEASURED):
         if name not in seen:
             raise InputError(source, f"row 1, column {name}", "required column is missing")
@@ -139,7 +140,7 @@ def _check_header(header: list[str], source: str) -> None:
 def read_measurements(path: Path, origin: Origin | None, config_source: str = "the config") -> Measurements:
     """Read and check a measurement CSV; every problem names the row and column."""
     source = str(path)
-    text = read_input_text(path, "a CSV file", encoding="utf-8-sig")  # a BOM, as spreadsheets write, is fine
+    text = read_input_text(path, "a CSV file")  # a BOM, as spreadsheets write, is dropped
     reader = csv.reader(io.StringIO(text, newline=""))
     try:
         header = next(reader)
@@ -248,7 +249,7 @@ def _target_mark(text: str, source: str, row: int, detected: bool) -> int:
         return -1
     if text not in ("0", "1"):
         raise InputError(
-            source, f"row {row}, column {TARGET}", f"expected 1 (the target's detection) or 0, got {text!r}"
+            source, f"row {row}, column {TARGET}", f"expected 1 (the target's detection) or 0, got {shown(text)}"
         )
     if not detected:
         raise InputError(source, f"row {row}, column {TARGET}", "expected an empty cell in a row without a detection")

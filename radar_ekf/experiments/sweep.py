@@ -27,6 +27,7 @@ from radar_ekf.experiments.executors import executor_for, result_of
 from radar_ekf.experiments.filter_choice import resolved_filters
 from radar_ekf.experiments.monte_carlo import FilterSummary, MonteCarloResult, run_monte_carlo
 from radar_ekf.experiments.sweep_plan import LEGACY_FILTERS, Cell, Sweep
+from radar_ekf.input_files import read_json_object
 from radar_ekf.metrics import time_quantiles
 from radar_ekf.stats import finite_mean
 
@@ -120,10 +121,10 @@ def prepare_folder(sweep: Sweep, out: Path, resume: bool) -> dict[int, dict[str,
     done: dict[int, dict[str, Any]] = {}
     if resume and marker_path.exists():
         try:
-            marker = json.loads(marker_path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            marker = read_json_object(marker_path)
+        except InputError as exc:
             raise InputError(
-                str(marker_path), "", "unreadable sweep marker; remove the folder or use another --out"
+                str(marker_path), "", f"unreadable sweep marker ({exc.message}); remove the folder or use another --out"
             ) from None
         if marker.get("digest") != sweep.digest:
             raise InputError(
@@ -138,8 +139,8 @@ def prepare_folder(sweep: Sweep, out: Path, resume: bool) -> dict[int, dict[str,
             if cell is None:
                 continue
             try:
-                record = json.loads(file.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
+                record = read_json_object(file)
+            except InputError:
                 continue  # cannot happen with atomic writes; recompute rather than trust it
             if record.get("digest") == cell.digest:
                 done[cell.index] = record

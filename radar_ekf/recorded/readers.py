@@ -11,7 +11,10 @@
   ``lon_deg``, ``alt_m`` (height above the ellipsoid), optional ``speed_mps``, ``track_deg``,
   ``vertical_rate_mps``, ``icao24``, ``callsign``.
 
-Every problem is an :class:`InputError` naming the file, the row (1-based as a spreadsheet
+The open formats are read as open: a column of theirs that the truth does not use (a Mode S
+register, a selected altitude, a flag) is read past and listed in ``Flight.columns_read_past``,
+never a reason to refuse the file; only our own ``csv``, whose columns we define, refuses an
+unknown one. Every problem is an :class:`InputError` naming the file, the row (1-based as a spreadsheet
 shows it, the header being row 1; a JSON file's records from 1) or the column, and what was
 expected: an unknown column, a time that does not increase, a repeated time, a missing time,
 a value that is not a finite number, an aircraft not in the file. A row without a position
@@ -22,7 +25,6 @@ from __future__ import annotations
 
 import csv
 import difflib
-import gzip
 import io
 import json
 import math
@@ -32,8 +34,9 @@ from typing import Any
 
 import numpy as np
 
-from radar_ekf.errors import InputError
+from radar_ekf.errors import InputError, shown
 from radar_ekf.geometry import FloatArray
+from radar_ekf.input_files import read_input_text
 
 FEET = 0.3048  # m
 KNOT = 1852.0 / 3600.0  # m/s
@@ -80,26 +83,14 @@ class Flight:
     speed_mps: FloatArray
     track_deg: FloatArray
     vertical_rate_mps: FloatArray
+    columns_read_past: tuple[str, ...] = ()  # an open format's columns the truth does not use
+    format_read: str = "csv"  # the format the file was read as (``auto`` resolved)
 
 
 def read_text(path: Path) -> str:
-    """The file's text, gunzipped when it is gzip; a missing or unreadable file is one line."""
-    source = str(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(source, "", "no such file (target.recording.file)") from None
-    except OSError as exc:
-        raise InputError(source, "", f"cannot read file ({exc.strerror})") from None
-    if raw[:2] == b"\x1f\x8b":
-        try:
-            raw = gzip.decompress(raw)
-        except (OSError, EOFError) as exc:
-            raise InputError(source, "", f"not a readable gzip file ({exc})") from None
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(source, "", f"not UTF-8 text (bad byte at offset {exc.start})") from None
+    """The file's text through the guarded way in (a regular file within the recordings' size
+    limit, gunzipped up to it, a byte-order mark dropped); every failure is one line."""
+    return read_input_text(path, "a recording", missing="no such file (target.recording.file)")
 
 
 def detect_format(text: str, fmt: str) -> str:
@@ -113,39 +104,99 @@ def detect_format(text: str, fmt: str) -> str:
 
 
 def _records(path: Path, text: str, fmt: str) -> tuple[list[str], list[dict[str, Any]]]:
-    """The file's column names and its rows as dicts (JSON values, or CSV strings)."""
-    source = str(path)
+    """The file's column names and its rows as dicts (JSON scalars, or CSV strings)."""
     if fmt == "traffic-json":
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(source, "", f"not JSON ({exc.msg} at line {exc.lineno})") from None
-        if isinstance(data, dict) and all(isinstance(v, dict) for v in data.values()):  # "columns" orientation
-            keys = list(data)
-            index = sorted({i for column in data.values() for i in column}, key=lambda i: int(i) if i.isdigit() else i)
-            data = [{k: data[k].get(i) for k in keys} for i in index]
-        if not isinstance(data, list) or not all(isinstance(r, dict) for r in data):
-            raise InputError(source, "", "expected a JSON list of records (pandas orient='records')")
-        columns = list(dict.fromkeys(k for r in data for k in r))
-        return columns, data
-    reader = csv.DictReader(io.StringIO(text))
-    if reader.fieldnames is None:
-        raise InputError(source, "", "empty file: expected a header row")
-    return [c.strip() for c in reader.fieldnames], list(reader)
+        return _json_records(str(path), text)
+    return _csv_records(str(path), text)
 
 
-def _check_columns(source: str, columns: list[str], fmt: str) -> None:
-    known = [c[0] for c in COLUMNS[fmt].values() if c is not None] + list(OTHER_COLUMNS[fmt])
-    for column in columns:
-        if column not in known:
-            close = difflib.get_close_matches(column, known, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else f" (expected among {', '.join(dict.fromkeys(known))})"
-            raise InputError(source, f"column {column!r}", f"unknown column of a {fmt} file{hint}")
+def _json_records(source: str, text: str) -> tuple[list[str], list[dict[str, Any]]]:
+    """A pandas JSON table in the "records" or the "columns" orientation, one level of
+    records of scalars; any other shape, and every decoder error, is one line."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(source, "", f"not JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+    except RecursionError:
+        raise InputError(source, "", "not a table of records: JSON nested too deeply to read") from None
+    except ValueError as exc:  # an integer of more digits than Python converts (4300)
+        raise InputError(source, "", f"not JSON that can be read ({str(exc).split(':')[0]})") from None
+    if isinstance(data, dict):
+        data = _from_columns(source, data)
+    if not isinstance(data, list) or not all(isinstance(r, dict) for r in data):
+        got = "a list of arrays (orient='values')" if isinstance(data, list) else f"a JSON {type(data).__name__}"
+        raise InputError(source, "", f"expected a JSON list of records (pandas orient='records'), got {got}")
+    for number, record in enumerate(data, start=1):
+        for key, value in record.items():
+            if isinstance(value, dict | list):
+                raise InputError(source, f"row {number}, column {shown(key)}", "expected a number, a string, "
+                                 "true/false or null, got a JSON object or array (nested deeper than a "
+                                 "record)")  # fmt: skip
+    columns = list(dict.fromkeys(k for r in data for k in r))
+    return columns, data
+
+
+def _from_columns(source: str, data: dict[str, Any]) -> list[dict[str, Any]]:
+    """Records of a JSON object in pandas' "columns" orientation ({column: {row: value}});
+    the other orientations of an object ("split", "index", "table") are refused by name."""
+    if not data or not all(isinstance(v, dict) for v in data.values()):
+        named = "orient='split' or 'table'" if {"data", "columns", "schema"} & set(data) else "not a table"
+        raise InputError(source, "", f"expected a JSON list of records (pandas orient='records') or an object of "
+                         f"columns (orient='columns'), got an object that is {named}")  # fmt: skip
+    if all(k.isascii() and k.isdecimal() for k in data):
+        raise InputError(source, "", "expected a JSON list of records (pandas orient='records') or an object of "
+                         "columns (orient='columns'), got an object of rows (orient='index')")  # fmt: skip
+    keys = list(data)
+    labels = {i for column in data.values() for i in column}
+    index = sorted(labels, key=lambda i: (0, int(i), "") if i.isascii() and i.isdecimal() else (1, 0, i))
+    return [{k: data[k].get(i) for k in keys} for i in index]
+
+
+def _csv_records(source: str, text: str) -> tuple[list[str], list[dict[str, Any]]]:
+    """A CSV table's header and rows (CRLF lines read as LF ones); a row whose field count is
+    not the header's, and every error of the CSV decoder, is one line naming the row."""
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        header = next(reader, None)
+        if header is None:
+            raise InputError(source, "", "empty file: expected a header row")
+        columns = [c.strip() for c in header]
+        rows: list[dict[str, Any]] = []
+        for fields in reader:
+            if not fields or all(not f.strip() for f in fields):
+                continue  # a blank line
+            if len(fields) != len(columns):
+                raise InputError(source, f"row {reader.line_num}",
+                                 f"expected {len(columns)} fields as in the header, got {len(fields)}")  # fmt: skip
+            rows.append(dict(zip(columns, fields, strict=True)))
+    except csv.Error as exc:
+        raise InputError(source, f"row {reader.line_num}", f"not a CSV row ({exc})") from None
+    return columns, rows
+
+
+def _check_columns(source: str, columns: list[str], fmt: str) -> tuple[str, ...]:
+    """The columns the reader does not use, read past in the open formats (``traffic-json``,
+    ``opensky-csv``: whatever their source decoded); in ours (``csv``) an unknown column is
+    refused, with the closest known name."""
+    used = [c[0] for c in COLUMNS[fmt].values() if c is not None]
+    known = used + list(OTHER_COLUMNS[fmt])
+    duplicated = sorted({c for c in columns if columns.count(c) > 1})
+    if duplicated:
+        raise InputError(source, f"column {shown(duplicated[0])}", "appears twice in the header: expected one column")
+    unused = tuple(c for c in columns if c not in known)
+    if fmt == "csv" and unused:
+        column = unused[0]
+        close = difflib.get_close_matches(column, known, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else f" (expected among {', '.join(dict.fromkeys(known))})"
+        raise InputError(source, f"column {shown(column)}", f"unknown column of a {fmt} file{hint}")
     for key in REQUIRED:
         entry = COLUMNS[fmt][key]
         assert entry is not None
         if entry[0] not in columns:
-            raise InputError(source, f"column {entry[0]!r}", f"required column is missing (a {fmt} file)")
+            close = difflib.get_close_matches(entry[0], unused, n=1)
+            hint = f" (is {close[0]!r} it?)" if close else ""
+            raise InputError(source, f"column {entry[0]!r}", f"required column is missing (a {fmt} file){hint}")
+    return unused
 
 
 def _number(value: Any, source: str, row: int, column: str, required: bool, time_unit: float | None = None) -> float:
@@ -162,19 +213,22 @@ def _number(value: Any, source: str, row: int, column: str, required: bool, time
                 seconds = _iso_time(text) if time_unit is not None else None
                 if seconds is None:
                     raise InputError(
-                        source, f"row {row}, column {column!r}", f"expected a number, got {text!r}"
+                        source, f"row {row}, column {shown(column)}", f"expected a number, got {shown(text)}"
                     ) from None
                 assert time_unit is not None
                 value = seconds / time_unit
     if value is None or (isinstance(value, float) and math.isnan(value)):
         if required:
-            raise InputError(source, f"row {row}, column {column!r}", "expected a value, got none (empty or NaN)")
+            raise InputError(source, f"row {row}, column {shown(column)}", "expected a value, got none (empty or NaN)")
         return math.nan
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(source, f"row {row}, column {column!r}", f"expected a number, got {value!r}")
-    number = float(value)
+        raise InputError(source, f"row {row}, column {shown(column)}", f"expected a number, got {shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:  # a JSON integer of hundreds of digits
+        number = math.inf
     if not math.isfinite(number):
-        raise InputError(source, f"row {row}, column {column!r}", f"expected a finite number, got {value!r}")
+        raise InputError(source, f"row {row}, column {shown(column)}", f"expected a finite number, got {shown(value)}")
     return number
 
 
@@ -203,7 +257,7 @@ def _pick(
         present = sorted({str(r.get(key) or "").strip() for _, r in rows} - {""})
         listed = ", ".join(present[:8]) + (" ..." if len(present) > 8 else "")
         raise InputError(
-            source, f"target.recording.{key}", f"{wanted!r} is not in the file (it has {listed or 'none'})"
+            source, f"target.recording.{key}", f"{shown(wanted)} is not in the file (it has {listed or 'none'})"
         )
     return chosen
 
@@ -216,7 +270,7 @@ def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsi
     text = read_text(path)
     fmt = detect_format(text, fmt)
     columns, records = _records(path, text, fmt)
-    _check_columns(source, columns, fmt)
+    read_past = _check_columns(source, columns, fmt)
     spec = COLUMNS[fmt]
     first_row = 1 if fmt == "traffic-json" else 2
     rows = list(enumerate(records, start=first_row))
@@ -279,4 +333,4 @@ def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsi
             f"expected times strictly increasing, got {what}",
         )
     return Flight(source, float(t[0]), t - t[0], values["lat"], values["lon"], values[altitude],
-                  values["speed"], values["track"], values["vertical_rate"])  # fmt: skip
+                  values["speed"], values["track"], values["vertical_rate"], read_past, fmt)  # fmt: skip

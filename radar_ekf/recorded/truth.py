@@ -33,7 +33,7 @@ from radar_ekf import portable
 from radar_ekf.errors import InputError
 from radar_ekf.geometry import FloatArray
 from radar_ekf.recorded.readers import Flight, read_flight
-from radar_ekf.scenario.recording import Recording
+from radar_ekf.scenario.recording import RecordedTarget, Recording
 from radar_ekf.scenario.schema import Origin
 
 WGS84_A = 6_378_137.0  # semi-major axis, m
@@ -138,12 +138,23 @@ class SmoothedFlight:
 
 
 @functools.lru_cache(maxsize=16)
+def _flight(path: str, stamp: tuple[float, int], reading_json: str) -> Flight:
+    """The flight's points as read (``stamp``: :func:`file_stamp`), once per process."""
+    recording = Recording.model_validate_json(reading_json)
+    return read_flight(Path(path), recording.format, recording.icao24, recording.callsign, recording.altitude)
+
+
+def _reading(recording: Recording) -> str:
+    return recording.model_dump_json(include={"file", "format", "icao24", "callsign", "altitude"})
+
+
+@functools.lru_cache(maxsize=16)
 def _smoothed(path: str, stamp: tuple[float, int], reading_json: str, origin_json: str) -> SmoothedFlight:
     """The flight's points read, put in the frame at the origin and smoothed (``stamp``:
     :func:`file_stamp`)."""
     recording = Recording.model_validate_json(reading_json)
     origin = Origin.model_validate_json(origin_json)
-    flight = read_flight(Path(path), recording.format, recording.icao24, recording.callsign, recording.altitude)
+    flight = _flight(path, stamp, _reading(recording))
     enu = enu_from_geodetic(flight.lat_deg, flight.lon_deg, flight.alt_m, origin)
     return SmoothedFlight(flight, stretches(flight.t, enu, recording.max_gap_s, recording.smoothing_s))
 
@@ -156,11 +167,23 @@ def smoothed_flight(recording: Recording, origin: Origin) -> SmoothedFlight:
     return _smoothed(recording.file, file_stamp(recording.file), shaping, origin.model_dump_json())
 
 
+def recordings_read(target: RecordedTarget) -> list[dict[str, object]]:
+    """What the results' provenance says of each recording of ``target``: its file, the format
+    read and the columns of an open format read past (unused by the truth), once a file."""
+    named = target.flights or {"recording": target.active}
+    out: list[dict[str, object]] = []
+    for name, recording in named.items():
+        flight = _flight(recording.file, file_stamp(recording.file), _reading(recording))
+        out.append({"name": name, "file": recording.file, "format": flight.format_read,
+                    "columns_read_past": list(flight.columns_read_past)})  # fmt: skip
+    return out
+
+
 def file_stamp(path: str) -> tuple[float, int]:
     """A file's mtime and size, in a cache's key so that a file changed on disk is read again."""
     try:
         info = Path(path).stat()
-    except OSError:
+    except (OSError, ValueError):  # ValueError: a NUL byte in the path
         return (0.0, 0)  # read_flight says what is wrong with it
     return (info.st_mtime, info.st_size)
 

@@ -33,6 +33,16 @@ def library_versions() -> dict[str, str]:
     return versions
 
 
+def recordings_json(scenario: Scenario) -> dict[str, object]:
+    """``{"recordings": [...]}`` for a recorded target (each file, the format read and the
+    columns of an open format read past, recorded/truth.recordings_read), else nothing."""
+    from radar_ekf.recorded.truth import recordings_read
+    from radar_ekf.scenario.recording import RecordedTarget
+
+    target = scenario.target
+    return {"recordings": recordings_read(target)} if isinstance(target, RecordedTarget) else {}
+
+
 def fmt_num(x: float, digits: int = 3) -> str:
     """A number for a Markdown cell: thousands separated from 1000 on, else `digits` significant digits."""
     if x is None or not math.isfinite(x):

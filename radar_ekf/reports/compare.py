@@ -18,7 +18,7 @@ from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import compare_table
 from radar_ekf.reports.bounds import bound_columns, bounds_table
 from radar_ekf.reports.by_draw import by_draw_table, write_run_errors
-from radar_ekf.reports.common import draws_frame, library_versions
+from radar_ekf.reports.common import draws_frame, library_versions, recordings_json
 from radar_ekf.reports.compare_summary import compare_markdown
 from radar_ekf.track_loss import lost_share_by_step
 
@@ -113,6 +113,7 @@ def compare_json(result: CompareResult, scenario_file: str, command: list[str], 
         "compute_seconds": round(result.wall_seconds, 3),
         "elapsed_seconds": round(elapsed_s, 3),
         "versions": library_versions(),
+        **recordings_json(result.scenario),
     }
 
 

@@ -27,7 +27,7 @@ from radar_ekf.measurements import geodetic_from_enu
 from radar_ekf.metrics import PARAMETERS, UNITS, parameter_sigmas
 from radar_ekf.models import STATE_NAMES, process_noise
 from radar_ekf.reports.bounds import bounds_table
-from radar_ekf.reports.common import FILTER_LABELS, library_versions
+from radar_ekf.reports.common import FILTER_LABELS, library_versions, recordings_json
 from radar_ekf.reports.run_summary import summary_markdown
 from radar_ekf.scenario.schema import Origin
 from radar_ekf.version import __version__
@@ -180,6 +180,7 @@ def run_json(result: RunResult, scenario_file: str, command: list[str], elapsed_
         "platform": platform.platform(),
         "elapsed_s": round(elapsed_s, 3),
         "filter": filter_json(result),
+        **recordings_json(result.scenario),
     }
 
 

@@ -182,7 +182,10 @@ def check_scenario_file(
     if scenario is not None:
         scenario = with_recording_beside(scenario, path)
     if scenario is not None and extra is not None:
-        problems = [InputError(str(path), where, message) for where, message in extra(scenario)]
+        try:
+            problems = [InputError(str(path), where, message) for where, message in extra(scenario)]
+        except InputError as exc:  # a file the scenario names (a recording) that cannot be read
+            problems = [exc]
     return problems
 
 

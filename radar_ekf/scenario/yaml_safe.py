@@ -10,7 +10,8 @@ from typing import Any
 
 import yaml
 
-from radar_ekf.errors import InputError, read_input_text
+from radar_ekf.errors import InputError
+from radar_ekf.input_files import read_input_text
 
 
 class UniqueKeyLoader(yaml.SafeLoader):
@@ -75,3 +76,5 @@ def read_yaml(path: Path) -> Any:
         raise InputError(source, "", f"YAML error: {exc}") from None
     except RecursionError:
         raise InputError(source, "", "YAML nested too deeply to read") from None
+    except ValueError as exc:  # an integer of more digits than Python converts (4300)
+        raise InputError(source, "", f"YAML value that cannot be read ({str(exc).split(':')[0]})") from None

@@ -19,7 +19,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "radar_ekf"
 # The stages in the order data flows through them; a module may import from its own stage
 # or an earlier one. Keys are module paths relative to the package, or package prefixes.
 STAGES: list[tuple[str, ...]] = [
-    ("version", "errors", "atomic", "arguments", "stats", "portable", "geometry"),  # leaves
+    ("version", "errors", "input_files", "atomic", "arguments", "stats", "portable", "geometry"),  # leaves
     ("scenario",),
     (
         "models",
@@ -50,7 +50,7 @@ CONFINED: dict[str, tuple[str, ...]] = {
     "click": ("cli",),
     "distributed": ("experiments/executors.py",),
     "dask": ("experiments/executors.py",),
-    "optuna": ("experiments/tuning_study.py",),
+    "optuna": ("experiments/tuning_study.py", "experiments/study_storage.py"),
 }
 MAX_LINES = 400
 
