@@ -339,8 +339,10 @@ def tune(
     study.db and files under ``out``), its trials on ``jobs`` worker processes or on the Dask
     cluster ``cluster``, and return trials.csv's table: one row per trial with its state,
     objective value(s) and parameters."""
+    from radar_ekf.atomic import write_text_atomic
     from radar_ekf.experiments.filter_choice import default_filters
-    from radar_ekf.experiments.tuning_study import run_study
+    from radar_ekf.experiments.study_storage import META_FILE, STUDY_FILE, check_results, meta_text
+    from radar_ekf.experiments.tuning_study import definition, run_study
     from radar_ekf.reports.tune import trials_frame, write_tune_results
     from radar_ekf.scenario.study_loading import load_study
 
@@ -349,10 +351,16 @@ def tune(
     check_workers(jobs, cluster, 1)
     study, scenario, entry = load_study(Path(path), default_filters)
     folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    storage = folder / "study.db"
+    defined = definition(study, scenario, entry)
+    check_results(folder, study.name, defined)  # another study's results are never overwritten
+    storage = folder / STUDY_FILE
     if storage.exists() and not resume:
         raise InputError(str(folder), "", "holds a study (study.db); pass resume=True to go on with it")
+    if resume and not storage.exists():
+        raise InputError(str(folder), "", f"holds no study to resume ({STUDY_FILE})")
+    folder.mkdir(parents=True, exist_ok=True)
+    if not (folder / META_FILE).is_file():
+        write_text_atomic(folder / META_FILE, meta_text(study.name, defined))
     result = run_study(study, scenario, entry, storage, trials, resume, jobs=jobs, cluster=cluster)
     write_tune_results(result, folder)
     return trials_frame(result)

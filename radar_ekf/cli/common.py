@@ -87,6 +87,31 @@ def command_line() -> list[str]:
     return args
 
 
+META_FILES = ("compare.json", "run.json", "tune.json")  # the file naming what made a results folder
+
+
+def held_results(out: Path) -> tuple[str | None, str | None] | None:
+    """(the command, the scenario, configuration, sweep or study) the results in ``out`` name in
+    their meta file; None when the folder has none, (None, None) when it cannot be read."""
+    meta_path = next((out / name for name in META_FILES if (out / name).is_file()), None)
+    if meta_path is None:
+        return None
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+        held = (meta.get("scenario") or meta.get("config") or meta.get("sweep") or meta.get("study") or {}).get("name")
+        kind = meta.get("kind") or ("track" if "config" in meta else "sweep" if "sweep" in meta
+                                    else "run" if "scenario" in meta else None)  # fmt: skip
+    except (OSError, ValueError, AttributeError):
+        return None, None
+    return (kind, held) if isinstance(kind, str) and isinstance(held, str) else (None, None)
+
+
+def held_results_line(held: tuple[str | None, str | None] | None, whose: str) -> str:
+    """What a folder holds, for a refusal: "the run results of 's2'"."""
+    kind, name = held if held is not None else (None, None)
+    return f"the {kind} results of {name!r}" if name else f"files that are not radar-ekf results of {whose}"
+
+
 def check_replaceable(out: Path, kind: str, name: str, force: bool) -> None:
     """Refuse to replace a folder that is not this run's earlier results, unless --force.
 
@@ -95,19 +120,11 @@ def check_replaceable(out: Path, kind: str, name: str, force: bool) -> None:
     """
     if force or not out.is_dir() or not any(out.iterdir()):
         return
-    meta_path = out / "compare.json" if (out / "compare.json").is_file() else out / "run.json"
-    held = None
-    if meta_path.is_file():
-        try:
-            meta = json.loads(meta_path.read_text(encoding="utf-8"))
-            held = (meta.get("scenario") or meta.get("config") or {}).get("name")
-            held_kind = meta.get("kind") or ("track" if "config" in meta else ("run" if "scenario" in meta else None))
-        except (OSError, ValueError, AttributeError):
-            held, held_kind = None, None
-        if held == name and held_kind == kind:
-            return
-    what = f"the {held_kind} results of {held!r}" if held else "files that are not radar-ekf results of this run"
-    raise InputError(str(out), "", f"holds {what}; use --force to replace the folder, or another --out")
+    held = held_results(out)
+    if held == (kind, name):
+        return
+    raise InputError(str(out), "", f"holds {held_results_line(held, 'this run')}; use --force to replace the folder, "
+                     "or another --out")  # fmt: skip
 
 
 def disk_full(exc: OSError) -> bool:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import signal
 import threading
 import time
@@ -11,6 +12,7 @@ from pathlib import Path
 import click
 
 from radar_ekf.arguments import check_workers
+from radar_ekf.atomic import staged_directory, write_text_atomic
 from radar_ekf.cli.common import (
     cannot_write,
     check_writable,
@@ -20,14 +22,15 @@ from radar_ekf.cli.common import (
     fail_run,
     force_option,
     guarded,
+    held_results,
+    held_results_line,
     out_folder_option,
     quiet_option,
     with_geometry_checked,
 )
 from radar_ekf.cli.progress import TerminalProgress
 from radar_ekf.errors import InputError
-
-STUDY_FILE = "study.db"
+from radar_ekf.experiments.study_storage import META_FILE, STUDY_FILE, check_results, check_storage, meta_text
 
 
 @click.command()
@@ -62,22 +65,24 @@ def tune(
         scenario = with_geometry_checked(scenario, study.scenario)
         target = out if out is not None else Path("results") / study.name
         check_writable(target)
+        if resume and force:
+            raise InputError("--force", "", "starts the study again in the folder replaced whole and --resume goes "
+                             "on with the folder's study: not both")  # fmt: skip
+        from radar_ekf.experiments.tuning_study import definition
+
+        defined = definition(study, scenario, entry)
         storage = target / STUDY_FILE
-        if storage.exists() and not resume and not force:
-            raise InputError(str(target), "", f"holds a study ({STUDY_FILE}); use --resume to go on with it, "
-                             "or --force to start again")  # fmt: skip
-        if resume and not storage.exists():
-            raise InputError(str(target), "", f"holds no study to resume ({STUDY_FILE})")
+        if not force:
+            check_study_folder(target, study.name, defined, resume)
     except InputError as exc:
         fail(exc.line())
 
     from radar_ekf.experiments.executors import ClusterError
-    from radar_ekf.experiments.tuning_study import StudyInterrupted, finished_trials, run_study
+    from radar_ekf.experiments.study_storage import finished_trials
+    from radar_ekf.experiments.tuning_study import StudyInterrupted, run_study
     from radar_ekf.reports.tune import write_tune_results
 
-    target.mkdir(parents=True, exist_ok=True)
-    if force and not resume:
-        storage.unlink(missing_ok=True)
+    take_folder(target, study.name, defined, force)
     wanted = study.trials if trials is None else trials
     best = [math.inf]
     progress = TerminalProgress.on_terminal(f"{study.name}: trials", quiet, lambda done, total: f"best {best[0]:.4g}")
@@ -143,3 +148,43 @@ def tune(
             f"{result.best.tuning_values[0]:.4g} on the tuning runs, {tuned:.4g} on the validation runs "
             f"(untuned {untuned:.4g}); wrote {target / 'tune.md'}"
         )
+
+
+def check_study_folder(target: Path, name: str, defined: str, resume: bool) -> None:
+    """Refuse, touching nothing, a folder that is not the study ``name``'s (of the digest
+    ``defined``): another command's results, another study's results (tune.json, tune.md,
+    best.yaml), a study.db that is not this study's storage (read without writing), and without
+    ``resume`` a study.db at all; with ``resume``, a folder without one."""
+    held = held_results(target)
+    if held is not None and held[0] != "tune":
+        raise InputError(str(target), "", f"holds {held_results_line(held, 'this study')}; use --force to replace "
+                         "the folder, or another --out")  # fmt: skip
+    check_results(target, name, defined)
+    storage = target / STUDY_FILE
+    if not os.path.lexists(storage):
+        if resume:
+            raise InputError(str(target), "", f"holds no study to resume ({STUDY_FILE})")
+        return
+    check_storage(storage, name, defined)
+    if not resume:
+        raise InputError(str(target), "", f"holds a study ({STUDY_FILE}); use --resume to go on with it, "
+                         "or --force to start again")  # fmt: skip
+
+
+def take_folder(target: Path, name: str, defined: str, force: bool) -> None:
+    """The folder made the study's: tune.json names it (so its results stay its own once
+    study.db is gone). ``force``: the folder replaced whole by one holding only that (its old
+    contents set aside and removed once the new one is in place; a folder that cannot be
+    replaced is one line, exit 2, and is left as it was)."""
+    meta = meta_text(name, defined)
+    try:
+        if force and target.is_dir() and any(target.iterdir()):
+            with staged_directory(target) as stage:
+                write_text_atomic(stage / META_FILE, meta)
+            return
+        target.mkdir(parents=True, exist_ok=True)
+        path = target / META_FILE
+        if not (path.is_file() and path.read_text(encoding="utf-8", errors="replace") == meta):
+            write_text_atomic(path, meta)
+    except OSError as exc:
+        cannot_write(f"{target}: cannot {'replace' if force else 'write'} the results folder", exc)

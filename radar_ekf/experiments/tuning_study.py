@@ -19,13 +19,16 @@ The best trial (or those of the front) is then filtered on validation runs the s
 The study lives in ``study.db`` (SQLite, Optuna's RDB storage) in the results folder: each
 trial is written there as it finishes (the sampler works on a copy in memory), so finished
 trials survive an interrupt (a round cut short is not written, and asked again), and ``resume``
-goes on to the trial count asked for. Across CPUs the trials are the same as long
-as no last-bit difference reorders two trials' values (docs/numerical-contract.md, "Tuning").
+goes on to the trial count asked for; a file there is first read without writing to be this
+study's, its name and digest (experiments/study_storage.py). Across CPUs the trials are the
+same as long as no last-bit difference reorders two trials' values (docs/numerical-contract.md,
+"Tuning").
 """
 
 from __future__ import annotations
 
 import math
+import os
 import typing
 import warnings
 from dataclasses import dataclass, field
@@ -36,6 +39,7 @@ import numpy as np
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.executors import executor_for, result_of, worker_count
 from radar_ekf.experiments.filter_choice import resolve_filter
+from radar_ekf.experiments.study_storage import check_storage, open_storage
 from radar_ekf.experiments.tuning import (
     TrialOutcome,
     TrialTask,
@@ -159,8 +163,10 @@ def run_study(
     # The durable study is study.db (Optuna's RDB storage), written a finished trial at a time;
     # the sampler works on a copy in memory (an RDB write per suggestion and report cost 52 ms a
     # trial more than in memory, a third of a trial's filtering). A round an interrupt cuts short is never written.
-    durable = _open_storage(storage, study.name, directions, resume)
     defined = definition(study, scenario, entry)
+    if os.path.lexists(storage):  # read first without writing: Optuna would make its tables in any SQLite file
+        check_storage(storage, study.name, defined)
+    durable = open_storage(storage, study.name, directions, resume)
     if durable.user_attrs.get("definition", defined) != defined:
         raise InputError(str(storage), "", "holds a study of another definition (its scenario, filter, space, "
                          "objectives, runs or seed changed); use --force to start again")  # fmt: skip
@@ -210,26 +216,6 @@ def definition(study: Study, scenario: Scenario, entry: FilterEntry) -> str:
     parts = [study.model_dump_json(include={"space", "objective", "runs", "seed"}), scenario.model_dump_json(),
              entry.model_dump_json()]  # fmt: skip
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
-
-
-def _open_storage(storage: Path, name: str, directions: list[typing.Any], resume: bool) -> typing.Any:
-    """The study in ``storage`` (SQLite), made if new; an unreadable file is one InputError."""
-    import optuna
-
-    try:
-        durable = optuna.create_study(study_name=name, storage=f"sqlite:///{storage}", directions=directions,
-                                      load_if_exists=resume)  # fmt: skip
-    except (optuna.exceptions.DuplicatedStudyError, optuna.exceptions.StorageInternalError, RuntimeError,
-            ValueError) as exc:  # fmt: skip
-        raise InputError(str(storage), "", f"cannot use it as a study ({type(exc).__name__}: {exc}); use --force "
-                         "to start again") from None  # fmt: skip
-    except Exception as exc:  # SQLAlchemy's: not an SQLite file, locked, another schema
-        raise InputError(str(storage), "", f"cannot open it as a study ({type(exc).__name__}); use --force to "
-                         "start again") from None  # fmt: skip
-    if len(durable.directions) != len(directions):
-        raise InputError(str(storage), "", f"holds a study of {len(durable.directions)} objective(s), the file "
-                         f"asks for {len(directions)}; use --force to start again")  # fmt: skip
-    return durable
 
 
 def _tell(optuna_study: typing.Any, trial: typing.Any, outcome: TrialOutcome, single: bool) -> typing.Any:
@@ -361,22 +347,3 @@ def untuned_values(study: Study, entry: FilterEntry, scenario: Scenario) -> dict
                 return None
         values[path] = value
     return values
-
-
-def finished_trials(storage: Path, name: str) -> tuple[int, float]:
-    """How many trials of the study ``name`` in ``storage`` are finished (complete or pruned),
-    and the best first objective among the complete ones (inf if none)."""
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    try:
-        found = optuna.load_study(study_name=name, storage=f"sqlite:///{storage}")
-    except KeyError:
-        return 0, math.inf
-    except Exception as exc:  # SQLAlchemy's or Optuna's: not a study file
-        raise InputError(str(storage), "", f"cannot open it as a study ({type(exc).__name__}); use --force to "
-                         "start again") from None  # fmt: skip
-    states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
-    done = found.get_trials(deepcopy=False, states=states)
-    values = [t.values[0] for t in done if t.state == optuna.trial.TrialState.COMPLETE and t.values]
-    return len(done), min(values, default=math.inf)
