@@ -57,12 +57,22 @@ def check_writable(out: Path) -> None:
 
 
 def with_geometry_checked(scenario: Any, source: str) -> Any:
-    """The scenario, once its truth is known to stay clear of the observer (simulate.py)."""
+    """The scenario, once its truth is known to stay clear of the observer (simulate.py) and
+    its largest allocation to fit in memory (experiments/memory.py)."""
+    from radar_ekf.experiments.memory import memory_problems
     from radar_ekf.geometry_check import geometry_problems
 
-    for path, message in geometry_problems(scenario):
+    for path, message in geometry_problems(scenario) + memory_problems(scenario):
         raise InputError(source, path, message)
     return scenario
+
+
+def check_chunk_memory(scenario: Any, chunk_runs: int | None) -> None:
+    """``--chunk-runs`` refused, before any work, when its chunk would not fit in memory here."""
+    from radar_ekf.experiments.memory import memory_problems
+
+    for path, message in memory_problems(scenario, chunk_runs):
+        raise InputError(path, "", message)
 
 
 def command_line() -> list[str]:

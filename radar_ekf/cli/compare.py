@@ -13,6 +13,7 @@ import click
 from radar_ekf.arguments import check_chunk_runs, check_runs, check_workers
 from radar_ekf.cli.common import (
     cannot_write,
+    check_chunk_memory,
     check_replaceable,
     check_writable,
     chunk_runs_option,
@@ -89,6 +90,8 @@ def compare(
         check_workers(jobs, cluster, None, "--jobs", "--cluster")
         check_chunk_runs(chunk_runs, "--chunk-runs")
         scenario = with_geometry_checked(load_scenario(Path(scenario_file), overrides), scenario_file)
+        if chunk_runs is not None:  # the chunk a Monte Carlo holds: at most the runs
+            check_chunk_memory(scenario, min(chunk_runs, runs or scenario.compare.runs))
         target = out if out is not None else Path("results") / scenario.name
         check_writable(target)
         check_replaceable(target, "compare", scenario.name, force)

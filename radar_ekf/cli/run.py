@@ -13,6 +13,7 @@ import click
 from radar_ekf.arguments import check_chunk_runs, check_runs
 from radar_ekf.cli.common import (
     cannot_write,
+    check_chunk_memory,
     check_replaceable,
     check_report_options,
     check_writable,
@@ -82,6 +83,8 @@ def run(
             raise InputError("--report", "", "expected a single FILE when --report is given")
         check_report_options(report, report_every)
         scenarios = [(Path(f), with_geometry_checked(load_scenario(Path(f), overrides), f)) for f in scenario_files]
+        for _, scenario in scenarios:  # the chunk a Monte Carlo holds: at most --runs
+            check_chunk_memory(scenario, None if chunk_runs is None else min(chunk_runs, runs or chunk_runs))
         targets = [out if out is not None else Path("results") / sc.name for _, sc in scenarios]
         if len(set(map(str, targets))) != len(targets):
             raise InputError("run", "name", "two scenarios share a name and would write the same results folder")

@@ -17,6 +17,7 @@ from radar_ekf.errors import InputError
 @click.argument("scenario_files", nargs=-1, required=True, metavar="FILE...")
 def validate(scenario_files: tuple[str, ...]) -> None:
     """Check scenario (or sweep) files without running them: one line per problem, exit 2 if any."""
+    from radar_ekf.experiments.memory import memory_problems
     from radar_ekf.experiments.sweep_plan import is_sweep_data, load_sweep
     from radar_ekf.geometry_check import geometry_problems
     from radar_ekf.scenario.loading import check_scenario_file
@@ -37,7 +38,7 @@ def validate(scenario_files: tuple[str, ...]) -> None:
             except InputError as exc:
                 problems = [exc]
         elif not problems:
-            problems = check_scenario_file(Path(name), geometry_problems)
+            problems = check_scenario_file(Path(name), lambda sc: geometry_problems(sc) + memory_problems(sc))
         for problem in problems:
             click.echo(f"error: {problem.line()}", err=True)
         if problems:

@@ -23,6 +23,7 @@ from pydantic import Field
 
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.filter_choice import default_filters
+from radar_ekf.experiments.memory import memory_problems
 from radar_ekf.geometry_check import geometry_problems
 from radar_ekf.scenario.fields import StrictModel
 from radar_ekf.scenario.loading import validate_data
@@ -195,7 +196,7 @@ def load_sweep(path: Path, runs: int | None = None) -> Sweep:
             first = problems[0]
             raise InputError(source, f"grid (cell {index}: {_describe(overrides)}) {first.path}", first.message)
         assert scenario is not None
-        for where, message in geometry_problems(scenario):
+        for where, message in geometry_problems(scenario) + memory_problems(scenario):
             raise InputError(source, f"grid (cell {index}: {_describe(overrides)}) {where}", message)
         if "adaptive_q" in spec.filters and not scenario.detector.enabled:
             where = f"grid (cell {index}: {_describe(overrides)}) detector.enabled"

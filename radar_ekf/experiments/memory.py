@@ -1,0 +1,142 @@
+"""Memory known before it is spent: what a scenario's largest allocation will take (a Monte
+Carlo chunk, padded with its clutter; the clutter bound's scan scores), checked against what
+this process can still be given (the machine's available memory, the address-space limit, a
+cgroup's limit) when the file is validated, so that a valid-looking file never reaches an
+out-of-memory. A setting past it is an :class:`~radar_ekf.errors.InputError` naming the field
+to lower and the most it can be here.
+
+The sizes are measured, not derived: ``BYTES_PER_RUN_STEP`` (monte_carlo.py) for a run and
+sample while a chunk is evaluated; 24 bytes a padded false alarm; ``BYTES_PER_SCORE_POINT``
+for each false alarm the bound's estimator holds (clutter_bound.scan_scores: 101 bytes a
+point measured with 400 000 scans of 5 false alarms each, by peak RSS)."""
+
+from __future__ import annotations
+
+import math
+import resource
+from pathlib import Path
+
+from radar_ekf.experiments.monte_carlo import BYTES_PER_RUN_STEP
+from radar_ekf.scenario.schema import Scenario, radar_sigmas
+
+BYTES_PER_SCORE_POINT = 110  # clutter_bound.scan_scores, per false alarm in the bound's gate (measured: 101)
+BYTES_PER_DETECTION = 24  # a padded false alarm: (range, bearing, elevation) float64
+USABLE_SHARE = 0.6  # of what is free: the rest is for the interpreter, the kernels and the second filter
+GIB = float(1 << 30)
+
+
+def _meminfo_available() -> int | None:
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def _address_space_left() -> int | None:
+    """The soft RLIMIT_AS (``ulimit -v``) less what this process has mapped already."""
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY:
+        return None
+    mapped = 0
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmSize:"):
+                mapped = int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return max(soft - mapped, 0)
+
+
+def _cgroup_left() -> int | None:
+    try:
+        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
+        if limit == "max":
+            return None
+        used = int(Path("/sys/fs/cgroup/memory.current").read_text().strip())
+        return max(int(limit) - used, 0)
+    except (OSError, ValueError):
+        return None
+
+
+def memory_available() -> tuple[float, str]:
+    """Bytes this process can still be given, and what bounds them (for the message)."""
+    found = [(_meminfo_available(), "the machine's available memory"),
+             (_address_space_left(), "the address-space limit (ulimit -v) less what is mapped"),
+             (_cgroup_left(), "the cgroup's memory limit")]  # fmt: skip
+    known = [(float(n), what) for n, what in found if n is not None]
+    if not known:
+        return math.inf, "no limit known"
+    return min(known)
+
+
+def _steps(scenario: Scenario) -> int:
+    from radar_ekf.sampling import sample_times
+
+    return len(sample_times(scenario))
+
+
+def _false_alarms_per_scan(scenario: Scenario) -> float:
+    clutter = scenario.radar.clutter
+    if clutter is None:
+        return 0.0
+    mean = clutter.expected_per_scan(radar_sigmas(scenario.radar))
+    return mean + 6.0 * math.sqrt(mean) + 1.0  # the padded width: the mean plus 6 Poisson sigmas
+
+
+def chunk_bytes(scenario: Scenario, chunk_runs: int) -> float:
+    """What a chunk of ``chunk_runs`` runs holds while it is evaluated (monte_carlo.py)."""
+    per_step = BYTES_PER_RUN_STEP + BYTES_PER_DETECTION * _false_alarms_per_scan(scenario)
+    return float(chunk_runs) * _steps(scenario) * per_step
+
+
+def bound_score_bytes(scenario: Scenario) -> float:
+    """What the clutter bound's information reduction factor holds (clutter_bound.scan_scores:
+    IRF_SAMPLES scans, each with its false alarms inside the bound's gate)."""
+    from radar_ekf.clutter_bound import IRF_SAMPLES
+    from radar_ekf.stats import chi2_quantile
+
+    clutter = scenario.radar.clutter
+    if clutter is None:
+        return 0.0
+    sigmas = radar_sigmas(scenario.radar)
+    whitened = clutter.density(sigmas) * math.prod(sigmas)
+    volume = 4.0 / 3.0 * math.pi * chi2_quantile(clutter.bound_gate_probability, 3) ** 1.5
+    return float(IRF_SAMPLES * (whitened * volume + 1.0) * BYTES_PER_SCORE_POINT)
+
+
+def memory_problems(
+    scenario: Scenario, chunk_runs: int | None = None, chunk_field: str = "--chunk-runs"
+) -> list[tuple[str, str]]:
+    """(dotted path, expectation) for each allocation of ``scenario`` (with ``chunk_runs`` runs a
+    chunk, or the default) that would not fit in what this process can be given."""
+    available, bound = memory_available()
+    usable = USABLE_SHARE * available
+    problems: list[tuple[str, str]] = []
+    steps = _steps(scenario)
+    one_run = chunk_bytes(scenario, 1)
+    if one_run > usable:
+        field = "radar.clutter" if scenario.radar.clutter is not None else "duration_s"
+        problems.append((field, f"expected a run that fits in memory: one run of {steps:,} scans"
+                         f"{_clutter_words(scenario)} holds about {one_run / GIB:.3g} GiB, past the "
+                         f"{usable / GIB:.3g} GiB usable here ({bound}: {available / GIB:.3g} GiB)"))  # fmt: skip
+    elif chunk_runs is not None and chunk_bytes(scenario, chunk_runs) > usable:
+        most = max(int(usable // one_run), 1)
+        need = chunk_bytes(scenario, chunk_runs)
+        problems.append((chunk_field, f"expected at most {most:,} runs a chunk here: {chunk_runs:,} runs of "
+                         f"{steps:,} scans hold about {need / GIB:.3g} GiB, past the {usable / GIB:.3g} GiB "
+                         f"usable ({bound}: {available / GIB:.3g} GiB)"))  # fmt: skip
+    scores = bound_score_bytes(scenario)
+    if scores > usable:
+        problems.append(("radar.clutter", f"expected clutter whose bound fits in memory: the bound's estimator "
+                         f"holds about {scores / GIB:.3g} GiB of false alarms in its gate, past the "
+                         f"{usable / GIB:.3g} GiB usable here ({bound}); lower the density or the "
+                         "bound_gate_probability"))  # fmt: skip
+    return problems
+
+
+def _clutter_words(scenario: Scenario) -> str:
+    width = _false_alarms_per_scan(scenario)
+    return f" padded to {width:,.0f} false alarms each" if width else ""
