@@ -135,18 +135,23 @@ def read_input_text(path: Path, what: str, missing: str = "no such file") -> str
     return text
 
 
-def read_json_object(path: Path, what: str = "a JSON file") -> dict[str, Any]:
-    """A JSON object read through :func:`read_input_text`; any decoder error (a syntax error,
-    nesting too deep, an integer of too many digits) or another top-level value is one line."""
-    text = read_input_text(path, what)
+def decode_json(text: str, source: str) -> Any:
+    """``json.loads(text)``, every decoder error (a syntax error, nesting too deep, an integer
+    of more digits than Python converts) one line naming ``source``."""
     try:
-        data = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as exc:
-        raise InputError(str(path), "", f"not JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+        raise InputError(source, "", f"not JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
     except RecursionError:
-        raise InputError(str(path), "", "not JSON that can be read (nested too deeply)") from None
-    except ValueError as exc:  # an integer of more digits than Python converts
-        raise InputError(str(path), "", f"not JSON that can be read ({str(exc).split(':')[0]})") from None
+        raise InputError(source, "", "not JSON that can be read (nested too deeply)") from None
+    except ValueError as exc:  # an integer of more digits than Python converts (4300)
+        raise InputError(source, "", f"not JSON that can be read ({str(exc).split(':')[0]})") from None
+
+
+def read_json_object(path: Path, what: str = "a JSON file") -> dict[str, Any]:
+    """A JSON object read through :func:`read_input_text` and :func:`decode_json`; another
+    top-level value is one line too."""
+    data = decode_json(read_input_text(path, what), str(path))
     if not isinstance(data, dict):
         raise InputError(str(path), "", f"expected a JSON object, got a JSON {type(data).__name__}")
     return data

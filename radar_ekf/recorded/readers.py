@@ -26,7 +26,6 @@ from __future__ import annotations
 import csv
 import difflib
 import io
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +35,7 @@ import numpy as np
 
 from radar_ekf.errors import InputError, shown
 from radar_ekf.geometry import FloatArray
-from radar_ekf.input_files import read_input_text
+from radar_ekf.input_files import decode_json, read_input_text
 
 FEET = 0.3048  # m
 KNOT = 1852.0 / 3600.0  # m/s
@@ -113,14 +112,7 @@ def _records(path: Path, text: str, fmt: str) -> tuple[list[str], list[dict[str,
 def _json_records(source: str, text: str) -> tuple[list[str], list[dict[str, Any]]]:
     """A pandas JSON table in the "records" or the "columns" orientation, one level of
     records of scalars; any other shape, and every decoder error, is one line."""
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(source, "", f"not JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
-    except RecursionError:
-        raise InputError(source, "", "not a table of records: JSON nested too deeply to read") from None
-    except ValueError as exc:  # an integer of more digits than Python converts (4300)
-        raise InputError(source, "", f"not JSON that can be read ({str(exc).split(':')[0]})") from None
+    data = decode_json(text, source)
     if isinstance(data, dict):
         data = _from_columns(source, data)
     if not isinstance(data, list) or not all(isinstance(r, dict) for r in data):
