@@ -4,9 +4,10 @@ quantities (with their units) that the schema's models are made of."""
 from __future__ import annotations
 
 import re
-from typing import Annotated
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidatorFunctionWrapHandler, WrapValidator
+from pydantic_core import PydanticCustomError, PydanticKnownError
 
 NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"  # a results folder's name (a scenario's, a study's, a flight's)
 
@@ -49,3 +50,33 @@ class StrictModel(BaseModel):
     """Strict, closed, immutable: no silent type coercion, no unknown keys, no NaN or inf."""
 
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
+
+
+# Errors that say a union's member does not take the value's type at all (not that it broke a bound).
+TYPE_MISMATCHES = frozenset(
+    {"literal_error", "is_instance_of", "model_type", "model_attributes_type", "union_tag_invalid"}
+)
+
+
+def is_type_mismatch(kind: str) -> bool:
+    return kind.endswith("_type") or kind in TYPE_MISMATCHES
+
+
+def one_error(expected: str) -> WrapValidator:
+    """A scalar union's failure as one error at its field, not one per member (each under a tag
+    such as ``constrained-float`` or ``literal['estimated']``): the member that takes the
+    value's type and its bound (``expected >= 0``), else ``expected`` (``a number or 'estimated'``)."""
+
+    def validate(value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+        try:
+            return handler(value)
+        except ValidationError as exc:
+            errors = exc.errors()
+        bound = next((err for err in errors if not is_type_mismatch(err["type"])), None)
+        if bound is None:
+            raise PydanticCustomError("union_type", f"Input should be {expected}") from None
+        if bound["type"] == "value_error":
+            raise PydanticCustomError("value_error", str(bound["msg"])) from None
+        raise PydanticKnownError(bound["type"], bound.get("ctx")) from None  # type: ignore[arg-type]
+
+    return WrapValidator(validate)

@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field
 
-from radar_ekf.scenario.fields import StrictModel
+from radar_ekf.scenario.fields import StrictModel, one_error
 
 FilterName = Annotated[
     str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]{0,39}$", description="a label for tables and plots")
@@ -75,18 +75,32 @@ class TurnSettings(StrictModel):
     )
 
 
+AssumedDensity = Annotated[
+    Annotated[float, Field(ge=0.0, le=1e12)] | Literal["estimated"], one_error("a number >= 0 or 'estimated'")
+]
+
+
+ASSOCIATION_KEYS: dict[str, tuple[str, ...]] = {  # the keys each method uses (scenario/unused_keys.py)
+    "nn": ("method", "gate_probability"),
+    "pda": ("method", "gate_probability", "p_detect", "clutter_density"),
+}
+
+
 class Association(StrictModel):
     """How a tracker picks its measurement from a scan of several detections (docs/clutter.md):
     a validation gate of probability ``gate_probability`` (P_G) around the predicted measurement,
     then the nearest validated detection (``nn``) or the probabilistic data association filter
-    (``pda``, Bar-Shalom and Tse 1975) with the clutter density and P_D it assumes."""
+    (``pda``, Bar-Shalom and Tse 1975) with the clutter density and P_D it assumes. A PDA-only key
+    on ``nn`` is refused (:data:`ASSOCIATION_KEYS`)."""
 
     method: Literal["nn", "pda"]
     gate_probability: float = Field(default=0.99, gt=0.0, lt=1.0, description="P_G: the gate chi2_3(P_G)")
-    p_detect: float | None = Field(default=None, gt=0.0, le=1.0, description="pda: P_D assumed; default radar.p_detect")
-    clutter_density: Annotated[float, Field(ge=0.0, le=1e12)] | Literal["estimated"] | None = Field(
+    p_detect: float | None = Field(
+        default=None, gt=0.0, le=1.0, description="pda only: P_D assumed; default radar.p_detect"
+    )
+    clutter_density: AssumedDensity | None = Field(
         default=None,
-        description="pda: the clutter density assumed, false alarms per m x rad x rad; default the scenario's "
+        description="pda only: the clutter density assumed, false alarms per m x rad x rad; default the scenario's "
         "(radar.clutter); estimated: each scan's count in the gate over its volume (nonparametric PDAF)",
     )
 
@@ -147,7 +161,9 @@ class ImmFilter(StrictModel):
     )
 
 
-PluginParameter = Annotated[float, Field(allow_inf_nan=False)] | int | bool | str
+PluginParameter = Annotated[
+    Annotated[float, Field(allow_inf_nan=False)] | int | bool | str, one_error("a number, true or false, or a string")
+]
 
 
 class PluginFilter(StrictModel):

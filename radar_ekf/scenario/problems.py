@@ -13,16 +13,22 @@ from pydantic import BaseModel, ValidationError
 
 from radar_ekf.errors import InputError
 from radar_ekf.scenario.clutter import MAX_DETECTIONS_PER_SCAN
-from radar_ekf.scenario.filter_entries import FILTER_KINDS, EkfFilter, ImmFilter, ImmModel, PluginFilter, UkfFilter
+from radar_ekf.scenario.error_paths import relevant_errors, user_path
+from radar_ekf.scenario.fields import is_type_mismatch
+from radar_ekf.scenario.filter_entries import FILTER_KINDS, EkfFilter, ImmFilter, PluginFilter
 from radar_ekf.scenario.recording import RecordedTarget
-from radar_ekf.scenario.schema import MAX_SAMPLES, TARGET_KINDS, Observer, Scenario, Target, radar_sigmas
+from radar_ekf.scenario.schema import MAX_SAMPLES, Observer, Scenario, Target, TrackConfig, radar_sigmas
+from radar_ekf.scenario.unused_keys import (
+    association_problems,
+    policy_problems,
+    track_config_problems,
+    track_loss_problems,
+    turn_problems,
+)
 
-FILTER_MODELS: dict[str, type[BaseModel]] = {
-    "ekf": EkfFilter,
-    "imm": ImmFilter,
-    "plugin": PluginFilter,
-    "ukf": UkfFilter,
-}
+# An unknown key inside a union's member (the tag pydantic gives it): said as of that kind.
+TAG_KINDS = {kind: f"kind {kind}" for kind in FILTER_KINDS}
+TAG_KINDS["recorded"] = "a recorded target (one with recording or flights)"
 
 
 def format_path(loc: typing.Sequence[str | int]) -> str:
@@ -94,42 +100,54 @@ Model = typing.TypeVar("Model", bound=BaseModel)
 
 def validated_mapping(data: Any, source: str, model: type[Model], what: str) -> Model:
     """``data`` (a parsed file) as ``model``, or its first problem as one InputError: not a
-    mapping, or pydantic's first error (an unknown key first: it usually explains a "missing"
-    one beside it, a typo). ``what`` names the file's kind (``study``, ``sweep``)."""
+    mapping, or pydantic's first error (:func:`first_problem`), or a key the file's settings do
+    not use (a track config's, unused_keys.py). ``what`` names the file's kind (``study``, ``sweep``)."""
     if not isinstance(data, dict):
         kind = "an empty file" if data is None else type(data).__name__
         raise InputError(source, "", f"expected a mapping of {what} keys at the top level, got {kind}")
     try:
-        return model.model_validate(data)
+        result = model.model_validate(data)
     except ValidationError as exc:
-        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
-        raise InputError(source, *pydantic_problem(errors[0], model)) from None
+        raise InputError(source, *first_problem(exc.errors(), model)) from None
+    unused = track_config_problems(result) if isinstance(result, TrackConfig) else []
+    if unused:
+        raise InputError(source, *unused[0])
+    return result
+
+
+def first_problem(errors: typing.Sequence[Any], root: type[BaseModel]) -> tuple[str, str]:
+    """The problem to report of pydantic's ``errors``: an unknown key first (it usually explains
+    a "missing" one beside it, a typo), the errors of union members that do not take the value's
+    type left out where one does (error_paths.relevant_errors); where no member takes it, one
+    line saying each member's expectation (``expected a number, or a string, got [1]``)."""
+    errors = sorted(relevant_errors(errors, root) or errors, key=lambda err: err["type"] != "extra_forbidden")
+    path, message = pydantic_problem(errors[0], root)
+    same = [pydantic_problem(err, root) for err in errors[1:] if is_type_mismatch(str(err["type"]))]
+    others = [m for p, m in same if p == path]
+    if not others or not is_type_mismatch(str(errors[0]["type"])):
+        return path, message
+    got = f", got {_describe_input(errors[0]['input'])}" if "input" in errors[0] else ""
+    wanted = [m.removeprefix("expected ").removesuffix(got).replace("a valid integer", "an integer") for m in
+              [message, *others]]  # fmt: skip
+    return path, f"expected {', or '.join(dict.fromkeys(w.replace('a valid ', 'a ') for w in wanted))}{got}"
 
 
 def pydantic_problem(error: Any, root: type[BaseModel] | None = None) -> tuple[str, str]:
     """(dotted path, message) for one pydantic error, phrased as 'expected ..., got ...';
-    ``root`` is the model validated (default :class:`Scenario`), for unknown-key hints."""
-    loc = [p for p in error["loc"] if not (isinstance(p, str) and p.startswith("function-"))]
-    # A discriminated union (the `filters` entries) puts the entry's tag in the location:
-    # filters[1].ekf.rho is the user's filters[1].rho.
-    tags = [p for i, p in enumerate(loc) if i >= 2 and loc[i - 2] == "filters" and isinstance(loc[i - 1], int)
-            and p in FILTER_KINDS]  # fmt: skip
-    loc = [p for i, p in enumerate(loc) if not (i >= 2 and loc[i - 2] == "filters" and isinstance(loc[i - 1], int)
-                                                  and p in FILTER_KINDS)]  # fmt: skip
-    # and the target's kind (legs and turns, or recorded) likewise: target.legs.speed_mps is target.speed_mps.
-    loc = [p for i, p in enumerate(loc) if not (i == 1 and loc[0] == "target" and p in TARGET_KINDS)]
+    ``root`` is the model validated (default :class:`Scenario`): the path is the one written,
+    pydantic's union tags dropped (error_paths.py), and an unknown key is hinted from its model's fields."""
+    written = user_path(error["loc"], root or Scenario)
+    loc = written.parts
     kind = error["type"]
-    if kind == "extra_forbidden" and tags and len(loc) == 3:
-        # an entry's own key: hint from its kind's fields, not the union's
-        own = list(FILTER_MODELS[str(tags[0])].model_fields)
-        return format_path(loc), unknown_key_message_among(str(loc[-1]), own, f"kind {tags[0]}")
+    if kind == "extra_forbidden":
+        last_tag = written.tags[-1][1] if written.tags and written.tags[-1][0] == len(loc) - 1 else ""
+        known = list(dict.fromkeys(name for model in written.holders for name in model.model_fields))
+        return format_path(loc), unknown_key_message_among(str(loc[-1]), known, TAG_KINDS.get(last_tag, ""))
     if kind == "union_tag_invalid":
         tag = (error.get("ctx") or {}).get("tag", "")
         return format_path([*loc, "kind"]), f"expected one of {', '.join(FILTER_KINDS)}, got {tag!r}"
     if kind == "union_tag_not_found":
         return format_path([*loc, "kind"]), f"required field is missing (one of {', '.join(FILTER_KINDS)})"
-    if kind == "extra_forbidden":
-        return format_path(loc), unknown_key_message(loc, root)
     if kind == "missing":
         return format_path(loc), "required field is missing"
     message = str(error["msg"])
@@ -141,17 +159,31 @@ def pydantic_problem(error: Any, root: type[BaseModel] | None = None) -> tuple[s
             break
     message = message.replace("greater than or equal to", ">=").replace("less than or equal to", "<=")
     message = message.replace("greater than", ">").replace("less than", "<")
-    if kind in ("float_type", "int_type", "bool_type") and isinstance(error.get("input"), str):
+    if _quoted_number(kind, error.get("input")):
         message += " (a quoted string: remove the quotes)"
-    if "input" in error and kind not in ("model_type", "dict_type"):
-        message += f", got {_describe_input(error['input'])}"
-    elif kind in ("model_type", "dict_type"):
+    if kind in ("model_type", "dict_type", "model_attributes_type"):
         message = f"expected a mapping of keys, got {_describe_input(error.get('input'))}"
+    elif "input" in error:
+        message += f", got {_describe_input(error['input'])}"
     return format_path(loc), message
 
 
+def _quoted_number(kind: str, value: Any) -> bool:
+    """A number written in quotes, where a number (or a union with one) is expected."""
+    if kind in ("float_type", "int_type", "bool_type"):
+        return isinstance(value, str)
+    if kind == "union_type" and isinstance(value, str):
+        try:
+            float(value)
+        except ValueError:
+            return False
+        return True
+    return False
+
+
 def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
-    """Checks that span fields: manoeuvre timing and turn rates, initialisation inputs."""
+    """Checks that span fields: manoeuvre timing and turn rates, initialisation inputs, and keys
+    that the settings beside them do not use (unused_keys.py)."""
     problems: list[tuple[str, str]] = []
     if scenario.radar.time_jitter_s >= scenario.radar.dt_s / 2:
         problems.append(
@@ -178,6 +210,7 @@ def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
         problems += mover_problems("target", scenario.target, scenario.duration_s)
     problems += _site_problems(scenario)
     problems += _clutter_problems(scenario)
+    problems += track_loss_problems(scenario)
     problems += mover_problems("observer", scenario.observer, scenario.duration_s)
     problems += _filter_problems(scenario)
     init = scenario.filter.init
@@ -297,19 +330,9 @@ def installed_plugin_names() -> list[str]:
     return sorted({ep.name for ep in entry_points(group=PLUGIN_GROUP)})
 
 
-def _turn_problems(entry: EkfFilter | ImmModel, here: str) -> list[tuple[str, str]]:
-    """The CT model's parameters on a CV entry are a mistake, not a no-op."""
-    if entry.motion == "ct":
-        return []
-    return [
-        (f"{here}.{key}", "only used with motion ct (this one's is cv)")
-        for key in ("turn_rate_noise_dps2", "initial_turn_rate_sigma_dps")
-        if getattr(entry, key) is not None
-    ]
-
-
 def _filter_problems(scenario: Scenario) -> list[tuple[str, str]]:
-    """Names unique; parameters only where the Q policy uses them; IMM matrices consistent."""
+    """Names unique; IMM matrices consistent; plugins installed; parameters only where the Q
+    policy, the motion model and the association method use them (unused_keys.py)."""
     problems: list[tuple[str, str]] = []
     seen: set[str] = set()
     for i, entry in enumerate(scenario.filters or []):
@@ -348,7 +371,8 @@ def _filter_problems(scenario: Scenario) -> list[tuple[str, str]]:
             if len(set(names)) != len(names):
                 problems.append((f"{here}.models", "expected distinct model names"))
             for m, model in enumerate(entry.models):
-                problems.extend(_turn_problems(model, f"{here}.models[{m}]"))
+                problems.extend(turn_problems(model, f"{here}.models[{m}]"))
+            problems.extend(association_problems(entry.association, f"{here}.association"))
             continue
         if isinstance(entry, PluginFilter):
             installed = installed_plugin_names()
@@ -357,15 +381,7 @@ def _filter_problems(scenario: Scenario) -> list[tuple[str, str]]:
                 problems.append((f"{here}.plugin", f"expected an installed plugin ({listing}), got {entry.plugin!r}"))
             continue
         if isinstance(entry, EkfFilter):
-            problems.extend(_turn_problems(entry, here))
-        if entry.window is not None and entry.q_policy != "chi2_window":
-            problems.append(
-                (f"{here}.window", f"only used with q_policy chi2_window (this filter's is {entry.q_policy})")
-            )
-        if entry.rho is not None and entry.q_policy != "fading_memory":
-            problems.append(
-                (f"{here}.rho", f"only used with q_policy fading_memory (this filter's is {entry.q_policy})")
-            )
-        if entry.q_factor is not None and entry.q_policy == "fixed":
-            problems.append((f"{here}.q_factor", "not used with q_policy fixed (Q never changes)"))
+            problems.extend(turn_problems(entry, here))
+            problems.extend(association_problems(entry.association, f"{here}.association"))
+        problems.extend(policy_problems(entry, here))
     return problems

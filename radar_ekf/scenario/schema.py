@@ -108,7 +108,6 @@ def _target_kind(data: Any) -> str:
     return "recorded" if isinstance(data, RecordedTarget) else "legs"
 
 
-TARGET_KINDS = ("legs", "recorded")  # the tags of AnyTarget, left out of an error's dotted path
 AnyTarget = Annotated[Annotated[Target, Tag("legs")] | Annotated[RecordedTarget, Tag("recorded")],
                       Discriminator(_target_kind)]  # fmt: skip
 
@@ -310,7 +309,9 @@ class RadarNoise(StrictModel):
     sigma_range_m: LargeSigma
     sigma_bearing_deg: AngleSigma
     sigma_elevation_deg: AngleSigma
-    dt_s: Positive | None = Field(default=None, description="accepted and ignored: times come from the file")
+    dt_s: Positive | None = Field(
+        default=None, description="refused (unused_keys.py): the times come from the measurement file"
+    )
 
 
 class TrackConfig(StrictModel):

@@ -121,8 +121,10 @@ def test_several_aircraft_are_narrowed_by_icao24_or_callsign(tmp_path: Path) -> 
         (lambda r: r[3].update(timestamp=None), r"row 4, column 'timestamp': expected a value, got none"),
         (lambda r: r[2].update(longitude="east"), r"row 3, column 'longitude': expected a number, got 'east'"),
         (lambda r: r[5].update(latitude=95.0), r"row 6, column 'latitude': expected -90 to 90 deg, got 95"),
-        (lambda r: [x.update(lattitude=x.pop("latitude")) for x in r],
-         r"column 'latitude': required column is missing .*is 'lattitude' it"),
+        (
+            lambda r: [x.update(lattitude=x.pop("latitude")) for x in r],
+            r"column 'latitude': required column is missing .*is 'lattitude' it",
+        ),
         (lambda r: [x.pop("longitude") for x in r], r"column 'longitude': required column is missing"),
     ],
 )

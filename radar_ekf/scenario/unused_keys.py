@@ -1,0 +1,62 @@
+"""Keys that do nothing are refused: a setting that the method, model, policy or section chosen
+beside it does not use is a mistake (a PDA setting left on a nearest-neighbour tracker, a CT
+parameter on a CV filter), never a silent no-op. Each check gives ``(dotted path, expectation)``
+for the keys written that are not used; a key left to its default is never one of them."""
+
+from __future__ import annotations
+
+from radar_ekf.scenario.filter_entries import ASSOCIATION_KEYS, Association, EkfFilter, ImmModel, SinglePolicy
+from radar_ekf.scenario.schema import Scenario, TrackConfig
+
+
+def turn_problems(entry: EkfFilter | ImmModel, here: str) -> list[tuple[str, str]]:
+    """The CT model's parameters on a CV entry."""
+    if entry.motion == "ct":
+        return []
+    return [
+        (f"{here}.{key}", "only used with motion ct (this one's is cv)")
+        for key in ("turn_rate_noise_dps2", "initial_turn_rate_sigma_dps")
+        if getattr(entry, key) is not None
+    ]
+
+
+def policy_problems(entry: SinglePolicy, here: str) -> list[tuple[str, str]]:
+    """A Q policy's parameters on an entry of another policy."""
+    problems: list[tuple[str, str]] = []
+    if entry.window is not None and entry.q_policy != "chi2_window":
+        problems.append((f"{here}.window", f"only used with q_policy chi2_window (this filter's is {entry.q_policy})"))
+    if entry.rho is not None and entry.q_policy != "fading_memory":
+        problems.append((f"{here}.rho", f"only used with q_policy fading_memory (this filter's is {entry.q_policy})"))
+    if entry.q_factor is not None and entry.q_policy == "fixed":
+        problems.append((f"{here}.q_factor", "not used with q_policy fixed (Q never changes)"))
+    return problems
+
+
+def association_problems(association: Association | None, here: str) -> list[tuple[str, str]]:
+    """A PDA-only key (the P_D and the clutter density the PDAF assumes) on a nearest-neighbour
+    association, which takes the nearest validated detection whatever they are."""
+    if association is None:
+        return []
+    method = association.method
+    problems = []
+    for key in Association.model_fields:
+        if key not in ASSOCIATION_KEYS[method] and getattr(association, key) is not None:
+            users = " or ".join(m for m, keys in ASSOCIATION_KEYS.items() if key in keys)
+            problems.append((f"{here}.{key}", f"only used with method {users} (this association's is {method})"))
+    return problems
+
+
+def track_loss_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """``track_loss`` without ``radar.clutter``: no track is measured for loss without clutter."""
+    if "track_loss" not in scenario.model_fields_set or scenario.radar.clutter is not None:
+        return []
+    return [("track_loss", "only used in clutter (with radar.clutter): without it no track is measured for loss")]
+
+
+def track_config_problems(config: TrackConfig) -> list[tuple[str, str]]:
+    """A track config's keys that ``radar-ekf track`` does not use: the sample time (the times
+    come from the measurement file) and a PDA-only key on a nearest-neighbour association."""
+    problems = association_problems(config.association, "association")
+    if config.radar.dt_s is not None:
+        problems.insert(0, ("radar.dt_s", "not used by a track config: the times come from the measurement file"))
+    return problems
