@@ -135,11 +135,29 @@ def read_input_text(path: Path, what: str, missing: str = "no such file") -> str
     return text
 
 
+class _DuplicateKeyError(Exception):
+    """A JSON object that names a key twice (json keeps the last value without a word)."""
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    data = dict(pairs)
+    if len(data) != len(pairs):
+        seen: set[str] = set()
+        for key, _ in pairs:
+            if key in seen:
+                raise _DuplicateKeyError(key)
+            seen.add(key)
+    return data
+
+
 def decode_json(text: str, source: str) -> Any:
     """``json.loads(text)``, every decoder error (a syntax error, nesting too deep, an integer
     of more digits than Python converts) one line naming ``source``."""
     try:
-        return json.loads(text)
+        return json.loads(text, object_pairs_hook=_unique_keys)
+    except _DuplicateKeyError as exc:
+        raise InputError(source, "", f"not a table of records: duplicate key {exc.args[0]!r} in a JSON object "
+                         "(which value is meant?)") from None  # fmt: skip
     except json.JSONDecodeError as exc:
         raise InputError(source, "", f"not JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
     except RecursionError:

@@ -101,6 +101,8 @@ def geodetic_from_enu(enu: FloatArray, origin: Origin) -> FloatArray:
 
 # ----------------------------------------------------------------------------- reading
 
+MAX_TIME_S = 1e10  # s: 317 years, as the scenario's duration_s bound (1e8) with room
+
 
 def _number(text: str, source: str, row: int, column: str) -> float:
     try:
@@ -176,6 +178,10 @@ def read_measurements(path: Path, origin: Origin | None, config_source: str = "t
             if not cells["t"]:
                 raise InputError(source, f"row {row}, column t", "expected a time, got an empty cell")
             t = _number(cells["t"], source, row, "t")
+            if not -MAX_TIME_S <= t <= MAX_TIME_S:  # past this, dt**2 and dt**4 of the model overflow
+                raise InputError(
+                    source, f"row {row}, column t", f"expected a time within +-{MAX_TIME_S:g} s, got {t:g}"
+                )
             if times and not t >= times[-1]:
                 raise InputError(source, f"row {row}, column t", f"expected a time at or after the previous row's "
                                  f"({times[-1]:g} s): times must not decrease, got {t:g}")  # fmt: skip
@@ -222,6 +228,8 @@ def read_measurements(path: Path, origin: Origin | None, config_source: str = "t
             sigmas.append(row_sigmas)
     except csv.Error as exc:
         raise InputError(source, f"row {reader.line_num}", f"not a CSV row ({exc})") from None
+    if not times:
+        raise InputError(source, "row 2", "expected rows of scans after the header, the file has none")
     z_array = np.array(values, dtype=float).reshape(-1, 3)
     z_array[:, 1:] = np.radians(z_array[:, 1:])
     z_array[:, 1] = np.where(z_array[:, 1] > np.pi, z_array[:, 1] - 2 * np.pi, z_array[:, 1])

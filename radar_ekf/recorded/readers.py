@@ -23,6 +23,7 @@ report, not a point of the trajectory: it is left out."""
 
 from __future__ import annotations
 
+import collections
 import csv
 import difflib
 import io
@@ -172,7 +173,8 @@ def _check_columns(source: str, columns: list[str], fmt: str) -> tuple[str, ...]
     refused, with the closest known name."""
     used = [c[0] for c in COLUMNS[fmt].values() if c is not None]
     known = used + list(OTHER_COLUMNS[fmt])
-    duplicated = sorted({c for c in columns if columns.count(c) > 1})
+    counts = collections.Counter(columns)  # not columns.count: a header of 10^5 names is quadratic
+    duplicated = sorted(c for c, n in counts.items() if n > 1)
     if duplicated:
         raise InputError(source, f"column {shown(duplicated[0])}", "appears twice in the header: expected one column")
     unused = tuple(c for c in columns if c not in known)

@@ -58,7 +58,7 @@ def read_yaml(path: Path) -> Any:
     source = str(path)
     text = read_input_text(path, "a YAML file")
     try:
-        return yaml.load(text, Loader=UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+        data = yaml.load(text, Loader=UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "somewhere"
@@ -78,3 +78,27 @@ def read_yaml(path: Path) -> Any:
         raise InputError(source, "", "YAML nested too deeply to read") from None
     except ValueError as exc:  # an integer of more digits than Python converts (4300)
         raise InputError(source, "", f"YAML value that cannot be read ({str(exc).split(':')[0]})") from None
+    try:
+        odd = _surrogate_at(data, "")
+    except RecursionError:
+        raise InputError(source, "", "YAML nested too deeply to read") from None
+    if odd is not None:  # "\ud800" escaped in YAML: no UTF-8 file can hold it, so no result could
+        raise InputError(source, odd.lstrip("."), "expected text, got a lone surrogate (an escape such as \\ud800)")
+    return data
+
+
+def _surrogate_at(data: Any, path: str) -> str | None:
+    """The dotted path of the first string (key or value) with a lone surrogate, else None."""
+    if isinstance(data, str):
+        return path if any("\ud800" <= c <= "\udfff" for c in data) else None
+    if isinstance(data, dict):
+        for key, value in data.items():
+            found = _surrogate_at(key, f"{path}.{key}") or _surrogate_at(value, f"{path}.{key}")
+            if found is not None:
+                return found
+    if isinstance(data, list):
+        for i, value in enumerate(data):
+            found = _surrogate_at(value, f"{path}[{i}]")
+            if found is not None:
+                return found
+    return None

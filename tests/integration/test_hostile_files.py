@@ -339,3 +339,50 @@ def test_a_single_run_past_the_memory_here_is_refused_when_validated(tmp_path: P
     file.write_text(text.replace("per_gate: 0.1", "per_gate: 3"))
     assert_one_line(invoke("validate", str(file)), "radar.clutter: expected a run that fits in memory",
                     "one run of 999,001 scans")  # fmt: skip
+
+
+# --------------------------------------------------------------------------- found by trying as a user
+
+
+MEAS_HEADER = "t,range_m,bearing_deg,elevation_deg,obs_x_m,obs_y_m,obs_z_m\n"
+
+
+def test_a_measurement_file_with_only_a_header_is_one_line(tmp_path: Path) -> None:
+    (tmp_path / "m.csv").write_text(MEAS_HEADER)
+    with pytest.raises(InputError, match="row 2: expected rows of scans after the header"):
+        read_measurements(tmp_path / "m.csv", None)
+
+
+def test_a_measurement_time_past_the_models_range_is_one_line(tmp_path: Path) -> None:
+    (tmp_path / "m.csv").write_text(MEAS_HEADER + "0,1000,1,1,0,0,0\n1e300,1001,1,1,0,0,0\n")
+    with pytest.raises(InputError, match=r"row 3, column t: expected a time within \+-1e\+10 s, got 1e\+300"):
+        read_measurements(tmp_path / "m.csv", None)
+
+
+def test_an_override_integer_of_too_many_digits_is_one_line(tmp_path: Path) -> None:
+    result = invoke(
+        "simulate", str(SCENARIOS / "s2.yaml"), "--out", str(tmp_path / "m.csv"), "--set", f"seed={'9' * 5000}"
+    )
+    assert_one_line(result, "--set seed: cannot parse value")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_lone_surrogate_in_a_scenario_is_one_line_when_validated(tmp_path: Path) -> None:
+    file = tmp_path / "s2.yaml"
+    text = (SCENARIOS / "s2.yaml").read_text()
+    file.write_text('description: "\\ud800"\n' + "".join(line + "\n" for line in text.splitlines()
+                                                     if not line.startswith("description")))  # fmt: skip
+    assert_one_line(invoke("validate", str(file)), "description: expected text, got a lone surrogate")
+
+
+def test_a_json_record_with_a_duplicate_key_is_one_line(tmp_path: Path) -> None:
+    text = json.dumps(records(20))
+    text = text.replace('"latitude":', '"latitude": 10.0, "latitude":', 1)
+    assert_one_line(validate_recording(tmp_path, text.encode()), "duplicate key 'latitude'")
+
+
+def test_a_record_of_many_unused_keys_is_read_past_in_seconds(tmp_path: Path) -> None:
+    rows = records(50)
+    rows[0].update({f"k{i}": 0 for i in range(200_000)})  # columns compared pairwise took minutes
+    (tmp_path / "wide.json").write_text(json.dumps(rows))
+    assert len(read_flight(tmp_path / "wide.json").columns_read_past) == 200_000

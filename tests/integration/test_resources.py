@@ -31,13 +31,34 @@ def one_line(stderr: str) -> str:
     return lines[0]
 
 
-def test_out_of_memory_is_one_line_and_exit_1(tmp_path: Path) -> None:
+def test_a_chunk_past_the_address_space_is_refused_before_any_work(tmp_path: Path) -> None:
+    """Memory known before it is spent (experiments/memory.py): the chunk is refused, exit 2."""
+
     def limit() -> None:
         resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
 
     out = tmp_path / "s2"
     command = [sys.executable, "-m", "radar_ekf", "run", str(SCENARIOS / "s2.yaml"), "--runs", "20000"]
     command += ["--chunk-runs", "20000", "--out", str(out)]  # memory by chunk: ask for a chunk too large
+    done = subprocess.run(command, env=ENV, preexec_fn=limit, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 2, done.stderr
+    line = one_line(done.stderr)
+    assert line.startswith("error: --chunk-runs: expected at most ") and "ulimit -v" in line, line
+    assert not out.exists() and list(tmp_path.iterdir()) == [], "nothing was written"
+
+
+def test_out_of_memory_reached_anyway_is_one_line_and_exit_1(tmp_path: Path) -> None:
+    """With the check told of no limit (as where the machine's memory cannot be read), the
+    address space is really exhausted: one line, exit 1, nothing written."""
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+
+    out = tmp_path / "s2"
+    blind = ("import math, sys, radar_ekf.experiments.memory as m; m.memory_available = lambda: (math.inf, 'none'); "
+             "from radar_ekf.entry import main; sys.argv[0] = 'radar-ekf'; main()")  # fmt: skip
+    command = [sys.executable, "-c", blind, "run", str(SCENARIOS / "s2.yaml"), "--runs", "20000"]
+    command += ["--chunk-runs", "20000", "--out", str(out)]
     done = subprocess.run(command, env=ENV, preexec_fn=limit, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 1, done.stderr
     line = one_line(done.stderr)
