@@ -12,6 +12,8 @@ import click
 from radar_ekf.cli.common import EXIT_BAD_INPUT
 from radar_ekf.errors import InputError
 
+MAX_SHOWN = 20  # problems listed per file
+
 
 @click.command()
 @click.argument("scenario_files", nargs=-1, required=True, metavar="FILE...")
@@ -39,8 +41,11 @@ def validate(scenario_files: tuple[str, ...]) -> None:
                 problems = [exc]
         elif not problems:
             problems = check_scenario_file(Path(name), lambda sc: geometry_problems(sc) + memory_problems(sc))
-        for problem in problems:
+        for problem in problems[:MAX_SHOWN]:
             click.echo(f"error: {problem.line()}", err=True)
+        if len(problems) > MAX_SHOWN:  # a file of thousands of bad entries: the first ones say it
+            click.echo(f"error: {name}: and {len(problems) - MAX_SHOWN:,} more problems (the first "
+                       f"{MAX_SHOWN} shown)", err=True)  # fmt: skip
         if problems:
             bad += 1
         else:

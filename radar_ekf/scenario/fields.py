@@ -4,9 +4,17 @@ quantities (with their units) that the schema's models are made of."""
 from __future__ import annotations
 
 import re
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidatorFunctionWrapHandler, WrapValidator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidatorFunctionWrapHandler,
+    WrapValidator,
+)
 from pydantic_core import PydanticCustomError, PydanticKnownError
 
 NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"  # a results folder's name (a scenario's, a study's, a flight's)
@@ -80,3 +88,13 @@ def one_error(expected: str) -> WrapValidator:
         raise PydanticKnownError(bound["type"], bound.get("ctx")) from None  # type: ignore[arg-type]
 
     return WrapValidator(validate)
+
+
+def _a_whole_number(value: Any) -> Any:
+    """``1`` as written, not ``true`` or ``1.0`` (which equal 1 and would pass a Literal)."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise PydanticCustomError("schema_version", "expected 1 (the whole number)")
+    return value
+
+
+SchemaVersion = Annotated[Literal[1], BeforeValidator(_a_whole_number)]

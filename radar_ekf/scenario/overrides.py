@@ -13,7 +13,7 @@ import yaml
 from radar_ekf.errors import InputError, shown
 from radar_ekf.scenario.problems import fields_at, format_path, unknown_key_message
 from radar_ekf.scenario.random_fields import DISTRIBUTION_KEYS, is_distribution
-from radar_ekf.scenario.yaml_safe import UniqueKeyLoader
+from radar_ekf.scenario.yaml_safe import load_yaml_text
 
 _INDEX = re.compile(r"^(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?P<idx>(\[\d+\])*)$")
 
@@ -88,7 +88,7 @@ def apply_overrides(data: dict[str, Any], overrides: typing.Sequence[str], sourc
         except ValueError:
             raise InputError(source, f"--set {dotted}", "expected a dotted path like radar.dt_s") from None
         try:
-            value = yaml.load(text, Loader=UniqueKeyLoader) if text.strip() else None  # noqa: S506
+            value = load_yaml_text(text) if text.strip() else None
         except (yaml.YAMLError, RecursionError, ValueError):  # ValueError: an integer of > 4300 digits
             raise InputError(source, f"--set {dotted}", f"cannot parse value {shown(text)} as YAML") from None
         set_checked(data, parts, value, source, dotted)

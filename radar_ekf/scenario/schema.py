@@ -31,6 +31,7 @@ from radar_ekf.scenario.fields import (
     LargeSigma,
     Positive,
     Rate,
+    SchemaVersion,
     Speed,
     StrictModel,
 )
@@ -253,7 +254,7 @@ class Origin(StrictModel):
 class Scenario(StrictModel):
     """One experiment: truth, radar, filter, detector, tolerances and the paper's values."""
 
-    schema_version: Literal[1] = SCHEMA_VERSION
+    schema_version: SchemaVersion = SCHEMA_VERSION
     name: str = Field(
         default="",
         pattern=r"^$|^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$",
@@ -317,7 +318,7 @@ class RadarNoise(StrictModel):
 class TrackConfig(StrictModel):
     """Everything ``radar-ekf track`` needs: the radar's noise, filter, detector, origin."""
 
-    schema_version: Literal[1] = SCHEMA_VERSION
+    schema_version: SchemaVersion = SCHEMA_VERSION
     name: str = Field(default="", pattern=r"^$|^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
     description: str = ""
     radar: RadarNoise

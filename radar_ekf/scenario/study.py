@@ -22,7 +22,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from radar_ekf.scenario.fields import StrictModel
+from radar_ekf.scenario.fields import SchemaVersion, StrictModel
 
 PATH_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
 # A space path under one of these sets the scenario's own section (the filter's side: what the
@@ -93,7 +93,7 @@ OBJECTIVE_HELP = (
 class Study(StrictModel):
     """A tuning study (module docstring)."""
 
-    schema_version: Literal[1] = 1
+    schema_version: SchemaVersion = 1
     name: str = Field(default="", pattern=r"^$|^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$",
                       description="results go to results/<name>/; defaults to the file's stem")  # fmt: skip
     description: str = ""

@@ -13,17 +13,19 @@ import yaml
 from radar_ekf.errors import InputError
 from radar_ekf.input_files import read_input_text
 
+# libyaml's parser when PyYAML was built with it (its wheels are): a 1 MiB file in a second,
+# where the pure-Python one takes tens of seconds.
+_BaseLoader: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+INT_TAG, FLOAT_TAG = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+MAX_EVENTS = 100_000  # parser events (a value, or a collection's start or end) in one file: ~1 s to read
 
-class UniqueKeyLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses duplicate keys (PyYAML silently keeps the last) and
-    aliases (``*name``: a scenario needs none, and nested aliases are the "billion laughs"
-    bomb that expands exponentially once anything walks the data)."""
 
-    def compose_node(self, parent: Any, index: Any) -> Any:
-        if self.check_event(yaml.events.AliasEvent):
-            mark = self.peek_event().start_mark  # type: ignore[no-untyped-call]
-            raise yaml.composer.ComposerError(None, None, "anchors and aliases (&name, *name) are not allowed", mark)
-        return super().compose_node(parent, index)
+class UniqueKeyLoader(_BaseLoader):  # type: ignore[misc]
+    """``yaml.SafeLoader`` (libyaml's where present) that refuses duplicate keys (PyYAML
+    silently keeps the last), reads numbers as YAML 1.2's core schema does (``1e-3`` a number;
+    YAML 1.1's ``13:20``, ``1_000`` and octal ``010`` not), and, through :func:`load_yaml_text`,
+    refuses aliases (``*name``: a scenario needs none, and nested aliases are the "billion
+    laughs" bomb that expands exponentially once anything walks the data)."""
 
 
 def _construct_unique_mapping(loader: UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
@@ -42,15 +44,44 @@ def _construct_unique_mapping(loader: UniqueKeyLoader, node: yaml.MappingNode, d
     return loader.construct_mapping(node, deep=deep)
 
 
+def _construct_core_int(loader: UniqueKeyLoader, node: yaml.ScalarNode) -> int:
+    """YAML 1.2's integers: decimal (a leading 0 is no octal), ``0o`` octal, ``0x`` hex."""
+    text = str(loader.construct_scalar(node))
+    if text.startswith("0o"):
+        return int(text[2:], 8)
+    if text.startswith("0x"):
+        return int(text[2:], 16)
+    return int(text, 10)
+
+
 UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
-
-
-# YAML 1.1 (PyYAML) reads 1e-3 as a string; YAML 1.2 and every user read it as a number.
+UniqueKeyLoader.add_constructor(INT_TAG, _construct_core_int)
+UniqueKeyLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in entries if tag not in (INT_TAG, FLOAT_TAG)]
+    for first, entries in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
 UniqueKeyLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
+    INT_TAG, re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")
 )
+UniqueKeyLoader.add_implicit_resolver(
+    FLOAT_TAG,
+    re.compile(
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+    ),
+    list("-+0123456789."),
+)
+
+
+def load_yaml_text(text: str) -> Any:
+    """``text`` read by :class:`UniqueKeyLoader`, an alias refused first (its events only)."""
+    for count, event in enumerate(yaml.parse(text, Loader=UniqueKeyLoader)):
+        if count > MAX_EVENTS:  # each value costs ~10 us to resolve and construct in Python
+            raise yaml.composer.ComposerError(None, None, f"more than {MAX_EVENTS:,} values and collections: a "
+                                              "scenario holds hundreds", event.start_mark)  # type: ignore[arg-type]  # fmt: skip
+        if isinstance(event, yaml.events.AliasEvent) or getattr(event, "anchor", None):
+            raise yaml.composer.ComposerError(None, None, "anchors and aliases (&name, *name) are not allowed",
+                                              event.start_mark)  # type: ignore[arg-type]  # fmt: skip
+    return yaml.load(text, Loader=UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
 
 
 def read_yaml(path: Path) -> Any:
@@ -58,7 +89,7 @@ def read_yaml(path: Path) -> Any:
     source = str(path)
     text = read_input_text(path, "a YAML file")
     try:
-        data = yaml.load(text, Loader=UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+        data = load_yaml_text(text)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "somewhere"

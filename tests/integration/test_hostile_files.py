@@ -372,7 +372,16 @@ def test_a_lone_surrogate_in_a_scenario_is_one_line_when_validated(tmp_path: Pat
     text = (SCENARIOS / "s2.yaml").read_text()
     file.write_text('description: "\\ud800"\n' + "".join(line + "\n" for line in text.splitlines()
                                                      if not line.startswith("description")))  # fmt: skip
-    assert_one_line(invoke("validate", str(file)), "description: expected text, got a lone surrogate")
+    result = invoke("validate", str(file))
+    assert_one_line(result, str(file))  # libyaml refuses the escape itself; the pure-Python parser reads it
+    assert "invalid Unicode character escape" in result.stderr or "lone surrogate" in result.stderr
+
+
+def test_a_yaml_file_of_too_many_values_is_refused_in_a_second(tmp_path: Path) -> None:
+    file = tmp_path / "zeros.yaml"
+    text = (SCENARIOS / "s2.yaml").read_text()
+    file.write_text(text + "description_list: [" + ",".join(["0"] * 300_000) + "]\n")
+    assert_one_line(invoke("validate", str(file)), "more than 100,000 values and collections")
 
 
 def test_a_json_record_with_a_duplicate_key_is_one_line(tmp_path: Path) -> None:
@@ -386,3 +395,21 @@ def test_a_record_of_many_unused_keys_is_read_past_in_seconds(tmp_path: Path) ->
     rows[0].update({f"k{i}": 0 for i in range(200_000)})  # columns compared pairwise took minutes
     (tmp_path / "wide.json").write_text(json.dumps(rows))
     assert len(read_flight(tmp_path / "wide.json").columns_read_past) == 200_000
+
+
+WHOLE = "expected 1 (the whole number), got "
+
+
+@pytest.mark.parametrize(("written", "words"), [("true", WHOLE + "True"), ("1.0", WHOLE + "1.0"), ("13:20", None),
+                                                ("8_00", None)])  # fmt: skip
+def test_a_yaml_1_1_number_or_a_boolean_for_a_number_is_refused(
+    tmp_path: Path, written: str, words: str | None
+) -> None:
+    file = tmp_path / "s2.yaml"
+    text = (SCENARIOS / "s2.yaml").read_text()
+    if words is not None:  # schema_version: true and 1.0 equal 1, and would pass a Literal
+        file.write_text(text.replace("schema_version: 1", f"schema_version: {written}", 1))
+        assert_one_line(invoke("validate", str(file)), "schema_version: " + words)
+    else:  # YAML 1.1 read 13:20 as 800 (base 60) and 8_00 as 800: YAML 1.2's core schema reads strings
+        file.write_text(text.replace("duration_s: 800", f"duration_s: {written}", 1))
+        assert_one_line(invoke("validate", str(file)), "duration_s: expected a valid number", repr(written))
