@@ -341,6 +341,7 @@ def tune(
     objective value(s) and parameters."""
     from radar_ekf.atomic import write_text_atomic
     from radar_ekf.experiments.filter_choice import default_filters
+    from radar_ekf.experiments.results_folder import held_results, held_results_line
     from radar_ekf.experiments.study_storage import META_FILE, STUDY_FILE, check_results, meta_text
     from radar_ekf.experiments.tuning_study import definition, run_study
     from radar_ekf.reports.tune import trials_frame, write_tune_results
@@ -352,7 +353,10 @@ def tune(
     study, scenario, entry = load_study(Path(path), default_filters)
     folder = Path(out)
     defined = definition(study, scenario, entry)
-    check_results(folder, study.name, defined)  # another study's results are never overwritten
+    held = held_results(folder)
+    if held is not None and held[0] != "tune":  # another command's results are never overwritten
+        raise InputError(str(folder), "", f"holds {held_results_line(held, 'this study')}; choose another out")
+    check_results(folder, study.name, defined)  # nor another study's
     storage = folder / STUDY_FILE
     if storage.exists() and not resume:
         raise InputError(str(folder), "", "holds a study (study.db); pass resume=True to go on with it")

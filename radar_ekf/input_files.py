@@ -10,7 +10,6 @@ in Python objects (365 MB for the 65 MB air picture of ``shared/air-pictures``).
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 import stat
@@ -31,8 +30,10 @@ LIMITS: dict[str, int] = {
 }
 
 GZIP_MAGIC = b"\x1f\x8b"
+GZIP_BLOCK = 4096  # compressed bytes fed to the decompressor at a time
+GZIP_MEMBERS = 100_000  # concatenated gzip streams in one file (bgzip writes one per 64 kB)
 _KINDS = {stat.S_IFIFO: "a FIFO (named pipe)", stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device",
-          stat.S_IFSOCK: "a socket", stat.S_IFDIR: "a directory", stat.S_IFLNK: "a symbolic link"}  # fmt: skip
+          stat.S_IFSOCK: "a socket", stat.S_IFDIR: "a directory"}  # fmt: skip
 
 
 def size_text(n_bytes: int) -> str:
@@ -73,8 +74,7 @@ def read_input_bytes(path: Path, what: str, missing: str = "no such file") -> by
         # O_NONBLOCK: a file swapped for a FIFO between the stat and the open cannot hang us.
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
-        reason = "is a directory" if exc.errno == errno.EISDIR else exc.strerror
-        raise InputError(source, "", f"cannot read file ({reason})") from None
+        raise InputError(source, "", f"cannot read file ({exc.strerror})") from None
     try:
         opened = os.fstat(fd)
         if not stat.S_ISREG(opened.st_mode):
@@ -93,30 +93,34 @@ def read_input_bytes(path: Path, what: str, missing: str = "no such file") -> by
 
 
 def gunzip_bounded(raw: bytes, source: str, limit: int, what: str) -> bytes:
-    """Every gzip member of ``raw`` decompressed, stopping as soon as the output would pass
-    ``limit`` bytes (a small file that expands past it is refused, never allocated)."""
+    """Every gzip member of ``raw`` decompressed, stopping as soon as the output passes
+    ``limit`` bytes (a small file that expands past it is refused, never allocated). The input
+    is fed in blocks from one view, so a file of many members costs time in proportion to it."""
     out = bytearray()
-    data = raw
-    while data:
-        if data[:2] != GZIP_MAGIC:
-            if data.strip(b"\x00"):  # gzip pads with zeros; anything else is not gzip
+    view = memoryview(raw)
+    at = members = 0
+    while at < len(raw):
+        members += 1
+        if members > GZIP_MEMBERS:  # each costs ~2 us even empty: a file of millions, seconds
+            raise InputError(source, "", f"not a gzip file radar-ekf reads: more than {GZIP_MEMBERS:,} gzip members")
+        if raw[at : at + 2] != GZIP_MAGIC:
+            if raw[at:].strip(b"\x00"):  # gzip pads with zeros; anything else is not gzip
                 raise InputError(source, "", "not a readable gzip file (data after the last gzip member)")
             break
         stream = zlib.decompressobj(wbits=16 + zlib.MAX_WBITS)
         try:
-            while True:
-                out += stream.decompress(data, limit + 1 - len(out))
+            while not stream.eof:
+                if at >= len(raw):
+                    raise InputError(source, "", "not a readable gzip file (it ends before the end of its stream: "
+                                     "truncated)")  # fmt: skip
+                block = view[at : at + GZIP_BLOCK]
+                out += stream.decompress(block)  # a block expands 1032-fold at most: 4 MiB
                 if len(out) > limit:
                     raise InputError(source, "", f"expands past the {size_text(limit)} allowed for {what} "
                                      "when decompressed")  # fmt: skip
-                if stream.eof or not stream.unconsumed_tail:
-                    break
-                data = stream.unconsumed_tail
+                at += len(block) - len(stream.unused_data)
         except zlib.error as exc:
             raise InputError(source, "", f"not a readable gzip file ({exc})") from None
-        if not stream.eof:
-            raise InputError(source, "", "not a readable gzip file (it ends before the end of its stream: truncated)")
-        data = stream.unused_data
     return bytes(out)
 
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import errno
 import functools
 import io
-import json
 import math
 import os
 import signal
@@ -25,6 +24,7 @@ import click
 
 from radar_ekf.atomic import write_text_atomic
 from radar_ekf.errors import EXIT_INTERRUPTED, INTERRUPTED, InputError
+from radar_ekf.experiments.results_folder import held_results, held_results_line
 
 F = TypeVar("F", bound=Callable[..., Any])
 EXIT_FAILED = 1
@@ -95,31 +95,6 @@ def command_line() -> list[str]:
             for item in value if param.multiple else (value,):
                 args += [flag, f"{item:g}" if isinstance(item, float) else str(item)]
     return args
-
-
-META_FILES = ("compare.json", "run.json", "tune.json")  # the file naming what made a results folder
-
-
-def held_results(out: Path) -> tuple[str | None, str | None] | None:
-    """(the command, the scenario, configuration, sweep or study) the results in ``out`` name in
-    their meta file; None when the folder has none, (None, None) when it cannot be read."""
-    meta_path = next((out / name for name in META_FILES if (out / name).is_file()), None)
-    if meta_path is None:
-        return None
-    try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        held = (meta.get("scenario") or meta.get("config") or meta.get("sweep") or meta.get("study") or {}).get("name")
-        kind = meta.get("kind") or ("track" if "config" in meta else "sweep" if "sweep" in meta
-                                    else "run" if "scenario" in meta else None)  # fmt: skip
-    except (OSError, ValueError, AttributeError):
-        return None, None
-    return (kind, held) if isinstance(kind, str) and isinstance(held, str) else (None, None)
-
-
-def held_results_line(held: tuple[str | None, str | None] | None, whose: str) -> str:
-    """What a folder holds, for a refusal: "the run results of 's2'"."""
-    kind, name = held if held is not None else (None, None)
-    return f"the {kind} results of {name!r}" if name else f"files that are not radar-ekf results of {whose}"
 
 
 def check_replaceable(out: Path, kind: str, name: str, force: bool) -> None:

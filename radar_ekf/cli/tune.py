@@ -22,14 +22,13 @@ from radar_ekf.cli.common import (
     fail_run,
     force_option,
     guarded,
-    held_results,
-    held_results_line,
     out_folder_option,
     quiet_option,
     with_geometry_checked,
 )
 from radar_ekf.cli.progress import TerminalProgress
 from radar_ekf.errors import InputError
+from radar_ekf.experiments.results_folder import held_results, held_results_line
 from radar_ekf.experiments.study_storage import META_FILE, STUDY_FILE, check_results, check_storage, meta_text
 
 

@@ -6,7 +6,8 @@ out-of-memory. A setting past it is an :class:`~radar_ekf.errors.InputError` nam
 to lower and the most it can be here.
 
 The sizes are measured, not derived: ``BYTES_PER_RUN_STEP`` (monte_carlo.py) for a run and
-sample while a chunk is evaluated; 24 bytes a padded false alarm; ``BYTES_PER_SCORE_POINT``
+sample while a chunk is evaluated; 48 bytes a false alarm (its three float64 in the padded
+array and in the unpadded draw kept beside it, clutter.py); ``BYTES_PER_SCORE_POINT``
 for each false alarm the bound's estimator holds (clutter_bound.scan_scores: 101 bytes a
 point measured with 400 000 scans of 5 false alarms each, by peak RSS)."""
 
@@ -20,7 +21,7 @@ from radar_ekf.experiments.monte_carlo import BYTES_PER_RUN_STEP
 from radar_ekf.scenario.schema import Scenario, radar_sigmas
 
 BYTES_PER_SCORE_POINT = 110  # clutter_bound.scan_scores, per false alarm in the bound's gate (measured: 101)
-BYTES_PER_DETECTION = 24  # a padded false alarm: (range, bearing, elevation) float64
+BYTES_PER_DETECTION = 48  # a false alarm: 3 float64 padded, and 3 unpadded beside them while a chunk is drawn
 USABLE_SHARE = 0.6  # of what is free: the rest is for the interpreter, the kernels and the second filter
 GIB = float(1 << 30)
 
@@ -51,14 +52,28 @@ def _address_space_left() -> int | None:
 
 
 def _cgroup_left() -> int | None:
+    """What this process's cgroup still allows: v2's memory.max, or v1's memory controller's
+    limit_in_bytes (v1 writes a huge number for no limit), at the path /proc/self/cgroup names."""
     try:
-        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
-        if limit == "max":
-            return None
-        used = int(Path("/sys/fs/cgroup/memory.current").read_text().strip())
-        return max(int(limit) - used, 0)
-    except (OSError, ValueError):
+        lines = Path("/proc/self/cgroup").read_text().splitlines()
+    except OSError:
         return None
+    for line in lines:
+        number, controllers, path = [*line.split(":", 2), "", ""][:3]
+        if number == "0" and controllers == "":
+            folder, limit_file, used_file = Path("/sys/fs/cgroup") / path.lstrip("/"), "memory.max", "memory.current"
+        elif "memory" in controllers.split(","):
+            folder = Path("/sys/fs/cgroup/memory") / path.lstrip("/")
+            limit_file, used_file = "memory.limit_in_bytes", "memory.usage_in_bytes"
+        else:
+            continue
+        try:
+            limit = (folder / limit_file).read_text().strip()
+            if limit != "max" and int(limit) < 1 << 60:
+                return max(int(limit) - int((folder / used_file).read_text().strip()), 0)
+        except (OSError, ValueError):
+            continue
+    return None
 
 
 def memory_available() -> tuple[float, str]:
@@ -110,8 +125,9 @@ def bound_score_bytes(scenario: Scenario) -> float:
 def memory_problems(
     scenario: Scenario, chunk_runs: int | None = None, chunk_field: str = "--chunk-runs"
 ) -> list[tuple[str, str]]:
-    """(dotted path, expectation) for each allocation of ``scenario`` (with ``chunk_runs`` runs a
-    chunk, or the default) that would not fit in what this process can be given."""
+    """(dotted path, expectation) for each allocation of ``scenario`` that would not fit in what
+    this process can be given: one run, a chunk of ``chunk_runs`` runs when given (the default
+    chunk is sized to 96 MiB by monte_carlo.py), and the clutter bound's scan scores."""
     available, bound = memory_available()
     usable = USABLE_SHARE * available
     problems: list[tuple[str, str]] = []

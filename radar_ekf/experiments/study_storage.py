@@ -18,8 +18,10 @@ import json
 import math
 import os
 import re
+import shutil
 import sqlite3
 import stat
+import tempfile
 import typing
 from pathlib import Path
 
@@ -79,8 +81,19 @@ def held_studies(storage: Path) -> dict[str, tuple[str | None, int]]:
     if WAL in header[18:20]:
         refuse("it is an SQLite database in write-ahead-log mode, which no study of radar-ekf tune is")
     connection = None
+    journal = storage.with_name(storage.name + "-journal")
+    scratch = None
     try:
-        connection = sqlite3.connect(f"{storage.absolute().as_uri()}?mode=ro", uri=True)
+        if journal.is_file() and journal.stat().st_size > 0:
+            # A run killed mid-write left a journal to roll back, which a read-only connection
+            # cannot: check a copy rolled back in a scratch folder (Optuna rolls the real one back).
+            scratch = tempfile.TemporaryDirectory(prefix="radar-ekf-study-")
+            copy = Path(scratch.name) / storage.name
+            shutil.copyfile(storage, copy)
+            shutil.copyfile(journal, copy.with_name(journal.name))
+            connection = sqlite3.connect(str(copy))
+        else:
+            connection = sqlite3.connect(f"{storage.absolute().as_uri()}?mode=ro", uri=True)
         tables = {row[0] for row in connection.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         _check_tables(tables, refuse)
         versions = [row[0] for row in connection.execute("SELECT schema_version FROM version_info")]
@@ -97,11 +110,15 @@ def held_studies(storage: Path) -> dict[str, tuple[str | None, int]]:
             recorded = json.loads(attr[0]) if attr is not None else None
             held[str(study_name)] = (recorded if isinstance(recorded, str) else None, int(trials))
         return held
-    except (sqlite3.Error, ValueError) as exc:  # a damaged or locked file, a digest that is not JSON
+    except (sqlite3.Error, ValueError, RecursionError) as exc:  # a damaged or locked file, a digest not JSON
         refuse(f"it cannot be read as an SQLite database ({type(exc).__name__}: {_cut(str(exc))})")
+    except OSError as exc:  # the journal's copy
+        raise InputError(source, "", f"cannot read it ({exc.strerror or exc})") from None
     finally:
         if connection is not None:
             connection.close()
+        if scratch is not None:
+            scratch.cleanup()
 
 
 def _cut(text: str, width: int = 80) -> str:
@@ -180,7 +197,7 @@ def _claim(path: Path) -> tuple[str, str | None] | None:
         if meta.get("kind") != "tune":
             return None
         held, digest = meta["study"]["name"], meta["study"]["definition"]
-    except (ValueError, TypeError, KeyError, AttributeError):
+    except (ValueError, TypeError, KeyError, AttributeError, RecursionError):
         return None
     return (held, digest) if isinstance(held, str) and isinstance(digest, str) else None
 

@@ -89,6 +89,6 @@ def apply_overrides(data: dict[str, Any], overrides: typing.Sequence[str], sourc
             raise InputError(source, f"--set {dotted}", "expected a dotted path like radar.dt_s") from None
         try:
             value = load_yaml_text(text) if text.strip() else None
-        except (yaml.YAMLError, RecursionError, ValueError):  # ValueError: an integer of > 4300 digits
+        except (yaml.YAMLError, RecursionError, ValueError, IndexError, AttributeError, TypeError):  # odd tags too
             raise InputError(source, f"--set {dotted}", f"cannot parse value {shown(text)} as YAML") from None
         set_checked(data, parts, value, source, dotted)

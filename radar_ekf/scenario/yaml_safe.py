@@ -23,7 +23,8 @@ MAX_EVENTS = 100_000  # parser events (a value, or a collection's start or end) 
 class UniqueKeyLoader(_BaseLoader):  # type: ignore[misc]
     """``yaml.SafeLoader`` (libyaml's where present) that refuses duplicate keys (PyYAML
     silently keeps the last), reads numbers as YAML 1.2's core schema does (``1e-3`` a number;
-    YAML 1.1's ``13:20``, ``1_000`` and octal ``010`` not), and, through :func:`load_yaml_text`,
+    YAML 1.1's base-60 ``13:20`` a string, ``010`` decimal 10, not octal 8), with PyYAML's
+    digit separators kept (``1_000``, as Python reads it), and, through :func:`load_yaml_text`,
     refuses aliases (``*name``: a scenario needs none, and nested aliases are the "billion
     laughs" bomb that expands exponentially once anything walks the data)."""
 
@@ -51,7 +52,7 @@ def _construct_core_int(loader: UniqueKeyLoader, node: yaml.ScalarNode) -> int:
         return int(text[2:], 8)
     if text.startswith("0x"):
         return int(text[2:], 16)
-    return int(text, 10)
+    return int(text.replace("_", ""), 10)
 
 
 UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
@@ -61,12 +62,12 @@ UniqueKeyLoader.yaml_implicit_resolvers = {
     for first, entries in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
 UniqueKeyLoader.add_implicit_resolver(
-    INT_TAG, re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")
+    INT_TAG, re.compile(r"^(?:[-+]?[0-9][0-9_]*|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")
 )
 UniqueKeyLoader.add_implicit_resolver(
     FLOAT_TAG,
     re.compile(
-        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9][0-9_]*(?:\.[0-9_]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
     ),
     list("-+0123456789."),
 )
@@ -75,7 +76,7 @@ UniqueKeyLoader.add_implicit_resolver(
 def load_yaml_text(text: str) -> Any:
     """``text`` read by :class:`UniqueKeyLoader`, an alias refused first (its events only)."""
     for count, event in enumerate(yaml.parse(text, Loader=UniqueKeyLoader)):
-        if count > MAX_EVENTS:  # each value costs ~10 us to resolve and construct in Python
+        if count >= MAX_EVENTS:  # each value costs ~10 us to resolve and construct in Python
             raise yaml.composer.ComposerError(None, None, f"more than {MAX_EVENTS:,} values and collections: a "
                                               "scenario holds hundreds", event.start_mark)  # type: ignore[arg-type]  # fmt: skip
         if isinstance(event, yaml.events.AliasEvent) or getattr(event, "anchor", None):
@@ -109,6 +110,9 @@ def read_yaml(path: Path) -> Any:
         raise InputError(source, "", "YAML nested too deeply to read") from None
     except ValueError as exc:  # an integer of more digits than Python converts (4300)
         raise InputError(source, "", f"YAML value that cannot be read ({str(exc).split(':')[0]})") from None
+    except (IndexError, AttributeError, TypeError):  # PyYAML's constructors on an explicit tag's odd value
+        raise InputError(source, "", "YAML value that cannot be read (an explicit tag such as !!float on a value "
+                         "it does not fit)") from None  # fmt: skip
     try:
         odd = _surrogate_at(data, "")
     except RecursionError:

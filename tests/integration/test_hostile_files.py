@@ -128,6 +128,13 @@ def test_a_file_past_its_kinds_limit_is_refused_from_its_size_before_reading(
         read_input_text(big, kind)
 
 
+def test_members_of_a_gzip_file_are_read_in_turn() -> None:
+    from radar_ekf.input_files import gunzip_bounded
+
+    two = gzip.compress(b"ab", mtime=0) + gzip.compress(b"cd", mtime=0) + b"\x00" * 8
+    assert gunzip_bounded(two, "f.gz", 100, "a recording") == b"abcd"
+
+
 def test_a_small_gzip_that_expands_past_the_limit_is_one_line_not_an_allocation(tmp_path: Path) -> None:
     packer = zlib.compressobj(9, zlib.DEFLATED, 16 + zlib.MAX_WBITS)
     zeros = b"\0" * 2**24
@@ -163,11 +170,14 @@ BROKEN_GZIP = {
     "bad_checksum": (gzipped(GOOD)[:-8] + b"\0\0\0\0" + gzipped(GOOD)[-4:], "incorrect data check"),
     "data_after_the_stream": (gzipped(GOOD) + b"not gzip", "data after the last gzip member"),
     "unknown_method": (b"\x1f\x8b\x09" + b"x" * 100, "not a readable gzip file"),
+    "too_many_members": (gzip.compress(b"", mtime=0) * 200_000, "more than 100,000 gzip members"),
 }
 
 
 @pytest.mark.parametrize("case", list(BROKEN_GZIP))
 def test_a_broken_gzip_is_one_line(tmp_path: Path, case: str) -> None:
+    """(Each member was copied out of the rest of the file once: 4 MiB of empty members took
+    17 s; now 0.5 s, and past 100 000 members the file is refused.)"""
     data, words = BROKEN_GZIP[case]
     assert_one_line(validate_recording(tmp_path, data, ".json.gz"), "recording.json.gz", words)
 
@@ -401,7 +411,7 @@ WHOLE = "expected 1 (the whole number), got "
 
 
 @pytest.mark.parametrize(("written", "words"), [("true", WHOLE + "True"), ("1.0", WHOLE + "1.0"), ("13:20", None),
-                                                ("8_00", None)])  # fmt: skip
+                                                ("!!float", None), ("!!timestamp x", None)])  # fmt: skip
 def test_a_yaml_1_1_number_or_a_boolean_for_a_number_is_refused(
     tmp_path: Path, written: str, words: str | None
 ) -> None:
@@ -410,6 +420,20 @@ def test_a_yaml_1_1_number_or_a_boolean_for_a_number_is_refused(
     if words is not None:  # schema_version: true and 1.0 equal 1, and would pass a Literal
         file.write_text(text.replace("schema_version: 1", f"schema_version: {written}", 1))
         assert_one_line(invoke("validate", str(file)), "schema_version: " + words)
-    else:  # YAML 1.1 read 13:20 as 800 (base 60) and 8_00 as 800: YAML 1.2's core schema reads strings
+    elif written.startswith("!!"):  # PyYAML's constructors raised IndexError, AttributeError: tracebacks
+        file.write_text(text.replace("duration_s: 800", f"duration_s: {written}", 1))
+        assert_one_line(invoke("validate", str(file)), "YAML value that cannot be read")
+        result = invoke("simulate", str(SCENARIOS / "s2.yaml"), "--out", str(tmp_path / "m.csv"), "--set",
+                        f"duration_s={written}")  # fmt: skip
+        assert_one_line(result, "--set duration_s: cannot parse value")
+    else:  # YAML 1.1 read 13:20 as 800 (base 60): YAML 1.2's core schema reads a string
         file.write_text(text.replace("duration_s: 800", f"duration_s: {written}", 1))
         assert_one_line(invoke("validate", str(file)), "duration_s: expected a valid number", repr(written))
+
+
+def test_yaml_digit_separators_and_leading_zeros_read_as_a_person_means() -> None:
+    from radar_ekf.scenario.yaml_safe import load_yaml_text
+
+    read = load_yaml_text("a: 1_000\nb: 010\nc: 2_000.5\nd: 1e-3\ne: .5\nf: +3\ng: -.inf\nh: 0x10\ni: 0o17")
+    assert read == {"a": 1000, "b": 10, "c": 2000.5, "d": 0.001, "e": 0.5, "f": 3, "g": float("-inf"), "h": 16,
+                    "i": 15}  # fmt: skip

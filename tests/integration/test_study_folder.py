@@ -349,3 +349,31 @@ def test_force_on_a_folder_it_cannot_clear_is_one_line_and_touches_nothing(
         refused([path, "--out", out, "--force"], tmp_path, "cannot replace the results folder (Permission denied)")
     finally:
         parent.chmod(0o755)
+
+
+def test_a_study_killed_mid_write_is_checked_through_a_rolled_back_copy(tmp_path: Path) -> None:
+    """SIGKILL while writing leaves study.db-journal, which a read-only connection cannot roll
+    back: the check reads a copy rolled back apart, touching neither file; Optuna rolls the
+    real one back when the study goes on."""
+    import subprocess
+    import sys
+
+    from radar_ekf.experiments.study_storage import check_storage
+
+    path = study_file(tmp_path)
+    storage = tmp_path / "out" / "study.db"
+    storage.parent.mkdir()
+    optuna_storage(storage, "alpha", digest_of(path))
+    killed = ("import os, sqlite3, sys; c = sqlite3.connect(sys.argv[1], isolation_level=None); "
+              "c.execute('PRAGMA cache_size=1'); c.execute('BEGIN IMMEDIATE'); "
+              "c.executemany('INSERT INTO studies (study_name) VALUES (?)', [(str(i) * 200,) for i in range(2000)]); "
+              "os._exit(9)")  # fmt: skip
+    subprocess.run([sys.executable, "-c", killed, str(storage)], check=False)
+    journal = storage.with_name("study.db-journal")
+    assert journal.stat().st_size > 0, "the killed writer left a journal"
+    read_only = sqlite3.connect(f"{storage.absolute().as_uri()}?mode=ro", uri=True)
+    with pytest.raises(sqlite3.OperationalError), closing(read_only):  # what a read-only check met before
+        read_only.execute("SELECT count(*) FROM studies").fetchone()
+    before = snapshot(tmp_path / "out")
+    check_storage(storage, "alpha", digest_of(path))  # no InputError: the study is alpha's
+    assert snapshot(tmp_path / "out") == before
