@@ -1,4 +1,4 @@
-"""``radar-ekf validate`` (scenario and sweep files checked without running them) and
+"""``radar-ekf validate`` (scenario, sweep and study files checked without running them) and
 ``radar-ekf schema`` (the scenario JSON Schema)."""
 
 from __future__ import annotations
@@ -18,11 +18,13 @@ MAX_SHOWN = 20  # problems listed per file
 @click.command()
 @click.argument("scenario_files", nargs=-1, required=True, metavar="FILE...")
 def validate(scenario_files: tuple[str, ...]) -> None:
-    """Check scenario (or sweep) files without running them: one line per problem, exit 2 if any."""
+    """Check scenario, sweep or study files without running them: one line per problem, exit 2 if any."""
+    from radar_ekf.experiments.filter_choice import default_filters
     from radar_ekf.experiments.memory import memory_problems
     from radar_ekf.experiments.sweep_plan import is_sweep_data, load_sweep
     from radar_ekf.geometry_check import geometry_problems
     from radar_ekf.scenario.loading import check_scenario_file
+    from radar_ekf.scenario.study_loading import is_study_data, load_study
     from radar_ekf.scenario.yaml_safe import read_yaml
 
     bad = 0
@@ -37,6 +39,13 @@ def validate(scenario_files: tuple[str, ...]) -> None:
         if is_sweep_data(data):
             try:  # a sweep file: its grid, and every cell's resolved scenario
                 load_sweep(Path(name))
+            except InputError as exc:
+                problems = [exc]
+        elif is_study_data(data):
+            try:  # a study file of tune: its space at its ends, and its scenario as tune checks it
+                _, scenario, _ = load_study(Path(name), default_filters)
+                problems = [InputError(name, where, message)
+                            for where, message in geometry_problems(scenario) + memory_problems(scenario)]  # fmt: skip
             except InputError as exc:
                 problems = [exc]
         elif not problems:

@@ -25,6 +25,12 @@ SCENARIO = "scenario."
 SECTIONS: dict[str, type[FilterConfig] | type[Detector]] = {"filter": FilterConfig, "detector": Detector}
 
 
+def is_study_data(data: typing.Any) -> bool:
+    """A parsed file is a study of ``tune`` (not a scenario): it names a ``scenario`` file and a
+    search ``space``."""
+    return isinstance(data, dict) and "scenario" in data and "space" in data
+
+
 def load_study(
     path: Path, default_entries: typing.Callable[[Scenario], list[FilterEntry]] | None = None
 ) -> tuple[Study, Scenario, FilterEntry]:

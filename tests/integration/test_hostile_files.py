@@ -437,3 +437,13 @@ def test_yaml_digit_separators_and_leading_zeros_read_as_a_person_means() -> Non
     read = load_yaml_text("a: 1_000\nb: 010\nc: 2_000.5\nd: 1e-3\ne: .5\nf: +3\ng: -.inf\nh: 0x10\ni: 0o17")
     assert read == {"a": 1000, "b": 10, "c": 2000.5, "d": 0.001, "e": 0.5, "f": 3, "g": float("-inf"), "h": 16,
                     "i": 15}  # fmt: skip
+
+
+def test_validate_checks_a_study_file_as_tune_would(tmp_path: Path) -> None:
+    study = ROOT / "studies" / "s2-imm-cv-ct.yaml"
+    assert invoke("validate", str(study)).exit_code == 0  # once read as a scenario: 9 unknown keys
+    bad = tmp_path / "study.yaml"
+    text = study.read_text().replace("scenario: ../scenarios/", f"scenario: {SCENARIOS}/")
+    assert f"scenario: {SCENARIOS}/" in text
+    bad.write_text(text.replace("\ntrials: ", "\ntrials: -3 #", 1))
+    assert_one_line(invoke("validate", str(bad)), f"{bad}: trials: expected >= 1, got -3")
