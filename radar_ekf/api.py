@@ -341,6 +341,7 @@ def tune(
     objective value(s) and parameters."""
     from radar_ekf.atomic import write_text_atomic
     from radar_ekf.experiments.filter_choice import default_filters
+    from radar_ekf.experiments.memory import kept_runs_problems
     from radar_ekf.experiments.results_folder import held_results, held_results_line
     from radar_ekf.experiments.study_storage import META_FILE, STUDY_FILE, check_results, meta_text
     from radar_ekf.experiments.tuning_study import definition, run_study
@@ -351,6 +352,8 @@ def tune(
         raise InputError("trials", "", f"expected 1 to 100000, got {trials}")
     check_workers(jobs, cluster, 1)
     study, scenario, entry = load_study(Path(path), default_filters)
+    for where, message in kept_runs_problems(scenario, study.runs, jobs if cluster is None else 1):
+        raise InputError(str(path), where, message)
     folder = Path(out)
     defined = definition(study, scenario, entry)
     held = held_results(folder)

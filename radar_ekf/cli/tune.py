@@ -62,6 +62,11 @@ def tune(
         check_workers(jobs, cluster, 1, "--jobs", "--cluster")
         study, scenario, entry = load_study(Path(study_file), default_filters)
         scenario = with_geometry_checked(scenario, study.scenario)
+        from radar_ekf.experiments.memory import kept_runs_problems
+
+        # Every worker process keeps its own copy of the tuning runs (a cluster's workers are elsewhere).
+        for where, message in kept_runs_problems(scenario, study.runs, jobs if cluster is None else 1):
+            raise InputError(study_file, where, message)
         target = out if out is not None else Path("results") / study.name
         check_writable(target)
         if resume and force:

@@ -20,7 +20,7 @@ MAX_SHOWN = 20  # problems listed per file
 def validate(scenario_files: tuple[str, ...]) -> None:
     """Check scenario, sweep or study files without running them: one line per problem, exit 2 if any."""
     from radar_ekf.experiments.filter_choice import default_filters
-    from radar_ekf.experiments.memory import memory_problems
+    from radar_ekf.experiments.memory import kept_runs_problems, memory_problems
     from radar_ekf.experiments.sweep_plan import is_sweep_data, load_sweep
     from radar_ekf.geometry_check import geometry_problems
     from radar_ekf.scenario.loading import check_scenario_file
@@ -43,9 +43,11 @@ def validate(scenario_files: tuple[str, ...]) -> None:
                 problems = [exc]
         elif is_study_data(data):
             try:  # a study file of tune: its space at its ends, and its scenario as tune checks it
-                _, scenario, _ = load_study(Path(name), default_filters)
-                problems = [InputError(name, where, message)
-                            for where, message in geometry_problems(scenario) + memory_problems(scenario)]  # fmt: skip
+                study, scenario, _ = load_study(Path(name), default_filters)
+                found = (
+                    geometry_problems(scenario) + memory_problems(scenario) + kept_runs_problems(scenario, study.runs)
+                )
+                problems = [InputError(name, where, message) for where, message in found]
             except InputError as exc:
                 problems = [exc]
         elif not problems:

@@ -9,7 +9,8 @@ The sizes are measured, not derived: ``BYTES_PER_RUN_STEP`` (monte_carlo.py) for
 sample while a chunk is evaluated; 48 bytes a false alarm (its three float64 in the padded
 array and in the unpadded draw kept beside it, clutter.py); ``BYTES_PER_SCORE_POINT``
 for each false alarm the bound's estimator holds (clutter_bound.scan_scores: 101 bytes a
-point measured with 400 000 scans of 5 false alarms each, by peak RSS)."""
+point measured with 400 000 scans of 5 false alarms each, by peak RSS); ``BYTES_PER_KEPT_RUN_STEP``
+for a tuning run kept for every trial (115 bytes a run-scan of s2-compare, by peak RSS)."""
 
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ from radar_ekf.scenario.schema import Scenario, radar_sigmas
 
 BYTES_PER_SCORE_POINT = 110  # clutter_bound.scan_scores, per false alarm in the bound's gate (measured: 101)
 BYTES_PER_DETECTION = 48  # a false alarm: 3 float64 padded, and 3 unpadded beside them while a chunk is drawn
+BYTES_PER_KEPT_RUN_STEP = 128  # a tuning run kept for every trial (TuningRuns): 115 measured by peak RSS
 USABLE_SHARE = 0.6  # of what is free: the rest is for the interpreter, the kernels and the second filter
 GIB = float(1 << 30)
 
@@ -156,3 +158,19 @@ def memory_problems(
 def _clutter_words(scenario: Scenario) -> str:
     width = _false_alarms_per_scan(scenario)
     return f" padded to {width:,.0f} false alarms each" if width else ""
+
+
+def kept_runs_problems(scenario: Scenario, runs: int, copies: int = 1, field: str = "runs") -> list[tuple[str, str]]:
+    """(``field``, expectation) when ``runs`` runs of ``scenario`` kept in memory at once, in each
+    of ``copies`` processes (the tuning runs of ``tune``, simulated once and filtered by every
+    trial, in each of its jobs), would not fit."""
+    available, bound = memory_available()
+    usable = USABLE_SHARE * available
+    per_run = _steps(scenario) * (BYTES_PER_KEPT_RUN_STEP + BYTES_PER_DETECTION * _false_alarms_per_scan(scenario))
+    if runs * copies * per_run <= usable:
+        return []
+    most = max(int(usable // (per_run * copies)), 1)
+    each = f" in each of {copies} jobs" if copies > 1 else ""
+    return [(field, f"expected at most {most:,} runs kept here{each}: {runs:,} tuning runs of {_steps(scenario):,} "
+             f"scans, kept for every trial, hold about {runs * copies * per_run / GIB:.3g} GiB, past the "
+             f"{usable / GIB:.3g} GiB usable ({bound}: {available / GIB:.3g} GiB)")]  # fmt: skip

@@ -447,3 +447,16 @@ def test_validate_checks_a_study_file_as_tune_would(tmp_path: Path) -> None:
     assert f"scenario: {SCENARIOS}/" in text
     bad.write_text(text.replace("\ntrials: ", "\ntrials: -3 #", 1))
     assert_one_line(invoke("validate", str(bad)), f"{bad}: trials: expected >= 1, got -3")
+
+
+def test_tuning_runs_past_the_memory_here_are_refused_before_any_trial(tmp_path: Path, eight_gib: None) -> None:
+    study = ROOT / "studies" / "s2-imm-cv-ct.yaml"
+    big = tmp_path / "big.yaml"
+    text = study.read_text().replace("scenario: ../scenarios/", f"scenario: {SCENARIOS}/")
+    big.write_text(text.replace("\nruns: ", "\nruns: 100000 #", 1))
+    assert "\nruns: 100000 #" in big.read_text()
+    assert_one_line(invoke("validate", str(big)), "runs: expected at most", "100,000 tuning runs of 801 scans")
+    out = tmp_path / "out"
+    result = invoke("tune", str(big), "--out", str(out), "--jobs", "2")
+    assert_one_line(result, "runs: expected at most 25,134 runs kept here in each of 2 jobs")
+    assert not out.exists()
