@@ -132,3 +132,40 @@ def test_the_rules_can_fail() -> None:
     assert not "models.py".startswith(CONFINED["filterpy"])
     with pytest.raises(AssertionError, match="no stage"):
         stage_of("a_new_module")
+
+
+def import_cycles() -> list[list[str]]:
+    """Each circle of modules that import one another (deferred imports included), as found
+    by a depth-first walk; a package's ``__init__`` counts as the package's own name."""
+    graph: dict[str, set[str]] = {}
+    for path in modules():
+        parts = path.relative_to(PACKAGE).with_suffix("").parts
+        name = ".".join(("radar_ekf", *parts[:-1])) if parts[-1] == "__init__" else ".".join(("radar_ekf", *parts))
+        graph[name] = {m for m in imported(path) if m.startswith("radar_ekf.")}
+    graph = {name: {m for m in targets if m in graph and m != name} for name, targets in graph.items()}
+    cycles: list[list[str]] = []
+    state: dict[str, int] = {}  # 1: on the walk's path, 2: done
+    path: list[str] = []
+
+    def walk(node: str) -> None:
+        state[node] = 1
+        path.append(node)
+        for target in sorted(graph[node]):
+            if state.get(target) == 1:
+                cycles.append([*path[path.index(target) :], target])
+            elif target not in state:
+                walk(target)
+        path.pop()
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            walk(node)
+    return cycles
+
+
+def test_no_module_imports_itself_through_another() -> None:
+    """A circle of imports (reference/association.py and reference/ekf.py had one, through a
+    deferred import) hides which module serves which."""
+    circles = import_cycles()
+    assert not circles, "; ".join(" -> ".join(c) for c in circles)

@@ -18,7 +18,7 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from radar_ekf.filters.base import FAILED_SINGULAR_S, NEAREST_NEIGHBOUR, AssociationSettings
-from radar_ekf.filters.reference.ekf import innovation_covariance_ok, update_with
+from radar_ekf.filters.reference.update import innovation_covariance_ok, update_with
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import measurement_function, measurement_jacobian, measurement_residual
 

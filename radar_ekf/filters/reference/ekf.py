@@ -1,8 +1,8 @@
 """The reference engine: filterpy's ``ExtendedKalmanFilter`` driven with our model.
 
-This is the only module that imports filterpy. filterpy keeps ``x`` as an ``(n, 1)`` column
-and ``z`` as ``(m, 1)``; the wrappers below convert explicitly at the boundary, so ``(n,)``
-and ``(n, 1)`` never meet (they broadcast silently into ``(n, n)``).
+filterpy keeps ``x`` as an ``(n, 1)`` column and ``z`` as ``(m, 1)``; the wrappers (here, and
+update.py's measurement update, shared with the IMM and the association) convert explicitly at
+the boundary, so ``(n,)`` and ``(n, 1)`` never meet (they broadcast silently into ``(n, n)``).
 
 Per step (MODEL.md, "EKF"): ``Q`` is set to ``q_scale * Q_base(dt)``, ``predict(u)`` with
 ``u = o(k) - o(k-1)`` through ``B``, then ``update`` with our ``HJacobian``/``Hx`` and the
@@ -29,16 +29,14 @@ from scipy.linalg import LinAlgWarning
 
 from radar_ekf.detector import make_detector
 from radar_ekf.filters.base import (
-    FAILED_NIS,
     FAILED_NON_FINITE,
-    FAILED_NOT_PD,
-    FAILED_SINGULAR_S,
-    NIS_IMPLAUSIBLE,
     FilterSetup,
     FilterTrack,
     TurnModel,
     empty_track,
 )
+from radar_ekf.filters.reference.association import associated_update, scan_at
+from radar_ekf.filters.reference.update import update_with
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import (
     DIM_X,
@@ -47,9 +45,7 @@ from radar_ekf.models import (
     ct_jacobian,
     ct_process_noise,
     ct_transition,
-    measurement_function,
     measurement_jacobian,
-    measurement_residual,
     process_noise,
     transition_matrix,
 )
@@ -95,18 +91,6 @@ def set_transition(ekf: ExtendedKalmanFilter, dt: float, turn: TurnModel | None)
         ekf.F = ct_jacobian(ekf.x[:, 0], dt)
 
 
-def hjacobian(x_column: FloatArray) -> FloatArray:
-    return measurement_jacobian(x_column[:, 0])
-
-
-def hx(x_column: FloatArray) -> FloatArray:
-    return measurement_function(x_column[:, 0]).reshape(DIM_Z, 1)
-
-
-def residual_column(z_column: FloatArray, hx_column: FloatArray) -> FloatArray:
-    return measurement_residual(z_column[:, 0], hx_column[:, 0]).reshape(DIM_Z, 1)
-
-
 def update_noise(setup: FilterSetup, sigma_row: FloatArray | None, x_prior: FloatArray) -> FloatArray:
     """This update's R: the row's own sigmas (m, rad, rad; NaN = the configured ones) or
     ``setup.R``, plus ``sigma_o^2 H_r H_r^T`` for white error of standard deviation sigma_o in
@@ -137,8 +121,6 @@ def run_filterpy_ekf(
     filter picks from it (reference/association.py); a scan with none in the gate is a missed one.
     """
     track = empty_track(t.size, setup.detector.threshold)
-    if setup.association is not None:
-        from radar_ekf.filters.reference.association import associated_update, scan_at
     turn = setup.turn
     ekf = make_ekf(setup.x0, setup.P0, setup.R, turn)
     detector = make_detector(setup.detector)
@@ -185,36 +167,3 @@ def run_filterpy_ekf(
             track.P[k] = ekf.P[:DIM_X, :DIM_X]
             track.maneuver[k] = manoeuvring
     return track
-
-
-def update_with(ekf: ExtendedKalmanFilter, z_k: FloatArray, R: FloatArray) -> tuple[int, float]:
-    """filterpy's update with the measurement ``z_k`` (3,): 0 or the FAILED_* code that stops the
-    run (S singular, a non-finite state, P not positive definite, an implausible NIS), and the NIS."""
-    if not innovation_covariance_ok(ekf, R):
-        return FAILED_SINGULAR_S, math.nan
-    ekf.update(z_k.reshape(DIM_Z, 1), HJacobian=hjacobian, Hx=hx, R=R, residual=residual_column)
-    if not np.isfinite(ekf.x).all():
-        return FAILED_NON_FINITE, math.nan
-    ekf.P = 0.5 * (ekf.P + ekf.P.T)  # keep P exactly symmetric (round-off drifts the halves)
-    if not positive_definite(ekf.P):
-        return FAILED_NOT_PD, math.nan
-    nis = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
-    return (0 if nis <= NIS_IMPLAUSIBLE else FAILED_NIS), nis
-
-
-def positive_definite(P: FloatArray) -> bool:
-    """P has a Cholesky factor (the test the fast engine makes too)."""
-    try:
-        np.linalg.cholesky(P)
-    except np.linalg.LinAlgError:
-        return False
-    return True
-
-
-def innovation_covariance_ok(ekf: ExtendedKalmanFilter, R: FloatArray) -> bool:
-    """``S = H P H^T + R`` at the prior is finite with a positive determinant (filterpy's update
-    would otherwise raise inside scipy's inverse, or carry NaN on)."""
-    H = hjacobian(ekf.x)
-    S = H @ ekf.P @ H.T + R
-    det = float(np.linalg.det(S)) if np.isfinite(S).all() else float("nan")
-    return bool(np.isfinite(det) and det > 0.0)

@@ -63,16 +63,13 @@ from radar_ekf.filters.reference.association import (
     pda_update,
     scan_at,
 )
-from radar_ekf.filters.reference.ekf import (
-    base_process_noise,
+from radar_ekf.filters.reference.ekf import base_process_noise, make_ekf, set_transition, update_noise
+from radar_ekf.filters.reference.update import (
     hjacobian,
     hx,
     innovation_covariance_ok,
-    make_ekf,
     positive_definite,
     residual_column,
-    set_transition,
-    update_noise,
 )
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import (

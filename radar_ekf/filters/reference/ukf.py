@@ -77,7 +77,8 @@ from radar_ekf.filters.base import (
     FilterTrack,
     empty_track,
 )
-from radar_ekf.filters.reference.ekf import positive_definite, update_noise
+from radar_ekf.filters.reference.ekf import update_noise
+from radar_ekf.filters.reference.update import positive_definite
 from radar_ekf.geometry import FloatArray
 from radar_ekf.models import (
     DIM_X,
