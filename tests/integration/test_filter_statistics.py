@@ -99,7 +99,7 @@ def test_bearing_crossing_due_south_gives_no_spurious_detection() -> None:
 def test_the_wrap_test_can_fail(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without the wrap the same track raises a detection at the crossing: the test above
     is sensitive to exactly the defect it guards against."""
-    import radar_ekf.filters.reference.ekf as engine
+    import radar_ekf.filters.reference.update as engine
 
     monkeypatch.setattr(engine, "measurement_residual", lambda z, zhat: np.asarray(z) - np.asarray(zhat))
     result = run_single(crossing_south_scenario())
