@@ -113,8 +113,8 @@ def read_yaml(path: Path) -> Any:
     except (IndexError, AttributeError, TypeError):  # PyYAML's constructors on an explicit tag's odd value
         raise InputError(source, "", "YAML value that cannot be read (an explicit tag such as !!float on a value "
                          "it does not fit)") from None  # fmt: skip
-    try:
-        odd = _surrogate_at(data, "")
+    try:  # libyaml refuses such an escape itself; the pure-Python parser reads it
+        odd = _surrogate_at(data, "") if _BaseLoader is yaml.SafeLoader else None
     except RecursionError:
         raise InputError(source, "", "YAML nested too deeply to read") from None
     if odd is not None:  # "\ud800" escaped in YAML: no UTF-8 file can hold it, so no result could
