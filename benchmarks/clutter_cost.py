@@ -27,13 +27,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from radar_ekf.evaluation.track_loss import loss_steps, measurement_distances  # noqa: E402
 from radar_ekf.experiments.filter_choice import resolved_filters  # noqa: E402
 from radar_ekf.experiments.filter_runs import run_filter  # noqa: E402
+from radar_ekf.experiments.simulation import simulate_batch  # noqa: E402
 from radar_ekf.filters.reference import association, imm  # noqa: E402
 from radar_ekf.scenario.loading import load_scenario  # noqa: E402
 from radar_ekf.scenario.schema import radar_sigmas  # noqa: E402
-from radar_ekf.simulate import simulate_batch  # noqa: E402
-from radar_ekf.track_loss import loss_steps, measurement_distances  # noqa: E402
 
 TRACKERS = ("pda-chi2", "pda-wide", "imm-pda")
 STRAIGHT = ["duration_s=290", "target.maneuvers=[]"]

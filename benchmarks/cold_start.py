@@ -30,7 +30,7 @@ sys.path.insert(0, {root!r})
 from radar_ekf.experiments.filter_choice import resolved_filters
 from radar_ekf.experiments.filter_runs import run_filter
 from radar_ekf.scenario.loading import load_scenario
-from radar_ekf.simulate import simulate_batch
+from radar_ekf.experiments.simulation import simulate_batch
 scenario = load_scenario(Path({scenario!r}))
 batch = simulate_batch(scenario, [0, 1])
 chosen = [r for r in resolved_filters(scenario) if r.name == {name!r}][0]

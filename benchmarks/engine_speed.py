@@ -43,8 +43,8 @@ from cold_start import compare_seconds, compile_seconds  # noqa: E402
 
 from radar_ekf.experiments.filter_choice import ResolvedFilter, resolved_filters  # noqa: E402
 from radar_ekf.experiments.filter_runs import run_filter  # noqa: E402
+from radar_ekf.experiments.simulation import simulate_batch  # noqa: E402
 from radar_ekf.scenario.loading import load_scenario  # noqa: E402
-from radar_ekf.simulate import simulate_batch  # noqa: E402
 
 S2 = ROOT / "scenarios" / "s2.yaml"
 S2_COMPARE = ROOT / "scenarios" / "s2-compare.yaml"

@@ -33,9 +33,9 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from radar_ekf.recorded.readers import read_flight  # noqa: E402
-from radar_ekf.recorded.truth import enu_from_geodetic, evaluate, stretches  # noqa: E402
 from radar_ekf.scenario.schema import Origin  # noqa: E402
+from radar_ekf.truth.flight_readers import read_flight  # noqa: E402
+from radar_ekf.truth.recorded import enu_from_geodetic, evaluate, stretches  # noqa: E402
 
 FLIGHTS = ("toulouse", "vienna", "belevingsvlucht", "rega_sg")
 

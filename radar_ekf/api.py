@@ -1,7 +1,7 @@
 """The library API for notebooks and scripts: every command of the CLI as a function that
 returns pandas DataFrames (and matplotlib figures on request). The CLI is glue over the same
 calls; docs/api.md is a worked example that the test suite runs. The names avoid those of the
-package's modules (``radar_ekf.simulate`` is a module).
+package's modules (``radar_ekf.experiments.simulation`` is a module).
 
     import radar_ekf as rk
     scenario = rk.load_scenario("scenarios/s2-compare.yaml")
@@ -11,7 +11,7 @@ package's modules (``radar_ekf.simulate`` is a module).
 
 Bad input raises ``radar_ekf.errors.InputError`` (its ``line()`` is the CLI's message),
 before anything is computed: the arguments are checked with the CLI's own bounds and messages
-(``radar_ekf.arguments``), naming the keyword (``runs: expected a number of runs from 1 to
+(``radar_ekf.experiments.arguments``), naming the keyword (``runs: expected a number of runs from 1 to
 1000000, got 0``).
 """
 
@@ -25,17 +25,17 @@ from typing import Any
 
 import pandas as pd
 
-from radar_ekf.arguments import check_chunk_runs, check_engine, check_run_index, check_runs, check_workers
 from radar_ekf.errors import InputError
+from radar_ekf.experiments.arguments import check_chunk_runs, check_engine, check_run_index, check_runs, check_workers
 from radar_ekf.experiments.compare import CompareResult, run_compare
 from radar_ekf.experiments.monte_carlo import MonteCarloResult, pooled_bounds, run_monte_carlo
 from radar_ekf.experiments.scoring import compare_table
+from radar_ekf.experiments.simulation import simulate as _simulate
 from radar_ekf.experiments.single import RunResult, run_single
 from radar_ekf.reports.bounds import bounds_table
 from radar_ekf.reports.run import convergence_frame, measurement_columns, track_table
 from radar_ekf.scenario.loading import load_scenario as _load_scenario
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import simulate as _simulate
 
 
 def _check_scenario(scenario: Any) -> None:
@@ -131,7 +131,7 @@ class MonteCarlo:
     def convergence(self) -> pd.DataFrame:
         """Median, 10th and 90th percentile convergence times and the converged share, per
         filter, phase and parameter."""
-        from radar_ekf.metrics import time_quantiles
+        from radar_ekf.evaluation.metrics import time_quantiles
 
         rows = []
         for fb in self.result.filters.values():
@@ -339,12 +339,12 @@ def tune(
     study.db and files under ``out``), its trials on ``jobs`` worker processes or on the Dask
     cluster ``cluster``, and return trials.csv's table: one row per trial with its state,
     objective value(s) and parameters."""
-    from radar_ekf.atomic import write_text_atomic
     from radar_ekf.experiments.filter_choice import default_filters
     from radar_ekf.experiments.memory import kept_runs_problems
     from radar_ekf.experiments.results_folder import held_results, held_results_line
     from radar_ekf.experiments.study_storage import META_FILE, STUDY_FILE, check_results, meta_text
     from radar_ekf.experiments.tuning_study import definition, run_study
+    from radar_ekf.files.atomic import write_text_atomic
     from radar_ekf.reports.tune import trials_frame, write_tune_results
     from radar_ekf.scenario.study_loading import load_study
 

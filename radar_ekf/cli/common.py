@@ -22,9 +22,9 @@ from typing import Any, TypeVar
 
 import click
 
-from radar_ekf.atomic import write_text_atomic
 from radar_ekf.errors import EXIT_INTERRUPTED, INTERRUPTED, InputError
 from radar_ekf.experiments.results_folder import held_results, held_results_line
+from radar_ekf.files.atomic import write_text_atomic
 
 F = TypeVar("F", bound=Callable[..., Any])
 EXIT_FAILED = 1
@@ -57,10 +57,10 @@ def check_writable(out: Path) -> None:
 
 
 def with_geometry_checked(scenario: Any, source: str) -> Any:
-    """The scenario, once its truth is known to stay clear of the observer (simulate.py) and
+    """The scenario, once its truth is known to stay clear of the observer (experiments/geometry_check.py) and
     its largest allocation to fit in memory (experiments/memory.py)."""
+    from radar_ekf.experiments.geometry_check import geometry_problems
     from radar_ekf.experiments.memory import memory_problems
-    from radar_ekf.geometry_check import geometry_problems
 
     for path, message in geometry_problems(scenario) + memory_problems(scenario):
         raise InputError(source, path, message)

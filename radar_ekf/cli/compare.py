@@ -10,7 +10,6 @@ from pathlib import Path
 
 import click
 
-from radar_ekf.arguments import check_chunk_runs, check_runs, check_workers
 from radar_ekf.cli.common import (
     cannot_write,
     check_chunk_memory,
@@ -30,6 +29,7 @@ from radar_ekf.cli.common import (
 )
 from radar_ekf.cli.progress import TerminalProgress
 from radar_ekf.errors import InputError
+from radar_ekf.experiments.arguments import check_chunk_runs, check_runs, check_workers
 
 
 @click.command()

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import click
 
-from radar_ekf.arguments import check_run_index
 from radar_ekf.cli.common import (
     cannot_write,
     check_replaceable,
@@ -28,9 +27,10 @@ from radar_ekf.cli.common import (
     write_report,
 )
 from radar_ekf.errors import InputError
+from radar_ekf.experiments.arguments import check_run_index
 
 if typing.TYPE_CHECKING:
-    from radar_ekf.measurements import Measurements
+    from radar_ekf.sensor.measurement_files import Measurements
 
 
 @click.command()
@@ -80,8 +80,8 @@ def simulate(
     except InputError as exc:
         fail(exc.line())
 
-    from radar_ekf.measurements import measurements_csv, truth_csv, write_simulation
-    from radar_ekf.simulate import simulate as simulate_run
+    from radar_ekf.experiments.simulation import simulate as simulate_run
+    from radar_ekf.sensor.measurement_files import measurements_csv, truth_csv, write_simulation
 
     sim = simulate_run(scenario, run_index)
     texts = (
@@ -134,8 +134,8 @@ def track(
 ) -> None:
     """Filter recorded measurements (the CSV format in docs/commands.md) with the configured filter."""
     started = time.perf_counter()
-    from radar_ekf.measurements import read_measurements
     from radar_ekf.scenario.loading import load_track_config
+    from radar_ekf.sensor.measurement_files import read_measurements
 
     try:
         config = load_track_config(Path(config_file))

@@ -10,7 +10,6 @@ from typing import Any
 
 import click
 
-from radar_ekf.arguments import check_chunk_runs, check_runs
 from radar_ekf.cli.common import (
     cannot_write,
     check_chunk_memory,
@@ -32,6 +31,7 @@ from radar_ekf.cli.common import (
 )
 from radar_ekf.cli.progress import TerminalProgress
 from radar_ekf.errors import InputError
+from radar_ekf.experiments.arguments import check_chunk_runs, check_runs
 
 
 @click.command()

@@ -11,8 +11,6 @@ from pathlib import Path
 
 import click
 
-from radar_ekf.arguments import check_workers
-from radar_ekf.atomic import staged_directory, write_text_atomic
 from radar_ekf.cli.common import (
     cannot_write,
     check_writable,
@@ -28,8 +26,10 @@ from radar_ekf.cli.common import (
 )
 from radar_ekf.cli.progress import TerminalProgress
 from radar_ekf.errors import InputError
+from radar_ekf.experiments.arguments import check_workers
 from radar_ekf.experiments.results_folder import held_results, held_results_line
 from radar_ekf.experiments.study_storage import META_FILE, STUDY_FILE, check_results, check_storage, meta_text
+from radar_ekf.files.atomic import staged_directory, write_text_atomic
 
 
 @click.command()

@@ -20,9 +20,9 @@ MAX_SHOWN = 20  # problems listed per file
 def validate(scenario_files: tuple[str, ...]) -> None:
     """Check scenario, sweep or study files without running them: one line per problem, exit 2 if any."""
     from radar_ekf.experiments.filter_choice import default_filters
+    from radar_ekf.experiments.geometry_check import geometry_problems
     from radar_ekf.experiments.memory import kept_runs_problems, memory_problems
     from radar_ekf.experiments.sweep_plan import is_sweep_data, load_sweep
-    from radar_ekf.geometry_check import geometry_problems
     from radar_ekf.scenario.loading import check_scenario_file
     from radar_ekf.scenario.study_loading import is_study_data, load_study
     from radar_ekf.scenario.yaml_safe import read_yaml

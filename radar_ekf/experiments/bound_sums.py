@@ -7,13 +7,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from radar_ekf.bounds import Bound
+from radar_ekf.evaluation.bounds import Bound
+from radar_ekf.evaluation.reduction import add_in_run_order
 from radar_ekf.experiments.bounds import run_bounds, scenario_bounds
+from radar_ekf.experiments.simulation import BatchSimulation, planned_targets, realised_scenario, simulate_batch
 from radar_ekf.experiments.single import filter_setups
 from radar_ekf.geometry import FloatArray
-from radar_ekf.reduction import add_in_run_order
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import BatchSimulation, planned_targets, realised_scenario, simulate_batch
 
 
 def first_run_bounds(scenario: Scenario, prefix: tuple[int, ...] = ()) -> list[Bound]:

@@ -17,12 +17,12 @@ from __future__ import annotations
 import numpy as np
 
 from radar_ekf import portable
-from radar_ekf.bounds import Bound, information_recursion_runs, maneuver_departures, measurement_jacobians
+from radar_ekf.evaluation.bounds import Bound, information_recursion_runs, maneuver_departures, measurement_jacobians
+from radar_ekf.experiments.simulation import in_coverage, maneuver_intervals, noise_free_truth
 from radar_ekf.filters.base import FilterSetup
+from radar_ekf.filters.models import DIM_X, measurement_noise, process_noise
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_X, measurement_noise, process_noise
 from radar_ekf.scenario.schema import Scenario, radar_sigmas
-from radar_ekf.simulate import in_coverage, maneuver_intervals, noise_free_truth
 
 
 def white_noise_steps(t: FloatArray, sigma: float) -> FloatArray:
@@ -108,7 +108,7 @@ def run_bounds(
 def clutter_information_factor(scenario: Scenario) -> float:
     """q of clutter_bound.py for the scenario's clutter density (whitened by R: lambda
     sigma_r sigma_b sigma_e), ``radar.p_detect`` and ``radar.clutter.bound_gate_probability``."""
-    from radar_ekf.clutter_bound import information_reduction_factor
+    from radar_ekf.evaluation.clutter_bound import information_reduction_factor
 
     radar = scenario.radar
     assert radar.clutter is not None

@@ -22,18 +22,18 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from radar_ekf.bounds import Bound
-from radar_ekf.detector import DetectorSettings
+from radar_ekf.evaluation.bounds import Bound
+from radar_ekf.evaluation.metrics import DetectorColumns, detection_delays, detector_columns_by_run, time_quantiles
 from radar_ekf.experiments.bound_sums import BoundSums
 from radar_ekf.experiments.executors import describe, executor_for, worker_count
 from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for, resolved_filters
 from radar_ekf.experiments.filter_runs import run_filter
 from radar_ekf.experiments.kernel_warmup import compile_kernels
 from radar_ekf.experiments.monte_carlo import FilterSummary, Progress, stream_runs, summaries_envelope
+from radar_ekf.experiments.simulation import BatchSimulation, jittered_times, maneuver_intervals
+from radar_ekf.filters.detector import DetectorSettings
 from radar_ekf.geometry import FloatArray
-from radar_ekf.metrics import DetectorColumns, detection_delays, detector_columns_by_run, time_quantiles
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import BatchSimulation, jittered_times, maneuver_intervals
 
 
 @dataclass

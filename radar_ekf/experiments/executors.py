@@ -26,8 +26,8 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from multiprocessing import get_context
 from typing import Any
 
-from radar_ekf.arguments import DASK_EXTRA, LOCAL, check_cluster
 from radar_ekf.errors import InputError
+from radar_ekf.experiments.arguments import DASK_EXTRA, LOCAL, check_cluster
 from radar_ekf.version import __version__
 
 

@@ -8,7 +8,6 @@ import math
 import typing
 from dataclasses import dataclass
 
-from radar_ekf.detector import DetectorSettings
 from radar_ekf.filters.base import (
     ASSOCIATION_METHODS,
     NEAREST_NEIGHBOUR,
@@ -16,6 +15,7 @@ from radar_ekf.filters.base import (
     ImmSettings,
     TurnModel,
 )
+from radar_ekf.filters.detector import DetectorSettings
 from radar_ekf.scenario.filter_entries import (
     DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS,
     DEFAULT_TURN_RATE_NOISE_DPS2,

@@ -10,14 +10,14 @@ from concurrent.futures import Executor
 
 import numpy as np
 
+from radar_ekf.evaluation.metrics import nees
 from radar_ekf.experiments.executors import result_of
 from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for
+from radar_ekf.experiments.simulation import BatchSimulation
 from radar_ekf.experiments.single import ADAPTIVE, FIXED, detector_settings, filter_setups
 from radar_ekf.filters.base import BatchTrack, FilterSetup, FilterTrack
 from radar_ekf.geometry import FloatArray
-from radar_ekf.metrics import nees
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import BatchSimulation
 
 
 def scenario_filter(scenario: Scenario, name: str) -> ResolvedFilter:

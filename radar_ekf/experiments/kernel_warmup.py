@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from radar_ekf.experiments.executors import executor_for
 from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for
 from radar_ekf.filters import compile_notice
-from radar_ekf.models import DIM_CT, DIM_X
+from radar_ekf.filters.models import DIM_CT, DIM_X
 from radar_ekf.scenario.schema import Scenario
 
 # Relative compile times (measured: the IMM's kernel takes twice an EKF's), longest first.
@@ -46,7 +46,7 @@ def _fill_cache(scenario: Scenario, family: Sequence[ResolvedFilter]) -> None:
     """In a worker: one run filtered with each filter of ``family`` on the fast engine, one
     after the other (their kernels compiled and written to numba's cache)."""
     from radar_ekf.experiments.filter_runs import run_filter
-    from radar_ekf.simulate import simulate_batch
+    from radar_ekf.experiments.simulation import simulate_batch
 
     batch = simulate_batch(scenario, [0])
     for resolved in family:

@@ -90,9 +90,9 @@ def memory_available() -> tuple[float, str]:
 
 
 def _steps(scenario: Scenario) -> int:
-    from radar_ekf.sampling import sample_times
+    from radar_ekf.truth.scan_times import sample_times
 
-    return len(sample_times(scenario))
+    return len(sample_times(scenario.duration_s, scenario.radar.dt_s))
 
 
 def _false_alarms_per_scan(scenario: Scenario) -> float:
@@ -112,7 +112,7 @@ def chunk_bytes(scenario: Scenario, chunk_runs: int) -> float:
 def bound_score_bytes(scenario: Scenario) -> float:
     """What the clutter bound's information reduction factor holds (clutter_bound.scan_scores:
     IRF_SAMPLES scans, each with its false alarms inside the bound's gate)."""
-    from radar_ekf.clutter_bound import IRF_SAMPLES
+    from radar_ekf.evaluation.clutter_bound import IRF_SAMPLES
     from radar_ekf.stats import chi2_quantile
 
     clutter = scenario.radar.clutter

@@ -20,15 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from radar_ekf.bounds import Bound
-from radar_ekf.experiments.bound_sums import BoundSums
-from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for
-from radar_ekf.experiments.filter_runs import run_filter, scenario_filter
-from radar_ekf.experiments.single import filters_to_run, tolerances_of
-from radar_ekf.filters.base import FAILURE_REASONS, BatchTrack, FilterSetup
-from radar_ekf.geometry import FloatArray
-from radar_ekf.initialise import earliest_start
-from radar_ekf.metrics import (
+from radar_ekf.evaluation.bounds import Bound
+from radar_ekf.evaluation.metrics import (
     PARAMETERS,
     PHASES,
     DetectorColumns,
@@ -37,17 +30,24 @@ from radar_ekf.metrics import (
     parameter_errors,
     target_parameters,
 )
-from radar_ekf.phases import Intervals, run_phase_masks
-from radar_ekf.reduction import PhaseSums, ProbabilityHistograms, StepSums, run_phase_sums, squared_errors
-from radar_ekf.scenario.clutter import TrackLoss
-from radar_ekf.scenario.schema import Scenario, radar_sigmas
-from radar_ekf.simulate import (
+from radar_ekf.evaluation.phases import Intervals, run_phase_masks
+from radar_ekf.evaluation.reduction import PhaseSums, ProbabilityHistograms, StepSums, run_phase_sums, squared_errors
+from radar_ekf.evaluation.track_loss import track_losses
+from radar_ekf.experiments.bound_sums import BoundSums
+from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for
+from radar_ekf.experiments.filter_runs import run_filter, scenario_filter
+from radar_ekf.experiments.simulation import (
     BatchSimulation,
     jittered_times,
     maneuver_intervals,
     simulate_batch,
 )
-from radar_ekf.track_loss import track_losses
+from radar_ekf.experiments.single import filters_to_run, tolerances_of
+from radar_ekf.filters.base import FAILURE_REASONS, BatchTrack, FilterSetup
+from radar_ekf.filters.initialise import earliest_start
+from radar_ekf.geometry import FloatArray
+from radar_ekf.scenario.clutter import TrackLoss
+from radar_ekf.scenario.schema import Scenario, radar_sigmas
 
 CHUNK_BYTES = 96 * 2**20  # working set of one chunk: truth, measurements, a track and its metrics
 BYTES_PER_RUN_STEP = 8 * 64  # ~64 float64 per run and sample while a chunk is evaluated (measured)

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from radar_ekf.errors import InputError
-from radar_ekf.input_files import read_json_object
+from radar_ekf.files.inputs import read_json_object
 
 META_FILES = ("compare.json", "run.json", "tune.json")  # the file naming what made a results folder
 

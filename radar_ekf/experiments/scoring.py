@@ -14,11 +14,11 @@ import typing
 import numpy as np
 import pandas as pd
 
+from radar_ekf.evaluation.metrics import detection_delays, time_quantiles
+from radar_ekf.evaluation.phases import PHASE_NAMES, settled_steps
 from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.monte_carlo import FilterSummary
 from radar_ekf.geometry import FloatArray
-from radar_ekf.metrics import detection_delays, time_quantiles
-from radar_ekf.phases import PHASE_NAMES, settled_steps
 from radar_ekf.stats import finite_mean
 
 

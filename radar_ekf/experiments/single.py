@@ -8,16 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from radar_ekf.bounds import Bound
-from radar_ekf.detector import DetectorSettings
 from radar_ekf.errors import InputError
-from radar_ekf.experiments.bounds import scenario_bounds
-from radar_ekf.filters.base import AssociationSettings, FilterSetup, FilterTrack, TurnModel
-from radar_ekf.filters.reference.ekf import run_filterpy_ekf
-from radar_ekf.geometry import FloatArray
-from radar_ekf.initialise import initial_estimates
-from radar_ekf.measurements import Measurements
-from radar_ekf.metrics import (
+from radar_ekf.evaluation.bounds import Bound
+from radar_ekf.evaluation.metrics import (
     ConvergenceRow,
     DetectorRates,
     convergence_table,
@@ -28,9 +21,16 @@ from radar_ekf.metrics import (
     phase_masks,
     target_parameters,
 )
-from radar_ekf.models import measurement_noise
+from radar_ekf.experiments.bounds import scenario_bounds
+from radar_ekf.experiments.simulation import Simulation, realised_scenario, simulate
+from radar_ekf.filters.base import AssociationSettings, FilterSetup, FilterTrack, TurnModel
+from radar_ekf.filters.detector import DetectorSettings
+from radar_ekf.filters.initialise import initial_estimates
+from radar_ekf.filters.models import measurement_noise
+from radar_ekf.filters.reference.ekf import run_filterpy_ekf
+from radar_ekf.geometry import FloatArray
 from radar_ekf.scenario.schema import Scenario, TrackConfig
-from radar_ekf.simulate import Simulation, realised_scenario, simulate
+from radar_ekf.sensor.measurement_files import Measurements
 
 ADAPTIVE = "adaptive_q"
 

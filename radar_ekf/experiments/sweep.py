@@ -21,14 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from radar_ekf.atomic import remove_stale_temporaries, write_text_atomic
 from radar_ekf.errors import InputError
+from radar_ekf.evaluation.metrics import time_quantiles
 from radar_ekf.experiments.executors import executor_for, result_of
 from radar_ekf.experiments.filter_choice import resolved_filters
 from radar_ekf.experiments.monte_carlo import FilterSummary, MonteCarloResult, run_monte_carlo
 from radar_ekf.experiments.sweep_plan import LEGACY_FILTERS, Cell, Sweep
-from radar_ekf.input_files import read_json_object
-from radar_ekf.metrics import time_quantiles
+from radar_ekf.files.atomic import remove_stale_temporaries, write_text_atomic
+from radar_ekf.files.inputs import read_json_object
 from radar_ekf.stats import finite_mean
 
 SETTLE_STEPS = 20  # time averages and consistency shares start after the first 20 estimates

@@ -23,8 +23,8 @@ from pydantic import Field
 
 from radar_ekf.errors import InputError
 from radar_ekf.experiments.filter_choice import default_filters
+from radar_ekf.experiments.geometry_check import geometry_problems
 from radar_ekf.experiments.memory import memory_problems
-from radar_ekf.geometry_check import geometry_problems
 from radar_ekf.scenario.fields import StrictModel
 from radar_ekf.scenario.loading import validate_data
 from radar_ekf.scenario.overrides import parse_dotted_path, set_checked

@@ -36,6 +36,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from radar_ekf.errors import InputError
+from radar_ekf.evaluation.metrics import PARAMETERS, time_quantiles
+from radar_ekf.evaluation.phases import PHASE_NAMES, run_phase_masks
+from radar_ekf.evaluation.reduction import PhaseSums
 from radar_ekf.experiments.bound_sums import BoundSums
 from radar_ekf.experiments.filter_choice import ResolvedFilter, resolve_filter
 from radar_ekf.experiments.filter_runs import run_filter
@@ -45,15 +48,12 @@ from radar_ekf.experiments.monte_carlo import (
     default_chunk_runs,
     true_parameters,
 )
-from radar_ekf.initialise import earliest_start
-from radar_ekf.metrics import PARAMETERS, time_quantiles
-from radar_ekf.phases import PHASE_NAMES, run_phase_masks
-from radar_ekf.reduction import PhaseSums
+from radar_ekf.experiments.simulation import BatchSimulation, jittered_times, simulate_batch
+from radar_ekf.filters.initialise import earliest_start
 from radar_ekf.scenario.filter_entries import FilterEntry
 from radar_ekf.scenario.schema import Reference, Scenario
 from radar_ekf.scenario.study import Objective, QuantityObjective
 from radar_ekf.scenario.study_loading import with_values
-from radar_ekf.simulate import BatchSimulation, jittered_times, simulate_batch
 
 Value = float | int | str
 PRUNING_STEPS = 4  # the tuning runs in (at least) this many chunks: a trial's objective so far after each

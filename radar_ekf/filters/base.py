@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from radar_ekf.detector import DetectorSettings
+from radar_ekf.filters.detector import DetectorSettings
+from radar_ekf.filters.models import DIM_CT, DIM_X
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_CT, DIM_X
 from radar_ekf.stats import chi2_quantile
 
 # Why a filter run stopped (failed_reason); 0 = it did not.

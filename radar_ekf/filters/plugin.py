@@ -33,10 +33,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from radar_ekf.detector import DetectorSettings
 from radar_ekf.filters.base import FAILED_PLUGIN, FilterSetup, FilterTrack, empty_track
+from radar_ekf.filters.detector import DetectorSettings
+from radar_ekf.filters.models import DIM_X, DIM_Z, process_noise
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_X, DIM_Z, process_noise
 
 
 @dataclass(frozen=True)

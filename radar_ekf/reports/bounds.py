@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from radar_ekf.bounds import Bound
+from radar_ekf.evaluation.bounds import Bound
 from radar_ekf.geometry import FloatArray
 
 BOUND_COLUMNS = ["t", "bound", "pos_rmse_bound_m", "vel_rmse_bound_mps"]

@@ -1,7 +1,7 @@
 """Errors run by run, and grouped by what the runs drew: which tracker holds up on which turns.
 
 ``run_errors.csv`` holds each run's phase RMSEs per filter (from
-:func:`radar_ekf.reduction.run_phase_sums`). For a random scenario, ``by_draw.csv`` pools them
+:func:`radar_ekf.evaluation.reduction.run_phase_sums`). For a random scenario, ``by_draw.csv`` pools them
 over groups of runs, field by drawn field: one group per option of a ``choice``, else up to
 :data:`MAX_GROUPS` groups of nearly equal size, ordered by the drawn value (at least
 :data:`MIN_RUNS_PER_GROUP` runs each). A group's RMSE is pooled as compare.csv's is,
@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from radar_ekf.evaluation.phases import PHASE_NAMES
 from radar_ekf.experiments.compare import CompareResult
-from radar_ekf.phases import PHASE_NAMES
 from radar_ekf.reports.common import fmt_num
 from radar_ekf.scenario.random_fields import RandomField, flight_of
 

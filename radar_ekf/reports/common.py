@@ -12,7 +12,7 @@ import pandas as pd
 from radar_ekf.experiments.single import ADAPTIVE, FIXED
 from radar_ekf.scenario.random_fields import Value, draw_values, idle_paths
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import run_seed
+from radar_ekf.scenario.seeds import run_seed
 
 FILTER_LABELS = {ADAPTIVE: "Adaptive Q", FIXED: "Fixed Q"}
 
@@ -35,9 +35,9 @@ def library_versions() -> dict[str, str]:
 
 def recordings_json(scenario: Scenario) -> dict[str, object]:
     """``{"recordings": [...]}`` for a recorded target (each file, the format read and the
-    columns of an open format read past, recorded/truth.recordings_read), else nothing."""
-    from radar_ekf.recorded.truth import recordings_read
+    columns of an open format read past, truth/recorded.recordings_read), else nothing."""
     from radar_ekf.scenario.recording import RecordedTarget
+    from radar_ekf.truth.recorded import recordings_read
 
     target = scenario.target
     return {"recordings": recordings_read(target)} if isinstance(target, RecordedTarget) else {}

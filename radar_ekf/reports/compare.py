@@ -12,15 +12,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from radar_ekf.atomic import staged_directory, write_text_atomic
+from radar_ekf.evaluation.track_loss import lost_share_by_step
 from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import compare_table
+from radar_ekf.files.atomic import staged_directory, write_text_atomic
 from radar_ekf.reports.bounds import bound_columns, bounds_table
 from radar_ekf.reports.by_draw import by_draw_table, write_run_errors
 from radar_ekf.reports.common import draws_frame, library_versions, recordings_json
 from radar_ekf.reports.compare_summary import compare_markdown
-from radar_ekf.track_loss import lost_share_by_step
 
 
 def steps_table(result: CompareResult) -> pd.DataFrame:

@@ -7,10 +7,10 @@ import math
 
 import pandas as pd
 
+from radar_ekf.evaluation.phases import PHASE_NAMES
 from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.filter_choice import describe_association
 from radar_ekf.experiments.scoring import figure
-from radar_ekf.phases import PHASE_NAMES
 from radar_ekf.reports.common import fmt_num, fmt_pct
 from radar_ekf.scenario.schema import radar_sigmas
 

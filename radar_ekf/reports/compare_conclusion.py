@@ -12,7 +12,7 @@ import pandas as pd
 from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import figure
-from radar_ekf.models import DIM_X
+from radar_ekf.filters.models import DIM_X
 from radar_ekf.reports.common import fmt_num, fmt_pct
 
 

@@ -52,7 +52,7 @@ def recorded_sentence(maneuvers: list[tuple[float, float]]) -> str:
     """A recorded flight's manoeuvres, found in its truth: how many, how long in all."""
     total = sum(end - start for start, end in maneuvers)
     return (f" The target is a recorded flight: {len(maneuvers)} manoeuvres found in its truth "
-            f"(recorded/maneuvers.py), {total:.0f} s in all, the first from {maneuvers[0][0]:g} s; "
+            f"(truth/maneuvers.py), {total:.0f} s in all, the first from {maneuvers[0][0]:g} s; "
             "'during' pools them all, 'after' is the time outside them from the first one on, and 'the turn' "
             "below means the first one. Its truth is what ADS-B reported, smoothed: errors below about 30 m "
             "in position are not meaningful against it (data/flights/README.md).")  # fmt: skip
@@ -63,7 +63,7 @@ def drawn_flights_sentence(result: CompareResult) -> str:
     spans = next(iter(result.filters.values())).maneuver_spans
     counts = np.isfinite(spans[:, :, 0]).sum(axis=1) if spans.size else np.zeros(result.runs)
     return (f" The targets are recorded flights, a window of one drawn per run: each run's manoeuvres are found "
-            f"in its own truth (recorded/maneuvers.py; {np.median(counts):g} per run on median, "
+            f"in its own truth (truth/maneuvers.py; {np.median(counts):g} per run on median, "
             f"{int(counts.min())} to {int(counts.max())}), 'during' pools them all and 'after' is the time "
             "outside them from each run's first one on. Its truth is what ADS-B reported, smoothed: errors below "
             "about 30 m in position are not meaningful against it (data/flights/README.md)."

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from radar_ekf.atomic import write_text_atomic
+from radar_ekf.evaluation.metrics import PARAMETERS, PHASES
 from radar_ekf.experiments.monte_carlo import FilterSummary, MonteCarloResult
-from radar_ekf.metrics import PARAMETERS, PHASES
+from radar_ekf.files.atomic import write_text_atomic
 from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS, draws_frame, randomness_sentence
 
 SETTLE_STEPS = 20  # consistency shares are counted after the first 20 estimates (initial transient)

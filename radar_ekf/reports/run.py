@@ -2,7 +2,7 @@
 
 Tables are built once from the run's arrays (no per-step pandas work in the filter loop)
 and the plots are drawn from those same tables, so every picture has its numbers beside it.
-The folder is staged and renamed into place (:mod:`radar_ekf.atomic`).
+The folder is staged and renamed into place (:mod:`radar_ekf.files.atomic`).
 """
 
 from __future__ import annotations
@@ -19,17 +19,17 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from radar_ekf.atomic import staged_directory, write_text_atomic
+from radar_ekf.evaluation.metrics import PARAMETERS, UNITS, parameter_sigmas
 from radar_ekf.experiments.single import FilterRun, RunResult
+from radar_ekf.files.atomic import staged_directory, write_text_atomic
 from radar_ekf.filters.base import FilterTrack
+from radar_ekf.filters.models import STATE_NAMES, process_noise
 from radar_ekf.geometry import wrap_360
-from radar_ekf.measurements import geodetic_from_enu
-from radar_ekf.metrics import PARAMETERS, UNITS, parameter_sigmas
-from radar_ekf.models import STATE_NAMES, process_noise
 from radar_ekf.reports.bounds import bounds_table
 from radar_ekf.reports.common import FILTER_LABELS, library_versions, recordings_json
 from radar_ekf.reports.run_summary import summary_markdown
 from radar_ekf.scenario.schema import Origin
+from radar_ekf.sensor.measurement_files import geodetic_from_enu
 from radar_ekf.version import __version__
 
 

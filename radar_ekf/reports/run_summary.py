@@ -10,9 +10,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from radar_ekf.evaluation.metrics import PARAMETERS, PHASES, UNITS, mean_chi2_band
 from radar_ekf.experiments.single import ADAPTIVE, FIXED, FilterRun, RunResult, tolerances_of
-from radar_ekf.metrics import PARAMETERS, PHASES, UNITS, mean_chi2_band
-from radar_ekf.models import DIM_Z
+from radar_ekf.filters.models import DIM_Z
 from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS, fmt_drawn, randomness_sentence
 from radar_ekf.stats import finite_max
 

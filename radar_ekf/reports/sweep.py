@@ -12,9 +12,9 @@ from typing import Any
 
 import pandas as pd
 
-from radar_ekf.atomic import write_text_atomic
 from radar_ekf.experiments.sweep import sweep_rows
 from radar_ekf.experiments.sweep_plan import Sweep
+from radar_ekf.files.atomic import write_text_atomic
 from radar_ekf.reports.common import FILTER_LABELS, PHASE_LABELS, library_versions
 from radar_ekf.version import __version__
 

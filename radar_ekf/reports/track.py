@@ -12,15 +12,15 @@ from typing import Any, TextIO
 import numpy as np
 import pandas as pd
 
-from radar_ekf.atomic import staged_directory, write_text_atomic
+from radar_ekf.evaluation.metrics import PARAMETERS, UNITS, mean_chi2_band, parameter_sigmas, target_parameters
 from radar_ekf.experiments.single import TrackedFilter, TrackResult
+from radar_ekf.files.atomic import staged_directory, write_text_atomic
 from radar_ekf.filters.base import FilterTrack
-from radar_ekf.measurements import geodetic_from_enu
-from radar_ekf.metrics import PARAMETERS, UNITS, mean_chi2_band, parameter_sigmas, target_parameters
-from radar_ekf.models import DIM_Z, STATE_NAMES, process_noise
+from radar_ekf.filters.models import DIM_Z, STATE_NAMES, process_noise
 from radar_ekf.reports.common import FILTER_LABELS, library_versions
 from radar_ekf.reports.run import filter_columns, measurement_columns, sigma_and_geodetic_columns
 from radar_ekf.scenario.schema import Origin
+from radar_ekf.sensor.measurement_files import geodetic_from_enu
 from radar_ekf.version import __version__
 
 

@@ -13,10 +13,10 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from radar_ekf.atomic import write_text_atomic
+from radar_ekf.evaluation.metrics import PARAMETERS
+from radar_ekf.evaluation.phases import PHASE_NAMES
 from radar_ekf.experiments.tuning_study import Candidate, TuneResult, untuned_values
-from radar_ekf.metrics import PARAMETERS
-from radar_ekf.phases import PHASE_NAMES
+from radar_ekf.files.atomic import write_text_atomic
 from radar_ekf.reports.common import fmt_num
 from radar_ekf.scenario.study import objective_label
 from radar_ekf.scenario.study_loading import SCENARIO, SECTIONS

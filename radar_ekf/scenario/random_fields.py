@@ -15,7 +15,7 @@ The loader (scenario/loading.py) takes the distributions out of the raw data
 the midpoint, ``normal``: the mean, ``choice``: the first option) and with each field at the
 ends of its range, alone and (up to :data:`MAX_CORNERS` combinations) together, and records
 them on the scenario as ``random_fields``. Run ``i`` draws its values from child
-:data:`RANDOM_FIELDS_STREAM` of its own seed (simulate.run_seed), a stream no other draw uses:
+:data:`RANDOM_FIELDS_STREAM` of its own seed (scenario/seeds.py), a stream no other draw uses:
 the same values whatever ``--runs``, ``--jobs`` or chunking, and the measurement noise of run
 ``i`` is the same as without the distributions.
 """
@@ -31,11 +31,11 @@ import numpy as np
 from pydantic import Field
 
 from radar_ekf.scenario.fields import StrictModel
+from radar_ekf.scenario.seeds import RANDOM_FIELDS_STREAM
 
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 DISTRIBUTION_KEYS = (*DISTRIBUTIONS, "truncate")
 RANDOM_SECTIONS = ("target",)
-RANDOM_FIELDS_STREAM = 4  # a run's seed's children 0-3 are truth noise, measurements, misses, GPS
 MIN_TRUNCATED_MASS = 0.01  # a truncation keeping less of the normal than this is refused (rejection cost)
 MAX_CORNERS = 256  # combinations of range ends checked together; more fields are checked one by one
 MAX_CHOICES = 100

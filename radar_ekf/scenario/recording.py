@@ -1,6 +1,6 @@
 """The schema of a recorded target (an aircraft's ADS-B trajectory as the truth), of a ground
 radar's site and of its coverage: the parts of a scenario that real flights add. Data only:
-the file is read by :mod:`radar_ekf.recorded` when the truth is made."""
+the file is read by :mod:`radar_ekf.truth.recorded` when the truth is made."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from radar_ekf.scenario.fields import StrictModel
 
 
 class ManeuverDetection(StrictModel):
-    """Thresholds that find manoeuvres in a recorded truth (recorded/maneuvers.py): a sample
+    """Thresholds that find manoeuvres in a recorded truth (truth/maneuvers.py): a sample
     manoeuvres while its turn rate, horizontal (along-track) acceleration or vertical
     acceleration exceeds its threshold; runs of such samples shorter than ``min_duration_s``
     are dropped and calmer spells shorter than it are bridged."""
@@ -64,7 +64,7 @@ FLIGHT_NAME = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"  # no '.': a flight's name is 
 
 
 class RecordedTarget(StrictModel):
-    """A target whose truth is a recorded trajectory (recorded/truth.py), not legs and turns:
+    """A target whose truth is a recorded trajectory (truth/recorded.py), not legs and turns:
     one ``recording``, or named ``flights`` and the ``flight`` flown, which a scenario may draw
     per run (``flight: {choice: [a, b]}``, scenario/random_fields.py) for a comparison over flights."""
 
@@ -108,7 +108,7 @@ class RecordedTarget(StrictModel):
 
     @property
     def maneuvers(self) -> list[object]:
-        """No declared manoeuvres: they are found in the truth (recorded/maneuvers.py)."""
+        """No declared manoeuvres: they are found in the truth (truth/maneuvers.py)."""
         return []
 
     @property
@@ -118,7 +118,7 @@ class RecordedTarget(StrictModel):
 
 
 class Coverage(StrictModel):
-    """Where the radar sees (recorded/coverage.py): within ``max_range_m``, above the horizon of
+    """Where the radar sees (sensor/coverage.py): within ``max_range_m``, above the horizon of
     an Earth of ``earth_radius_factor`` times its radius (4/3: standard refraction) and at least
     ``min_elevation_deg`` above it. Outside, no detection."""
 

@@ -11,7 +11,7 @@ from typing import Any
 import yaml
 
 from radar_ekf.errors import InputError
-from radar_ekf.input_files import read_input_text
+from radar_ekf.files.inputs import read_input_text
 
 # libyaml's parser when PyYAML was built with it (its wheels are): a 1 MiB file in a second,
 # where the pure-Python one takes tens of seconds.

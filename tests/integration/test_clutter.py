@@ -70,8 +70,8 @@ def test_simulate_writes_scans_that_track_reads_back(tmp_path: Path) -> None:
     file read back holds the simulation's detections to the written digits; a file whose first
     two scans alone are marked (a recorded file with a cue) is tracked by a PDAF from the
     example config on both engines, which agree to 1e-6 m."""
-    from radar_ekf.measurements import read_measurements
-    from radar_ekf.simulate import simulate
+    from radar_ekf.experiments.simulation import simulate
+    from radar_ekf.sensor.measurement_files import read_measurements
 
     meas = tmp_path / "meas.csv"
     result = invoke("simulate", CLUTTER, "--out", meas, "--set", "duration_s=120", "--set", "target.maneuvers=[]")

@@ -7,12 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from radar_ekf.detector import DetectorSettings, FadingMemoryChi2Detector, fading_threshold
+from radar_ekf.experiments.simulation import simulate_batch
 from radar_ekf.experiments.single import filter_setups
+from radar_ekf.filters.detector import DetectorSettings, FadingMemoryChi2Detector, fading_threshold
 from radar_ekf.filters.fast.ekf import run_fast_ekf
 from radar_ekf.filters.reference.ekf import run_filterpy_ekf
 from radar_ekf.scenario.loading import load_scenario
-from radar_ekf.simulate import simulate_batch
 from tests.conftest import SCENARIOS
 
 pytestmark = pytest.mark.slow  # statistical: thousands of decisions per bound

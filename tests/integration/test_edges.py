@@ -9,11 +9,11 @@ from typing import Any
 import numpy as np
 import pytest
 
+from radar_ekf.evaluation.metrics import mean_chi2_band
 from radar_ekf.experiments.monte_carlo import run_monte_carlo, setups_and_track
+from radar_ekf.experiments.simulation import simulate_batch
 from radar_ekf.experiments.single import FIXED
-from radar_ekf.metrics import mean_chi2_band
 from radar_ekf.scenario.loading import scenario_from_data
-from radar_ekf.simulate import simulate_batch
 
 RUNS = 30
 ALPHA = 1e-7  # with 30 runs x a few hundred decisions, a consistent filter flags with odds < 1e-3

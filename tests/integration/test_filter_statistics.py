@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from radar_ekf.evaluation.metrics import mean_chi2_band
 from radar_ekf.experiments.single import ADAPTIVE, FIXED, run_single
-from radar_ekf.metrics import mean_chi2_band
 from radar_ekf.scenario.loading import scenario_from_data
 from radar_ekf.scenario.schema import Scenario
 from radar_ekf.stats import chi2_quantile

@@ -1,7 +1,7 @@
 """Hostile files for every reader (issue 30): each class of bad file answers with one line on
 stderr naming the file (and the row or column where known), exit code 2, nothing written and
 no traceback, within seconds; the heavy classes also under a 3 GB address-space limit. The
-readers go through one guarded way in (radar_ekf/input_files.py)."""
+readers go through one guarded way in (radar_ekf/files/inputs.py)."""
 
 from __future__ import annotations
 
@@ -21,9 +21,9 @@ from click.testing import CliRunner
 
 from radar_ekf.cli import main
 from radar_ekf.errors import InputError
-from radar_ekf.input_files import LIMITS, read_input_text
-from radar_ekf.measurements import read_measurements
-from radar_ekf.recorded.readers import read_flight
+from radar_ekf.files.inputs import LIMITS, read_input_text
+from radar_ekf.sensor.measurement_files import read_measurements
+from radar_ekf.truth.flight_readers import read_flight
 from tests.conftest import DATA, ROOT, SCENARIOS
 
 FLIGHT = ROOT / "data" / "flights" / "belevingsvlucht.json.gz"
@@ -129,7 +129,7 @@ def test_a_file_past_its_kinds_limit_is_refused_from_its_size_before_reading(
 
 
 def test_members_of_a_gzip_file_are_read_in_turn() -> None:
-    from radar_ekf.input_files import gunzip_bounded
+    from radar_ekf.files.inputs import gunzip_bounded
 
     two = gzip.compress(b"ab", mtime=0) + gzip.compress(b"cd", mtime=0) + b"\x00" * 8
     assert gunzip_bounded(two, "f.gz", 100, "a recording") == b"abcd"
@@ -297,8 +297,8 @@ def test_a_path_with_a_nul_byte_is_one_line(tmp_path: Path) -> None:
 
 
 def test_an_open_format_reads_past_columns_it_does_not_use_and_lists_them(tmp_path: Path) -> None:
-    from radar_ekf.recorded.truth import recordings_read
     from radar_ekf.scenario.loading import load_scenario
+    from radar_ekf.truth.recorded import recordings_read
 
     rows = [dict(r, selected_altitude=30000, bds50_roll_deg=1.5) for r in records()]
     file = tmp_path / "recording.json"

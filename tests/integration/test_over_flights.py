@@ -15,8 +15,8 @@ from click.testing import CliRunner
 
 from radar_ekf.cli import main
 from radar_ekf.experiments.bound_sums import BoundSums
+from radar_ekf.experiments.simulation import simulate_batch
 from radar_ekf.scenario.loading import load_scenario, scenario_from_data
-from radar_ekf.simulate import simulate_batch
 from tests.conftest import ROOT
 
 FLIGHTS = ROOT / "data" / "flights"

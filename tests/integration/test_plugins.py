@@ -148,11 +148,11 @@ def test_the_filterpy_adapter_of_docs_plugins_works_as_written() -> None:
 
     import numpy as np
 
+    from radar_ekf.experiments.simulation import simulate_batch
     from radar_ekf.experiments.single import filter_setups
     from radar_ekf.filters.plugin import run_plugin_filter
     from radar_ekf.filters.reference.ekf import run_filterpy_ekf
     from radar_ekf.scenario.loading import load_scenario
-    from radar_ekf.simulate import simulate_batch
 
     code = re.findall(r"```python\n(.*?)```", (ROOT / "docs" / "plugins.md").read_text(), re.S)[-1]
     namespace: dict = {}

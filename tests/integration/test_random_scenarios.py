@@ -14,18 +14,18 @@ import pytest
 from click.testing import CliRunner
 
 from radar_ekf.cli import main
+from radar_ekf.evaluation.metrics import time_quantiles
 from radar_ekf.experiments.bounds import scenario_bounds
 from radar_ekf.experiments.compare import CompareResult, run_compare
 from radar_ekf.experiments.filter_choice import resolved_filters
 from radar_ekf.experiments.filter_runs import run_filter
 from radar_ekf.experiments.scoring import compare_table, figure
+from radar_ekf.experiments.simulation import realised_scenario, simulate_batch
 from radar_ekf.experiments.single import filter_setups
-from radar_ekf.metrics import time_quantiles
 from radar_ekf.reports.by_draw import by_draw_table, run_errors_table
 from radar_ekf.reports.common import draws_frame
 from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import realised_scenario, simulate_batch
 from tests.conftest import SCENARIOS
 
 RUNS = 8

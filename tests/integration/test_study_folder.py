@@ -279,11 +279,12 @@ def test_tune_refuses_the_results_of_a_study_of_its_name_and_another_definition(
 
 
 def test_tune_refuses_committed_results_of_another_study_without_tune_json(tmp_path: Path) -> None:
-    """Results written before tune.json (the committed studies): tune.md and best.yaml name
-    their study."""
+    """Results written before tune.json (a committed study, its tune.json taken away): tune.md
+    and best.yaml name their study."""
     out = tmp_path / "out"
     shutil.copytree(ROOT / "results" / "s2-imm-cv-ct", out)
-    assert not (out / "tune.json").exists() and not (out / "study.db").exists()
+    (out / "tune.json").unlink()
+    assert not (out / "study.db").exists()
     refused([study_file(tmp_path), "--out", out], tmp_path, "holds the results of the study 's2-imm-cv-ct' "
             "(tune.md), not 'alpha'")  # fmt: skip
 
@@ -340,12 +341,12 @@ def test_force_on_a_folder_it_cannot_clear_is_one_line_and_touches_nothing(
     parent.chmod(0o555)
     try:
         if os.geteuid() == 0:  # root writes anywhere: the kernel's refusal, as any other user gets it
-            import radar_ekf.atomic
+            import radar_ekf.files.atomic
 
             def denied(*args: Any, **kwargs: Any) -> str:
                 raise PermissionError(13, "Permission denied")
 
-            monkeypatch.setattr(radar_ekf.atomic.tempfile, "mkdtemp", denied)
+            monkeypatch.setattr(radar_ekf.files.atomic.tempfile, "mkdtemp", denied)
         refused([path, "--out", out, "--force"], tmp_path, "cannot replace the results folder (Permission denied)")
     finally:
         parent.chmod(0o755)

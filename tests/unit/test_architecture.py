@@ -3,6 +3,8 @@
 
 - data flows one way: a module imports only from its own stage or an earlier one
   (ARCHITECTURE.md, "Code map");
+- the whole ``Scenario`` stops at experiments/: a stage below takes the sections it needs
+  (the target's, the radar's), arrays and small settings, never the scenario;
 - each third-party engine is confined to the one package that adapts it;
 - no module is past the size that keeps it one role (shared/DESIGN.md: ~400 lines).
 """
@@ -19,27 +21,22 @@ PACKAGE = Path(__file__).resolve().parents[2] / "radar_ekf"
 # The stages in the order data flows through them; a module may import from its own stage
 # or an earlier one. Keys are module paths relative to the package, or package prefixes.
 STAGES: list[tuple[str, ...]] = [
-    ("version", "errors", "input_files", "atomic", "arguments", "stats", "portable", "geometry"),  # leaves
+    ("version", "errors", "stats", "portable", "geometry", "files"),  # leaves
     ("scenario",),
-    (
-        "models",
-        "detector",
-        "initialise",
-        "sampling",
-        "kinematics",
-        "recorded",
-        "simulate",
-        "geometry_check",
-        "measurements",
-        "clutter",
-    ),  # the maths and the data
-    ("filters",),
-    ("metrics", "phases", "reduction", "bounds", "clutter_bound", "track_loss"),
-    ("experiments",),
+    ("truth",),  # a target's motion at the scans: planned, recorded, its manoeuvres
+    ("sensor",),  # the radar: measurements, coverage, clutter, the measurement files
+    ("filters",),  # and the equations (models), the detectors and the initial estimate
+    ("evaluation",),  # metrics, phases, track loss, bounds, their reductions
+    ("experiments",),  # the only stage below the faces that sees a whole Scenario
     ("reports",),
     ("api", "cli"),  # the faces
     ("entry", "__main__", "__init__"),  # the console script and the package's face
 ]
+
+# What a stage below experiments/ may read of scenario/: sections of the schema (never the
+# Scenario itself), the recording, clutter and field types, and the table of a run's streams.
+SCENARIO_SECTIONS = ("schema", "recording", "clutter", "fields", "seeds")
+WHOLE_SCENARIO = "Scenario"
 
 # Third-party packages that only one place of the package may import.
 CONFINED: dict[str, tuple[str, ...]] = {
@@ -107,6 +104,42 @@ def test_imports_flow_one_way() -> None:
     assert not later, "imports that run back up the stages: " + "; ".join(later)
 
 
+def whole_scenario_uses(source: str) -> list[str]:
+    """What in ``source`` reaches a whole scenario: the name ``Scenario`` (imported, annotated
+    or an attribute), or a scenario/ module other than :data:`SCENARIO_SECTIONS` (its loading,
+    its overrides, its random fields, which each take or give the whole scenario)."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.alias) and node.name == WHOLE_SCENARIO:
+            found.append(f"import {WHOLE_SCENARIO}")
+        elif isinstance(node, ast.Name) and node.id == WHOLE_SCENARIO:
+            found.append(WHOLE_SCENARIO)
+        elif isinstance(node, ast.Attribute) and node.attr == WHOLE_SCENARIO:
+            found.append(f"...{WHOLE_SCENARIO}")
+        elif isinstance(node, ast.ImportFrom) and node.module == "radar_ekf.scenario":
+            found += [f"radar_ekf.scenario.{a.name}" for a in node.names if a.name not in SCENARIO_SECTIONS]
+    for name in imported_by(source):
+        parts = name.split(".")
+        if parts[:2] == ["radar_ekf", "scenario"] and len(parts) > 2 and parts[2] not in SCENARIO_SECTIONS:
+            found.append(name)
+    return found
+
+
+def test_only_experiments_and_above_see_a_whole_scenario() -> None:
+    """Below experiments/ (the leaves, truth/, sensor/, filters/, evaluation/) a module is
+    handed sections, arrays and small frozen settings: the door is experiments/simulation.py
+    (and the other experiments that read a scenario)."""
+    below = stage_of("experiments")
+    seen = [
+        f"{relative(path)}: {', '.join(sorted(set(uses)))}"
+        for path in modules()
+        if own_stage(path) < below and not relative(path).startswith("scenario/")
+        for uses in [whole_scenario_uses(path.read_text(encoding="utf-8"))]
+        if uses
+    ]
+    assert not seen, "a whole Scenario below experiments/: " + "; ".join(seen)
+
+
 def test_third_party_engines_stay_in_their_adapters() -> None:
     outside = [
         f"{relative(path)} imports {name} (only {' or '.join(CONFINED[name.split('.')[0]])} may)"
@@ -132,6 +165,14 @@ def test_the_rules_can_fail() -> None:
     assert not "models.py".startswith(CONFINED["filterpy"])
     with pytest.raises(AssertionError, match="no stage"):
         stage_of("a_new_module")
+    assert whole_scenario_uses("from radar_ekf.scenario.schema import Radar, Target\n") == []
+    assert whole_scenario_uses("from radar_ekf.scenario.schema import Scenario\n") == ["import Scenario"]
+    assert whole_scenario_uses("def f(s: schema.Scenario) -> None: ...\n") == ["...Scenario"]
+    assert whole_scenario_uses("def f():\n    from radar_ekf.scenario.loading import with_values\n") == [
+        "radar_ekf.scenario.loading"
+    ]
+    assert whole_scenario_uses("from radar_ekf.scenario import overrides\n") == ["radar_ekf.scenario.overrides"]
+    assert stage_of("truth.planned") < stage_of("sensor.measure") < stage_of("evaluation.bounds")
 
 
 def import_cycles() -> list[list[str]]:

@@ -67,10 +67,10 @@ def test_the_numerical_path_calls_no_dispatched_transcendental(monkeypatch: pyte
     (numpy.lib.introspect.opt_func_info) made to raise: a run of the paper's scenario 2
     (simulation, initialisation, the reference EKF with and without adaptive Q, metrics,
     both bounds) and a Monte Carlo chunk's simulation, bounds and metrics still go through."""
+    from radar_ekf.evaluation.metrics import nees, target_parameters
     from radar_ekf.experiments.bound_sums import BoundSums
+    from radar_ekf.experiments.simulation import jittered_times, simulate_batch
     from radar_ekf.experiments.single import run_single
-    from radar_ekf.metrics import nees, target_parameters
-    from radar_ekf.simulate import jittered_times, simulate_batch
 
     scenario = load_scenario(SCENARIOS / "s2-random-turn.yaml")
     t = jittered_times(scenario)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from radar_ekf.models import measurement_function, measurement_jacobian, measurement_residual
+from radar_ekf.filters.models import measurement_function, measurement_jacobian, measurement_residual
 
 # MODEL.md order of the first six states, then the accelerations: index of each (axis, [r, v, a]).
 ORDER = [(axis, 1) for axis in range(3)] + [(axis, 0) for axis in range(3)] + [(axis, 2) for axis in range(3)]

@@ -10,7 +10,7 @@ compiled kernels on disk, so only the first call on a machine pays the compile t
 
 numba's on-disk cache (``cache=True``, in ``__pycache__`` beside these files) is invalidated
 only when a kernel's *own* file changes, but each kernel compiles in the helpers of its sibling
-modules, the constants of ``filters/base.py`` and ``detector.py``, and ``models.py``'s
+modules, the constants of ``filters/base.py`` and ``filters/detector.py``, and ``filters/models.py``'s
 ``turn_coefficients`` and state sizes. So, on import, a cached kernel older than any of those
 files is removed and compiled again: an edit to ``steps.py`` can never run with the old
 compiled code.
@@ -39,8 +39,8 @@ _HERE = Path(__file__).resolve().parent
 KERNEL_SOURCES = (
     *sorted(_HERE.glob("*.py")),
     _HERE.parent / "base.py",
-    _HERE.parent.parent / "detector.py",
-    _HERE.parent.parent / "models.py",  # turn_coefficients and the state sizes are compiled in
+    _HERE.parent / "detector.py",
+    _HERE.parent / "models.py",  # turn_coefficients and the state sizes are compiled in
 )
 
 

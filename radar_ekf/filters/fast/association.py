@@ -6,7 +6,7 @@ it was detected, then the false alarms; sums in that order).
 A detection is first tested coordinate by coordinate against the box that holds the gate
 (``|y_i| <= sqrt(gamma S_ii)``, which every point of ``y^T S^-1 y <= gamma`` satisfies), so the
 full d^2 is computed for the few near the track only: the box test rejects none that the gate
-would keep. A scan's false alarms come in order of range (clutter.py, measurements.py), so only
+would keep. A scan's false alarms come in order of range (sensor/clutter.py, sensor/measurement_files.py), so only
 those inside the box's range window are visited, found by bisection: the cost of a scan grows
 with the false alarms near the track, not with all of the scan's.
 
@@ -20,8 +20,8 @@ import numpy as np
 from numba import njit
 
 from radar_ekf.filters.fast.linalg import quadratic3, wrap_pi
+from radar_ekf.filters.models import DIM_Z
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_Z
 
 NORMAL_CONSTANT_3 = (2.0 * math.pi) ** 1.5
 UNIT_BALL_3 = 4.0 / 3.0 * math.pi

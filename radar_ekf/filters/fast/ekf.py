@@ -20,7 +20,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from radar_ekf.detector import FADING
 from radar_ekf.filters.base import (
     FAILED_NIS,
     FAILED_NON_FINITE,
@@ -30,6 +29,7 @@ from radar_ekf.filters.base import (
     BatchTrack,
     FilterSetup,
 )
+from radar_ekf.filters.detector import FADING
 from radar_ekf.filters.fast.association import gate_scan, nearest, pda_covariance, pda_innovation, scan_buffers
 from radar_ekf.filters.fast.linalg import copy_block, mahalanobis, quadratic3
 from radar_ekf.filters.fast.marshal import association_inputs, kernel_inputs, run_in_threads, size_marker
@@ -42,8 +42,8 @@ from radar_ekf.filters.fast.steps import (
     process_noise_into,
     update,
 )
+from radar_ekf.filters.models import DIM_CT, DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_CT, DIM_X, DIM_Z
 
 
 @njit(cache=True, error_model="numpy")

@@ -44,8 +44,8 @@ from radar_ekf.filters.fast.steps import (
     process_noise_into,
     update,
 )
+from radar_ekf.filters.models import DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_X, DIM_Z
 
 
 @njit(cache=True, error_model="numpy")

@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from radar_ekf.filters.models import DIM_Z
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_Z
 
 
 @njit(cache=True, inline="always", error_model="numpy")

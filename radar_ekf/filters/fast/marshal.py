@@ -16,8 +16,8 @@ from radar_ekf.filters.base import (
     AssociationSettings,
     FilterSetup,
 )
+from radar_ekf.filters.models import DIM_Z
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_Z
 
 StartMap = Callable[[FloatArray, FloatArray], tuple[FloatArray, FloatArray]]
 

@@ -16,14 +16,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from radar_ekf import models
+from radar_ekf.filters import models
 from radar_ekf.filters.base import (
     FAILED_NON_FINITE,
     FAILED_NOT_PD,
 )
 from radar_ekf.filters.fast.linalg import fill_zero, inverse3, mahalanobis, matmul, wrap_pi
+from radar_ekf.filters.models import DIM_CT, DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_CT, DIM_X, DIM_Z
 
 POSITION = 3  # H's nonzero columns are POSITION..POSITION+2: range, bearing, elevation see only R
 

@@ -28,7 +28,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from radar_ekf.detector import FADING
 from radar_ekf.filters.base import (
     FAILED_NIS,
     FAILED_NON_FINITE,
@@ -38,6 +37,7 @@ from radar_ekf.filters.base import (
     BatchTrack,
     FilterSetup,
 )
+from radar_ekf.filters.detector import FADING
 from radar_ekf.filters.fast.linalg import copy_block, inverse3, mahalanobis, quadratic3, wrap_pi
 from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads
 from radar_ekf.filters.fast.steps import (
@@ -46,8 +46,8 @@ from radar_ekf.filters.fast.steps import (
     process_noise_into,
     update_noise_into,
 )
+from radar_ekf.filters.models import DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_X, DIM_Z
 
 POINTS = 2 * DIM_X + 1
 

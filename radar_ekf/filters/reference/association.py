@@ -18,9 +18,9 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from radar_ekf.filters.base import FAILED_SINGULAR_S, NEAREST_NEIGHBOUR, AssociationSettings
+from radar_ekf.filters.models import measurement_function, measurement_jacobian, measurement_residual
 from radar_ekf.filters.reference.update import innovation_covariance_ok, update_with
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import measurement_function, measurement_jacobian, measurement_residual
 
 NORMAL_CONSTANT_3 = (2.0 * math.pi) ** 1.5  # N(y; 0, S) = exp(-d^2 / 2) / ((2 pi)^(3/2) |S|^(1/2))
 UNIT_BALL_3 = 4.0 / 3.0 * math.pi  # c_3, the unit ball's volume: the gate's is c_3 gamma^(3/2) |S|^(1/2)

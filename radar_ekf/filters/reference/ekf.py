@@ -27,7 +27,6 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.linalg import LinAlgWarning
 
-from radar_ekf.detector import make_detector
 from radar_ekf.filters.base import (
     FAILED_NON_FINITE,
     FilterSetup,
@@ -35,10 +34,8 @@ from radar_ekf.filters.base import (
     TurnModel,
     empty_track,
 )
-from radar_ekf.filters.reference.association import associated_update, scan_at
-from radar_ekf.filters.reference.update import update_with
-from radar_ekf.geometry import FloatArray
-from radar_ekf.models import (
+from radar_ekf.filters.detector import make_detector
+from radar_ekf.filters.models import (
     DIM_X,
     DIM_Z,
     control_matrix,
@@ -49,6 +46,9 @@ from radar_ekf.models import (
     process_noise,
     transition_matrix,
 )
+from radar_ekf.filters.reference.association import associated_update, scan_at
+from radar_ekf.filters.reference.update import update_with
+from radar_ekf.geometry import FloatArray
 
 
 class TurningEKF(ExtendedKalmanFilter):  # type: ignore[misc]

@@ -56,6 +56,13 @@ from radar_ekf.filters.base import (
     augment_state,
     empty_track,
 )
+from radar_ekf.filters.models import (
+    DIM_X,
+    DIM_Z,
+    measurement_function,
+    measurement_jacobian,
+    measurement_residual,
+)
 from radar_ekf.filters.reference.association import (
     estimated_density,
     gated,
@@ -72,13 +79,6 @@ from radar_ekf.filters.reference.update import (
     residual_column,
 )
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import (
-    DIM_X,
-    DIM_Z,
-    measurement_function,
-    measurement_jacobian,
-    measurement_residual,
-)
 
 LOG_2PI_DIM_Z = DIM_Z * math.log(2.0 * math.pi)
 

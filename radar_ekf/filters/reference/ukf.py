@@ -2,7 +2,7 @@
 
 It mirrors :func:`radar_ekf.filters.reference.ekf.run_filterpy_ekf` step for step (the same
 Q policy, detector, missed-detection handling, failure checks and outputs); only the update
-differs. filterpy's UKF keeps flat ``(n,)`` vectors, like :mod:`radar_ekf.models`, so no
+differs. filterpy's UKF keeps flat ``(n,)`` vectors, like :mod:`radar_ekf.filters.models`, so no
 column conversion is needed here (unlike its EKF).
 
 Scaled unscented transform (Julier 2002, "The scaled unscented transformation", ACC; in the
@@ -32,7 +32,7 @@ covariance are exactly ``Phi x + B u`` and ``Phi P Phi^T + Q`` (up to rounding) 
 weights: the UKF and the EKF differ only in how the update treats the nonlinear ``h``.
 
 The bearing needs two non-linear-algebra operations. ``residual_z`` is
-:func:`radar_ekf.models.measurement_residual` (bearing wrapped to (-pi, pi]). The mean of the
+:func:`radar_ekf.filters.models.measurement_residual` (bearing wrapped to (-pi, pi]). The mean of the
 measurement sigma points must be circular: ``atan2(sum W sin B_i, sum W cos B_i)``. With a
 target near due south the sigma points' bearings straddle +-180 deg, e.g. +179.9 and
 -179.9 deg, and their plain weighted mean lands far from 180 deg (about 0 deg for positive
@@ -66,7 +66,6 @@ from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 from scipy.linalg import LinAlgWarning
 
 from radar_ekf import portable
-from radar_ekf.detector import make_detector
 from radar_ekf.filters.base import (
     FAILED_NIS,
     FAILED_NON_FINITE,
@@ -77,10 +76,8 @@ from radar_ekf.filters.base import (
     FilterTrack,
     empty_track,
 )
-from radar_ekf.filters.reference.ekf import update_noise
-from radar_ekf.filters.reference.update import positive_definite
-from radar_ekf.geometry import FloatArray
-from radar_ekf.models import (
+from radar_ekf.filters.detector import make_detector
+from radar_ekf.filters.models import (
     DIM_X,
     DIM_Z,
     control_matrix,
@@ -89,6 +86,9 @@ from radar_ekf.models import (
     process_noise,
     transition_matrix,
 )
+from radar_ekf.filters.reference.ekf import update_noise
+from radar_ekf.filters.reference.update import positive_definite
+from radar_ekf.geometry import FloatArray
 
 
 @dataclass(frozen=True)

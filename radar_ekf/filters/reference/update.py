@@ -13,8 +13,8 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from radar_ekf.filters.base import FAILED_NIS, FAILED_NON_FINITE, FAILED_NOT_PD, FAILED_SINGULAR_S, NIS_IMPLAUSIBLE
+from radar_ekf.filters.models import DIM_Z, measurement_function, measurement_jacobian, measurement_residual
 from radar_ekf.geometry import FloatArray
-from radar_ekf.models import DIM_Z, measurement_function, measurement_jacobian, measurement_residual
 
 
 def hjacobian(x_column: FloatArray) -> FloatArray:

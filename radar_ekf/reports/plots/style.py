@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 
-from radar_ekf.atomic import write_bytes_atomic
+from radar_ekf.files.atomic import write_bytes_atomic
 from radar_ekf.scenario.schema import Scenario
 
 FILTER_STYLES: list[dict[str, Any]] = [
@@ -35,7 +35,7 @@ TURN_LABEL = "turn"
 SPAN_LABEL = "turns (span over the runs)"  # a drawn turn: from the earliest start to the latest end
 
 
-FOUND_LABEL = "manoeuvres (found in the truth)"  # a recorded flight's (recorded/maneuvers.py)
+FOUND_LABEL = "manoeuvres (found in the truth)"  # a recorded flight's (truth/maneuvers.py)
 
 
 def turn_text(scenario: Scenario) -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from radar_ekf.models import (
+from radar_ekf.filters.models import (
     control_matrix,
     measurement_function,
     measurement_jacobian,

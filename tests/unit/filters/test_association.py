@@ -10,15 +10,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from radar_ekf.evaluation.track_loss import loss_steps, measurement_distances
 from radar_ekf.experiments.filter_choice import resolved_filters
 from radar_ekf.experiments.filter_runs import run_filter
+from radar_ekf.experiments.simulation import simulate_batch
 from radar_ekf.filters.base import PROBABILISTIC, AssociationSettings, BatchTrack
 from radar_ekf.filters.reference.association import pda_weights
 from radar_ekf.scenario.filter_entries import EkfFilter, ImmFilter
 from radar_ekf.scenario.loading import load_scenario
 from radar_ekf.scenario.schema import radar_sigmas
-from radar_ekf.simulate import simulate_batch
-from radar_ekf.track_loss import loss_steps, measurement_distances
 from tests.conftest import SCENARIOS
 from tests.unit.filters.engine_agreement import assert_engines_agree
 

@@ -10,18 +10,18 @@ import math
 import numpy as np
 import pytest
 
+from radar_ekf.evaluation.metrics import nees
 from radar_ekf.experiments.filter_choice import resolve_filter
+from radar_ekf.experiments.simulation import simulate_batch
 from radar_ekf.experiments.single import filter_setups
 from radar_ekf.filters.base import BatchTrack, ImmSettings, TurnModel, augment_state
 from radar_ekf.filters.fast.ekf import run_fast_ekf
 from radar_ekf.filters.fast.imm import run_fast_imm
+from radar_ekf.filters.models import DIM_X
 from radar_ekf.filters.reference.ekf import run_filterpy_ekf
 from radar_ekf.filters.reference.imm import run_filterpy_imm
-from radar_ekf.metrics import nees
-from radar_ekf.models import DIM_X
 from radar_ekf.scenario.filter_entries import EkfFilter, ImmFilter, ImmModel
 from radar_ekf.scenario.loading import load_scenario
-from radar_ekf.simulate import simulate_batch
 from tests.conftest import SCENARIOS
 from tests.unit.filters.engine_agreement import assert_engines_agree
 

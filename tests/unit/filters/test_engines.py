@@ -8,9 +8,9 @@ import pytest
 
 from radar_ekf.experiments.filter_runs import scenario_filter
 from radar_ekf.experiments.monte_carlo import setups_and_track, summarise_track
+from radar_ekf.experiments.simulation import simulate, simulate_batch
 from radar_ekf.experiments.single import ADAPTIVE, FIXED, run_single
 from radar_ekf.scenario.schema import Scenario
-from radar_ekf.simulate import simulate, simulate_batch
 from tests.conftest import scenario_with
 from tests.unit.filters.engine_agreement import assert_engines_agree
 

@@ -53,9 +53,9 @@ def test_kernels_are_known_cached_or_not(tmp_path: Path) -> None:
     import sys
 
     from radar_ekf.experiments.filter_runs import run_filter, scenario_filter
+    from radar_ekf.experiments.simulation import simulate_batch
     from radar_ekf.filters.fast import kernel_cached
     from radar_ekf.scenario.loading import load_scenario
-    from radar_ekf.simulate import simulate_batch
     from tests.conftest import ROOT, SCENARIOS
 
     scenario = load_scenario(SCENARIOS / "s2.yaml")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from radar_ekf.experiments.simulation import simulate_batch
 from radar_ekf.experiments.single import filter_setups
 from radar_ekf.filters.base import ImmSettings
 from radar_ekf.filters.fast.ekf import run_fast_ekf
@@ -13,7 +14,6 @@ from radar_ekf.filters.fast.imm import run_fast_imm
 from radar_ekf.filters.reference.ekf import run_filterpy_ekf
 from radar_ekf.filters.reference.imm import mix, mode_posterior, run_filterpy_imm
 from radar_ekf.scenario.loading import load_scenario
-from radar_ekf.simulate import simulate_batch
 from tests.conftest import SCENARIOS
 
 ONE_MODEL = ImmSettings(sigma_w=(0.1,), transition=((1.0,),), initial_probability=(1.0,))
@@ -119,7 +119,7 @@ def independent_imm(t, z, observer, x0, P0, R, sigma_w, transition, initial):  #
     c_j = sum_i p_ij mu_i; mu_i|j = p_ij mu_i / c_j; x0_j, P0_j mixed with the spread term;
     each model's EKF (Joseph form); Lambda_j = N(y_j; 0, S_j); mu_j ~ c_j Lambda_j; combined
     x, P. Missed detections (NaN rows) predict only."""
-    from radar_ekf.models import (
+    from radar_ekf.filters.models import (
         control_matrix,
         measurement_function,
         measurement_jacobian,

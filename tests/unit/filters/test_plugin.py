@@ -8,12 +8,12 @@ import sys
 import numpy as np
 import pytest
 
+from radar_ekf.experiments.simulation import simulate_batch
 from radar_ekf.experiments.single import filter_setups
 from radar_ekf.filters.base import FAILED_PLUGIN
 from radar_ekf.filters.plugin import run_plugin_filter
 from radar_ekf.filters.reference.ekf import run_filterpy_ekf
 from radar_ekf.scenario.loading import load_scenario
-from radar_ekf.simulate import simulate_batch
 from tests.conftest import ROOT, SCENARIOS
 
 sys.path.insert(0, str(ROOT / "tests" / "data" / "plugin"))  # the test plugins, as a module

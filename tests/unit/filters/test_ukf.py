@@ -16,15 +16,15 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
+from radar_ekf.experiments.simulation import Simulation, simulate
 from radar_ekf.experiments.single import filter_setup
 from radar_ekf.filters.base import FAILED_NOT_PD, FAILED_SINGULAR_S, FilterSetup, FilterTrack
+from radar_ekf.filters.models import control_matrix, measurement_function, process_noise, transition_matrix
 from radar_ekf.filters.reference import ukf as filterpy_ukf
 from radar_ekf.filters.reference.ekf import run_filterpy_ekf
 from radar_ekf.filters.reference.ukf import SigmaPointParameters, measurement_mean, run_filterpy_ukf
 from radar_ekf.geometry import FloatArray, wrap_pi
-from radar_ekf.models import control_matrix, measurement_function, process_noise, transition_matrix
 from radar_ekf.scenario.loading import load_scenario
-from radar_ekf.simulate import Simulation, simulate
 from radar_ekf.stats import chi2_quantile
 from tests.conftest import SCENARIOS
 from tests.unit.filters.engine_agreement import assert_engines_agree
@@ -311,8 +311,8 @@ def test_fast_ukf_equals_filterpy(changes: dict, points: tuple[float, float, flo
     missed detections, jittered samples and a GPS-noisy observer, and with other sigma points."""
     from radar_ekf.experiments.filter_choice import resolve_filter
     from radar_ekf.experiments.filter_runs import run_filter
+    from radar_ekf.experiments.simulation import simulate_batch
     from radar_ekf.scenario.filter_entries import UkfFilter
-    from radar_ekf.simulate import simulate_batch
     from tests.conftest import scenario_with
 
     scenario = scenario_with("s2", **changes)

@@ -9,14 +9,15 @@ from typing import Any
 import numpy as np
 import pytest
 
-from radar_ekf import geometry_check
 from radar_ekf.errors import InputError
+from radar_ekf.experiments import geometry_check
+from radar_ekf.experiments.geometry_check import geometry_problems
+from radar_ekf.experiments.simulation import maneuver_intervals, realised_scenario, simulate_batch
 from radar_ekf.geometry import cartesian_to_polar, wrap_pi
-from radar_ekf.geometry_check import geometry_problems
 from radar_ekf.scenario.loading import load_scenario, scenario_from_data
 from radar_ekf.scenario.overrides import apply_overrides
 from radar_ekf.scenario.random_fields import RandomField, draw_values, extract, normal_mass
-from radar_ekf.simulate import maneuver_intervals, realised_scenario, run_seed, simulate_batch
+from radar_ekf.scenario.seeds import run_seed
 from tests.conftest import SCENARIOS, bundled
 
 START = "target.maneuvers[0].start_s"
