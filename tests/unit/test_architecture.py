@@ -26,6 +26,7 @@ STAGES: list[tuple[str, ...]] = [
     ("truth",),  # a target's motion at the scans: planned, recorded, its manoeuvres
     ("sensor",),  # the radar: measurements, coverage, clutter, the measurement files
     ("filters",),  # and the equations (models), the detectors and the initial estimate
+    ("tracking",),  # many targets: a track's life (logic), then the trackers of a picture
     ("evaluation",),  # metrics, phases, track loss, bounds, their reductions
     ("experiments",),  # the only stage below the faces that sees a whole Scenario
     ("reports",),
