@@ -25,8 +25,8 @@ STAGES: list[tuple[str, ...]] = [
     ("scenario",),
     ("truth",),  # a target's motion at the scans: planned, recorded, its manoeuvres
     ("sensor",),  # the radar: measurements, coverage, clutter, the measurement files
+    ("tracking",),  # many targets: a track's life (logic), engine-agnostic, for both engines
     ("filters",),  # and the equations (models), the detectors and the initial estimate
-    ("tracking",),  # many targets: a track's life (logic), then the trackers of a picture
     ("evaluation",),  # metrics, phases, track loss, bounds, their reductions
     ("experiments",),  # the only stage below the faces that sees a whole Scenario
     ("reports",),
