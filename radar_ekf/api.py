@@ -1,7 +1,7 @@
 """The library API for notebooks and scripts: every command of the CLI as a function that
 returns pandas DataFrames (and matplotlib figures on request). The CLI is glue over the same
 calls; docs/api.md is a worked example that the test suite runs. The names avoid those of the
-package's modules (``radar_ekf.experiments.simulation`` is a module).
+package's modules and folders, so ``rk.<name>`` is never a submodule.
 
     import radar_ekf as rk
     scenario = rk.load_scenario("scenarios/s2-compare.yaml")

@@ -1,7 +1,7 @@
 """The scenario's clutter (``radar.clutter``) and track-loss (``track_loss``) sections.
 
 Clutter is false detections: per scan a Poisson number, uniform in range x bearing x
-elevation over the radar's tracking region around the target (radar_ekf/clutter.py says
+elevation over the radar's tracking region around the target (radar_ekf/sensor/clutter.py says
 which region and why), of a density given either per unit of measurement space or as the
 expected number inside the radar's noise gate. docs/clutter.md gives the definitions."""
 
@@ -21,7 +21,7 @@ NOISE_GATE_PROBABILITY = 0.99  # the gate of ``per_gate``: (z - h)^T R^-1 (z - h
 class Clutter(StrictModel):
     """False alarms: a Poisson number per scan, uniform in (range, bearing, elevation) over a
     region of two lattice cells a side, ``cell_sigmas`` standard deviations of each
-    measurement wide (the radar's cells around the target, radar_ekf/clutter.py). Give exactly
+    measurement wide (the radar's cells around the target, radar_ekf/sensor/clutter.py). Give exactly
     one of ``density_per_m_rad2`` and ``per_gate``."""
 
     density_per_m_rad2: float | None = Field(

@@ -31,7 +31,7 @@ import numpy as np
 from pydantic import Field
 
 from radar_ekf.scenario.fields import StrictModel
-from radar_ekf.scenario.seeds import RANDOM_FIELDS_STREAM
+from radar_ekf.scenario.seeds import RANDOM_FIELDS_STREAM, child_stream
 
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 DISTRIBUTION_KEYS = (*DISTRIBUTIONS, "truncate")
@@ -252,8 +252,7 @@ def check_assignments(fields: typing.Sequence[RandomField], seed: int) -> list[d
 def draw_values(fields: typing.Sequence[RandomField], seed: np.random.SeedSequence) -> dict[Path, Value]:
     """Run ``seed``'s values of ``fields``, in file order, from its child
     :data:`RANDOM_FIELDS_STREAM` (the same as ``seed.spawn(5)[4]``)."""
-    stream = np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, RANDOM_FIELDS_STREAM))
-    rng = np.random.default_rng(stream)
+    rng = child_stream(seed, RANDOM_FIELDS_STREAM)
     return {f.path: f.draw(rng) for f in fields}
 
 

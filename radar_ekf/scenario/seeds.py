@@ -13,6 +13,12 @@ child  draws
 4      the random fields of a distribution of targets (random_fields.py)
 5      the false alarms (sensor/clutter.py)
 =====  =============================================================
+
+Three streams hang off the root seed itself, shared by every run, each with a key no run's
+spawn key can take: the scan times' jitter (``SeedSequence([root, JITTER_STREAM])``,
+truth/scan_times.py), the draws that check a file's random fields (``CHECK_STREAM``,
+random_fields.py) and, apart from any scenario, the clutter bound's scans
+(``SeedSequence(IRF_SEED)``, evaluation/clutter_bound.py).
 """
 
 from __future__ import annotations

@@ -80,6 +80,8 @@ def false_alarms(
     """Every run's false alarms (N, T, M, 3), NaN past each scan's count, and the counts (N, T):
     run ``n``'s from child 5 of its seed around its noise-free measurements ``h_true[n]`` (or
     ``h_true[0]`` for every run, when ``h_true`` is (1, T, 3): the runs share one truth)."""
+    if h_true.shape[0] not in (1, len(seeds)):
+        raise ValueError(f"h_true has {h_true.shape[0]} runs for {len(seeds)} seeds (expected 1, shared, or one each)")
     shared = h_true.shape[0] == 1
     scans = [draw_scan_clutter(child_stream(seed, CLUTTER_STREAM), h_true[0 if shared else n], sigmas, clutter)
              for n, seed in enumerate(seeds)]  # fmt: skip

@@ -1,4 +1,4 @@
-"""The PCRLB recursion (radar_ekf/bounds.py) against a second implementation written
+"""The PCRLB recursion (radar_ekf/evaluation/bounds.py) against a second implementation written
 differently, and the manoeuvre noise against its definition."""
 
 from __future__ import annotations

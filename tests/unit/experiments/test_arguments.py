@@ -1,5 +1,5 @@
 """The Python API keeps docs/api.md's promise: a bad argument raises ``rk.InputError`` with
-the CLI's own bound and message (radar_ekf/arguments.py), before anything is computed."""
+the CLI's own bound and message (radar_ekf/experiments/arguments.py), before anything is computed."""
 
 from __future__ import annotations
 

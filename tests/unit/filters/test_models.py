@@ -217,7 +217,7 @@ def test_turn_coefficients_series_equals_the_closed_forms(monkeypatch: pytest.Mo
 
 
 def test_ct_propagates_a_noise_free_turn_exactly() -> None:
-    """Scenario 2's 3 deg/s turn (the simulator's exact arc, simulate.Segment), propagated
+    """Scenario 2's 3 deg/s turn (the simulator's exact arc, truth/planned.Segment), propagated
     from its start with ct_transition at 1 s steps over its 41 s: position within 1e-6 m and
     velocity within 1e-9 m/s at every step (floating point over 41 steps of 10-km positions)."""
     from radar_ekf.filters.models import ct_transition
