@@ -6,7 +6,7 @@
 - the whole ``Scenario`` stops at experiments/: a stage below takes the sections it needs
   (the target's, the radar's), arrays and small settings, never the scenario;
 - each third-party engine is confined to the one package that adapts it;
-- no module is past the size that keeps it one role (shared/DESIGN.md: ~400 lines).
+- no module is past the size that keeps it one role (the project's design guide: ~400 lines).
 """
 
 from __future__ import annotations
@@ -28,15 +28,12 @@ STAGES: list[tuple[str, ...]] = [
     ("tracking",),  # many targets: a track's life (logic), engine-agnostic, for both engines
     ("filters",),  # and the equations (models), the detectors and the initial estimate
     ("evaluation",),  # metrics, phases, track loss, bounds, their reductions
-    ("experiments",),  # the only stage below the faces that sees a whole Scenario
+    ("experiments",),  # the first stage that sees a whole Scenario (reports and the faces too)
     ("reports",),
     ("api", "cli"),  # the faces
     ("entry", "__main__", "__init__"),  # the console script and the package's face
 ]
 
-# What a stage below experiments/ may read of scenario/: sections of the schema (never the
-# Scenario itself), the recording, clutter and field types, and the table of a run's streams.
-SCENARIO_SECTIONS = ("schema", "recording", "clutter", "fields", "seeds")
 WHOLE_SCENARIO = "Scenario"
 
 # Third-party packages that only one place of the package may import.
@@ -100,15 +97,32 @@ def test_imports_flow_one_way() -> None:
         f"{relative(path)} (stage {own_stage(path)}) imports {name}"
         for path in modules()
         for name in imported(path)
-        if name.startswith("radar_ekf.") and stage_of(name.removeprefix("radar_ekf.")) > own_stage(path)
+        if (name == "radar_ekf" and own_stage(path) < stage_of("__init__"))  # the package's face
+        or (name.startswith("radar_ekf.") and stage_of(name.removeprefix("radar_ekf.")) > own_stage(path))
     ]
     assert not later, "imports that run back up the stages: " + "; ".join(later)
 
 
-def whole_scenario_uses(source: str) -> list[str]:
+def scenario_doors() -> set[str]:
+    """The scenario/ modules that take or give a whole ``Scenario``: a function of theirs names
+    it in its signature (loading, study loading, the problems found in one, ...), read from
+    their code, so a new one is found without being listed. ``schema``, where the class and its
+    sections are defined, is not one: its sections may be imported, the class never."""
+    doors = set()
+    for path in sorted((PACKAGE / "scenario").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                annotations = [a.annotation for a in (*node.args.args, *node.args.kwonlyargs)] + [node.returns]
+                names = {n.id for a in annotations if a is not None for n in ast.walk(a) if isinstance(n, ast.Name)}
+                if WHOLE_SCENARIO in names and path.stem != "schema":
+                    doors.add(path.stem)
+    return doors
+
+
+def whole_scenario_uses(source: str, doors: set[str]) -> list[str]:
     """What in ``source`` reaches a whole scenario: the name ``Scenario`` (imported, annotated
-    or an attribute), or a scenario/ module other than :data:`SCENARIO_SECTIONS` (its loading,
-    its overrides, its random fields, which each take or give the whole scenario)."""
+    or an attribute), a scenario/ module of ``doors`` (:func:`scenario_doors`), or the
+    scenario package itself (through which any of them can be reached)."""
     found = []
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.alias) and node.name == WHOLE_SCENARIO:
@@ -117,11 +131,15 @@ def whole_scenario_uses(source: str) -> list[str]:
             found.append(WHOLE_SCENARIO)
         elif isinstance(node, ast.Attribute) and node.attr == WHOLE_SCENARIO:
             found.append(f"...{WHOLE_SCENARIO}")
-        elif isinstance(node, ast.ImportFrom) and node.module == "radar_ekf.scenario":
-            found += [f"radar_ekf.scenario.{a.name}" for a in node.names if a.name not in SCENARIO_SECTIONS]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module == "radar_ekf.scenario":
+            found += [f"radar_ekf.scenario.{a.name}" for a in node.names]  # a module of the package, whichever
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module == "radar_ekf":
+            found += [f"radar_ekf.{a.name}" for a in node.names if a.name == "scenario"]
+        elif isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name == "radar_ekf.scenario"]
     for name in imported_by(source):
         parts = name.split(".")
-        if parts[:2] == ["radar_ekf", "scenario"] and len(parts) > 2 and parts[2] not in SCENARIO_SECTIONS:
+        if parts[:2] == ["radar_ekf", "scenario"] and len(parts) > 2 and parts[2] in doors:
             found.append(name)
     return found
 
@@ -129,16 +147,29 @@ def whole_scenario_uses(source: str) -> list[str]:
 def test_only_experiments_and_above_see_a_whole_scenario() -> None:
     """Below experiments/ (the leaves, truth/, sensor/, filters/, evaluation/) a module is
     handed sections, arrays and small frozen settings: the door is experiments/simulation.py
-    (and the other experiments that read a scenario)."""
-    below = stage_of("experiments")
+    (and the other experiments that read a scenario). What the imports cannot show (a scenario
+    handed down as ``Any`` or ``object``) is left to mypy's strict mode and to review."""
+    below, doors = stage_of("experiments"), scenario_doors()
+    assert {"loading", "study_loading"} <= doors  # the rule sees what it must
     seen = [
         f"{relative(path)}: {', '.join(sorted(set(uses)))}"
         for path in modules()
         if own_stage(path) < below and not relative(path).startswith("scenario/")
-        for uses in [whole_scenario_uses(path.read_text(encoding="utf-8"))]
+        for uses in [whole_scenario_uses(path.read_text(encoding="utf-8"), doors)]
         if uses
     ]
     assert not seen, "a whole Scenario below experiments/: " + "; ".join(seen)
+
+
+def test_no_relative_imports() -> None:
+    """Every import names its module from the package down, so the rules above read them all."""
+    relative_imports = [
+        f"{relative(path)}:{node.lineno}"
+        for path in modules()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(node, ast.ImportFrom) and node.level > 0
+    ]
+    assert not relative_imports, "relative imports: " + ", ".join(relative_imports)
 
 
 def test_third_party_engines_stay_in_their_adapters() -> None:
@@ -166,13 +197,16 @@ def test_the_rules_can_fail() -> None:
     assert not "models.py".startswith(CONFINED["filterpy"])
     with pytest.raises(AssertionError, match="no stage"):
         stage_of("a_new_module")
-    assert whole_scenario_uses("from radar_ekf.scenario.schema import Radar, Target\n") == []
-    assert whole_scenario_uses("from radar_ekf.scenario.schema import Scenario\n") == ["import Scenario"]
-    assert whole_scenario_uses("def f(s: schema.Scenario) -> None: ...\n") == ["...Scenario"]
-    assert whole_scenario_uses("def f():\n    from radar_ekf.scenario.loading import with_values\n") == [
+    doors = {"loading"}
+    assert whole_scenario_uses("from radar_ekf.scenario.schema import Radar, Target\n", doors) == []
+    assert whole_scenario_uses("from radar_ekf.scenario.schema import Scenario\n", doors) == ["import Scenario"]
+    assert whole_scenario_uses("def f(s: schema.Scenario) -> None: ...\n", doors) == ["...Scenario"]
+    assert whole_scenario_uses("def f():\n    from radar_ekf.scenario.loading import with_values\n", doors) == [
         "radar_ekf.scenario.loading"
     ]
-    assert whole_scenario_uses("from radar_ekf.scenario import overrides\n") == ["radar_ekf.scenario.overrides"]
+    assert whole_scenario_uses("from radar_ekf.scenario import loading\n", doors) == ["radar_ekf.scenario.loading"]
+    assert whole_scenario_uses("from radar_ekf import scenario\n", doors) == ["radar_ekf.scenario"]
+    assert whole_scenario_uses("import radar_ekf.scenario\n", doors) == ["radar_ekf.scenario"]
     assert stage_of("truth.planned") < stage_of("sensor.measure") < stage_of("evaluation.bounds")
 
 
