@@ -1,19 +1,24 @@
-"""Every committed CSV and JSON of results/ made again with today's code, compared byte for byte.
+"""Every committed CSV, JSON, Markdown and YAML file of results/ made again with today's code,
+compared byte for byte.
 
-    python benchmarks/committed_results.py [--keep DIR] [--only NAME ...]     # about 10 minutes on 2 cores
+    python benchmarks/committed_results.py [--keep DIR [--no-run]] [--only TEXT ...]
+    # about 8 minutes on 2 cores
 
 A move of code (issue 31: rooms and narrow doors) must change no result, not even in its last
-bit on the machine that moves it: this script reruns the command that made each committed
-results folder (the command its JSON records; ``radar-ekf tune studies/<study>.yaml`` with one
-job for the tuning studies), in a scratch folder laid out as the repository (``scenarios/``,
-``studies/`` and ``data/`` linked, so the recorded command lines and the relative paths are the
-committed ones), and compares every CSV and JSON with the committed file.
+bit on the machine that moves it. This script reruns the command that made each committed
+results folder (the command its JSON records; ``radar-ekf tune studies/<study>.yaml --jobs 1``
+for the tuning studies, which were made with one job: tests/integration/test_committed_studies.py)
+in a scratch folder laid out as the repository (``scenarios/``, ``studies/`` and ``data/``
+linked, so the recorded command lines and the relative paths are the committed ones), and
+compares every file with the committed one.
 
-What cannot be the same bytes, and is left out of the comparison (said in the table):
+What cannot be the same bytes is left out of the comparison, and the table says so:
 
 * the timings a results folder records: compare.json's ``cpu_seconds``, ``compute_seconds`` and
   ``elapsed_seconds``, run.json's ``elapsed_s`` (and ``platform``, the kernel's name),
   compare.csv's ``cpu_per_step`` rows, trials.csv's ``seconds`` column;
+* in the Markdown, every number (the reports quote the timings in their prose and tables): the
+  words, the paths and the layout are compared, the numbers are those of the CSV files;
 * ``results/chaotic.csv`` and ``results/<study>/chaotic_trials.csv``: measured by
   ``numerical_contract.py`` and ``study_contract.py`` under other CPUs' code paths, not made by
   a command.
@@ -30,6 +35,8 @@ import csv
 import io
 import json
 import os
+import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -42,6 +49,8 @@ TIMING_KEYS = {"cpu_seconds", "compute_seconds", "elapsed_seconds", "elapsed_s",
 TIMING_COLUMNS = {"seconds"}  # trials.csv
 TIMING_FIGURES = {"cpu_per_step"}  # compare.csv's rows of filtering time
 MEASURED = {"chaotic.csv", "chaotic_trials.csv"}
+COMPARED = {".csv", ".json", ".md", ".yaml"}
+NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2")
 
 
@@ -65,21 +74,25 @@ def without_timings(value: object) -> object:
 
 
 def comparable(path: Path) -> bytes:
-    """The file's bytes, its timings taken out (JSON re-dumped in its own key order)."""
+    """The file's bytes with its timings taken out (the module docstring)."""
     data = path.read_bytes()
     if path.suffix == ".json":
-        parsed = json.loads(data)
-        if isinstance(parsed, dict) and TIMING_KEYS & parsed.keys():
-            return json.dumps(without_timings(parsed), indent=2).encode()
-        return data
+        return json.dumps(without_timings(json.loads(data)), indent=2).encode()
+    if path.suffix == ".md":
+        return NUMBER.sub("#", data.decode("utf-8")).encode()
     if path.name == "compare.csv":
-        lines = data.decode("utf-8").splitlines()
-        return "\n".join(line for line in lines if line.split(",")[3:4] != ["cpu_per_step"]).encode()
+        rows = list(csv.reader(io.StringIO(data.decode("utf-8"))))
+        figure = rows[0].index("quantity")
+        return "\n".join(",".join(row) for row in rows if row[figure] not in TIMING_FIGURES).encode()
     if path.name == "trials.csv":
         rows = list(csv.reader(io.StringIO(data.decode("utf-8"))))
         keep = [i for i, name in enumerate(rows[0]) if name not in TIMING_COLUMNS]
         return "\n".join(",".join(row[i] for i in keep) for row in rows).encode()
     return data
+
+
+def files_in(folder: Path) -> set[Path]:
+    return {p.relative_to(folder) for p in folder.rglob("*") if p.suffix in COMPARED and p.is_file()}
 
 
 def run(command: list[str], workdir: Path) -> float:
@@ -97,38 +110,42 @@ def run(command: list[str], workdir: Path) -> float:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--keep", type=Path, help="regenerate into DIR and keep it (default: a temporary folder)")
-    parser.add_argument("--no-run", action="store_true", help="compare what --keep DIR holds, without running")
+    parser.add_argument("--no-run", action="store_true", help="with --keep: compare what DIR holds, without running")
     parser.add_argument("--only", nargs="*", default=[], help="only the commands whose line contains one of these")
     args = parser.parse_args()
+    if args.no_run and args.keep is None:
+        parser.error("--no-run compares what --keep DIR holds: give --keep")
     workdir = args.keep or Path(tempfile.mkdtemp(prefix="committed-results-"))
     workdir.mkdir(parents=True, exist_ok=True)
+    fresh_results = workdir / "results"
     for name in LINKED:
         if not (workdir / name).exists():
             os.symlink(ROOT / name, workdir / name)
-    commands = [c for c in recorded_commands() if not args.only or any(o in " ".join(c) for o in args.only)]
-    for command in [] if args.no_run else commands:
-        seconds = run(command, workdir)
-        print(f"{seconds:8.1f} s  {' '.join(command)}", flush=True)
+    if not args.no_run:
+        shutil.rmtree(fresh_results, ignore_errors=True)  # what an earlier run left is never counted
+        for command in recorded_commands():
+            if not args.only or any(o in " ".join(command) for o in args.only):
+                print(f"{run(command, workdir):8.1f} s  {' '.join(command)}", flush=True)
+    written = files_in(fresh_results) if fresh_results.is_dir() else set()
+    committed_files = files_in(RESULTS)
     same = differ = 0
     print(f"\n{'file':60s} verdict")
-    fresh_results = workdir / "results"
-    written = {p.relative_to(fresh_results) for p in fresh_results.rglob("*") if p.suffix in {".csv", ".json"}}
-    kept = {p.relative_to(RESULTS) for p in RESULTS.rglob("*") if p.suffix in {".csv", ".json"}}
-    for relative in sorted(written | kept if not args.only else kept):
+    for relative in sorted(written | committed_files if not args.only else written):
         committed, fresh = RESULTS / relative, fresh_results / relative
         if not committed.exists():
             verdict, differ = "NEW (not committed)", differ + 1
         elif committed.name in MEASURED:
             verdict = "not made by a command (a benchmark measures it)"
         elif not fresh.exists():
-            verdict = "NOT REGENERATED" if not args.only else "not regenerated (--only)"
-            differ += not args.only
+            verdict, differ = "NOT REGENERATED", differ + 1
         elif comparable(fresh) == comparable(committed):
             same += 1
-            verdict = "identical" if fresh.read_bytes() == committed.read_bytes() else "identical (timings left out)"
+            exact = fresh.read_bytes() == committed.read_bytes()
+            verdict = (
+                "identical" if exact else "identical words" if relative.suffix == ".md" else "identical but timings"
+            )
         else:
-            differ += 1
-            verdict = "DIFFERS"
+            verdict, differ = "DIFFERS", differ + 1
         print(f"{relative.as_posix():60s} {verdict}")
     print(f"\n{same} identical, {differ} differ or missing; regenerated in {workdir}")
     return 1 if differ else 0
