@@ -41,6 +41,7 @@ KERNEL_SOURCES = (
     _HERE.parent / "base.py",
     _HERE.parent / "detector.py",
     _HERE.parent / "models.py",  # turn_coefficients and the state sizes are compiled in
+    *sorted((_HERE.parent.parent / "tracking").glob("*.py")),  # a track's logic and GNN's costs
 )
 
 
