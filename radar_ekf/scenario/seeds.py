@@ -11,7 +11,9 @@ child  draws
 2      the missed detections
 3      the GPS error of the observer position the filter is given
 4      the random fields of a distribution of targets (random_fields.py)
-5      the false alarms (sensor/clutter.py)
+5      the false alarms (sensor/clutter.py, sensor/surveillance.py)
+6      a picture's targets: target n's measurement noise and misses from
+       children 1 and 2 of child (6, n) (:func:`target_seed`)
 =====  =============================================================
 
 Three streams hang off the root seed itself, shared by every run, each with a key no run's
@@ -31,6 +33,7 @@ MISSED_DETECTION_STREAM = 2
 GPS_STREAM = 3
 RANDOM_FIELDS_STREAM = 4
 CLUTTER_STREAM = 5
+TARGETS_STREAM = 6
 
 
 def run_seed(root_seed: int, run_index: int, prefix: tuple[int, ...] = ()) -> np.random.SeedSequence:
@@ -43,3 +46,9 @@ def run_seed(root_seed: int, run_index: int, prefix: tuple[int, ...] = ()) -> np
 def child_stream(seed: np.random.SeedSequence, index: int) -> np.random.Generator:
     """Generator of child ``index`` of ``seed``, the same as ``seed.spawn(n)[index]`` for any n."""
     return np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, index)))
+
+
+def target_seed(seed: np.random.SeedSequence, stream: int, target: int) -> np.random.SeedSequence:
+    """The seed of target ``target``'s own streams in run ``seed`` of a picture of many targets:
+    ``spawn_key = (*run's key, stream, target)``, so one target's draws never depend on another's."""
+    return np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, stream, target))

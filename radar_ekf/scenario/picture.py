@@ -1,0 +1,166 @@
+"""A picture of many targets: a scenario with ``targets:`` (a list) instead of ``target:``.
+
+Each target is today's ``target:`` of legs and turns, planned from t = 0 as any target, with
+the interval it is in the picture: ``appear_s`` (default 0) to ``disappear_s`` (default the end
+of the run); outside it, it is neither detected nor scored. The radar detects each target with
+``p_detect`` at each scan it is alive and in coverage, and its false alarms are either none or
+``clutter: {per_scan: N}``: a Poisson number a scan, uniform in range, bearing and elevation
+over its surveillance region (range up to ``coverage.max_range_m``, every bearing, elevation
+from ``coverage.min_elevation_deg`` to ``clutter.max_elevation_deg``). A scan's detections are
+given in order of range, with no name on them.
+
+What is not read yet, and refused with one line: random fields in ``targets`` (draw the
+picture's targets with a sweep over seeds instead), recorded targets in ``targets``, and the
+per-noise-gate ``clutter`` of a single target. ``radar-ekf simulate`` makes a picture's plots;
+the trackers of a picture (``run``, ``compare``, ``track`` of its plots) are being built.
+"""
+
+from __future__ import annotations
+
+import copy
+import typing
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field, ValidationError
+
+from radar_ekf.errors import InputError
+from radar_ekf.scenario import random_fields
+from radar_ekf.scenario.clutter import MAX_DETECTIONS_PER_SCAN
+from radar_ekf.scenario.fields import SchemaVersion, StrictModel, name_from_stem
+from radar_ekf.scenario.overrides import apply_overrides
+from radar_ekf.scenario.problems import mover_problems, pydantic_problem
+from radar_ekf.scenario.schema import SCHEMA_VERSION, Observer, Origin, Radar, Target
+from radar_ekf.scenario.yaml_safe import read_yaml
+
+MAX_TARGETS = 200
+TARGETS_KEY = "targets"
+
+
+class PictureTarget(Target):
+    """A target of legs and turns with the interval it is in the picture."""
+
+    name: str = Field(default="", pattern=r"^$|^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", description="defaults to target-<i>")
+    appear_s: float = Field(default=0.0, ge=0.0, le=1e8, description="when it enters the picture, s")
+    disappear_s: float | None = Field(default=None, ge=0.0, le=1e8, description="when it leaves; none: the run's end")
+
+
+class SurveillanceClutter(StrictModel):
+    """False alarms uniform over the radar's surveillance region (module docstring)."""
+
+    per_scan: float = Field(ge=0.0, le=MAX_DETECTIONS_PER_SCAN, description="mean false alarms a scan")
+    max_elevation_deg: float = Field(default=30.0, gt=-10.0, le=90.0, description="the region's top, deg")
+
+
+class PictureRadar(Radar):
+    clutter: SurveillanceClutter | None = Field(  # type: ignore[assignment]
+        default=None, description="false alarms over the surveillance region; none: no clutter"
+    )
+
+
+class PictureScenario(StrictModel):
+    """Many targets seen by one radar (module docstring)."""
+
+    schema_version: SchemaVersion = SCHEMA_VERSION
+    name: str = Field(default="", pattern=r"^$|^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+    description: str = ""
+    duration_s: float = Field(gt=0.0, le=1e8)
+    seed: int = Field(ge=0, lt=2**63, description="root seed of every random draw")
+    targets: list[PictureTarget] = Field(min_length=1, max_length=MAX_TARGETS)
+    observer: Observer = Field(default_factory=Observer)
+    radar: PictureRadar
+    origin: Origin | None = Field(default=None, description="geodetic origin of the local frame (optional)")
+
+    def target_names(self) -> list[str]:
+        return [t.name or f"target-{i}" for i, t in enumerate(self.targets)]
+
+    def lives(self) -> list[tuple[float, float]]:
+        """Each target's ``(appear_s, disappear_s)``, the run's end for an open one."""
+        return [(t.appear_s, self.duration_s if t.disappear_s is None else t.disappear_s) for t in self.targets]
+
+
+def is_picture(data: Any) -> bool:
+    """Whether parsed YAML is a picture of many targets (``targets:`` at its top level)."""
+    return isinstance(data, dict) and TARGETS_KEY in data
+
+
+def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
+    """Checks that span fields: each life inside the run and not empty, each target's turns,
+    names unique, the clutter's region bounded, the radar's jitter."""
+    problems: list[tuple[str, str]] = []
+    radar = picture.radar
+    if radar.time_jitter_s >= radar.dt_s / 2:
+        problems.append(("radar.time_jitter_s", f"expected less than dt_s / 2 = {radar.dt_s / 2:g}, "
+                         f"got {radar.time_jitter_s:g}"))  # fmt: skip
+    names = picture.target_names()
+    for i, (target, (appear, disappear)) in enumerate(zip(picture.targets, picture.lives(), strict=True)):
+        here = f"targets[{i}]"
+        if appear >= picture.duration_s:
+            problems.append((f"{here}.appear_s", f"expected a time inside the run (< duration_s = "
+                             f"{picture.duration_s:g}), got {appear:g}"))  # fmt: skip
+        if disappear <= appear:
+            problems.append((f"{here}.disappear_s", f"expected a time after appear_s = {appear:g}, got {disappear:g}"))
+        if names.index(names[i]) != i:
+            problems.append((f"{here}.name", f"expected a name no other target has, got {names[i]!r}"))
+        problems += mover_problems(here, target, picture.duration_s)
+    problems += mover_problems("observer", picture.observer, picture.duration_s)
+    if radar.clutter is not None:
+        coverage = radar.coverage
+        if coverage is None or coverage.max_range_m is None:
+            problems.append(("radar.coverage.max_range_m", "expected with clutter: {per_scan: ...}: the "
+                             "surveillance region's range"))  # fmt: skip
+        elif radar.clutter.max_elevation_deg <= coverage.min_elevation_deg:
+            problems.append(("radar.clutter.max_elevation_deg", "expected above coverage.min_elevation_deg = "
+                             f"{coverage.min_elevation_deg:g}, got {radar.clutter.max_elevation_deg:g}"))  # fmt: skip
+        expected = radar.clutter.per_scan + len(picture.targets)
+        if expected > MAX_DETECTIONS_PER_SCAN:
+            problems.append(("radar.clutter.per_scan", f"expected at most {MAX_DETECTIONS_PER_SCAN} detections a "
+                             f"scan with the {len(picture.targets)} targets, got {expected:g} on average"))  # fmt: skip
+    return problems
+
+
+def picture_from_data(data: Any, source: str, default_name: str = "picture") -> PictureScenario:
+    """Validate parsed data as a picture; the first problem as one :class:`InputError`."""
+    problems, picture = validate_picture(data, source, default_name)
+    if problems:
+        raise problems[0]
+    assert picture is not None
+    return picture
+
+
+def validate_picture(
+    data: Any, source: str, default_name: str = "picture"
+) -> tuple[list[InputError], PictureScenario | None]:
+    """All problems with ``data`` as a picture, and the picture if none."""
+    if not isinstance(data, dict):
+        return [InputError(source, "", "expected a mapping of scenario keys at the top level")], None
+    fields, found = random_fields.extract(copy.deepcopy(data))
+    drawn = [f.dotted for f in fields] + [path for path, _ in found]
+    if drawn:
+        return [InputError(source, drawn[0], "expected a fixed value: random fields are not read in a picture "
+                           "of many targets yet")], None  # fmt: skip
+    targets = data.get(TARGETS_KEY)
+    if isinstance(targets, list):
+        for i, target in enumerate(targets):
+            if isinstance(target, dict) and ("recording" in target or "flights" in target):
+                return [InputError(source, f"targets[{i}]", "expected legs and turns: recorded targets are not "
+                                   "read in targets: yet")], None  # fmt: skip
+    try:
+        picture = PictureScenario.model_validate(data)
+    except ValidationError as exc:
+        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
+        return [InputError(source, *pydantic_problem(err, PictureScenario)) for err in errors], None
+    problems = [InputError(source, path, message) for path, message in picture_problems(picture)]
+    if problems:
+        return problems, None
+    if not picture.name:
+        picture = picture.model_copy(update={"name": name_from_stem(default_name, "picture")})
+    return [], picture
+
+
+def load_picture(path: Path, overrides: typing.Sequence[str] = ()) -> PictureScenario:
+    """Read, override and validate one picture file."""
+    data = read_yaml(path)
+    if overrides and isinstance(data, dict):
+        apply_overrides(data, overrides, str(path))
+    return picture_from_data(data, str(path), default_name=path.stem)

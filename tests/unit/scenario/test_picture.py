@@ -1,0 +1,80 @@
+"""A picture of many targets (scenario/picture.py): the bundled crossing.yaml reads, and every
+bad input is one problem naming its dotted path."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from radar_ekf.errors import InputError
+from radar_ekf.scenario.picture import is_picture, load_picture, picture_from_data
+from tests.conftest import SCENARIOS
+
+CROSSING = SCENARIOS / "crossing.yaml"
+
+
+def crossing_data() -> dict[str, Any]:
+    data = yaml.safe_load(CROSSING.read_text(encoding="utf-8"))
+    assert isinstance(data, dict)
+    return data
+
+
+def test_the_bundled_picture_reads() -> None:
+    picture = load_picture(CROSSING)
+    assert is_picture(crossing_data()) and not is_picture({"target": {}})
+    assert picture.name == "crossing" and len(picture.targets) == 7
+    assert picture.target_names()[:2] == ["east-1", "south-1"]
+    assert picture.lives()[4] == (60.0, 540.0) and picture.lives()[6] == (0.0, 450.0)
+
+
+def problem(change: Any) -> tuple[str, str]:
+    data = copy.deepcopy(crossing_data())
+    change(data)
+    with pytest.raises(InputError) as caught:
+        picture_from_data(data, "crossing.yaml")
+    return caught.value.path, caught.value.line()
+
+
+def test_a_life_that_ends_before_it_begins() -> None:
+    field, line = problem(lambda d: d["targets"][4].update(appear_s=300, disappear_s=200))
+    assert field == "targets[4].disappear_s" and "after appear_s = 300" in line
+
+
+def test_a_target_that_appears_after_the_run() -> None:
+    field, _ = problem(lambda d: d["targets"][0].update(appear_s=600))
+    assert field == "targets[0].appear_s"
+
+
+def test_two_targets_of_one_name() -> None:
+    field, _ = problem(lambda d: d["targets"][1].update(name="east-1"))
+    assert field == "targets[1].name"
+
+
+def test_clutter_over_no_bounded_region() -> None:
+    field, _ = problem(lambda d: d["radar"]["coverage"].pop("max_range_m"))
+    assert field == "radar.coverage.max_range_m"
+
+
+def test_a_random_field_in_a_picture_is_not_read_yet() -> None:
+    field, line = problem(lambda d: d["targets"][2].update(speed_mps={"uniform": [200, 250]}))
+    assert field == "targets[2].speed_mps" and "not read in a picture" in line
+
+
+def test_a_recorded_target_in_a_picture_is_not_read_yet() -> None:
+    field, _ = problem(lambda d: d["targets"].append({"recording": {"file": "x.json"}}))
+    assert field == "targets[7]"
+
+
+def test_an_unknown_key_and_a_bad_value() -> None:
+    assert problem(lambda d: d["targets"][0].update(speeed_mps=3))[0] == "targets[0].speeed_mps"
+    assert problem(lambda d: d["radar"]["clutter"].update(per_scan=-1))[0] == "radar.clutter.per_scan"
+    assert problem(lambda d: d["radar"]["clutter"].update(per_scan=1999))[0] == "radar.clutter.per_scan"
+
+
+def test_a_turn_outside_the_run(tmp_path: Path) -> None:
+    field, _ = problem(lambda d: d["targets"][5]["maneuvers"][0].update(start_s=700))
+    assert field == "targets[5].maneuvers[0].start_s"
