@@ -63,9 +63,22 @@ def simulate(
     overrides: tuple[str, ...],
     quiet: bool,
 ) -> None:
-    """Write a scenario's measurements (and, separately, its truth) as CSV for `radar-ekf track`."""
+    """Write a scenario's measurements (and, separately, its truth) as CSV for `radar-ekf track`;
+    a picture of many targets (`targets:`) as its unlabelled plots and their truth."""
     from radar_ekf.scenario.loading import load_scenario
+    from radar_ekf.scenario.picture import is_picture
+    from radar_ekf.scenario.yaml_safe import read_yaml
 
+    try:
+        if is_picture(read_yaml(Path(scenario_file))):
+            if geodetic:
+                raise InputError(scenario_file, "targets", "expected one target: for --geodetic (a picture's "
+                                 "plots are written in the local frame)")  # fmt: skip
+            check_run_index(run_index, "--run-index")
+            simulate_picture_files(Path(scenario_file), out, truth, run_index, overrides, quiet)
+            return
+    except InputError as exc:
+        fail(exc.line())
     try:
         scenario = with_geometry_checked(load_scenario(Path(scenario_file), overrides), scenario_file)
         if geodetic and scenario.origin is None:
@@ -96,6 +109,44 @@ def simulate(
         missed = int(sim.t.size - sim.detected.sum())
         false = "" if sim.clutter_count is None else f", {int(sim.clutter_count.sum())} false alarms"
         click.echo(f"{scenario.name}: wrote {meas_path} ({sim.t.size} scans, {missed} missed{false}) and {truth_path}")
+
+
+def simulate_picture_files(path: Path, out: Path | None, truth: Path | None, run_index: int,
+                           overrides: tuple[str, ...], quiet: bool) -> None:  # fmt: skip
+    """``simulate`` of a picture of many targets: run ``run_index``'s plots (sensor/plot_files.py)
+    and the targets' truth, each written atomically; bad input raises before anything is written."""
+    from radar_ekf.experiments.picture_simulation import checked_truth, simulate_picture
+    from radar_ekf.scenario.picture import load_picture
+
+    picture = load_picture(path, overrides)
+    picture_truth = checked_truth(picture, str(path))
+    plots_path = out if out is not None else Path("results") / picture.name / "plots.csv"
+    truth_path = truth if truth is not None else plots_path.with_name(f"{plots_path.stem}_truth.csv")
+    for target in (plots_path, truth_path):
+        check_writable(target.parent)
+        if target.exists() and target.is_dir():
+            raise InputError(str(target), "", "is a folder, expected a file name")
+    from radar_ekf.sensor.measurement_files import write_simulation
+    from radar_ekf.sensor.plot_files import picture_truth_csv, plots_csv
+
+    batch = simulate_picture(picture, picture_truth, [run_index])
+    names = picture.target_names()
+    tr = batch.truth
+    texts = (
+        plots_csv(tr.t, batch.scans[0], batch.labels[0], batch.counts[0], batch.observer_used[0], names),
+        picture_truth_csv(tr.t, tr.target_position, tr.target_velocity, tr.alive, tr.seen, tr.observer_position, names),
+    )
+    try:
+        write_simulation(plots_path, truth_path, texts)
+    except OSError as exc:
+        cannot_write(f"{plots_path}: cannot write", exc)
+    if not quiet:
+        detections = int((batch.labels[0] >= 0).sum())
+        false = int((batch.labels[0] == -1).sum())
+        click.echo(
+            f"{picture.name}: wrote {plots_path} ({tr.t.size} scans of {len(names)} targets: {detections} "
+            f"target detections, {false} false alarms, no labels for the tracker) and {truth_path}"
+        )
 
 
 def tracked(meas: Measurements) -> str:

@@ -1,4 +1,4 @@
-"""``radar-ekf validate`` (scenario, sweep and study files checked without running them) and
+"""``radar-ekf validate`` (scenario, picture, sweep and study files checked without running them) and
 ``radar-ekf schema`` (the scenario JSON Schema)."""
 
 from __future__ import annotations
@@ -22,8 +22,10 @@ def validate(scenario_files: tuple[str, ...]) -> None:
     from radar_ekf.experiments.filter_choice import default_filters
     from radar_ekf.experiments.geometry_check import geometry_problems
     from radar_ekf.experiments.memory import kept_runs_problems, memory_problems
+    from radar_ekf.experiments.picture_simulation import picture_file_problems
     from radar_ekf.experiments.sweep_plan import is_sweep_data, load_sweep
     from radar_ekf.scenario.loading import check_scenario_file
+    from radar_ekf.scenario.picture import is_picture
     from radar_ekf.scenario.study_loading import is_study_data, load_study
     from radar_ekf.scenario.yaml_safe import read_yaml
 
@@ -50,6 +52,8 @@ def validate(scenario_files: tuple[str, ...]) -> None:
                 problems = [InputError(name, where, message) for where, message in found]
             except InputError as exc:
                 problems = [exc]
+        elif is_picture(data):
+            problems = picture_file_problems(name, data)
         elif not problems:
             problems = check_scenario_file(Path(name), lambda sc: geometry_problems(sc) + memory_problems(sc))
         for problem in problems[:MAX_SHOWN]:

@@ -35,6 +35,7 @@ STAGES: list[tuple[str, ...]] = [
 ]
 
 WHOLE_SCENARIO = "Scenario"
+WHOLE = {WHOLE_SCENARIO, "PictureScenario"}  # a scenario of one target, or a picture of many
 
 # Third-party packages that only one place of the package may import.
 CONFINED: dict[str, tuple[str, ...]] = {
@@ -105,16 +106,17 @@ def test_imports_flow_one_way() -> None:
 
 def scenario_doors() -> set[str]:
     """The scenario/ modules that take or give a whole ``Scenario``: a function of theirs names
-    it in its signature (loading, study loading, the problems found in one, ...), read from
-    their code, so a new one is found without being listed. ``schema``, where the class and its
-    sections are defined, is not one: its sections may be imported, the class never."""
+    it (or a ``PictureScenario``) in its signature (loading, study loading, the problems found
+    in one, ...), read from their code, so a new one is found without being listed. ``schema``
+    and ``picture``, where the classes and their sections are defined, are not: their sections
+    may be imported, the classes never."""
     doors = set()
     for path in sorted((PACKAGE / "scenario").glob("*.py")):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 annotations = [a.annotation for a in (*node.args.args, *node.args.kwonlyargs)] + [node.returns]
                 names = {n.id for a in annotations if a is not None for n in ast.walk(a) if isinstance(n, ast.Name)}
-                if WHOLE_SCENARIO in names and path.stem != "schema":
+                if WHOLE & names and path.stem not in {"schema", "picture"}:
                     doors.add(path.stem)
     return doors
 
@@ -125,12 +127,12 @@ def whole_scenario_uses(source: str, doors: set[str]) -> list[str]:
     scenario package itself (through which any of them can be reached)."""
     found = []
     for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.alias) and node.name == WHOLE_SCENARIO:
-            found.append(f"import {WHOLE_SCENARIO}")
-        elif isinstance(node, ast.Name) and node.id == WHOLE_SCENARIO:
-            found.append(WHOLE_SCENARIO)
-        elif isinstance(node, ast.Attribute) and node.attr == WHOLE_SCENARIO:
-            found.append(f"...{WHOLE_SCENARIO}")
+        if isinstance(node, ast.alias) and node.name in WHOLE:
+            found.append(f"import {node.name}")
+        elif isinstance(node, ast.Name) and node.id in WHOLE:
+            found.append(node.id)
+        elif isinstance(node, ast.Attribute) and node.attr in WHOLE:
+            found.append(f"...{node.attr}")
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module == "radar_ekf.scenario":
             found += [f"radar_ekf.scenario.{a.name}" for a in node.names]  # a module of the package, whichever
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module == "radar_ekf":

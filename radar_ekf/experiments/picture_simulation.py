@@ -1,0 +1,149 @@
+"""A picture's runs simulated: the door through which truth/ and sensor/ see a scenario of many
+targets (scenario/picture.py). Each target's truth is planned once (a picture's targets do
+not wander: no process noise), alive over its interval; each run's scans are the targets'
+detections, from streams of each target's own, and the false alarms over the surveillance
+region, merged in order of range with their labels beside them (sensor/surveillance.py).
+
+Run ``i``'s streams (scenario/seeds.py): target ``n``'s measurement noise and missed detections
+from children 1 and 2 of ``SeedSequence(root, spawn_key=(i, TARGETS_STREAM, n))``, so adding a
+target changes no other target's detections; the false alarms from child 5 of run ``i``'s seed;
+the GPS error from child 3."""
+
+from __future__ import annotations
+
+import math
+import typing
+from dataclasses import dataclass
+
+import numpy as np
+
+from radar_ekf.errors import InputError
+from radar_ekf.geometry import FloatArray, separation_problem
+from radar_ekf.scenario.picture import PictureScenario
+from radar_ekf.scenario.seeds import CLUTTER_STREAM, TARGETS_STREAM, child_stream, run_seed, target_seed
+from radar_ekf.sensor.coverage import seen_by
+from radar_ekf.sensor.measure import measured, reported_observer
+from radar_ekf.sensor.surveillance import merged_scans, surveillance_false_alarms
+from radar_ekf.truth.planned import observer_path, observer_start, target_segments, trajectory
+from radar_ekf.truth.scan_times import scan_grid
+
+
+@dataclass(frozen=True)
+class PictureTruth:
+    """Every target's planned truth at the picture's scans, shared by every run."""
+
+    t: FloatArray  # (T,)
+    observer_position: FloatArray  # (T, 3), true
+    target_position: FloatArray  # (T, n, 3), NaN where the target is not alive
+    target_velocity: FloatArray  # (T, n, 3)
+    alive: np.ndarray  # (T, n)
+    seen: np.ndarray  # (T, n): alive and in the radar's coverage
+
+
+@dataclass(frozen=True)
+class PictureBatch:
+    """Many runs' scans of a picture: (N, T, M, ...) arrays, M the widest scan of the batch."""
+
+    truth: PictureTruth
+    seeds: list[np.random.SeedSequence]
+    observer_used: FloatArray  # (N, T, 3): what the trackers are given
+    scans: FloatArray  # (N, T, M, 3): range (m), bearing (rad), elevation (rad); NaN past counts
+    labels: np.ndarray  # (N, T, M): the target that made each detection, -1 a false alarm, -2 padding
+    counts: np.ndarray  # (N, T)
+
+
+def picture_truth(picture: PictureScenario) -> PictureTruth:
+    """The targets' truth (module docstring): each planned from the observer's start."""
+    radar = picture.radar
+    t = scan_grid(picture.duration_s, radar.dt_s, radar.time_jitter_s, picture.seed)
+    observer = observer_path(picture.observer, t)
+    origin = observer_start(picture.observer)
+    count = len(picture.targets)
+    position = np.full((t.size, count, 3), np.nan)
+    velocity = np.full((t.size, count, 3), np.nan)
+    alive = np.zeros((t.size, count), dtype=bool)
+    for n, (target, (appear, disappear)) in enumerate(zip(picture.targets, picture.lives(), strict=True)):
+        alive[:, n] = (t >= appear) & (t <= disappear)
+        p, v = trajectory(target_segments(target, origin), t)
+        position[alive[:, n], n], velocity[alive[:, n], n] = p[alive[:, n]], v[alive[:, n]]
+    site_alt = picture.origin.alt_m if picture.origin is not None else 0.0
+    seen = np.zeros_like(alive)
+    for n in range(count):
+        relative = position[:, n] - observer
+        seen[:, n] = alive[:, n] & seen_by(radar.coverage, site_alt, relative, observer)
+    return PictureTruth(t, observer, position, velocity, alive, seen)
+
+
+def truth_problems(picture: PictureScenario, truth: PictureTruth) -> list[tuple[str, str]]:
+    """A target the radar never sees in its life, or one whose track passes through or over
+    the radar (the bearing is undefined there); a target that wanders (process noise)."""
+    problems = []
+    for n, target in enumerate(picture.targets):
+        here = f"targets[{n}]"
+        if target.process_noise_mps2 > 0.0:
+            problems.append((f"{here}.process_noise_mps2", "expected 0: a picture's targets fly their legs and "
+                             "turns exactly"))  # fmt: skip
+        if not truth.seen[:, n].any():
+            problems.append((here, "expected a target the radar sees at one scan at least of its life (inside "
+                             "radar.coverage), got none"))  # fmt: skip
+        life = truth.alive[:, n]
+        problem = separation_problem(truth.t[life], truth.target_position[life, n] - truth.observer_position[life])
+        if problem is not None:
+            problems.append((here, problem))
+    return problems
+
+
+def checked_truth(picture: PictureScenario, source: str) -> PictureTruth:
+    """The picture's truth, or its first problem as an :class:`InputError`."""
+    truth = picture_truth(picture)
+    problems = truth_problems(picture, truth)
+    if problems:
+        raise InputError(source, *problems[0])
+    return truth
+
+
+def simulate_picture(picture: PictureScenario, truth: PictureTruth, run_indices: typing.Sequence[int]) -> PictureBatch:
+    """The scans of the runs ``run_indices`` (module docstring)."""
+    seeds = [run_seed(picture.seed, i) for i in run_indices]
+    radar = picture.radar
+    steps = truth.t.size
+    detections = []
+    for n in range(len(picture.targets)):
+        relative = (truth.target_position[:, n] - truth.observer_position)[None]
+        own = [target_seed(seed, TARGETS_STREAM, n) for seed in seeds]
+        z, _ = measured(np.where(np.isfinite(relative), relative, 1.0), truth.seen[None, :, n], own, radar)
+        detections.append(z)  # (N, T, 3); NaN where missed or not seen
+    runs = []
+    for r, seed in enumerate(seeds):
+        if radar.clutter is None:
+            points, false_counts = np.zeros((0, 3)), np.zeros(steps, dtype=np.int64)
+        else:
+            assert radar.coverage is not None and radar.coverage.max_range_m is not None
+            elevations = (math.radians(radar.coverage.min_elevation_deg), math.radians(radar.clutter.max_elevation_deg))
+            points, false_counts = surveillance_false_alarms(child_stream(seed, CLUTTER_STREAM), steps,
+                                                             radar.clutter.per_scan, radar.coverage.max_range_m,
+                                                             elevations)  # fmt: skip
+        runs.append(merged_scans([z[r] for z in detections], points, false_counts))
+    width = max((scans.shape[1] for scans, _, _ in runs), default=0)
+    scans = np.full((len(seeds), steps, width, 3), np.nan)
+    labels = np.full((len(seeds), steps, width), -2, dtype=np.int64)
+    for r, (here, label, _) in enumerate(runs):
+        scans[r, :, : here.shape[1]] = here
+        labels[r, :, : label.shape[1]] = label
+    counts = np.stack([c for _, _, c in runs]) if runs else np.zeros((0, steps), dtype=np.int64)
+    observer_used = reported_observer(truth.observer_position, seeds, picture.observer.gps_sigma_m)
+    return PictureBatch(truth, seeds, observer_used, scans, labels, counts)
+
+
+def picture_file_problems(source: str, data: object) -> list[InputError]:
+    """Every problem of a parsed picture file, as ``radar-ekf validate`` lists them: the
+    schema's and the checks across fields, then the truth's (a target never seen, one over the
+    radar)."""
+    from pathlib import Path
+
+    from radar_ekf.scenario.picture import validate_picture
+
+    problems, picture = validate_picture(data, source, Path(source).stem)
+    if picture is None:
+        return problems
+    return [InputError(source, where, message) for where, message in truth_problems(picture, picture_truth(picture))]
