@@ -23,11 +23,12 @@ filters/fast/assignment.py, which gives the same pairs; both build the costs her
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from radar_ekf.geometry import FloatArray
-from radar_ekf.tracking.logic import DIM_Z
+from radar_ekf.tracking.logic import DIM_Z, HistoryLogic
 
 MISSED = -1  # a track that takes no detection this scan
 
@@ -68,3 +69,20 @@ def unassigned(taken: np.ndarray, detections: int) -> np.ndarray:
     free = np.ones(detections, dtype=bool)
     free[taken[taken != MISSED]] = False
     return np.flatnonzero(free)
+
+
+@dataclass(frozen=True)
+class GnnTracker:
+    """What a global-nearest-neighbour tracker of a picture is given: each track's CV filter
+    (``sigma_w_mps2``, the radar's ``R``), the gate (a chi-square quantile of the NIS, 3 dof),
+    the detection probability and false-alarm density of its costs, its track logic and the
+    initiation's speed bound. Both engines read exactly these."""
+
+    sigma_w_mps2: float
+    R: FloatArray
+    gate: float
+    p_detect: float
+    false_alarm_density: float  # per m rad^2 of (range, bearing, elevation)
+    logic: HistoryLogic
+    max_speed_mps: float
+    max_tracks: int = 200  # live tracks at once; a detection past it starts none (counted)

@@ -1,0 +1,149 @@
+"""The reference engine's tracker of a picture of many targets: global nearest neighbour over
+one filterpy EKF per track (the CV model of MODEL.md, our HJacobian/Hx and wrapped residual),
+started by two-point initiation and confirmed and deleted by the M-of-N logic.
+
+Per scan k, for one run (tracking/ holds every decision, so the fast engine can make the same):
+
+1. each live track predicted over ``dt`` with the observer's displacement ``u = o(k) - o(k-1)``;
+2. its innovation covariance ``S = H P H^T + R`` and every detection's NIS against it
+   (the bearing innovation wrapped); the GNN costs and their assignment (tracking/gnn.py);
+3. a track that took a detection is updated with it (Joseph form, filterpy's); a track whose
+   update fails (update.py's checks) is deleted; each track's logic moves (tracking/logic.py);
+4. the detections no track took pair with the previous scan's leftovers into new tentative
+   tracks (tracking/initiation.py), their state the two-point estimate (filters/initialise.py).
+
+Each scan's live tracks are written in the order they were started (metrics follow their ids); the tracker is
+never given the detections' labels."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from radar_ekf.filters.initialise import two_point
+from radar_ekf.filters.models import (
+    DIM_X,
+    measurement_function,
+    measurement_jacobian,
+    measurement_residual,
+    process_noise,
+    transition_matrix,
+)
+from radar_ekf.filters.reference.ekf import make_ekf
+from radar_ekf.filters.reference.update import update_with
+from radar_ekf.geometry import FloatArray, polar_to_cartesian, polar_to_cartesian_jacobian
+from radar_ekf.tracking.gnn import MISSED, GnnTracker, assigned_detections, gnn_costs, unassigned
+from radar_ekf.tracking.initiation import initiation_pairs
+from radar_ekf.tracking.logic import CONFIRMED, DELETED, TENTATIVE, history_step
+
+EMPTY = -1
+
+
+@dataclass
+class _Track:
+    ident: int
+    ekf: ExtendedKalmanFilter
+    status: int
+    hits: int
+    scans: int
+    misses: int
+
+
+@dataclass(frozen=True)
+class PictureTracks:
+    """One run's tracks, scan by scan: (T, K) ids and statuses (``EMPTY`` slots), (T, K, 6)
+    states ``[v, r]`` (r relative to the observer the tracker was given), and how many
+    detections could not start a track because ``max_tracks`` were live (``capped``)."""
+
+    track_id: np.ndarray
+    status: np.ndarray
+    state: FloatArray
+    capped: int
+
+    def confirmed_positions(self, observer: FloatArray) -> FloatArray:
+        """The confirmed tracks' absolute positions (T, K, 3), NaN elsewhere."""
+        out = self.state[..., 3:] + observer[:, None, :]
+        out[self.status != CONFIRMED] = np.nan
+        return np.asarray(out)
+
+
+def detection_positions(z: FloatArray, observer: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Detections (n, 3; m, rad, rad) as absolute positions (n, 3) and their ``trace(J R J^T)``."""
+    jac = polar_to_cartesian_jacobian(z[:, 0], z[:, 1], z[:, 2])
+    spread = np.einsum("nij,jk,nik->n", jac, R, jac)
+    return polar_to_cartesian(z[:, 0], z[:, 1], z[:, 2]) + observer, spread
+
+
+def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
+                  settings: GnnTracker) -> PictureTracks:  # fmt: skip
+    """One run's scans (T, M, 3 with their counts (T,)) from ``observer`` (T, 3) tracked."""
+    logic, R = settings.logic, settings.R
+    live: list[_Track] = []
+    records: list[list[tuple[int, int, FloatArray]]] = []
+    previous = np.zeros((0, 3))
+    previous_z = np.zeros((0, 3))
+    next_id, capped = 0, 0
+    for k in range(t.size):
+        z = scans[k, : int(counts[k])]
+        if k > 0:
+            dt = float(t[k] - t[k - 1])
+            F, Q = transition_matrix(dt), process_noise(dt, settings.sigma_w_mps2)
+            for track in live:
+                track.ekf.F, track.ekf.Q = F, Q
+                track.ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
+        d2 = np.empty((len(live), z.shape[0]))
+        log_det_s = np.empty(len(live))
+        for i, track in enumerate(live):
+            x = track.ekf.x[:, 0]
+            H = measurement_jacobian(x)
+            S = H @ track.ekf.P @ H.T + R
+            log_det_s[i] = float(np.linalg.slogdet(S)[1])
+            predicted = measurement_function(x)
+            for j in range(z.shape[0]):
+                nu = measurement_residual(z[j], predicted)
+                d2[i, j] = float(nu @ np.linalg.solve(S, nu))
+        taken = assigned_detections(gnn_costs(d2, log_det_s, settings.gate, settings.p_detect,
+                                              settings.false_alarm_density), z.shape[0])  # fmt: skip
+        for i, track in enumerate(live):
+            hit = taken[i] != MISSED
+            if hit and update_with(track.ekf, z[taken[i]], R)[0] != 0:
+                track.status = DELETED  # a failed update ends the track, never the run
+                continue
+            track.status, track.hits, track.scans, track.misses = history_step(
+                track.status, track.hits, track.scans, track.misses, hit,
+                logic.confirm_hits, logic.confirm_scans, logic.delete_misses,
+            )  # fmt: skip
+        live = [track for track in live if track.status != DELETED]
+        free = unassigned(taken, z.shape[0])
+        current, spread = detection_positions(z[free], observer[k], R)
+        leftover = np.ones(free.size, dtype=bool)
+        if k > 0 and free.size and previous.shape[0]:
+            prev_positions, prev_spread = detection_positions(previous_z, observer[k - 1], R)
+            pairs = np.empty((free.size, 2), dtype=np.int64)
+            found = initiation_pairs(prev_positions, prev_spread, current, spread, float(t[k] - t[k - 1]),
+                                     settings.max_speed_mps, pairs)  # fmt: skip
+            for a, b in pairs[:found]:
+                leftover[b] = False
+                if len(live) >= settings.max_tracks:
+                    capped += 1
+                    continue
+                two = np.stack((previous_z[a], z[free[b]]))[None]
+                obs = np.stack((observer[k - 1], observer[k]))
+                start = two_point(np.array([t[k - 1], t[k]]), two, obs, R)
+                ekf = make_ekf(start.x0[0], start.P0[0], R, None)
+                first = CONFIRMED if logic.confirm_hits <= 2 else TENTATIVE  # both detections are hits
+                live.append(_Track(next_id, ekf, first, 0b11, 2, 0))
+                next_id += 1
+        previous = current[leftover]
+        previous_z = z[free[leftover]]
+        records.append([(track.ident, track.status, track.ekf.x[:, 0].copy()) for track in live])
+    width = max((len(r) for r in records), default=0)
+    ids = np.full((t.size, width), EMPTY, dtype=np.int64)
+    status = np.full((t.size, width), EMPTY, dtype=np.int64)
+    state = np.full((t.size, width, DIM_X), np.nan)
+    for k, record in enumerate(records):
+        for slot, (ident, stat, x) in enumerate(record):
+            ids[k, slot], status[k, slot], state[k, slot] = ident, stat, x
+    return PictureTracks(ids, status, state, capped)

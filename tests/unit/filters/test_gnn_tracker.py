@@ -1,0 +1,95 @@
+"""The reference engine's tracker of a picture (filters/reference/gnn_tracker.py) on the bundled
+crossing.yaml: every aircraft held by a confirmed track within five scans of entering coverage
+and for nine tenths of its time, no false confirmed track, and the tracks of aircraft that leave
+deleted after K misses. These are fixed seeds (runs 0 to 3), a regression of the tracker's
+behaviour, not a statistical claim: benchmarks/ will measure the rates over many runs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from radar_ekf.evaluation.picture import false_track_ids, held_by, truth_records
+from radar_ekf.experiments.picture_simulation import checked_truth, simulate_picture
+from radar_ekf.filters.models import measurement_noise
+from radar_ekf.filters.reference.gnn_tracker import track_picture
+from radar_ekf.scenario.picture import load_picture
+from radar_ekf.stats import chi2_quantile
+from radar_ekf.tracking.gnn import GnnTracker
+from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic
+from tests.conftest import SCENARIOS
+
+CUTOFF = 2000.0  # m: a track farther than this from a truth holds none
+
+
+@pytest.fixture(scope="module")
+def crossing():  # type: ignore[no-untyped-def]
+    picture = load_picture(SCENARIOS / "crossing.yaml")
+    truth = checked_truth(picture, "crossing.yaml")
+    batch = simulate_picture(picture, truth, range(4))
+    volume = 120_000 * 2 * math.pi * math.radians(20.0 - 0.5)  # the surveillance region, m rad^2
+    settings = GnnTracker(
+        sigma_w_mps2=2.0,
+        R=measurement_noise(50.0, math.radians(0.1), math.radians(0.3)),
+        gate=chi2_quantile(0.999, 3),
+        p_detect=0.9,
+        false_alarm_density=20.0 / volume,
+        logic=HistoryLogic(confirm_hits=3, confirm_scans=4, delete_misses=3),
+        max_speed_mps=400.0,
+    )
+    runs = [track_picture(truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings) for r in range(4)]
+    return picture, truth, batch, runs
+
+
+def scored(truth, batch, tracks, r):  # type: ignore[no-untyped-def]
+    positions = tracks.confirmed_positions(batch.observer_used[r])
+    ids = np.where(tracks.status == CONFIRMED, tracks.track_id, -1)
+    truths = np.where(truth.seen[..., None], truth.target_position, np.nan)
+    return held_by(truths, positions, ids, CUTOFF), ids
+
+
+def test_every_aircraft_is_held_soon_and_nearly_always(crossing) -> None:  # type: ignore[no-untyped-def]
+    picture, truth, batch, runs = crossing
+    for r, tracks in enumerate(runs):
+        held, _ = scored(truth, batch, tracks, r)
+        for name, record in zip(picture.target_names(), truth_records(truth.t, held, truth.seen), strict=True):
+            assert record.time_to_first_track_s <= 5 * picture.radar.dt_s, (r, name)
+            assert record.completeness >= 0.9, (r, name, record)
+
+
+def test_no_false_confirmed_track(crossing) -> None:  # type: ignore[no-untyped-def]
+    _, truth, batch, runs = crossing
+    for r, tracks in enumerate(runs):
+        held, ids = scored(truth, batch, tracks, r)
+        assert false_track_ids(held, ids).size == 0, r
+
+
+def test_the_tracks_of_aircraft_that_leave_are_deleted(crossing) -> None:  # type: ignore[no-untyped-def]
+    """passer leaves at 450 s: from three scans later (K = 3 misses) no track is near its end."""
+    picture, truth, batch, runs = crossing
+    n = picture.target_names().index("passer")
+    last = truth.target_position[truth.alive[:, n], n][-1]
+    later = truth.t > 450.0 + 3 * picture.radar.dt_s + 1e-9
+    for r, tracks in enumerate(runs):
+        positions = tracks.state[..., 3:] + batch.observer_used[r][:, None, :]
+        near = np.linalg.norm(positions[later] - last, axis=-1) < 5 * CUTOFF
+        assert not near.any(), r
+
+
+def test_one_straight_target_is_one_track() -> None:
+    """No clutter, every scan detected: one track, confirmed at its third scan (3 of 4, the two
+    that started it counting), never swapped."""
+    picture = load_picture(SCENARIOS / "crossing.yaml")
+    only = picture.model_copy(update={
+        "targets": picture.targets[:1],
+        "radar": picture.radar.model_copy(update={"clutter": None, "p_detect": 1.0}),
+    })  # fmt: skip
+    truth = checked_truth(only, "one")
+    batch = simulate_picture(only, truth, [0])
+    settings = GnnTracker(2.0, measurement_noise(50.0, math.radians(0.1), math.radians(0.3)),
+                          chi2_quantile(0.999, 3), 0.99, 1e-9, HistoryLogic(3, 4, 3), 400.0)  # fmt: skip
+    tracks = track_picture(truth.t, batch.scans[0], batch.counts[0], batch.observer_used[0], settings)
+    assert np.unique(tracks.track_id[tracks.track_id >= 0]).tolist() == [0]
+    assert tracks.status[:, 0].tolist()[:3] == [-1, 0, 1] and (tracks.status[2:, 0] == CONFIRMED).all()
