@@ -93,3 +93,27 @@ def test_one_straight_target_is_one_track() -> None:
     tracks = track_picture(truth.t, batch.scans[0], batch.counts[0], batch.observer_used[0], settings)
     assert np.unique(tracks.track_id[tracks.track_id >= 0]).tolist() == [0]
     assert tracks.status[:, 0].tolist()[:3] == [-1, 0, 1] and (tracks.status[2:, 0] == CONFIRMED).all()
+
+
+@pytest.mark.slow
+def test_the_fast_engine_makes_the_same_decisions() -> None:
+    """20 seeds of crossing.yaml through both engines: the same tracks (ids), statuses and
+    slots at every scan, and states within 1e-6 m and 1e-7 m/s (floating point: filterpy's
+    LAPACK products against the kernel's loops; measured 5e-11 m)."""
+    from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
+
+    picture = load_picture(SCENARIOS / "crossing.yaml")
+    truth = checked_truth(picture, "crossing.yaml")
+    batch = simulate_picture(picture, truth, range(20))
+    volume = 120_000 * 2 * math.pi * math.radians(20.0 - 0.5)
+    settings = GnnTracker(2.0, measurement_noise(50.0, math.radians(0.1), math.radians(0.3)),
+                          chi2_quantile(0.999, 3), 0.9, 20.0 / volume, HistoryLogic(3, 4, 3), 400.0)  # fmt: skip
+    for r in range(20):
+        args = (truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings)
+        reference = track_picture(*args)
+        ids, status, state, capped = track_picture_fast(*args)
+        np.testing.assert_array_equal(ids, reference.track_id)
+        np.testing.assert_array_equal(status, reference.status)
+        assert capped == reference.capped
+        np.testing.assert_allclose(state[..., 3:], reference.state[..., 3:], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(state[..., :3], reference.state[..., :3], rtol=0, atol=1e-7)

@@ -1,0 +1,220 @@
+"""The fast engine's tracker of a picture of many targets: the algorithm of
+filters/reference/gnn_tracker.py (global nearest neighbour, two-point initiation, M-of-N logic,
+one CV EKF per track), compiled per run over padded arrays, with tracking/'s decisions compiled
+from the very functions the reference engine runs (the GNN costs, the initiation pairs, the
+history logic) and the EKF steps of steps.py. A track is a row of fixed-size arrays, never a
+Python object; the live tracks keep the order they were started in.
+
+Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``; tracking/'s
+functions compiled into it, and tracking/ among the sources whose change drops the cache)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from radar_ekf.filters.base import NIS_IMPLAUSIBLE
+from radar_ekf.filters.fast.gnn import assigned_detections, gnn_costs
+from radar_ekf.filters.fast.linalg import quadratic3
+from radar_ekf.filters.fast.steps import innovation, predict, process_noise_into, update
+from radar_ekf.filters.models import DIM_X, DIM_Z
+from radar_ekf.geometry import FloatArray
+from radar_ekf.tracking import initiation, logic
+from radar_ekf.tracking.gnn import MISSED, GnnTracker
+
+EMPTY = -1
+history_step = njit(error_model="numpy")(logic.history_step)
+initiation_pairs = njit(error_model="numpy")(initiation.initiation_pairs)
+
+
+@njit(cache=True, error_model="numpy")
+def _cartesian(z: FloatArray, R: FloatArray, out: FloatArray, jac: FloatArray) -> float:
+    """A detection's position relative to the radar (geometry.polar_to_cartesian) into ``out``
+    and ``trace(J R J^T)`` (J: geometry.polar_to_cartesian_jacobian) returned; ``jac`` holds J."""
+    r, b, e = z[0], z[1], z[2]
+    ce, se, cb, sb = math.cos(e), math.sin(e), math.cos(b), math.sin(b)
+    out[0], out[1], out[2] = r * ce * sb, r * ce * cb, r * se
+    jac[0, 0], jac[0, 1], jac[0, 2] = ce * sb, r * ce * cb, -r * se * sb
+    jac[1, 0], jac[1, 1], jac[1, 2] = ce * cb, -r * ce * sb, -r * se * cb
+    jac[2, 0], jac[2, 1], jac[2, 2] = se, 0.0, r * ce
+    trace = 0.0
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for m in range(3):
+                acc += jac[i, m] * R[m, j]
+            trace += acc * jac[i, j]
+    return trace
+
+
+@njit(cache=True, error_model="numpy")
+def _covariance(z: FloatArray, R: FloatArray, jac: FloatArray, out: FloatArray) -> None:
+    """``J R J^T`` (3, 3) of a detection (filters/initialise.py's position covariance)."""
+    tmp = np.empty(3)
+    _cartesian(z, R, tmp, jac)
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for m in range(3):
+                inner = 0.0
+                for n in range(3):
+                    inner += jac[i, n] * R[n, m]
+                acc += inner * jac[j, m]
+            out[i, j] = acc
+
+
+@njit(cache=True, error_model="numpy")
+def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray, R: FloatArray,
+              sigma_w: float, gate: float, p_detect: float, beta: float, confirm_hits: int, confirm_scans: int,
+              delete_misses: int, max_speed: float, max_tracks: int, out_ids: np.ndarray, out_status: np.ndarray,
+              out_state: FloatArray) -> tuple[int, int]:  # fmt: skip
+    """One run tracked into ``out_ids`` / ``out_status`` (T, max_tracks) and ``out_state``
+    (T, max_tracks, 6); returns (the widest scan's live tracks, the detections capped)."""
+    steps, width = scans.shape[0], scans.shape[1]
+    xs = np.empty((max_tracks, DIM_X))
+    Ps = np.empty((max_tracks, DIM_X, DIM_X))
+    ident = np.empty(max_tracks, dtype=np.int64)
+    status = np.empty(max_tracks, dtype=np.int64)
+    hits = np.empty(max_tracks, dtype=np.int64)
+    lived = np.empty(max_tracks, dtype=np.int64)
+    misses = np.empty(max_tracks, dtype=np.int64)
+    x_prior, shift, y = np.empty(DIM_X), np.empty(3), np.empty(DIM_Z)
+    tmp, Q, IKH = np.empty((DIM_X, DIM_X)), np.empty((DIM_X, DIM_X)), np.zeros((DIM_X, DIM_X))
+    H, PHT = np.zeros((DIM_Z, DIM_X)), np.empty((DIM_X, DIM_Z))
+    S, SI, R_k = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    K, KR = np.empty((DIM_X, DIM_Z)), np.empty((DIM_X, DIM_Z))
+    chol, scratch, zero = np.zeros((DIM_X, DIM_X)), np.empty(DIM_X), np.zeros(DIM_X)
+    no_sigma = np.full(3, np.nan)
+    x_new = np.empty(DIM_X)
+    jac = np.empty((3, 3))
+    previous_z = np.empty((width + 1, 3))
+    previous_count = 0
+    live, next_id, capped, widest = 0, 0, 0, 0
+    for k in range(steps):
+        count = counts[k]
+        z = scans[k, :count]
+        if k > 0:
+            dt = t[k] - t[k - 1]
+            process_noise_into(Q, dt, sigma_w)
+            for c in range(3):
+                shift[c] = observer[k, c] - observer[k - 1, c]
+            for i in range(live):
+                predict(xs[i], Ps[i], Q, 1.0, dt, shift, x_prior, tmp)
+                for c in range(DIM_X):
+                    xs[i, c] = x_prior[c]
+        d2 = np.empty((live, count))
+        log_det_s = np.empty(live)
+        for i in range(live):
+            for j in range(count):
+                det = innovation(xs[i], Ps[i], z[j], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, DIM_X)
+                d2[i, j] = quadratic3(SI, y) if det > 0.0 else np.inf
+                log_det_s[i] = math.log(det) if det > 0.0 else np.inf
+            if count == 0:
+                log_det_s[i] = 0.0
+        cost = gnn_costs(d2, log_det_s, gate, p_detect, beta)
+        taken = np.empty(live, dtype=np.int64)
+        assigned_detections(cost, count, taken)
+        for i in range(live):
+            hit = taken[i] != MISSED
+            if hit:
+                det = innovation(xs[i], Ps[i], z[taken[i]], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, DIM_X)
+                failed = not (det > 0.0 and np.isfinite(det))
+                if not failed:
+                    nis = quadratic3(SI, y)
+                    failed = update(xs[i], Ps[i], x_new, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero,
+                                    DIM_X) != 0 or not nis <= NIS_IMPLAUSIBLE  # fmt: skip
+                    for c in range(DIM_X):
+                        xs[i, c] = x_new[c]
+                if failed:
+                    status[i] = logic.DELETED
+                    continue
+            status[i], hits[i], lived[i], misses[i] = history_step(
+                status[i], hits[i], lived[i], misses[i], hit, confirm_hits, confirm_scans, delete_misses
+            )
+        kept = 0
+        for i in range(live):  # the deleted tracks dropped, the others in their order
+            if status[i] != logic.DELETED:
+                xs[kept], Ps[kept] = xs[i], Ps[i]
+                ident[kept], status[kept], hits[kept] = ident[i], status[i], hits[i]
+                lived[kept], misses[kept] = lived[i], misses[i]
+                kept += 1
+        live = kept
+        free = np.ones(count, dtype=np.bool_)
+        for i in range(taken.size):
+            if taken[i] != MISSED:
+                free[taken[i]] = False
+        free_at = np.flatnonzero(free)
+        current = np.empty((free_at.size, 3))
+        spread = np.empty(free_at.size)
+        for b in range(free_at.size):
+            spread[b] = _cartesian(z[free_at[b]], R, current[b], jac)
+            for c in range(3):
+                current[b, c] += observer[k, c]
+        leftover = np.ones(free_at.size, dtype=np.bool_)
+        if k > 0 and free_at.size > 0 and previous_count > 0:
+            previous = np.empty((previous_count, 3))
+            previous_spread = np.empty(previous_count)
+            for a in range(previous_count):
+                previous_spread[a] = _cartesian(previous_z[a], R, previous[a], jac)
+                for c in range(3):
+                    previous[a, c] += observer[k - 1, c]
+            pairs = np.empty((free_at.size, 2), dtype=np.int64)
+            found = initiation_pairs(previous, previous_spread, current, spread, t[k] - t[k - 1], max_speed, pairs)
+            c_first, c_second = np.empty((3, 3)), np.empty((3, 3))
+            r_first, r_second = np.empty(3), np.empty(3)
+            for p in range(found):
+                a, b = pairs[p, 0], pairs[p, 1]
+                leftover[b] = False
+                if live >= max_tracks:
+                    capped += 1
+                    continue
+                dt = t[k] - t[k - 1]
+                _cartesian(previous_z[a], R, r_first, jac)
+                _cartesian(z[free_at[b]], R, r_second, jac)
+                _covariance(previous_z[a], R, jac, c_first)
+                _covariance(z[free_at[b]], R, jac, c_second)
+                for c in range(3):  # filters/initialise.two_point: [v, r] and its covariance
+                    xs[live, c] = ((observer[k, c] + r_second[c]) - (observer[k - 1, c] + r_first[c])) / dt
+                    xs[live, 3 + c] = r_second[c]
+                    for d in range(3):
+                        Ps[live, c, d] = (c_first[c, d] + c_second[c, d]) / dt**2
+                        Ps[live, c, 3 + d] = c_second[c, d] / dt
+                        Ps[live, 3 + c, d] = c_second[c, d] / dt
+                        Ps[live, 3 + c, 3 + d] = c_second[c, d]
+                ident[live] = next_id
+                status[live] = logic.CONFIRMED if confirm_hits <= 2 else logic.TENTATIVE
+                hits[live], lived[live], misses[live] = 3, 2, 0
+                next_id += 1
+                live += 1
+        previous_count = 0
+        for b in range(free_at.size):
+            if leftover[b]:
+                previous_z[previous_count] = z[free_at[b]]
+                previous_count += 1
+        for i in range(live):
+            out_ids[k, i], out_status[k, i] = ident[i], status[i]
+            for c in range(DIM_X):
+                out_state[k, i, c] = xs[i, c]
+        widest = max(widest, live)
+    return widest, capped
+
+
+def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
+                       settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
+    """One run tracked: (T, K) ids and statuses (``EMPTY`` slots), (T, K, 6) states, the
+    detections capped; K the most tracks live at one scan, as the reference engine returns."""
+    steps, cap = t.size, settings.max_tracks
+    ids = np.full((steps, cap), EMPTY, dtype=np.int64)
+    status = np.full((steps, cap), EMPTY, dtype=np.int64)
+    state = np.full((steps, cap, DIM_X), np.nan)
+    logic_ = settings.logic
+    widest, capped = track_run(
+        np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(scans, dtype=float),
+        np.ascontiguousarray(counts, dtype=np.int64), np.ascontiguousarray(observer, dtype=float),
+        np.ascontiguousarray(settings.R, dtype=float), settings.sigma_w_mps2, settings.gate, settings.p_detect,
+        settings.false_alarm_density, logic_.confirm_hits, logic_.confirm_scans, logic_.delete_misses,
+        settings.max_speed_mps, cap, ids, status, state,
+    )  # fmt: skip
+    return ids[:, :widest], status[:, :widest], state[:, :widest], capped
