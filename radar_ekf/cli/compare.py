@@ -83,7 +83,15 @@ def compare(
     memory, IMM, UKF) on the same seeded runs; write compare.md, compare.csv and figures."""
     started = time.perf_counter()
     from radar_ekf.scenario.loading import load_scenario
+    from radar_ekf.scenario.picture import is_picture
+    from radar_ekf.scenario.yaml_safe import read_yaml
 
+    try:
+        if is_picture(read_yaml(Path(scenario_file))):
+            compare_picture(Path(scenario_file), runs, out, overrides, engine, chunk_runs, force, quiet, started)
+            return
+    except InputError as exc:
+        fail(exc.line())
     try:
         if runs is not None:
             check_runs(runs, "--runs")
@@ -163,3 +171,43 @@ def compare(
             f"{(f'{fmt_seconds(delay)} s' if math.isfinite(delay) else '-'):>15}  "
             f"{(f'{100 * alarms:.2f} %' if math.isfinite(alarms) else '-'):>12}"
         )
+
+
+def compare_picture(path: Path, runs: int | None, out: Path | None, overrides: tuple[str, ...], engine: str,
+                    chunk_runs: int | None, force: bool, quiet: bool, started: float) -> None:  # fmt: skip
+    """``compare`` of a picture of many targets: its trackers on the same runs, scored as a
+    picture (experiments/picture_compare.py); bad input raises before any work."""
+    from radar_ekf.experiments.picture_simulation import checked_truth
+    from radar_ekf.scenario.picture import load_picture
+
+    if runs is not None:
+        check_runs(runs, "--runs")
+    check_chunk_runs(chunk_runs, "--chunk-runs")
+    picture = load_picture(path, overrides)
+    truth = checked_truth(picture, str(path))
+    target = out if out is not None else Path("results") / picture.name
+    check_writable(target)
+    check_replaceable(target, "compare", picture.name, force)
+    from radar_ekf.experiments.picture_compare import run_picture_compare
+    from radar_ekf.reports.picture import summary_lines, write_picture_results
+
+    total = runs if runs is not None else picture.compare.runs
+    progress = TerminalProgress.on_terminal(f"{picture.name}: runs", quiet)
+    try:
+        result = run_picture_compare(picture, truth, total, engine, chunk_runs,
+                                     progress)  # fmt: skip
+    finally:
+        if progress is not None:
+            progress.close()
+    try:
+        write_picture_results(result, target, str(path), command_line(), started)
+    except OSError as exc:
+        cannot_write(f"{target}: cannot write results", exc)
+    if quiet:
+        return
+    from radar_ekf.reports.picture import picture_table
+
+    click.echo(f"{picture.name}: {len(result.trackers)} trackers x {result.runs} runs of {len(picture.targets)} "
+               f"targets in {time.perf_counter() - started:.1f} s; wrote {target / 'compare.md'}")  # fmt: skip
+    for line in summary_lines(result, picture_table(result)):
+        click.echo(line)

@@ -38,7 +38,7 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
         return [InputError(source, "", f"expected a mapping of scenario keys at the top level, got {kind}")], None
     if "targets" in data:  # scenario/picture.py
         expected = ("expected target: (one target) here: a picture of many targets is read by radar-ekf "
-                    "simulate and validate; its trackers are not built yet")  # fmt: skip
+                    "simulate, validate and compare")  # fmt: skip
         return [InputError(source, "targets", expected)], None
     data = copy.deepcopy(data)  # the distributions are replaced by nominal values in the copy
     fields, found = random_fields.extract(data)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import copy
 import typing
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field, ValidationError
 
@@ -58,6 +58,37 @@ class PictureRadar(Radar):
     )
 
 
+class Confirmation(StrictModel):
+    """M of N: a tentative track is confirmed at ``hits`` hits in its last ``scans`` scans."""
+
+    hits: int = Field(default=3, ge=1, le=62)
+    scans: int = Field(default=4, ge=1, le=62)
+
+
+class TrackerEntry(StrictModel):
+    """One tracker of a picture: global nearest neighbour (``gnn``), or the yardstick handed
+    each target's own detections (``truth``), with its filter, gate and track logic."""
+
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+    association: Literal["gnn", "truth"] = "gnn"
+    sigma_w_mps2: float = Field(default=2.0, gt=0.0, le=1e4, description="each track's CV process noise")
+    gate_probability: float = Field(default=0.999, gt=0.5, lt=1.0, description="the NIS gate, chi2_3 quantile")
+    confirm: Confirmation = Field(default_factory=Confirmation)
+    delete_misses: int = Field(default=3, ge=1, le=1000, description="misses in a row that delete a confirmed track")
+    max_speed_mps: float = Field(default=400.0, gt=0.0, le=1e4, description="two-point initiation's speed bound")
+    max_tracks: int = Field(default=200, ge=1, le=10_000, description="live tracks at once")
+
+
+class PictureCompare(StrictModel):
+    runs: int = Field(default=100, ge=1, le=1_000_000)
+    cutoff_m: float = Field(default=2000.0, gt=0.0, le=1e8, description="GOSPA's cutoff c (and the pairing's)")
+    order: float = Field(default=2.0, ge=1.0, le=10.0, description="GOSPA's order p")
+
+
+def _default_trackers() -> list[TrackerEntry]:
+    return [TrackerEntry(name="gnn"), TrackerEntry(name="true-association", association="truth")]
+
+
 class PictureScenario(StrictModel):
     """Many targets seen by one radar (module docstring)."""
 
@@ -70,6 +101,8 @@ class PictureScenario(StrictModel):
     observer: Observer = Field(default_factory=Observer)
     radar: PictureRadar
     origin: Origin | None = Field(default=None, description="geodetic origin of the local frame (optional)")
+    trackers: list[TrackerEntry] = Field(default_factory=_default_trackers, min_length=1, max_length=20)
+    compare: PictureCompare = Field(default_factory=PictureCompare)
 
     def target_names(self) -> list[str]:
         return [t.name or f"target-{i}" for i, t in enumerate(self.targets)]
@@ -104,6 +137,13 @@ def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
             problems.append((f"{here}.name", f"expected a name no other target has, got {names[i]!r}"))
         problems += mover_problems(here, target, picture.duration_s)
     problems += mover_problems("observer", picture.observer, picture.duration_s)
+    tracker_names = [entry.name for entry in picture.trackers]
+    for i, entry in enumerate(picture.trackers):
+        if entry.confirm.hits > entry.confirm.scans:
+            problems.append((f"trackers[{i}].confirm.hits", f"expected at most confirm.scans = "
+                             f"{entry.confirm.scans} (M of N), got {entry.confirm.hits}"))  # fmt: skip
+        if tracker_names.index(entry.name) != i:
+            problems.append((f"trackers[{i}].name", f"expected a name no other tracker has, got {entry.name!r}"))
     if radar.clutter is not None:
         coverage = radar.coverage
         if coverage is None or coverage.max_range_m is None:

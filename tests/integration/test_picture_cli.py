@@ -44,10 +44,10 @@ def test_simulate_writes_the_plots_and_their_truth(tmp_path: Path) -> None:
     assert again.read_bytes() == plots.read_bytes()  # the same run, the same bytes
 
 
-def test_validate_reads_a_picture_and_the_one_target_commands_refuse_it(tmp_path: Path) -> None:
+def test_validate_reads_a_picture_and_run_refuses_it(tmp_path: Path) -> None:
     code, out, _ = invoke("validate", str(CROSSING))
     assert code == 0 and out.startswith("ok:")
-    for command in (["run"], ["compare"]):
+    for command in (["run"],):
         code, _, err = invoke(*command, str(CROSSING), "--out", str(tmp_path / "x"))
         assert code == 2 and err.count("\n") == 1 and "targets: expected target:" in err
     assert not (tmp_path / "x").exists()

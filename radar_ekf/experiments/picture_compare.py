@@ -1,0 +1,185 @@
+"""The trackers of a picture on the same seeded runs, scored as a picture: GOSPA and its parts
+per scan (evaluation/gospa.py), and per target the time to its first confirmed track,
+completeness, breaks and swaps, with the false confirmed tracks (evaluation/picture.py).
+
+Runs go ``chunk_runs`` at a time: each chunk is simulated once (experiments/picture_simulation.py)
+and every tracker tracks the same scans; what survives a chunk is per-scan sums over runs (in
+run order) and a few numbers a run and target, never the runs' scans or tracks (but run 0's,
+kept for the map). The trackers:
+
+- ``gnn``: global nearest neighbour on the scans without their labels (filters/*/gnn_tracker.py,
+  in the engine asked for);
+- ``truth``: the yardstick, the same tracker handed each target's own detections alone (no
+  false alarm, no other target): the difference is what association itself costs."""
+
+from __future__ import annotations
+
+import math
+import typing
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from radar_ekf.evaluation.gospa import gospa_over_scans
+from radar_ekf.evaluation.picture import false_track_ids, held_by, truth_records
+from radar_ekf.experiments.picture_simulation import PictureBatch, PictureTruth, simulate_picture
+from radar_ekf.filters.models import measurement_noise
+from radar_ekf.geometry import FloatArray
+from radar_ekf.scenario.picture import PictureScenario, TrackerEntry
+from radar_ekf.stats import chi2_quantile
+from radar_ekf.tracking.gnn import GnnTracker
+from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic
+
+DEFAULT_CHUNK_RUNS = 50
+MAX_P_DETECT = 1.0 - 1e-6  # a miss's cost is -ln(1 - P_D): finite even where the radar never misses
+FALLBACK_DENSITY = 1e-12  # per m rad^2: the false-alarm density of a radar without clutter
+TRACK_ID_STRIDE = 1_000_000  # the yardstick's track ids: target n's tracks from n * stride
+Progress = typing.Callable[[int, int], None]
+
+
+def tracker_settings(picture: PictureScenario, entry: TrackerEntry) -> GnnTracker:
+    """What the tracker is given: its entry's filter, gate and logic, and the radar's noise,
+    detection probability and false-alarm density over its surveillance region."""
+    radar = picture.radar
+    density = FALLBACK_DENSITY
+    coverage = radar.coverage
+    if radar.clutter is not None and coverage is not None and coverage.max_range_m is not None:
+        volume = (
+            coverage.max_range_m
+            * 2.0
+            * math.pi
+            * math.radians(radar.clutter.max_elevation_deg - coverage.min_elevation_deg)
+        )
+        density = max(radar.clutter.per_scan / volume, FALLBACK_DENSITY)
+    R = measurement_noise(radar.sigma_range_m, math.radians(radar.sigma_bearing_deg),
+                          math.radians(radar.sigma_elevation_deg))  # fmt: skip
+    return GnnTracker(entry.sigma_w_mps2, R, chi2_quantile(entry.gate_probability, 3),
+                      min(radar.p_detect, MAX_P_DETECT), density,
+                      HistoryLogic(entry.confirm.hits, entry.confirm.scans, entry.delete_misses),
+                      entry.max_speed_mps, entry.max_tracks)  # fmt: skip
+
+
+@dataclass
+class TrackerSummary:
+    """One tracker's figures over the runs (module docstring)."""
+
+    name: str
+    association: str
+    steps: int
+    targets: int
+    gospa_sum: FloatArray = field(init=False)  # (T, 4): gospa, localisation, missed, false, summed over runs
+    gospa_squares: FloatArray = field(init=False)  # (T,): gospa^2 summed
+    confirmed_sum: FloatArray = field(init=False)  # (T,): confirmed tracks
+    time_to_first: list[FloatArray] = field(default_factory=list)  # a (targets,) row a run
+    completeness: list[FloatArray] = field(default_factory=list)
+    breaks: list[np.ndarray] = field(default_factory=list)
+    swaps: list[np.ndarray] = field(default_factory=list)
+    false_tracks: int = 0
+    capped: int = 0
+    runs: int = 0
+    first_run: tuple[np.ndarray, np.ndarray, FloatArray] | None = None  # run 0's ids, statuses, positions
+
+    def __post_init__(self) -> None:
+        self.gospa_sum = np.zeros((self.steps, 4))
+        self.gospa_squares = np.zeros(self.steps)
+        self.confirmed_sum = np.zeros(self.steps)
+
+
+@dataclass(frozen=True)
+class PictureComparison:
+    picture: PictureScenario
+    truth: PictureTruth
+    runs: int
+    engine: str
+    trackers: dict[str, TrackerSummary]
+    seconds: dict[str, float]
+
+
+def _tracked(engine: str, t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
+             settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
+    if engine == "fast":
+        from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
+
+        return track_picture_fast(t, scans, counts, observer, settings)
+    from radar_ekf.filters.reference.gnn_tracker import track_picture
+
+    tracks = track_picture(t, scans, counts, observer, settings)
+    return tracks.track_id, tracks.status, tracks.state, tracks.capped
+
+
+def _own_scans(batch: PictureBatch, r: int, n: int) -> tuple[FloatArray, np.ndarray]:
+    """Target n's detections of run r alone, as scans (T, 1, 3) and counts."""
+    mine = batch.labels[r] == n
+    counts = mine.sum(axis=1).astype(np.int64)
+    scans = np.full((mine.shape[0], 1, 3), np.nan)
+    for k in np.flatnonzero(counts):
+        scans[k, 0] = batch.scans[r, k][mine[k]][0]
+    return scans, counts
+
+
+def _run_tracks(entry: TrackerEntry, engine: str, batch: PictureBatch, r: int,
+                settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
+    """One run's confirmed tracks: ids (T, K), statuses and absolute positions (T, K, 3)."""
+    t, observer = batch.truth.t, batch.observer_used[r]
+    if entry.association == "gnn":
+        parts = [_tracked(engine, t, batch.scans[r], batch.counts[r], observer, settings)]
+    else:
+        parts = []
+        for n in range(batch.truth.alive.shape[1]):
+            ids, status, state, capped = _tracked(engine, t, *_own_scans(batch, r, n), observer, settings)
+            parts.append((np.where(ids >= 0, ids + n * TRACK_ID_STRIDE, ids), status, state, capped))
+    ids = np.concatenate([p[0] for p in parts], axis=1)
+    status = np.concatenate([p[1] for p in parts], axis=1)
+    positions = np.concatenate([p[2][..., 3:] for p in parts], axis=1) + observer[:, None, :]
+    return ids, status, positions, sum(p[3] for p in parts)
+
+
+def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, status: np.ndarray,
+              positions: FloatArray, cutoff: float, order: float) -> None:  # fmt: skip
+    """One run's figures added to ``summary``."""
+    confirmed = status == CONFIRMED
+    held_positions = np.where(confirmed[..., None], positions, np.nan)
+    held_ids = np.where(confirmed, ids, -1)
+    truths = np.where(truth.seen[..., None], truth.target_position, np.nan)
+    table = gospa_over_scans(truths, held_positions, cutoff, order)
+    summary.gospa_sum += table
+    summary.gospa_squares += table[:, 0] ** 2
+    summary.confirmed_sum += confirmed.sum(axis=1)
+    held = held_by(truths, held_positions, held_ids, cutoff, order)
+    records = truth_records(truth.t, held, truth.seen)
+    summary.time_to_first.append(np.array([r.time_to_first_track_s for r in records]))
+    summary.completeness.append(np.array([r.completeness for r in records]))
+    summary.breaks.append(np.array([r.breaks for r in records]))
+    summary.swaps.append(np.array([r.swaps for r in records]))
+    summary.false_tracks += int(false_track_ids(held, held_ids).size)
+    summary.runs += 1
+
+
+def run_picture_compare(
+    picture: PictureScenario, truth: PictureTruth, runs: int | None = None, engine: str = "fast",
+    chunk_runs: int | None = None, progress: Progress | None = None,
+) -> PictureComparison:  # fmt: skip
+    """Every tracker of the picture on its first ``runs`` runs (default ``compare.runs``)."""
+    import time
+
+    total = runs if runs is not None else picture.compare.runs
+    chunk = chunk_runs or DEFAULT_CHUNK_RUNS
+    settings = {e.name: tracker_settings(picture, e) for e in picture.trackers}
+    summaries = {e.name: TrackerSummary(e.name, e.association, truth.t.size, truth.alive.shape[1])
+                 for e in picture.trackers}  # fmt: skip
+    seconds = dict.fromkeys(summaries, 0.0)
+    for start in range(0, total, chunk):
+        batch = simulate_picture(picture, truth, range(start, min(start + chunk, total)))
+        for entry in picture.trackers:
+            summary = summaries[entry.name]
+            for r in range(len(batch.seeds)):
+                began = time.process_time()
+                ids, status, positions, capped = _run_tracks(entry, engine, batch, r, settings[entry.name])
+                seconds[entry.name] += time.process_time() - began
+                summary.capped += capped
+                if start == 0 and r == 0:
+                    summary.first_run = (ids, status, positions)
+                score_run(summary, truth, ids, status, positions, picture.compare.cutoff_m, picture.compare.order)
+        if progress is not None:
+            progress(min(start + chunk, total), total)
+    return PictureComparison(picture, truth, total, engine, summaries, seconds)

@@ -1,0 +1,187 @@
+"""The results folder of ``radar-ekf compare`` on a picture of many targets: compare.csv (a
+row per tracker, figure, target and statistic), gospa.csv (each scan's mean GOSPA and parts),
+compare.md (the "Many targets" tables), compare.json, and the figures (plots/picture.py).
+Written staged and renamed into place."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from radar_ekf.evaluation.picture import false_tracks_per_hour
+from radar_ekf.experiments.picture_compare import PictureComparison, TrackerSummary
+from radar_ekf.files.atomic import staged_directory, write_text_atomic
+from radar_ekf.reports.common import library_versions
+from radar_ekf.tracking.logic import CONFIRMED
+
+PARTS = ("gospa", "localisation", "missed", "false")
+HELD_SOON_SCANS = 5  # "held within 5 scans of entering coverage"
+
+
+def _row(tracker: str, quantity: str, target: str, statistic: str, value: float, unit: str) -> dict[str, Any]:
+    return {"tracker": tracker, "quantity": quantity, "target": target, "statistic": statistic,
+            "value": value, "unit": unit}  # fmt: skip
+
+
+def tracker_rows(result: PictureComparison, summary: TrackerSummary) -> list[dict[str, Any]]:
+    """One tracker's rows of compare.csv."""
+    name, runs = summary.name, summary.runs
+    order = result.picture.compare.order
+    per_scan = summary.gospa_sum / runs
+    mean_gospa = float(np.mean(per_scan[:, 0]))
+    rms_gospa = math.sqrt(float(np.mean(summary.gospa_squares / runs)))
+    rows = [_row(name, "gospa", "all", "mean", mean_gospa, "m"), _row(name, "gospa", "all", "rms", rms_gospa, "m")]
+    for i, part in enumerate(PARTS[1:], start=1):
+        rows.append(_row(name, f"gospa_{part}", "all", "mean", float(np.mean(per_scan[:, i])), f"m^{order:g}"))
+    hours = runs * result.picture.duration_s / 3600.0
+    per_hour = false_tracks_per_hour(summary.false_tracks, hours * 3600.0)
+    rows.append(_row(name, "false_tracks", "all", "per_hour", per_hour, "1/h"))
+    rows.append(_row(name, "false_tracks", "all", "count", float(summary.false_tracks), "tracks"))
+    rows.append(_row(name, "capped_detections", "all", "count", float(summary.capped), "detections"))
+    first = np.array(summary.time_to_first)
+    completeness, breaks, swaps = (np.array(a, dtype=float) for a in (summary.completeness, summary.breaks,
+                                                                       summary.swaps))  # fmt: skip
+    soon = HELD_SOON_SCANS * result.picture.radar.dt_s
+    for n, target in enumerate(result.picture.target_names()):
+        held = np.isfinite(first[:, n])
+        median = float(np.median(first[held, n])) if held.any() else math.nan
+        rows += [
+            _row(name, "time_to_first_track", target, "median", median, "s"),
+            _row(name, "time_to_first_track", target, "never_held", float(np.mean(~held)), "share"),
+            _row(name, "held_within_5_scans", target, "share", float(np.mean(first[:, n] <= soon)), "share"),
+            _row(name, "completeness", target, "mean", float(np.mean(completeness[:, n])), "share"),
+            _row(name, "breaks", target, "mean", float(np.mean(breaks[:, n])), "per run"),
+            _row(name, "swaps", target, "mean", float(np.mean(swaps[:, n])), "per run"),
+        ]
+    return rows
+
+
+def picture_table(result: PictureComparison) -> pd.DataFrame:
+    return pd.DataFrame([row for s in result.trackers.values() for row in tracker_rows(result, s)])
+
+
+def gospa_table(result: PictureComparison) -> pd.DataFrame:
+    """Each scan's mean GOSPA and parts over the runs, per tracker."""
+    frames = []
+    for summary in result.trackers.values():
+        per_scan = summary.gospa_sum / summary.runs
+        frame = pd.DataFrame(per_scan, columns=list(PARTS))
+        frame.insert(0, "t", result.truth.t)
+        frame.insert(0, "tracker", summary.name)
+        frame["confirmed_tracks"] = summary.confirmed_sum / summary.runs
+        frame["targets_in_coverage"] = result.truth.seen.sum(axis=1)
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True)
+
+
+def _value(table: pd.DataFrame, tracker: str, quantity: str, target: str, statistic: str) -> float:
+    hit = table[(table.tracker == tracker) & (table.quantity == quantity) & (table.target == target)
+                & (table.statistic == statistic)]  # fmt: skip
+    return float(hit["value"].iloc[0])
+
+
+def picture_markdown(result: PictureComparison, table: pd.DataFrame, source: str) -> str:
+    picture = result.picture
+    radar = picture.radar
+    clutter = radar.clutter.per_scan if radar.clutter is not None else 0.0
+    c, p = picture.compare.cutoff_m, picture.compare.order
+    lines = [
+        f"# Many targets: {picture.name}", "",
+        f"{picture.description.rstrip('.')}. {result.runs} runs of `{source}` (root seed {picture.seed}; run i "
+        f"from SeedSequence child i), {len(picture.targets)} targets over {picture.duration_s:g} s, a scan "
+        f"every {radar.dt_s:g} s, P_D {radar.p_detect:g}, {clutter:g} false alarms a scan over the surveillance "
+        f"region; every tracker tracked the same scans, without their labels, in the {result.engine} engine.", "",
+        f"GOSPA (Rahmathullah, Garcia-Fernandez and Svensson 2017): cutoff c = {c:g} m, order p = {p:g}, alpha = 2, "
+        f"on 3-D position, over the confirmed tracks and the targets in coverage, each scan; its parts are terms of "
+        f"GOSPA^{p:g} (m^{p:g}). A target is held by the confirmed track the same assignment pairs it with (closer "
+        "than c).", "",
+        "## Many targets", "",
+        "| tracker | mean GOSPA (m) | RMS GOSPA (m) | localisation | missed | false | false tracks an hour |",
+        "|---|---|---|---|---|---|---|",
+    ]  # fmt: skip
+    for name in result.trackers:
+        cells = [_value(table, name, q, "all", s) for q, s in (("gospa", "mean"), ("gospa", "rms"),
+                 ("gospa_localisation", "mean"), ("gospa_missed", "mean"), ("gospa_false", "mean"),
+                 ("false_tracks", "per_hour"))]  # fmt: skip
+        lines.append(f"| `{name}` | {cells[0]:,.0f} | {cells[1]:,.0f} | {cells[2]:,.4g} | {cells[3]:,.4g} | "
+                     f"{cells[4]:,.4g} | {cells[5]:.2f} |")  # fmt: skip
+    for name in result.trackers:
+        lines += ["", f"### `{name}`, per target", "",
+                  "| target | first confirmed track (median, s) | held within 5 scans | completeness | breaks a run | "
+                  "swaps a run |", "|---|---|---|---|---|---|"]  # fmt: skip
+        for target in picture.target_names():
+            first = _value(table, name, "time_to_first_track", target, "median")
+            lines.append(
+                f"| {target} | {'never' if math.isnan(first) else f'{first:g}'} | "
+                f"{_value(table, name, 'held_within_5_scans', target, 'share'):.1%} | "
+                f"{_value(table, name, 'completeness', target, 'mean'):.3f} | "
+                f"{_value(table, name, 'breaks', target, 'mean'):.2f} | "
+                f"{_value(table, name, 'swaps', target, 'mean'):.2f} |"
+            )
+    lines += ["", "Figures: `gospa.png` (the mean parts over time), `map.png` (run 0's truths and confirmed "
+              "tracks), `tracks.png` (confirmed tracks against the targets in coverage). Tables: `compare.csv`, "
+              "`gospa.csv`.", ""]  # fmt: skip
+    return "\n".join(lines)
+
+
+def picture_json(result: PictureComparison, source: str, command: list[str], elapsed_s: float) -> dict[str, Any]:
+    return {
+        "kind": "compare",
+        "scenario": {"name": result.picture.name, "file": source},
+        "command": command,
+        "runs": result.runs,
+        "seed": result.picture.seed,
+        "engine": result.engine,
+        "trackers": {e.name: e.model_dump() for e in result.picture.trackers},
+        "cpu_seconds": {n: round(s, 4) for n, s in result.seconds.items()},
+        "elapsed_seconds": round(elapsed_s, 3),
+        "versions": library_versions(),
+    }
+
+
+def write_picture_results(result: PictureComparison, out_dir: Path, source: str, command: list[str],
+                          started: float) -> Path:  # fmt: skip
+    """The whole folder, staged and renamed into place."""
+    from radar_ekf.reports.plots import picture as figures
+
+    table = picture_table(result)
+    steps = gospa_table(result)
+    picture, truth = result.picture, result.truth
+    with staged_directory(out_dir) as stage:
+        table.to_csv(stage / "compare.csv", index=False)
+        steps.to_csv(stage / "gospa.csv", index=False, float_format="%.7g")
+        write_text_atomic(stage / "compare.md", picture_markdown(result, table, source))
+        parts = {s.name: {p: s.gospa_sum[:, i] / s.runs for i, p in enumerate(PARTS) if i}
+                 for s in result.trackers.values()}  # fmt: skip
+        figures.gospa_figure(stage / "gospa.png", f"{picture.name}: GOSPA's parts over {result.runs} runs",
+                             truth.t, parts, picture.compare.order)  # fmt: skip
+        first = next(iter(result.trackers.values()))
+        assert first.first_run is not None
+        ids, status, positions = first.first_run
+        figures.map_figure(stage / "map.png", f"{picture.name}, run 0: truths and `{first.name}`'s confirmed tracks",
+                           truth.target_position, picture.target_names(), ids, status == CONFIRMED, positions,
+                           truth.observer_position[0])  # fmt: skip
+        figures.track_count_figure(stage / "tracks.png", f"{picture.name}: confirmed tracks over {result.runs} runs",
+                                   truth.t, truth.seen.sum(axis=1).astype(float),
+                                   {s.name: s.confirmed_sum / s.runs for s in result.trackers.values()})  # fmt: skip
+        payload = picture_json(result, source, command, time.perf_counter() - started)
+        write_text_atomic(stage / "compare.json", json.dumps(payload, indent=2, allow_nan=False) + "\n")
+    return out_dir
+
+
+def summary_lines(result: PictureComparison, table: pd.DataFrame) -> list[str]:
+    """What ``compare`` prints after a picture: a line per tracker."""
+    lines = []
+    for name in result.trackers:
+        gospa = _value(table, name, "gospa", "all", "mean")
+        false = _value(table, name, "false_tracks", "all", "per_hour")
+        soon = np.mean([_value(table, name, "held_within_5_scans", t, "share") for t in result.picture.target_names()])
+        lines.append(f"  {name:<18} mean GOSPA {gospa:8,.0f} m   targets held within 5 scans {soon:6.1%}   "
+                     f"false tracks {false:.2f} an hour")  # fmt: skip
+    return lines
