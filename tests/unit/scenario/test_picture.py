@@ -78,3 +78,10 @@ def test_an_unknown_key_and_a_bad_value() -> None:
 def test_a_turn_outside_the_run(tmp_path: Path) -> None:
     field, _ = problem(lambda d: d["targets"][5]["maneuvers"][0].update(start_s=700))
     assert field == "targets[5].maneuvers[0].start_s"
+
+
+def test_a_tracker_confirming_m_of_fewer_scans_and_a_cutoff_at_zero() -> None:
+    field, line = problem(lambda d: d.update(trackers=[{"name": "g", "confirm": {"hits": 4, "scans": 3}}]))
+    assert field == "trackers[0].confirm.hits" and "at most confirm.scans = 3" in line
+    assert problem(lambda d: d.update(compare={"cutoff_m": 0}))[0] == "compare.cutoff_m"
+    assert problem(lambda d: d.update(trackers=[{"name": "g"}, {"name": "g"}]))[0] == "trackers[1].name"
