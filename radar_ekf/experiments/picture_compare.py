@@ -30,7 +30,9 @@ from radar_ekf.stats import chi2_quantile
 from radar_ekf.tracking.gnn import GnnTracker
 from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic
 
-DEFAULT_CHUNK_RUNS = 50
+MAX_CHUNK_RUNS = 50
+CHUNK_BYTES = 100e6  # what a chunk's scans may hold, as a single target's Monte Carlo (about 100 MB)
+BYTES_PER_DETECTION = 4 * 8  # range, bearing, elevation and the label
 MAX_P_DETECT = 1.0 - 1e-6  # a miss's cost is -ln(1 - P_D): finite even where the radar never misses
 FALLBACK_DENSITY = 1e-12  # per m rad^2: the false-alarm density of a radar without clutter
 TRACK_ID_STRIDE = 1_000_000  # the yardstick's track ids: target n's tracks from n * stride
@@ -107,7 +109,7 @@ def _tracked(engine: str, t: FloatArray, scans: FloatArray, counts: np.ndarray, 
     return tracks.track_id, tracks.status, tracks.state, tracks.capped
 
 
-def _own_scans(batch: PictureBatch, r: int, n: int) -> tuple[FloatArray, np.ndarray]:
+def own_scans(batch: PictureBatch, r: int, n: int) -> tuple[FloatArray, np.ndarray]:
     """Target n's detections of run r alone, as scans (T, 1, 3) and counts."""
     mine = batch.labels[r] == n
     counts = mine.sum(axis=1).astype(np.int64)
@@ -126,7 +128,7 @@ def _run_tracks(entry: TrackerEntry, engine: str, batch: PictureBatch, r: int,
     else:
         parts = []
         for n in range(batch.truth.alive.shape[1]):
-            ids, status, state, capped = _tracked(engine, t, *_own_scans(batch, r, n), observer, settings)
+            ids, status, state, capped = _tracked(engine, t, *own_scans(batch, r, n), observer, settings)
             parts.append((np.where(ids >= 0, ids + n * TRACK_ID_STRIDE, ids), status, state, capped))
     ids = np.concatenate([p[0] for p in parts], axis=1)
     status = np.concatenate([p[1] for p in parts], axis=1)
@@ -155,6 +157,16 @@ def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, sta
     summary.runs += 1
 
 
+def default_chunk_runs(picture: PictureScenario, truth: PictureTruth) -> int:
+    """Runs a chunk holds: as many as fit their padded scans in :data:`CHUNK_BYTES` (the widest
+    scan taken as the targets plus four times the mean false alarms), at most
+    :data:`MAX_CHUNK_RUNS`."""
+    clutter = picture.radar.clutter
+    widest = len(picture.targets) + 4.0 * (clutter.per_scan if clutter is not None else 0.0) + 1.0
+    per_run = truth.t.size * widest * BYTES_PER_DETECTION
+    return max(1, min(MAX_CHUNK_RUNS, int(CHUNK_BYTES // per_run)))
+
+
 def run_picture_compare(
     picture: PictureScenario, truth: PictureTruth, runs: int | None = None, engine: str = "fast",
     chunk_runs: int | None = None, progress: Progress | None = None,
@@ -163,7 +175,7 @@ def run_picture_compare(
     import time
 
     total = runs if runs is not None else picture.compare.runs
-    chunk = chunk_runs or DEFAULT_CHUNK_RUNS
+    chunk = chunk_runs or default_chunk_runs(picture, truth)
     settings = {e.name: tracker_settings(picture, e) for e in picture.trackers}
     summaries = {e.name: TrackerSummary(e.name, e.association, truth.t.size, truth.alive.shape[1])
                  for e in picture.trackers}  # fmt: skip

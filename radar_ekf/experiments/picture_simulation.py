@@ -66,7 +66,8 @@ def picture_truth(picture: PictureScenario) -> PictureTruth:
         alive[:, n] = (t >= appear) & (t <= disappear)
         p, v = trajectory(target_segments(target, origin), t)
         position[alive[:, n], n], velocity[alive[:, n], n] = p[alive[:, n]], v[alive[:, n]]
-    site_alt = picture.origin.alt_m if picture.origin is not None else 0.0
+    site = picture.observer.site  # the radar's site, else the frame's origin (Scenario.frame_origin's rule)
+    site_alt = site.alt_m if site is not None else picture.origin.alt_m if picture.origin is not None else 0.0
     seen = np.zeros_like(alive)
     for n in range(count):
         relative = position[:, n] - observer

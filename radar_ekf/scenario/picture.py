@@ -11,8 +11,9 @@ given in order of range, with no name on them.
 
 What is not read yet, and refused with one line: random fields in ``targets`` (draw the
 picture's targets with a sweep over seeds instead), recorded targets in ``targets``, and the
-per-noise-gate ``clutter`` of a single target. ``radar-ekf simulate`` makes a picture's plots;
-the trackers of a picture (``run``, ``compare``, ``track`` of its plots) are being built.
+per-noise-gate ``clutter`` of a single target. ``radar-ekf simulate`` makes a picture's plots
+and ``radar-ekf compare`` runs its ``trackers:`` (experiments/picture_compare.py); ``run`` and
+``track`` of a plot file take one target.
 """
 
 from __future__ import annotations
@@ -59,9 +60,11 @@ class PictureRadar(Radar):
 
 
 class Confirmation(StrictModel):
-    """M of N: a tentative track is confirmed at ``hits`` hits in its last ``scans`` scans."""
+    """M of N: a tentative track is confirmed at ``hits`` hits in its last ``scans`` scans. The
+    two detections that start a track are its first two hits, so M is 3 at least: a smaller M
+    would confirm every pair the speed gate lets through."""
 
-    hits: int = Field(default=3, ge=1, le=62)
+    hits: int = Field(default=3, ge=3, le=62)
     scans: int = Field(default=4, ge=1, le=62)
 
 
@@ -137,6 +140,9 @@ def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
             problems.append((f"{here}.name", f"expected a name no other target has, got {names[i]!r}"))
         problems += mover_problems(here, target, picture.duration_s)
     problems += mover_problems("observer", picture.observer, picture.duration_s)
+    if picture.observer.gps_sigma_m > 0.0:
+        problems.append(("observer.gps_sigma_m", "expected 0 in a picture: its trackers do not model the "
+                         "observer's GPS error yet"))  # fmt: skip
     tracker_names = [entry.name for entry in picture.trackers]
     for i, entry in enumerate(picture.trackers):
         if entry.confirm.hits > entry.confirm.scans:

@@ -85,4 +85,14 @@ class GnnTracker:
     false_alarm_density: float  # per m rad^2 of (range, bearing, elevation)
     logic: HistoryLogic
     max_speed_mps: float
-    max_tracks: int = 200  # live tracks at once; a detection past it starts none (counted)
+    max_tracks: int = 200  # live tracks at once; a pair past it starts none (counted)
+
+    def __post_init__(self) -> None:
+        # every track's miss column must be finite (0 < P_D < 1), so an assignment always exists
+        if not 0.0 < self.p_detect < 1.0:
+            raise ValueError(f"expected 0 < p_detect < 1 in a tracker's costs, got {self.p_detect}")
+        for name in ("false_alarm_density", "gate", "sigma_w_mps2", "max_speed_mps"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"expected {name} > 0, got {getattr(self, name)}")
+        if self.max_tracks < 1:
+            raise ValueError(f"expected max_tracks >= 1, got {self.max_tracks}")

@@ -10,9 +10,9 @@ observer's own position added) may start a track when
 with ``C`` each detection's position covariance ``J R J^T`` (polar to Cartesian), so that a
 target at the speed bound is not lost to its measurement noise. Each detection of this scan,
 in the scan's order of range, takes the nearest previous detection that passes and that no
-earlier one took; a detection that starts a track is not used again. The new track is
-tentative, its first two scans hits (tracking/logic.py), its state and covariance the
-two-point estimate of filters/initialise.py.
+earlier one took; a detection that starts a track is not used again. The new track's
+first two scans are hits (tracking/logic.start_two_point: tentative for M >= 3), its state and
+covariance the two-point estimate of filters/initialise.py.
 
 Loops and scalars only: the fast engine compiles this very function."""
 

@@ -50,8 +50,8 @@ class HistoryLogic:
     """M of N to confirm (``confirm_hits`` of ``confirm_scans``), K misses in a row to delete
     a confirmed track (``delete_misses``)."""
 
-    confirm_hits: int = 2
-    confirm_scans: int = 3
+    confirm_hits: int = 3
+    confirm_scans: int = 4
     delete_misses: int = 3
 
     def __post_init__(self) -> None:
@@ -135,6 +135,16 @@ def history_step(status: int, hits: int, scans: int, misses_in_row: int, hit: bo
     elif status == CONFIRMED and misses_in_row >= delete_misses:
         status = DELETED
     return status, hits, scans, misses_in_row
+
+
+TWO_POINT_HITS = 0b11  # a track started by two-point initiation: its first two scans are hits
+TWO_POINT_SCANS = 2
+
+
+def start_two_point(confirm_hits: int) -> tuple[int, int, int, int]:
+    """A track started from two detections of successive scans (tracking/initiation.py): both
+    count as hits, so an M of N with M <= 2 confirms it at once."""
+    return (CONFIRMED if confirm_hits <= TWO_POINT_SCANS else TENTATIVE), TWO_POINT_HITS, TWO_POINT_SCANS, 0
 
 
 def start_history(confirm_hits: int) -> tuple[int, int, int, int]:

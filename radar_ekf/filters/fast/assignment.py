@@ -119,6 +119,8 @@ def solve(cost: FloatArray, rows_out: np.ndarray, columns_out: np.ndarray) -> in
         for j in range(m):
             if cost[i, j] < low:
                 low = cost[i, j]
+    if low == np.inf:
+        return INFEASIBLE  # nothing but forbidden pairs (scipy: "cost matrix is infeasible")
     for i in range(n):
         for j in range(m):
             value = cost[i, j] - low

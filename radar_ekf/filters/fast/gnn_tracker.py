@@ -25,6 +25,7 @@ from radar_ekf.tracking import initiation, logic
 from radar_ekf.tracking.gnn import MISSED, GnnTracker
 
 EMPTY = -1
+FIRST_WIDTH = 32  # output slots first allocated (T, 32, 6); a run with more live tracks is run again wider
 history_step = njit(error_model="numpy")(logic.history_step)
 initiation_pairs = njit(error_model="numpy")(initiation.initiation_pairs)
 
@@ -70,8 +71,9 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
               sigma_w: float, gate: float, p_detect: float, beta: float, confirm_hits: int, confirm_scans: int,
               delete_misses: int, max_speed: float, max_tracks: int, out_ids: np.ndarray, out_status: np.ndarray,
               out_state: FloatArray) -> tuple[int, int]:  # fmt: skip
-    """One run tracked into ``out_ids`` / ``out_status`` (T, max_tracks) and ``out_state``
-    (T, max_tracks, 6); returns (the widest scan's live tracks, the detections capped)."""
+    """One run tracked into ``out_ids`` / ``out_status`` (T, W) and ``out_state`` (T, W, 6), the
+    first W live tracks of each scan; returns (the most tracks live at one scan, the pairs that
+    started no track because ``max_tracks`` were live)."""
     steps, width = scans.shape[0], scans.shape[1]
     xs = np.empty((max_tracks, DIM_X))
     Ps = np.empty((max_tracks, DIM_X, DIM_X))
@@ -115,7 +117,8 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 log_det_s[i] = 0.0
         cost = gnn_costs(d2, log_det_s, gate, p_detect, beta)
         taken = np.empty(live, dtype=np.int64)
-        assigned_detections(cost, count, taken)
+        if assigned_detections(cost, count, taken) != 0:
+            raise ValueError("the GNN assignment found no solution (a NaN cost)")
         for i in range(live):
             hit = taken[i] != MISSED
             if hit:
@@ -184,8 +187,8 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                         Ps[live, 3 + c, d] = c_second[c, d] / dt
                         Ps[live, 3 + c, 3 + d] = c_second[c, d]
                 ident[live] = next_id
-                status[live] = logic.CONFIRMED if confirm_hits <= 2 else logic.TENTATIVE
-                hits[live], lived[live], misses[live] = 3, 2, 0
+                status[live] = logic.CONFIRMED if confirm_hits <= logic.TWO_POINT_SCANS else logic.TENTATIVE
+                hits[live], lived[live], misses[live] = logic.TWO_POINT_HITS, logic.TWO_POINT_SCANS, 0
                 next_id += 1
                 live += 1
         previous_count = 0
@@ -193,7 +196,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
             if leftover[b]:
                 previous_z[previous_count] = z[free_at[b]]
                 previous_count += 1
-        for i in range(live):
+        for i in range(min(live, out_ids.shape[1])):  # wider than the outputs: run again (the caller)
             out_ids[k, i], out_status[k, i] = ident[i], status[i]
             for c in range(DIM_X):
                 out_state[k, i, c] = xs[i, c]
@@ -205,16 +208,19 @@ def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, obs
                        settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
     """One run tracked: (T, K) ids and statuses (``EMPTY`` slots), (T, K, 6) states, the
     detections capped; K the most tracks live at one scan, as the reference engine returns."""
-    steps, cap = t.size, settings.max_tracks
-    ids = np.full((steps, cap), EMPTY, dtype=np.int64)
-    status = np.full((steps, cap), EMPTY, dtype=np.int64)
-    state = np.full((steps, cap, DIM_X), np.nan)
+    steps, width = t.size, min(settings.max_tracks, FIRST_WIDTH)
     logic_ = settings.logic
-    widest, capped = track_run(
-        np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(scans, dtype=float),
-        np.ascontiguousarray(counts, dtype=np.int64), np.ascontiguousarray(observer, dtype=float),
-        np.ascontiguousarray(settings.R, dtype=float), settings.sigma_w_mps2, settings.gate, settings.p_detect,
-        settings.false_alarm_density, logic_.confirm_hits, logic_.confirm_scans, logic_.delete_misses,
-        settings.max_speed_mps, cap, ids, status, state,
-    )  # fmt: skip
-    return ids[:, :widest], status[:, :widest], state[:, :widest], capped
+    while True:  # the outputs as wide as the most tracks live at once: tried narrow, widened if need be
+        ids = np.full((steps, width), EMPTY, dtype=np.int64)
+        status = np.full((steps, width), EMPTY, dtype=np.int64)
+        state = np.full((steps, width, DIM_X), np.nan)
+        widest, capped = track_run(
+            np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(scans, dtype=float),
+            np.ascontiguousarray(counts, dtype=np.int64), np.ascontiguousarray(observer, dtype=float),
+            np.ascontiguousarray(settings.R, dtype=float), settings.sigma_w_mps2, settings.gate, settings.p_detect,
+            settings.false_alarm_density, logic_.confirm_hits, logic_.confirm_scans, logic_.delete_misses,
+            settings.max_speed_mps, settings.max_tracks, ids, status, state,
+        )  # fmt: skip
+        if widest <= width:
+            return ids[:, :widest], status[:, :widest], state[:, :widest], capped
+        width = widest

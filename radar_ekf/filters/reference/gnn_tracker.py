@@ -36,7 +36,7 @@ from radar_ekf.filters.reference.update import update_with
 from radar_ekf.geometry import FloatArray, polar_to_cartesian, polar_to_cartesian_jacobian
 from radar_ekf.tracking.gnn import MISSED, GnnTracker, assigned_detections, gnn_costs, unassigned
 from radar_ekf.tracking.initiation import initiation_pairs
-from radar_ekf.tracking.logic import CONFIRMED, DELETED, TENTATIVE, history_step
+from radar_ekf.tracking.logic import CONFIRMED, DELETED, history_step, start_two_point
 
 EMPTY = -1
 
@@ -54,8 +54,9 @@ class _Track:
 @dataclass(frozen=True)
 class PictureTracks:
     """One run's tracks, scan by scan: (T, K) ids and statuses (``EMPTY`` slots), (T, K, 6)
-    states ``[v, r]`` (r relative to the observer the tracker was given), and how many
-    detections could not start a track because ``max_tracks`` were live (``capped``)."""
+    states ``[v, r]`` (r relative to the observer the tracker was given), and how many pairs
+    of detections started no track because ``max_tracks`` were live (``capped``). The engines
+    make the same decisions up to floating point (a NIS exactly at the gate could differ)."""
 
     track_id: np.ndarray
     status: np.ndarray
@@ -133,8 +134,7 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                 obs = np.stack((observer[k - 1], observer[k]))
                 start = two_point(np.array([t[k - 1], t[k]]), two, obs, R)
                 ekf = make_ekf(start.x0[0], start.P0[0], R, None)
-                first = CONFIRMED if logic.confirm_hits <= 2 else TENTATIVE  # both detections are hits
-                live.append(_Track(next_id, ekf, first, 0b11, 2, 0))
+                live.append(_Track(next_id, ekf, *start_two_point(logic.confirm_hits)))
                 next_id += 1
         previous = current[leftover]
         previous_z = z[free[leftover]]

@@ -21,7 +21,7 @@ def gospa_figure(path: Path, title: str, t: FloatArray, parts: dict[str, dict[st
     """Per tracker a panel: the mean parts of GOSPA^p over the runs, stacked, scan by scan."""
     fig, axes = plt.subplots(len(parts), 1, figsize=(9, 2.6 * len(parts) + 0.6), sharex=True, squeeze=False)
     for ax, (name, part) in zip(axes[:, 0], parts.items(), strict=True):
-        ax.stackplot(t, *(part[p] / 1e6 for p in PART_COLOURS), labels=list(PART_COLOURS),
+        ax.stackplot(t, *(part[p] / 1e3**order for p in PART_COLOURS), labels=list(PART_COLOURS),
                      colors=list(PART_COLOURS.values()), alpha=0.85)  # fmt: skip
         ax.set_title(name, fontsize=10, loc="left")
         ax.set_ylabel(f"mean GOSPA$^{order:g}$ (km$^{order:g}$)")

@@ -55,8 +55,17 @@ def test_false_alarms_are_poisson_and_uniform_over_the_region(batch) -> None:  #
     points = sims.scans[false]
     assert (points[:, 0] >= 0).all() and (points[:, 0] <= 120_000).all()
     assert (points[:, 2] >= math.radians(0.5)).all() and (points[:, 2] <= math.radians(20)).all()
-    # uniform range: the mean is R/2 within 4 standard errors (sd R / sqrt(12))
-    assert abs(points[:, 0].mean() - 60_000) < 4 * 120_000 / math.sqrt(12 * points.shape[0])
+    # uniform in each of range, bearing and elevation: each mean at its interval's middle within 4
+    # standard errors (sd = width / sqrt(12)), and its quarters equally filled (chi-square, 3 dof,
+    # below its 0.9999 quantile 21.1)
+    for column, (low, high) in enumerate(
+        [(0.0, 120_000.0), (-math.pi, math.pi), (math.radians(0.5), math.radians(20))]
+    ):
+        values = points[:, column]
+        assert abs(values.mean() - (low + high) / 2) < 4 * (high - low) / math.sqrt(12 * values.size)
+        quarters = np.histogram(values, bins=4, range=(low, high))[0]
+        expected = values.size / 4
+        assert float(((quarters - expected) ** 2 / expected).sum()) < 21.1
 
 
 def test_scans_are_in_order_of_range_and_counted(batch) -> None:  # type: ignore[no-untyped-def]
@@ -89,3 +98,17 @@ def test_a_target_the_radar_never_sees_is_refused() -> None:
     with pytest.raises(InputError) as caught:
         checked_truth(picture, "crossing.yaml")
     assert caught.value.path == "targets[0]" and "sees at one scan" in caught.value.line()
+
+
+def test_a_trackers_costs_come_from_the_radar_and_its_region() -> None:
+    """The false-alarm density is the mean count over the region's volume in (range, bearing,
+    elevation); a radar that never misses is given a P_D just below 1 (a miss's cost stays finite)."""
+    from radar_ekf.experiments.picture_compare import MAX_P_DETECT, tracker_settings
+
+    picture = load_picture(CROSSING)
+    settings = tracker_settings(picture, picture.trackers[0])
+    volume = 120_000 * 2 * math.pi * math.radians(20.0 - 0.5)
+    assert settings.false_alarm_density == pytest.approx(20.0 / volume, rel=1e-12)
+    assert settings.gate == pytest.approx(16.266, abs=1e-3)  # chi2_3(0.999)
+    certain = picture.model_copy(update={"radar": picture.radar.model_copy(update={"p_detect": 1.0})})
+    assert tracker_settings(certain, picture.trackers[0]).p_detect == MAX_P_DETECT

@@ -19,11 +19,12 @@ def fast_pairs(cost: np.ndarray) -> tuple[np.ndarray, np.ndarray] | int:
     return (rows[:found], cols[:found]) if found >= 0 else found
 
 
-def scipy_pairs(cost: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+def scipy_pairs(cost: np.ndarray) -> tuple[np.ndarray, np.ndarray] | int:
+    """scipy's pairs, or the fast engine's code for why there are none."""
     try:
         rows, cols = linear_sum_assignment(cost)
-    except ValueError:  # "cost matrix is infeasible" or "contains invalid numeric entries"
-        return None
+    except ValueError as exc:  # "cost matrix is infeasible" or "contains invalid numeric entries"
+        return INFEASIBLE if "infeasible" in str(exc) else INVALID
     return rows, cols
 
 
@@ -45,9 +46,9 @@ def test_the_same_pairs_as_scipy(kind: str) -> None:
     for _ in range(600):
         cost = random_costs(rng, kind)
         expected, got = scipy_pairs(cost), fast_pairs(cost)
-        if expected is None:
+        if isinstance(expected, int):
             infeasible += 1
-            assert got in (INFEASIBLE, INVALID), cost
+            assert got == expected, cost
             continue
         assert not isinstance(got, int), cost
         np.testing.assert_array_equal(got[0], expected[0])
@@ -61,4 +62,5 @@ def test_a_constant_matrix_gives_the_identity_and_empty_matrices_nothing() -> No
     assert got[0].tolist() == [0, 1, 2, 3] and got[1].tolist() == [0, 1, 2, 3]
     assert solve(np.zeros((0, 3)), np.empty(0, np.int64), np.empty(0, np.int64)) == 0
     assert solve(np.array([[np.nan, 1.0]]), np.empty(1, np.int64), np.empty(1, np.int64)) == INVALID
-    assert solve(np.full((2, 2), np.inf), np.empty(2, np.int64), np.empty(2, np.int64)) in (INFEASIBLE, INVALID)
+    assert solve(np.full((2, 2), np.inf), np.empty(2, np.int64), np.empty(2, np.int64)) == INFEASIBLE
+    assert scipy_pairs(np.full((2, 2), np.inf)) == INFEASIBLE

@@ -117,3 +117,37 @@ def test_the_fast_engine_makes_the_same_decisions() -> None:
         assert capped == reference.capped
         np.testing.assert_allclose(state[..., 3:], reference.state[..., 3:], rtol=0, atol=1e-6)
         np.testing.assert_allclose(state[..., :3], reference.state[..., :3], rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("logic", "max_tracks"), [(HistoryLogic(3, 3, 2), 200), (HistoryLogic(3, 4, 3), 3)], ids=["3-of-3", "capped"]
+)
+def test_the_engines_agree_on_an_exacting_logic_and_on_a_cap(logic: HistoryLogic, max_tracks: int) -> None:
+    """Fast tier: two seeds, M = N (one miss deletes a tentative track) and a cap of 3 live
+    tracks (most pairs start none), the same tracks, statuses and cap counts in both engines."""
+    from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
+
+    picture = load_picture(SCENARIOS / "crossing.yaml")
+    truth = checked_truth(picture, "crossing.yaml")
+    batch = simulate_picture(picture, truth, [5, 6])
+    volume = 120_000 * 2 * math.pi * math.radians(20.0 - 0.5)
+    settings = GnnTracker(2.0, measurement_noise(50.0, math.radians(0.1), math.radians(0.3)),
+                          chi2_quantile(0.999, 3), 0.9, 20.0 / volume, logic, 400.0, max_tracks)  # fmt: skip
+    for r in range(2):
+        args = (truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings)
+        reference = track_picture(*args)
+        ids, status, state, capped = track_picture_fast(*args)
+        np.testing.assert_array_equal(ids, reference.track_id)
+        np.testing.assert_array_equal(status, reference.status)
+        assert capped == reference.capped and (capped > 0) == (max_tracks == 3)
+        np.testing.assert_allclose(state, reference.state, rtol=0, atol=1e-6)  # floating point, as above
+
+
+def test_scans_without_a_detection_start_nothing_in_either_engine() -> None:
+    from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
+
+    t = np.arange(10) * 4.0
+    settings = GnnTracker(2.0, np.diag([2500.0, 3e-6, 3e-5]), 16.27, 0.9, 1e-6, HistoryLogic(), 400.0)
+    args = (t, np.full((10, 0, 3), np.nan), np.zeros(10, dtype=np.int64), np.zeros((10, 3)), settings)
+    assert track_picture(*args).track_id.shape == (10, 0)
+    assert track_picture_fast(*args)[0].shape == (10, 0)

@@ -21,6 +21,7 @@ from radar_ekf.tracking.logic import (
     score_increment,
     score_step,
     start_history,
+    start_two_point,
 )
 
 
@@ -55,6 +56,17 @@ T, C, D = TENTATIVE, CONFIRMED, DELETED
 )
 def test_history_logic(hits: str, logic: HistoryLogic, expected: list[int]) -> None:
     assert run_history(hits, logic) == expected
+
+
+def test_a_two_point_start_counts_both_detections() -> None:
+    """A track started by two-point initiation is two scans old with two hits: 3 of 4 confirms
+    it on its next hit, 3 of 3 deletes it on its first miss, 2 of N confirms it at once."""
+    three_of_four = start_two_point(3)
+    assert three_of_four == (TENTATIVE, 0b11, 2, 0)
+    assert history_step(*three_of_four, True, 3, 4, 3)[0] == CONFIRMED
+    assert history_step(*three_of_four, False, 3, 4, 3)[0] == TENTATIVE  # 2 of 3 so far: 4th scan decides
+    assert history_step(*start_two_point(3), False, 3, 3, 3)[0] == DELETED
+    assert start_two_point(2)[0] == CONFIRMED
 
 
 def test_bad_history_settings_are_refused() -> None:
