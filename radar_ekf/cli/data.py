@@ -84,12 +84,7 @@ def simulate(
         if geodetic and scenario.origin is None:
             raise InputError(scenario_file, "origin", "required for --geodetic: give origin: {lat_deg, lon_deg, alt_m}")
         check_run_index(run_index, "--run-index")
-        meas_path = out if out is not None else Path("results") / scenario.name / "measurements.csv"
-        truth_path = truth if truth is not None else meas_path.with_name(f"{meas_path.stem}_truth.csv")
-        for target in (meas_path, truth_path):
-            check_writable(target.parent)
-            if target.exists() and target.is_dir():
-                raise InputError(str(target), "", "is a folder, expected a file name")
+        meas_path, truth_path = output_paths(out, truth, Path("results") / scenario.name / "measurements.csv")
     except InputError as exc:
         fail(exc.line())
 
@@ -111,6 +106,18 @@ def simulate(
         click.echo(f"{scenario.name}: wrote {meas_path} ({sim.t.size} scans, {missed} missed{false}) and {truth_path}")
 
 
+def output_paths(out: Path | None, truth: Path | None, default: Path) -> tuple[Path, Path]:
+    """``simulate``'s two files: ``--out`` (else ``default``) and ``--truth`` (else
+    ``<stem>_truth.csv`` beside it), each in a writable folder and not a folder itself."""
+    main_path = out if out is not None else default
+    truth_path = truth if truth is not None else main_path.with_name(f"{main_path.stem}_truth.csv")
+    for target in (main_path, truth_path):
+        check_writable(target.parent)
+        if target.exists() and target.is_dir():
+            raise InputError(str(target), "", "is a folder, expected a file name")
+    return main_path, truth_path
+
+
 def simulate_picture_files(path: Path, out: Path | None, truth: Path | None, run_index: int,
                            overrides: tuple[str, ...], quiet: bool) -> None:  # fmt: skip
     """``simulate`` of a picture of many targets: run ``run_index``'s plots (sensor/plot_files.py)
@@ -120,12 +127,7 @@ def simulate_picture_files(path: Path, out: Path | None, truth: Path | None, run
 
     picture = load_picture(path, overrides)
     picture_truth = checked_truth(picture, str(path))
-    plots_path = out if out is not None else Path("results") / picture.name / "plots.csv"
-    truth_path = truth if truth is not None else plots_path.with_name(f"{plots_path.stem}_truth.csv")
-    for target in (plots_path, truth_path):
-        check_writable(target.parent)
-        if target.exists() and target.is_dir():
-            raise InputError(str(target), "", "is a folder, expected a file name")
+    plots_path, truth_path = output_paths(out, truth, Path("results") / picture.name / "plots.csv")
     from radar_ekf.sensor.measurement_files import write_simulation
     from radar_ekf.sensor.plot_files import picture_truth_csv, plots_csv
 
