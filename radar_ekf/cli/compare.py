@@ -88,6 +88,11 @@ def compare(
 
     try:
         if is_picture(read_yaml(Path(scenario_file))):
+            for flag, given in (("--jobs", jobs is not None), ("--cluster", cluster is not None),
+                                ("--no-tradeoff", no_tradeoff)):  # fmt: skip
+                if given:
+                    raise InputError(flag, "", f"not read for a picture of many targets ({scenario_file}): its runs "
+                                     "go in this process, one chunk at a time")  # fmt: skip
             compare_picture(Path(scenario_file), runs, out, overrides, engine, chunk_runs, force, quiet, started)
             return
     except InputError as exc:

@@ -51,6 +51,8 @@ def test_validate_reads_a_picture_and_run_refuses_it(tmp_path: Path) -> None:
         code, _, err = invoke(*command, str(CROSSING), "--out", str(tmp_path / "x"))
         assert code == 2 and err.count("\n") == 1 and "targets: expected target:" in err
     assert not (tmp_path / "x").exists()
+    code, _, err = invoke("compare", str(CROSSING), "--jobs", "2", "--out", str(tmp_path / "x"))
+    assert code == 2 and err.startswith("error: --jobs: not read for a picture") and not (tmp_path / "x").exists()
     code, _, err = invoke("simulate", str(CROSSING), "--geodetic", "--out", str(tmp_path / "g.csv"))
     assert code == 2 and "--geodetic" in err and not (tmp_path / "g.csv").exists()
 
