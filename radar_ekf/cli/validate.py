@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from radar_ekf.cli.common import EXIT_BAD_INPUT
+from radar_ekf.cli.common import EXIT_BAD_INPUT, guarded
 from radar_ekf.errors import InputError
 
 MAX_SHOWN = 20  # problems listed per file
@@ -17,6 +17,7 @@ MAX_SHOWN = 20  # problems listed per file
 
 @click.command()
 @click.argument("scenario_files", nargs=-1, required=True, metavar="FILE...")
+@guarded
 def validate(scenario_files: tuple[str, ...]) -> None:
     """Check scenario, sweep or study files without running them: one line per problem, exit 2 if any."""
     from radar_ekf.experiments.filter_choice import default_filters

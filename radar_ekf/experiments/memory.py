@@ -19,6 +19,7 @@ import resource
 from pathlib import Path
 
 from radar_ekf.experiments.monte_carlo import BYTES_PER_RUN_STEP
+from radar_ekf.scenario.picture import PictureScenario
 from radar_ekf.scenario.schema import Scenario, radar_sigmas
 
 BYTES_PER_SCORE_POINT = 110  # clutter_bound.scan_scores, per false alarm in the bound's gate (measured: 101)
@@ -153,6 +154,31 @@ def memory_problems(
                          f"{usable / GIB:.3g} GiB usable here ({bound}); lower the density or the "
                          "bound_gate_probability"))  # fmt: skip
     return problems
+
+
+BYTES_PER_TARGET_STEP = 64  # a picture's truth: position and velocity (48 B), alive and seen, and the plan's
+PICTURE_TRACK_SLOTS = 32  # the fast tracker's first output width (filters/fast/gnn_tracker.FIRST_WIDTH)
+BYTES_PER_TRACK_SLOT = 64  # an output slot a scan: its id, status and six states
+
+
+def picture_memory_problems(picture: PictureScenario) -> list[tuple[str, str]]:
+    """A picture whose truth and one run's scans and tracks would not fit in what this process
+    can be given, as one problem (before the truth is made)."""
+    from radar_ekf.truth.scan_times import sample_times
+
+    available, bound = memory_available()
+    usable = USABLE_SHARE * available
+    steps = len(sample_times(picture.duration_s, picture.radar.dt_s))
+    clutter = picture.radar.clutter
+    mean = clutter.per_scan if clutter is not None else 0.0
+    width = len(picture.targets) + mean + 6.0 * math.sqrt(mean) + 1.0  # a scan: the mean plus 6 Poisson sigmas
+    need = steps * (len(picture.targets) * BYTES_PER_TARGET_STEP + width * BYTES_PER_DETECTION
+                    + PICTURE_TRACK_SLOTS * BYTES_PER_TRACK_SLOT)  # fmt: skip
+    if need <= usable:
+        return []
+    return [("duration_s", f"expected a picture that fits in memory: {len(picture.targets)} targets over {steps:,} "
+             f"scans and one run's scans and tracks hold about {need / GIB:.3g} GiB, past the {usable / GIB:.3g} "
+             f"GiB usable here ({bound}: {available / GIB:.3g} GiB)")]  # fmt: skip
 
 
 def _clutter_words(scenario: Scenario) -> str:

@@ -95,7 +95,13 @@ def truth_problems(picture: PictureScenario, truth: PictureTruth) -> list[tuple[
 
 
 def checked_truth(picture: PictureScenario, source: str) -> PictureTruth:
-    """The picture's truth, or its first problem as an :class:`InputError`."""
+    """The picture's truth, or its first problem as an :class:`InputError` (one that would not
+    fit in memory found before it is made)."""
+    from radar_ekf.experiments.memory import picture_memory_problems
+
+    memory = picture_memory_problems(picture)
+    if memory:
+        raise InputError(source, *memory[0])
     truth = picture_truth(picture)
     problems = truth_problems(picture, truth)
     if problems:
@@ -142,9 +148,13 @@ def picture_file_problems(source: str, data: object) -> list[InputError]:
     radar)."""
     from pathlib import Path
 
+    from radar_ekf.experiments.memory import picture_memory_problems
     from radar_ekf.scenario.picture import validate_picture
 
     problems, picture = validate_picture(data, source, Path(source).stem)
     if picture is None:
         return problems
+    memory = picture_memory_problems(picture)
+    if memory:
+        return [InputError(source, where, message) for where, message in memory]
     return [InputError(source, where, message) for where, message in truth_problems(picture, picture_truth(picture))]

@@ -30,7 +30,7 @@ from radar_ekf.scenario import random_fields
 from radar_ekf.scenario.clutter import MAX_DETECTIONS_PER_SCAN
 from radar_ekf.scenario.fields import SchemaVersion, StrictModel, name_from_stem
 from radar_ekf.scenario.overrides import apply_overrides
-from radar_ekf.scenario.problems import mover_problems, pydantic_problem
+from radar_ekf.scenario.problems import mover_problems, pydantic_problem, sample_count_problems
 from radar_ekf.scenario.schema import SCHEMA_VERSION, Observer, Origin, Radar, Target
 from radar_ekf.scenario.yaml_safe import read_yaml
 
@@ -125,6 +125,7 @@ def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
     names unique, the clutter's region bounded, the radar's jitter."""
     problems: list[tuple[str, str]] = []
     radar = picture.radar
+    problems += sample_count_problems(picture.duration_s, radar.dt_s)
     if radar.time_jitter_s >= radar.dt_s / 2:
         problems.append(("radar.time_jitter_s", f"expected less than dt_s / 2 = {radar.dt_s / 2:g}, "
                          f"got {radar.time_jitter_s:g}"))  # fmt: skip

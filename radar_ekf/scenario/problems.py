@@ -181,6 +181,16 @@ def _quoted_number(kind: str, value: Any) -> bool:
     return False
 
 
+def sample_count_problems(duration_s: float, dt_s: float) -> list[tuple[str, str]]:
+    """A run of more than :data:`MAX_SAMPLES` scans, refused before anything is allocated."""
+    samples = duration_s / dt_s
+    if samples > MAX_SAMPLES:
+        return [
+            ("radar.dt_s", f"expected at most {MAX_SAMPLES:,} samples per run (duration_s / dt_s), got {samples:,.0f}")
+        ]
+    return []
+
+
 def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
     """Checks that span fields: manoeuvre timing and turn rates, initialisation inputs, and keys
     that the settings beside them do not use (unused_keys.py)."""
@@ -193,11 +203,7 @@ def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
                 f"({scenario.radar.dt_s / 2:g} s), got {scenario.radar.time_jitter_s:g}",
             )
         )
-    samples = scenario.duration_s / scenario.radar.dt_s
-    if samples > MAX_SAMPLES:
-        problems.append(
-            ("radar.dt_s", f"expected at most {MAX_SAMPLES:,} samples per run (duration_s / dt_s), got {samples:,.0f}")
-        )
+    problems += sample_count_problems(scenario.duration_s, scenario.radar.dt_s)
     if scenario.duration_s < 2 * scenario.radar.dt_s:
         problems.append(
             (

@@ -74,3 +74,22 @@ def test_a_bad_picture_is_one_line_and_writes_nothing(tmp_path: Path, change, wh
         code, _, err = invoke(command, str(bad), *(["--out", str(tmp_path / "p.csv")] if command == "simulate" else []))
         assert code == 2 and f"bad.yaml: {where}: expected" in err and err.count("\n") == 1, err
     assert not (tmp_path / "p.csv").exists()
+
+
+def test_a_picture_too_long_or_too_large_is_one_line_before_any_allocation(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Past a million scans a run (the single-target limit), or past what this process can be
+    given (the memory check, here with 1 MiB available): exit 2, nothing written."""
+    data = yaml.safe_load(CROSSING.read_text(encoding="utf-8"))
+    data["duration_s"] = 1e7
+    long = tmp_path / "long.yaml"
+    long.write_text(yaml.safe_dump(data), encoding="utf-8")
+    code, _, err = invoke("simulate", str(long), "--out", str(tmp_path / "p.csv"))
+    assert code == 2 and "radar.dt_s: expected at most 1,000,000 samples" in err and err.count("\n") == 1
+    import radar_ekf.experiments.memory as memory
+
+    monkeypatch.setattr(memory, "memory_available", lambda: (float(1 << 20), "a test's limit"))
+    for command in ("simulate", "validate", "compare"):
+        args = ["--out", str(tmp_path / ("p.csv" if command == "simulate" else "c"))] if command != "validate" else []
+        code, _, err = invoke(command, str(CROSSING), *args)
+        assert code == 2 and "duration_s: expected a picture that fits in memory" in err and err.count("\n") == 1
+    assert not (tmp_path / "p.csv").exists() and not (tmp_path / "c").exists()
