@@ -28,26 +28,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from radar_ekf.evaluation.gospa import assigned_pairs, distances
+from radar_ekf.evaluation.gospa import gospa_scan
 from radar_ekf.geometry import FloatArray
 
 NO_TRACK = -1
 
 
-def held_by(truths: FloatArray, tracks: FloatArray, track_ids: np.ndarray, cutoff: float,
-            order: float = 2.0) -> np.ndarray:  # fmt: skip
-    """The id of the confirmed track paired with each truth at each scan, (T, N), -1 for none.
+def scan_scores(truths: FloatArray, tracks: FloatArray, track_ids: np.ndarray, cutoff: float,
+                order: float = 2.0) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
+    """Each scan's ``[gospa, localisation, missed, false]`` (T, 4) and the id of the confirmed
+    track paired with each truth (T, N; -1 for none), both from one GOSPA assignment a scan
+    (gospa.gospa_scan).
 
     ``truths`` (T, N, 3) are NaN where a target is not seen; ``tracks`` (T, M, 3) the confirmed
     tracks' positions, NaN in slots holding none; ``track_ids`` (T, M) their ids."""
     steps, count = truths.shape[0], truths.shape[1]
+    table = np.empty((steps, 4))
     held = np.full((steps, count), NO_TRACK, dtype=np.int64)
     for k in range(steps):
         real_truths = np.flatnonzero(np.isfinite(truths[k]).all(axis=1))
         real_tracks = np.flatnonzero(np.isfinite(tracks[k]).all(axis=1))
-        rows, cols = assigned_pairs(distances(truths[k, real_truths], tracks[k, real_tracks]), cutoff, order)
-        held[k, real_truths[rows]] = track_ids[k, real_tracks[cols]]
-    return held
+        scan = gospa_scan(truths[k, real_truths], tracks[k, real_tracks], cutoff, order)
+        table[k] = scan.gospa, scan.localisation, scan.missed, scan.false
+        paired = scan.truth_of_track != NO_TRACK
+        held[k, real_truths[scan.truth_of_track[paired]]] = track_ids[k, real_tracks[paired]]
+    return table, held
+
+
+def held_by(truths: FloatArray, tracks: FloatArray, track_ids: np.ndarray, cutoff: float,
+            order: float = 2.0) -> np.ndarray:  # fmt: skip
+    """The id of the confirmed track paired with each truth at each scan, (T, N), -1 for none
+    (:func:`scan_scores`)."""
+    return scan_scores(truths, tracks, track_ids, cutoff, order)[1]
 
 
 @dataclass(frozen=True)

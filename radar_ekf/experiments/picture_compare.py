@@ -20,8 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from radar_ekf.evaluation.gospa import gospa_over_scans
-from radar_ekf.evaluation.picture import false_track_ids, held_by, truth_records
+from radar_ekf.evaluation.picture import false_track_ids, scan_scores, truth_records
 from radar_ekf.experiments.picture_simulation import PictureBatch, PictureTruth, simulate_picture
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.geometry import FloatArray
@@ -97,16 +96,25 @@ class PictureComparison:
     seconds: dict[str, float]
 
 
-def _tracked(engine: str, t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
-             settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
+Tracker = typing.Callable[
+    [FloatArray, FloatArray, np.ndarray, FloatArray, GnnTracker], tuple[np.ndarray, np.ndarray, FloatArray, int]
+]
+
+
+def engine_tracker(engine: str) -> Tracker:
+    """The engine's tracker of one run: (ids, statuses, states, capped) as the fast one returns them."""
     if engine == "fast":
         from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
 
-        return track_picture_fast(t, scans, counts, observer, settings)
+        return track_picture_fast
     from radar_ekf.filters.reference.gnn_tracker import track_picture
 
-    tracks = track_picture(t, scans, counts, observer, settings)
-    return tracks.track_id, tracks.status, tracks.state, tracks.capped
+    def reference(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
+                  settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
+        tracks = track_picture(t, scans, counts, observer, settings)
+        return tracks.track_id, tracks.status, tracks.state, tracks.capped
+
+    return reference
 
 
 def own_scans(batch: PictureBatch, r: int, n: int) -> tuple[FloatArray, np.ndarray]:
@@ -119,16 +127,16 @@ def own_scans(batch: PictureBatch, r: int, n: int) -> tuple[FloatArray, np.ndarr
     return scans, counts
 
 
-def _run_tracks(entry: TrackerEntry, engine: str, batch: PictureBatch, r: int,
+def _run_tracks(entry: TrackerEntry, track: Tracker, batch: PictureBatch, r: int,
                 settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
     """One run's confirmed tracks: ids (T, K), statuses and absolute positions (T, K, 3)."""
     t, observer = batch.truth.t, batch.observer_used[r]
     if entry.association == "gnn":
-        parts = [_tracked(engine, t, batch.scans[r], batch.counts[r], observer, settings)]
+        parts = [track(t, batch.scans[r], batch.counts[r], observer, settings)]
     else:
         parts = []
         for n in range(batch.truth.alive.shape[1]):
-            ids, status, state, capped = _tracked(engine, t, *own_scans(batch, r, n), observer, settings)
+            ids, status, state, capped = track(t, *own_scans(batch, r, n), observer, settings)
             parts.append((np.where(ids >= 0, ids + n * TRACK_ID_STRIDE, ids), status, state, capped))
     ids = np.concatenate([p[0] for p in parts], axis=1)
     status = np.concatenate([p[1] for p in parts], axis=1)
@@ -143,11 +151,10 @@ def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, sta
     held_positions = np.where(confirmed[..., None], positions, np.nan)
     held_ids = np.where(confirmed, ids, -1)
     truths = np.where(truth.seen[..., None], truth.target_position, np.nan)
-    table = gospa_over_scans(truths, held_positions, cutoff, order)
+    table, held = scan_scores(truths, held_positions, held_ids, cutoff, order)
     summary.gospa_sum += table
     summary.gospa_squares += table[:, 0] ** 2
     summary.confirmed_sum += confirmed.sum(axis=1)
-    held = held_by(truths, held_positions, held_ids, cutoff, order)
     records = truth_records(truth.t, held, truth.seen)
     summary.time_to_first.append(np.array([r.time_to_first_track_s for r in records]))
     summary.completeness.append(np.array([r.completeness for r in records]))
@@ -180,13 +187,14 @@ def run_picture_compare(
     summaries = {e.name: TrackerSummary(e.name, e.association, truth.t.size, truth.alive.shape[1])
                  for e in picture.trackers}  # fmt: skip
     seconds = dict.fromkeys(summaries, 0.0)
+    track = engine_tracker(engine)
     for start in range(0, total, chunk):
         batch = simulate_picture(picture, truth, range(start, min(start + chunk, total)))
         for entry in picture.trackers:
             summary = summaries[entry.name]
             for r in range(len(batch.seeds)):
                 began = time.process_time()
-                ids, status, positions, capped = _run_tracks(entry, engine, batch, r, settings[entry.name])
+                ids, status, positions, capped = _run_tracks(entry, track, batch, r, settings[entry.name])
                 seconds[entry.name] += time.process_time() - began
                 summary.capped += capped
                 if start == 0 and r == 0:

@@ -58,7 +58,7 @@ def _row_noise(R: FloatArray, sigma_rows: FloatArray | None, index: np.ndarray) 
     return out
 
 
-def _position_and_covariance(z: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
+def positions_and_covariances(z: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Positions ``(N, 3)`` and their covariances ``J R J^T``, ``(N, 3, 3)``, of measurements
     ``(N, 3)`` with noise ``R`` ``(3, 3)`` or ``(N, 3, 3)``."""
     jac = polar_to_cartesian_jacobian(z[:, 0], z[:, 1], z[:, 2])
@@ -81,8 +81,8 @@ def two_point(
     obs = np.broadcast_to(observer, (count, steps, 3))
     dt = (t[np.minimum(second, steps - 1)] - t[np.minimum(first, steps - 1)])[:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
-        r_first, c_first = _position_and_covariance(_take(z, first), _row_noise(R, sigma_rows, first))
-        r_second, c_second = _position_and_covariance(_take(z, second), _row_noise(R, sigma_rows, second))
+        r_first, c_first = positions_and_covariances(_take(z, first), _row_noise(R, sigma_rows, first))
+        r_second, c_second = positions_and_covariances(_take(z, second), _row_noise(R, sigma_rows, second))
         velocity = ((_take(obs, second) + r_second) - (_take(obs, first) + r_first)) / dt
         P0 = np.empty((count, 6, 6))
         P0[:, :3, :3] = (c_first + c_second) / dt[..., None] ** 2
@@ -115,7 +115,7 @@ def assumed_velocity(
     count, steps = z.shape[0], z.shape[1]
     (first,) = received(z, 1).T
     with np.errstate(invalid="ignore"):
-        position, position_cov = _position_and_covariance(_take(z, first), _row_noise(R, sigma_rows, first))
+        position, position_cov = positions_and_covariances(_take(z, first), _row_noise(R, sigma_rows, first))
     P0 = np.zeros((count, 6, 6))
     P0[:, :2, :2] = horizontal
     P0[:, 2, 2] = init.sigma_climb_rate_mps**2

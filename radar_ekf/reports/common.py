@@ -33,6 +33,13 @@ def library_versions() -> dict[str, str]:
     return versions
 
 
+def compare_head(name: str, source: str, command: list[str], runs: int, seed: int, engine: str) -> dict[str, object]:
+    """The first keys of a compare.json, of one target or of a picture: what made the folder
+    (results_folder.py reads ``kind`` and the scenario's name), from which file and how."""
+    return {"kind": "compare", "scenario": {"name": name, "file": source}, "command": command, "runs": runs,
+            "seed": seed, "engine": engine}  # fmt: skip
+
+
 def recordings_json(scenario: Scenario) -> dict[str, object]:
     """``{"recordings": [...]}`` for a recorded target (each file, the format read and the
     columns of an open format read past, truth/recorded.recordings_read), else nothing."""

@@ -19,7 +19,7 @@ from radar_ekf.experiments.scoring import compare_table
 from radar_ekf.files.atomic import staged_directory, write_text_atomic
 from radar_ekf.reports.bounds import bound_columns, bounds_table
 from radar_ekf.reports.by_draw import by_draw_table, write_run_errors
-from radar_ekf.reports.common import draws_frame, library_versions, recordings_json
+from radar_ekf.reports.common import compare_head, draws_frame, library_versions, recordings_json
 from radar_ekf.reports.compare_summary import compare_markdown
 
 
@@ -93,12 +93,7 @@ def delays_table(result: CompareResult) -> pd.DataFrame:
 
 def compare_json(result: CompareResult, scenario_file: str, command: list[str], elapsed_s: float) -> dict[str, Any]:
     return {
-        "kind": "compare",
-        "scenario": {"name": result.scenario.name, "file": scenario_file},
-        "command": command,
-        "runs": result.runs,
-        "seed": result.scenario.seed,
-        "engine": result.engine,
+        **compare_head(result.scenario.name, scenario_file, command, result.runs, result.scenario.seed, result.engine),
         "filters": {
             n: {
                 "kind": r.kind,

@@ -17,7 +17,7 @@ import pandas as pd
 from radar_ekf.evaluation.picture import false_tracks_per_hour
 from radar_ekf.experiments.picture_compare import PictureComparison, TrackerSummary
 from radar_ekf.files.atomic import staged_directory, write_text_atomic
-from radar_ekf.reports.common import library_versions
+from radar_ekf.reports.common import compare_head, library_versions
 from radar_ekf.tracking.logic import CONFIRMED
 
 PARTS = ("gospa", "localisation", "missed", "false")
@@ -131,13 +131,9 @@ def picture_markdown(result: PictureComparison, table: pd.DataFrame, source: str
 
 
 def picture_json(result: PictureComparison, source: str, command: list[str], elapsed_s: float) -> dict[str, Any]:
+    picture = result.picture
     return {
-        "kind": "compare",
-        "scenario": {"name": result.picture.name, "file": source},
-        "command": command,
-        "runs": result.runs,
-        "seed": result.picture.seed,
-        "engine": result.engine,
+        **compare_head(picture.name, source, command, result.runs, picture.seed, result.engine),
         "trackers": {e.name: e.model_dump() for e in result.picture.trackers},
         "cpu_seconds": {n: round(s, 4) for n, s in result.seconds.items()},
         "elapsed_seconds": round(elapsed_s, 3),

@@ -312,7 +312,7 @@ def scans_of(
 # ----------------------------------------------------------------------------- writing
 
 
-def _cell(value: float) -> str:
+def csv_cell(value: float) -> str:
     """Full precision (the shortest repr that round-trips); empty for NaN."""
     return "" if math.isnan(value) else repr(float(value))
 
@@ -337,8 +337,8 @@ def measurements_csv(
     bearing = wrap_360(np.degrees(z[:, 1]))
     elevation = np.degrees(z[:, 2])
     for k in range(t.size):
-        writer.writerow([_cell(t[k]), _cell(z[k, 0]), _cell(bearing[k]), _cell(elevation[k]),
-                         *(_cell(v) for v in observer[k])])  # fmt: skip
+        writer.writerow([csv_cell(t[k]), csv_cell(z[k, 0]), csv_cell(bearing[k]), csv_cell(elevation[k]),
+                         *(csv_cell(v) for v in observer[k])])  # fmt: skip
     return out.getvalue()
 
 
@@ -357,12 +357,12 @@ def _scans_csv(
         scan = [(z[k], "1")] if np.isfinite(z[k]).all() else []
         scan += [(point, "0") for point in clutter[k, : int(clutter_count[k])]]
         scan.sort(key=lambda item: float(item[0][0]))
-        where = [_cell(v) for v in observer[k]]
+        where = [csv_cell(v) for v in observer[k]]
         if not scan:
-            writer.writerow([_cell(t[k]), "", "", "", *where, ""])
+            writer.writerow([csv_cell(t[k]), "", "", "", *where, ""])
         for point, mark in scan:
-            writer.writerow([_cell(t[k]), _cell(point[0]), _cell(float(wrap_360(np.degrees(point[1])))),
-                             _cell(float(np.degrees(point[2]))), *where, mark])  # fmt: skip
+            writer.writerow([csv_cell(t[k]), csv_cell(point[0]), csv_cell(float(wrap_360(np.degrees(point[1])))),
+                             csv_cell(float(np.degrees(point[2]))), *where, mark])  # fmt: skip
     return out.getvalue()
 
 
@@ -387,7 +387,7 @@ def truth_csv(
         row = [t[k], *target_position[k], *target_velocity[k], *observer[k]]
         if geo_target is not None and geo_observer is not None:
             row += [*geo_target[k], *geo_observer[k]]
-        writer.writerow([_cell(v) for v in row])
+        writer.writerow([csv_cell(v) for v in row])
     return out.getvalue()
 
 

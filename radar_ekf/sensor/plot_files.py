@@ -20,15 +20,10 @@ import typing
 import numpy as np
 
 from radar_ekf.geometry import FloatArray, wrap_360
-from radar_ekf.sensor.measurement_files import LOCAL, MEASURED
+from radar_ekf.sensor.measurement_files import LOCAL, MEASURED, csv_cell
 from radar_ekf.sensor.surveillance import FALSE_ALARM
 
 TRUTH_COLUMN = "truth"
-
-
-def _cell(value: float) -> str:
-    """Full precision (the shortest repr that round-trips); empty for NaN."""
-    return "" if value != value else repr(float(value))
 
 
 def plots_csv(t: FloatArray, scans: FloatArray, labels: np.ndarray, counts: np.ndarray, observer: FloatArray,
@@ -39,13 +34,13 @@ def plots_csv(t: FloatArray, scans: FloatArray, labels: np.ndarray, counts: np.n
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(["t", *MEASURED, *LOCAL, TRUTH_COLUMN])
     for k in range(t.size):
-        where = [_cell(v) for v in observer[k]]
+        where = [csv_cell(v) for v in observer[k]]
         if counts[k] == 0:
-            writer.writerow([_cell(t[k]), "", "", "", *where, ""])
+            writer.writerow([csv_cell(t[k]), "", "", "", *where, ""])
         for m in range(int(counts[k])):
             point, label = scans[k, m], int(labels[k, m])
-            writer.writerow([_cell(t[k]), _cell(point[0]), _cell(float(wrap_360(np.degrees(point[1])))),
-                             _cell(float(np.degrees(point[2]))), *where,
+            writer.writerow([csv_cell(t[k]), csv_cell(point[0]), csv_cell(float(wrap_360(np.degrees(point[1])))),
+                             csv_cell(float(np.degrees(point[2]))), *where,
                              "" if label == FALSE_ALARM else names[label]])  # fmt: skip
     return out.getvalue()
 
@@ -60,7 +55,7 @@ def picture_truth_csv(t: FloatArray, position: FloatArray, velocity: FloatArray,
                      "seen", *LOCAL])  # fmt: skip
     for k in range(t.size):
         for n in np.flatnonzero(alive[k]):
-            writer.writerow([_cell(t[k]), names[int(n)], *(_cell(v) for v in position[k, n]),
-                             *(_cell(v) for v in velocity[k, n]), "1" if seen[k, n] else "0",
-                             *(_cell(v) for v in observer[k])])  # fmt: skip
+            writer.writerow([csv_cell(t[k]), names[int(n)], *(csv_cell(v) for v in position[k, n]),
+                             *(csv_cell(v) for v in velocity[k, n]), "1" if seen[k, n] else "0",
+                             *(csv_cell(v) for v in observer[k])])  # fmt: skip
     return out.getvalue()

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
-from radar_ekf.filters.initialise import two_point
+from radar_ekf.filters.initialise import positions_and_covariances, two_point
 from radar_ekf.filters.models import (
     DIM_X,
     measurement_function,
@@ -33,7 +33,7 @@ from radar_ekf.filters.models import (
 )
 from radar_ekf.filters.reference.ekf import make_ekf
 from radar_ekf.filters.reference.update import update_with
-from radar_ekf.geometry import FloatArray, polar_to_cartesian, polar_to_cartesian_jacobian
+from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.gnn import MISSED, GnnTracker, assigned_detections, gnn_costs, unassigned
 from radar_ekf.tracking.initiation import initiation_pairs
 from radar_ekf.tracking.logic import CONFIRMED, DELETED, history_step, start_two_point
@@ -71,10 +71,10 @@ class PictureTracks:
 
 
 def detection_positions(z: FloatArray, observer: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Detections (n, 3; m, rad, rad) as absolute positions (n, 3) and their ``trace(J R J^T)``."""
-    jac = polar_to_cartesian_jacobian(z[:, 0], z[:, 1], z[:, 2])
-    spread = np.einsum("nij,jk,nik->n", jac, R, jac)
-    return polar_to_cartesian(z[:, 0], z[:, 1], z[:, 2]) + observer, spread
+    """Detections (n, 3; m, rad, rad) as absolute positions (n, 3) and their ``trace(J R J^T)``
+    (the two-point start's position covariances, filters/initialise.py)."""
+    positions, covariances = positions_and_covariances(z, R)
+    return positions + observer, np.trace(covariances, axis1=-2, axis2=-1)
 
 
 def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,

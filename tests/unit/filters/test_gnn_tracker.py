@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 from radar_ekf.evaluation.picture import false_track_ids, held_by, truth_records
+from radar_ekf.experiments.picture_compare import tracker_settings
 from radar_ekf.experiments.picture_simulation import checked_truth, simulate_picture
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.filters.reference.gnn_tracker import track_picture
-from radar_ekf.scenario.picture import load_picture
+from radar_ekf.scenario.picture import TrackerEntry, load_picture
 from radar_ekf.stats import chi2_quantile
 from radar_ekf.tracking.gnn import GnnTracker
 from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic
@@ -26,19 +27,7 @@ CUTOFF = 2000.0  # m: a track farther than this from a truth holds none
 
 @pytest.fixture(scope="module")
 def crossing():  # type: ignore[no-untyped-def]
-    picture = load_picture(SCENARIOS / "crossing.yaml")
-    truth = checked_truth(picture, "crossing.yaml")
-    batch = simulate_picture(picture, truth, range(4))
-    volume = 120_000 * 2 * math.pi * math.radians(20.0 - 0.5)  # the surveillance region, m rad^2
-    settings = GnnTracker(
-        sigma_w_mps2=2.0,
-        R=measurement_noise(50.0, math.radians(0.1), math.radians(0.3)),
-        gate=chi2_quantile(0.999, 3),
-        p_detect=0.9,
-        false_alarm_density=20.0 / volume,
-        logic=HistoryLogic(confirm_hits=3, confirm_scans=4, delete_misses=3),
-        max_speed_mps=400.0,
-    )
+    picture, truth, batch, settings = crossing_runs(range(4), TrackerEntry(name="gnn"))  # 3 of 4, 3 misses
     runs = [track_picture(truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings) for r in range(4)]
     return picture, truth, batch, runs
 
@@ -95,26 +84,33 @@ def test_one_straight_target_is_one_track() -> None:
     assert tracks.status[:, 0].tolist()[:3] == [-1, 0, 1] and (tracks.status[2:, 0] == CONFIRMED).all()
 
 
+def crossing_runs(runs, entry: TrackerEntry):  # type: ignore[no-untyped-def]
+    """crossing.yaml, its truth, the scans of ``runs`` and the settings ``entry`` is given."""
+    picture = load_picture(SCENARIOS / "crossing.yaml")
+    truth = checked_truth(picture, "crossing.yaml")
+    return picture, truth, simulate_picture(picture, truth, runs), tracker_settings(picture, entry)
+
+
+def both_engines(truth, batch, settings, r):  # type: ignore[no-untyped-def]
+    """Run r through both engines, which must give the same tracks, statuses and cap counts."""
+    from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
+
+    args = (truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings)
+    reference, fast = track_picture(*args), track_picture_fast(*args)
+    np.testing.assert_array_equal(fast[0], reference.track_id)
+    np.testing.assert_array_equal(fast[1], reference.status)
+    assert fast[3] == reference.capped
+    return reference, fast
+
+
 @pytest.mark.slow
 def test_the_fast_engine_makes_the_same_decisions() -> None:
     """20 seeds of crossing.yaml through both engines: the same tracks (ids), statuses and
     slots at every scan, and states within 1e-6 m and 1e-7 m/s (floating point: filterpy's
     LAPACK products against the kernel's loops; measured 5e-11 m)."""
-    from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
-
-    picture = load_picture(SCENARIOS / "crossing.yaml")
-    truth = checked_truth(picture, "crossing.yaml")
-    batch = simulate_picture(picture, truth, range(20))
-    volume = 120_000 * 2 * math.pi * math.radians(20.0 - 0.5)
-    settings = GnnTracker(2.0, measurement_noise(50.0, math.radians(0.1), math.radians(0.3)),
-                          chi2_quantile(0.999, 3), 0.9, 20.0 / volume, HistoryLogic(3, 4, 3), 400.0)  # fmt: skip
+    _, truth, batch, settings = crossing_runs(range(20), TrackerEntry(name="gnn"))
     for r in range(20):
-        args = (truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings)
-        reference = track_picture(*args)
-        ids, status, state, capped = track_picture_fast(*args)
-        np.testing.assert_array_equal(ids, reference.track_id)
-        np.testing.assert_array_equal(status, reference.status)
-        assert capped == reference.capped
+        reference, (_, _, state, _) = both_engines(truth, batch, settings, r)
         np.testing.assert_allclose(state[..., 3:], reference.state[..., 3:], rtol=0, atol=1e-6)
         np.testing.assert_allclose(state[..., :3], reference.state[..., :3], rtol=0, atol=1e-7)
 
@@ -125,21 +121,12 @@ def test_the_fast_engine_makes_the_same_decisions() -> None:
 def test_the_engines_agree_on_an_exacting_logic_and_on_a_cap(logic: HistoryLogic, max_tracks: int) -> None:
     """Fast tier: two seeds, M = N (one miss deletes a tentative track) and a cap of 3 live
     tracks (most pairs start none), the same tracks, statuses and cap counts in both engines."""
-    from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
-
-    picture = load_picture(SCENARIOS / "crossing.yaml")
-    truth = checked_truth(picture, "crossing.yaml")
-    batch = simulate_picture(picture, truth, [5, 6])
-    volume = 120_000 * 2 * math.pi * math.radians(20.0 - 0.5)
-    settings = GnnTracker(2.0, measurement_noise(50.0, math.radians(0.1), math.radians(0.3)),
-                          chi2_quantile(0.999, 3), 0.9, 20.0 / volume, logic, 400.0, max_tracks)  # fmt: skip
+    entry = TrackerEntry(name="gnn", confirm={"hits": logic.confirm_hits, "scans": logic.confirm_scans},
+                         delete_misses=logic.delete_misses, max_tracks=max_tracks)  # fmt: skip
+    _, truth, batch, settings = crossing_runs([5, 6], entry)
     for r in range(2):
-        args = (truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings)
-        reference = track_picture(*args)
-        ids, status, state, capped = track_picture_fast(*args)
-        np.testing.assert_array_equal(ids, reference.track_id)
-        np.testing.assert_array_equal(status, reference.status)
-        assert capped == reference.capped and (capped > 0) == (max_tracks == 3)
+        reference, (_, _, state, capped) = both_engines(truth, batch, settings, r)
+        assert (capped > 0) == (max_tracks == 3)
         np.testing.assert_allclose(state, reference.state, rtol=0, atol=1e-6)  # floating point, as above
 
 
