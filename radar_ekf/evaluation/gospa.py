@@ -25,7 +25,6 @@ that needs one (:func:`assigned_pairs`)."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,24 +76,3 @@ def gospa_scan(truths: FloatArray, tracks: FloatArray, cutoff: float, order: flo
     truth_of_track[cols] = rows
     total = localisation + missed + false
     return GospaScan(total ** (1.0 / order), localisation, missed, false, truth_of_track)
-
-
-def gospa_over_scans(truths: FloatArray, tracks: FloatArray, cutoff: float, order: float = 2.0) -> FloatArray:
-    """Each scan's ``[gospa, localisation, missed, false]`` (T, 4) between the truths (T, N, k)
-    and the tracks (T, M, k), each padded with NaN rows where a scan has fewer (a target not in
-    coverage, a track not confirmed)."""
-    out = np.empty((truths.shape[0], 4))
-    for k in range(truths.shape[0]):
-        here = truths[k][np.isfinite(truths[k]).all(axis=1)]
-        held = tracks[k][np.isfinite(tracks[k]).all(axis=1)]
-        scan = gospa_scan(here, held, cutoff, order)
-        out[k] = scan.gospa, scan.localisation, scan.missed, scan.false
-    return out
-
-
-def mean_and_rms(values: FloatArray) -> tuple[float, float]:
-    """The mean and the root mean square of a GOSPA series over scans (and runs)."""
-    flat = np.asarray(values, dtype=float).ravel()
-    if flat.size == 0:
-        return math.nan, math.nan
-    return float(np.mean(flat)), float(np.sqrt(np.mean(flat * flat)))

@@ -16,7 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from radar_ekf.evaluation.gospa import distances, gospa_over_scans, gospa_scan
+from radar_ekf.evaluation.gospa import distances, gospa_scan
+from radar_ekf.evaluation.picture import scan_scores
 
 RELATIVE = 1e-12  # floating point: sums of at most a dozen terms, in another order
 
@@ -77,7 +78,7 @@ def test_scans_padded_with_nan_rows_count_only_their_real_rows() -> None:
     truths[0, :2] = [[0.0, 0.0, 0.0], [500.0, 0.0, 0.0]]
     tracks[0, 0] = [4.0, 0.0, 0.0]
     truths[1, 0] = [0.0, 0.0, 0.0]  # scan 1: one truth, no track
-    table = gospa_over_scans(truths, tracks, cutoff=100.0)
+    table, _ = scan_scores(truths, tracks, np.array([[0, 1], [2, 3]]), cutoff=100.0)  # the ids do not matter here
     first = gospa_scan(truths[0, :2], tracks[0, :1], 100.0)
     assert table[0].tolist() == [first.gospa, first.localisation, first.missed, first.false]
     assert table[1].tolist() == [math.sqrt(5000.0), 0.0, 5000.0, 0.0]
