@@ -27,7 +27,7 @@ from radar_ekf.geometry import FloatArray
 from radar_ekf.scenario.picture import PictureScenario, TrackerEntry
 from radar_ekf.stats import chi2_quantile
 from radar_ekf.tracking.gnn import GnnTracker
-from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic
+from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic, ScoreLogic
 
 MAX_CHUNK_RUNS = 50
 CHUNK_BYTES = 100e6  # what a chunk's scans may hold, as a single target's Monte Carlo (about 100 MB)
@@ -54,10 +54,15 @@ def tracker_settings(picture: PictureScenario, entry: TrackerEntry) -> GnnTracke
         density = max(radar.clutter.per_scan / volume, FALLBACK_DENSITY)
     R = measurement_noise(radar.sigma_range_m, math.radians(radar.sigma_bearing_deg),
                           math.radians(radar.sigma_elevation_deg))  # fmt: skip
-    return GnnTracker(entry.sigma_w_mps2, R, chi2_quantile(entry.gate_probability, 3),
-                      min(radar.p_detect, MAX_P_DETECT), density,
-                      HistoryLogic(entry.confirm.hits, entry.confirm.scans, entry.delete_misses),
-                      entry.max_speed_mps, entry.max_tracks)  # fmt: skip
+    p_detect = min(radar.p_detect, MAX_P_DETECT)
+    logic: HistoryLogic | ScoreLogic = HistoryLogic(entry.confirm.hits, entry.confirm.scans, entry.delete_misses)
+    if entry.logic == "score":
+        score = entry.score
+        logic = ScoreLogic(p_detect, density, score.new_target_density, score.false_confirmation,
+                           score.true_deletion, score.score_drop)  # fmt: skip
+    delete_sigma = math.inf if entry.delete_sigma_m is None else entry.delete_sigma_m
+    return GnnTracker(entry.sigma_w_mps2, R, chi2_quantile(entry.gate_probability, 3), p_detect, density, logic,
+                      entry.max_speed_mps, entry.max_tracks, delete_sigma)  # fmt: skip
 
 
 @dataclass
@@ -97,12 +102,14 @@ class PictureComparison:
 
 
 Tracker = typing.Callable[
-    [FloatArray, FloatArray, np.ndarray, FloatArray, GnnTracker], tuple[np.ndarray, np.ndarray, FloatArray, int]
+    [FloatArray, FloatArray, np.ndarray, FloatArray, GnnTracker],
+    tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int],
 ]
 
 
 def engine_tracker(engine: str) -> Tracker:
-    """The engine's tracker of one run: (ids, statuses, states, capped) as the fast one returns them."""
+    """The engine's tracker of one run: (ids, statuses, states, sigmas, capped) as the fast one
+    returns them."""
     if engine == "fast":
         from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
 
@@ -110,9 +117,9 @@ def engine_tracker(engine: str) -> Tracker:
     from radar_ekf.filters.reference.gnn_tracker import track_picture
 
     def reference(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
-                  settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
+                  settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int]:  # fmt: skip
         tracks = track_picture(t, scans, counts, observer, settings)
-        return tracks.track_id, tracks.status, tracks.state, tracks.capped
+        return tracks.track_id, tracks.status, tracks.state, tracks.sigma, tracks.capped
 
     return reference
 
@@ -136,12 +143,12 @@ def _run_tracks(entry: TrackerEntry, track: Tracker, batch: PictureBatch, r: int
     else:
         parts = []
         for n in range(batch.truth.alive.shape[1]):
-            ids, status, state, capped = track(t, *own_scans(batch, r, n), observer, settings)
-            parts.append((np.where(ids >= 0, ids + n * TRACK_ID_STRIDE, ids), status, state, capped))
+            ids, status, state, sigma, capped = track(t, *own_scans(batch, r, n), observer, settings)
+            parts.append((np.where(ids >= 0, ids + n * TRACK_ID_STRIDE, ids), status, state, sigma, capped))
     ids = np.concatenate([p[0] for p in parts], axis=1)
     status = np.concatenate([p[1] for p in parts], axis=1)
     positions = np.concatenate([p[2][..., 3:] for p in parts], axis=1) + observer[:, None, :]
-    return ids, status, positions, sum(p[3] for p in parts)
+    return ids, status, positions, sum(p[4] for p in parts)
 
 
 def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, status: np.ndarray,

@@ -68,16 +68,32 @@ class Confirmation(StrictModel):
     scans: int = Field(default=4, ge=1, le=62)
 
 
+class ScoreSettings(StrictModel):
+    """The sequential track score's densities and error probabilities (tracking/logic.py;
+    Blackman and Popoli 1999, ch. 6). Its P_D and false-alarm density are the radar's."""
+
+    new_target_density: float = Field(default=1e-7, gt=0.0, le=1e3, description="beta_NT, per m rad^2")
+    false_confirmation: float = Field(default=1e-4, gt=0.0, lt=0.5, description="P_FC: a false track confirmed")
+    true_deletion: float = Field(default=1e-3, gt=0.0, lt=0.5, description="P_TM: a true track deleted")
+    score_drop: float = Field(default=10.0, gt=0.0, le=1e4, description="a confirmed track's fall below its best")
+
+
 class TrackerEntry(StrictModel):
     """One tracker of a picture: global nearest neighbour (``gnn``), or the yardstick handed
-    each target's own detections (``truth``), with its filter, gate and track logic."""
+    each target's own detections (``truth``), with its filter, gate and track logic: M of N
+    (``logic: history``, ``confirm`` and ``delete_misses``) or the track score (``logic:
+    score``, ``score``), and either may delete a track whose position sigma passes
+    ``delete_sigma_m``."""
 
     name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
     association: Literal["gnn", "truth"] = "gnn"
     sigma_w_mps2: float = Field(default=2.0, gt=0.0, le=1e4, description="each track's CV process noise")
     gate_probability: float = Field(default=0.999, gt=0.5, lt=1.0, description="the NIS gate, chi2_3 quantile")
+    logic: Literal["history", "score"] = Field(default="history", description="M of N, or the track score")
     confirm: Confirmation = Field(default_factory=Confirmation)
     delete_misses: int = Field(default=3, ge=1, le=1000, description="misses in a row that delete a confirmed track")
+    score: ScoreSettings = Field(default_factory=ScoreSettings)
+    delete_sigma_m: float | None = Field(default=None, gt=0.0, le=1e8, description="sqrt(trace P_pos) that deletes")
     max_speed_mps: float = Field(default=400.0, gt=0.0, le=1e4, description="two-point initiation's speed bound")
     max_tracks: int = Field(default=200, ge=1, le=10_000, description="live tracks at once")
 

@@ -29,6 +29,20 @@ at ``L >= ln((1 - beta) / alpha)`` and deleted at ``L <= ln(beta / (1 - alpha))`
 track is deleted when its score has fallen by more than ``score_drop`` below the largest it
 reached (Blackman and Popoli, sec. 6.2.4: the score of a track that lost its target falls
 by about ``-ln(1 - P_D)`` a scan).
+
+A track started by two-point initiation (tracking/initiation.py) has two detections and no
+prediction for the second: its score is the first's ``L(1)`` plus the second's likelihood
+ratio under a velocity uniform in the ball of the speed bound (Blackman and Popoli, sec. 6.2:
+an unknown velocity as a uniform prior over the feasible ones),
+
+    L(2) = ln(beta_NT / beta_FA) + ln(P_D / (beta_FA V)),   V = (4/3) pi (v_max dt)^3 / (r^2 cos e)
+
+``V`` the ball's volume in measurement space (m rad^2; ``dV = r^2 cos e dr db de``) at the
+second detection's range ``r`` and elevation ``e``.
+
+Either logic may also delete a track whose position has become too uncertain to be worth a
+track: ``sqrt(trace P_pos)`` above a stated size (Blackman and Popoli, sec. 6.2.5), a track
+coasted through misses being the usual case.
 """
 
 from __future__ import annotations
@@ -43,6 +57,9 @@ DELETED = 2
 HISTORY = "history"
 SCORE = "score"
 DIM_Z = 3  # range, bearing, elevation
+
+
+LOGIC_CODES = {HISTORY: 0, SCORE: 1}  # how a compiled tracker is told which logic it runs
 
 
 @dataclass(frozen=True)
@@ -168,3 +185,20 @@ def score_step(status: int, score: float, best: float, increment: float, confirm
         if best - score > score_drop:
             status = DELETED
     return status, score, best
+
+
+def two_point_score(initial_score: float, p_detect: float, false_alarm_density: float, max_speed: float, dt: float,
+                    range_m: float, elevation_rad: float) -> float:  # fmt: skip
+    """A two-point start's score ``L(2)`` (module docstring); plain arithmetic, so the fast
+    engine compiles this very function."""
+    reach = max_speed * dt
+    volume = (4.0 / 3.0) * math.pi * reach * reach * reach / (range_m * range_m * math.cos(elevation_rad))
+    return initial_score + math.log(p_detect / (false_alarm_density * volume))
+
+
+def start_score(initial_score: float, confirm_threshold: float) -> tuple[int, float, float]:
+    """A two-point start's ``(status, score, best)`` from its score ``L(2)``: confirmed at once
+    if it passes the upper threshold."""
+    if initial_score >= confirm_threshold:
+        return CONFIRMED, initial_score, initial_score
+    return TENTATIVE, initial_score, -math.inf

@@ -1,8 +1,9 @@
 """The fast engine's tracker of a picture of many targets: the algorithm of
-filters/reference/gnn_tracker.py (global nearest neighbour, two-point initiation, M-of-N logic,
-one CV EKF per track), compiled per run over padded arrays, with tracking/'s decisions compiled
-from the very functions the reference engine runs (the GNN costs, the initiation pairs, the
-history logic) and the EKF steps of steps.py. A track is a row of fixed-size arrays, never a
+filters/reference/gnn_tracker.py (global nearest neighbour, two-point initiation, M-of-N or
+score logic, deletion by the position's uncertainty, one CV EKF per track), compiled per run
+over padded arrays, with tracking/'s decisions compiled from the very functions the reference
+engine runs (the GNN costs, the initiation pairs, the history and score logics) and the EKF
+steps of steps.py. A track is a row of fixed-size arrays, never a
 Python object; the live tracks keep the order they were started in.
 
 Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``; tracking/'s
@@ -23,10 +24,18 @@ from radar_ekf.filters.models import DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking import initiation, logic
 from radar_ekf.tracking.gnn import MISSED, GnnTracker
+from radar_ekf.tracking.logic import LOGIC_CODES, SCORE, HistoryLogic
 
 EMPTY = -1
 FIRST_WIDTH = 32  # output slots first allocated (T, 32, 6); a run with more live tracks is run again wider
 history_step = njit(error_model="numpy")(logic.history_step)
+score_step = njit(error_model="numpy")(logic.score_step)
+score_increment = njit(error_model="numpy")(logic.score_increment)
+two_point_score = njit(error_model="numpy")(logic.two_point_score)
+start_score = njit(error_model="numpy")(logic.start_score)
+SCORE_CODE = LOGIC_CODES[SCORE]
+# the score logic's numbers, in the order track_run reads them from its ``score_settings``
+INITIAL, CONFIRM_AT, DELETE_AT, DROP, MISS = range(5)
 initiation_pairs = njit(error_model="numpy")(initiation.initiation_pairs)
 
 
@@ -68,12 +77,16 @@ def _covariance(z: FloatArray, R: FloatArray, jac: FloatArray, out: FloatArray) 
 
 @njit(cache=True, error_model="numpy")
 def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray, R: FloatArray,
-              sigma_w: float, gate: float, p_detect: float, beta: float, confirm_hits: int, confirm_scans: int,
-              delete_misses: int, max_speed: float, max_tracks: int, out_ids: np.ndarray, out_status: np.ndarray,
-              out_state: FloatArray) -> tuple[int, int]:  # fmt: skip
-    """One run tracked into ``out_ids`` / ``out_status`` (T, W) and ``out_state`` (T, W, 6), the
-    first W live tracks of each scan; returns (the most tracks live at one scan, the pairs that
-    started no track because ``max_tracks`` were live)."""
+              sigma_w: float, gate: float, p_detect: float, beta: float, logic_code: int, confirm_hits: int,
+              confirm_scans: int, delete_misses: int, score_settings: FloatArray, delete_sigma: float,
+              max_speed: float, max_tracks: int, out_ids: np.ndarray, out_status: np.ndarray, out_state: FloatArray,
+              out_sigma: FloatArray) -> tuple[int, int]:  # fmt: skip
+    """One run tracked into ``out_ids`` / ``out_status`` (T, W), ``out_state`` and
+    ``out_sigma`` (T, W, 6; the covariance's diagonal's square roots), the first W live tracks
+    of each scan; returns (the most tracks live at one scan, the pairs that started no track
+    because ``max_tracks`` were live). ``logic_code`` is tracking/logic.LOGIC_CODES'; the
+    history logic reads ``confirm_*`` and ``delete_misses``, the score logic
+    ``score_settings`` (INITIAL, CONFIRM_AT, DELETE_AT, DROP, MISS)."""
     steps, width = scans.shape[0], scans.shape[1]
     xs = np.empty((max_tracks, DIM_X))
     Ps = np.empty((max_tracks, DIM_X, DIM_X))
@@ -82,6 +95,8 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     hits = np.empty(max_tracks, dtype=np.int64)
     lived = np.empty(max_tracks, dtype=np.int64)
     misses = np.empty(max_tracks, dtype=np.int64)
+    score = np.empty(max_tracks)
+    best = np.empty(max_tracks)
     x_prior, shift, y = np.empty(DIM_X), np.empty(3), np.empty(DIM_Z)
     tmp, Q, IKH = np.empty((DIM_X, DIM_X)), np.empty((DIM_X, DIM_X)), np.zeros((DIM_X, DIM_X))
     H, PHT = np.zeros((DIM_Z, DIM_X)), np.empty((DIM_X, DIM_Z))
@@ -133,15 +148,26 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 if failed:
                     status[i] = logic.DELETED
                     continue
-            status[i], hits[i], lived[i], misses[i] = history_step(
-                status[i], hits[i], lived[i], misses[i], hit, confirm_hits, confirm_scans, delete_misses
-            )
+            if logic_code == SCORE_CODE:
+                increment = score_settings[MISS]
+                if hit:
+                    increment = score_increment(d2[i, taken[i]], log_det_s[i], p_detect, beta)
+                status[i], score[i], best[i] = score_step(status[i], score[i], best[i], increment,
+                                                          score_settings[CONFIRM_AT], score_settings[DELETE_AT],
+                                                          score_settings[DROP])  # fmt: skip
+            else:
+                status[i], hits[i], lived[i], misses[i] = history_step(
+                    status[i], hits[i], lived[i], misses[i], hit, confirm_hits, confirm_scans, delete_misses
+                )
+            if not Ps[i, 3, 3] + Ps[i, 4, 4] + Ps[i, 5, 5] <= delete_sigma * delete_sigma:
+                status[i] = logic.DELETED
         kept = 0
         for i in range(live):  # the deleted tracks dropped, the others in their order
             if status[i] != logic.DELETED:
                 xs[kept], Ps[kept] = xs[i], Ps[i]
                 ident[kept], status[kept], hits[kept] = ident[i], status[i], hits[i]
                 lived[kept], misses[kept] = lived[i], misses[i]
+                score[kept], best[kept] = score[i], best[i]
                 kept += 1
         live = kept
         free = np.ones(count, dtype=np.bool_)
@@ -189,6 +215,11 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 ident[live] = next_id
                 status[live] = logic.CONFIRMED if confirm_hits <= logic.TWO_POINT_SCANS else logic.TENTATIVE
                 hits[live], lived[live], misses[live] = logic.TWO_POINT_HITS, logic.TWO_POINT_SCANS, 0
+                if logic_code == SCORE_CODE:
+                    second = z[free_at[b]]
+                    started = two_point_score(score_settings[INITIAL], p_detect, beta, max_speed, dt, second[0],
+                                              second[2])  # fmt: skip
+                    status[live], score[live], best[live] = start_score(started, score_settings[CONFIRM_AT])
                 next_id += 1
                 live += 1
         previous_count = 0
@@ -200,27 +231,36 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
             out_ids[k, i], out_status[k, i] = ident[i], status[i]
             for c in range(DIM_X):
                 out_state[k, i, c] = xs[i, c]
+                out_sigma[k, i, c] = math.sqrt(Ps[i, c, c])
         widest = max(widest, live)
     return widest, capped
 
 
 def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
-                       settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
-    """One run tracked: (T, K) ids and statuses (``EMPTY`` slots), (T, K, 6) states, the
-    detections capped; K the most tracks live at one scan, as the reference engine returns."""
+                       settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int]:  # fmt: skip
+    """One run tracked: (T, K) ids and statuses (``EMPTY`` slots), (T, K, 6) states and their
+    sigmas, the detections capped; K the most tracks live at one scan, as the reference engine
+    returns."""
     steps, width = t.size, min(settings.max_tracks, FIRST_WIDTH)
     logic_ = settings.logic
+    if isinstance(logic_, HistoryLogic):
+        code, history, scores = LOGIC_CODES[logic.HISTORY], logic_, np.zeros(5)
+    else:
+        code, history = SCORE_CODE, HistoryLogic()
+        scores = np.array([logic_.initial_score, logic_.confirm_threshold, logic_.delete_threshold,
+                           logic_.score_drop, logic_.miss_increment])  # fmt: skip
     while True:  # the outputs as wide as the most tracks live at once: tried narrow, widened if need be
         ids = np.full((steps, width), EMPTY, dtype=np.int64)
         status = np.full((steps, width), EMPTY, dtype=np.int64)
         state = np.full((steps, width, DIM_X), np.nan)
+        sigma = np.full((steps, width, DIM_X), np.nan)
         widest, capped = track_run(
             np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(scans, dtype=float),
             np.ascontiguousarray(counts, dtype=np.int64), np.ascontiguousarray(observer, dtype=float),
             np.ascontiguousarray(settings.R, dtype=float), settings.sigma_w_mps2, settings.gate, settings.p_detect,
-            settings.false_alarm_density, logic_.confirm_hits, logic_.confirm_scans, logic_.delete_misses,
-            settings.max_speed_mps, settings.max_tracks, ids, status, state,
+            settings.false_alarm_density, code, history.confirm_hits, history.confirm_scans, history.delete_misses,
+            scores, settings.delete_sigma_m, settings.max_speed_mps, settings.max_tracks, ids, status, state, sigma,
         )  # fmt: skip
         if widest <= width:
-            return ids[:, :widest], status[:, :widest], state[:, :widest], capped
+            return ids[:, :widest], status[:, :widest], state[:, :widest], sigma[:, :widest], capped
         width = widest

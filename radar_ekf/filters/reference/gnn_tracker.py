@@ -1,6 +1,8 @@
 """The reference engine's tracker of a picture of many targets: global nearest neighbour over
 one filterpy EKF per track (the CV model of MODEL.md, our HJacobian/Hx and wrapped residual),
-started by two-point initiation and confirmed and deleted by the M-of-N logic.
+started by two-point initiation and confirmed and deleted by its track logic (M of N, or the
+score's sequential test; tracking/logic.py), or deleted when its position's uncertainty passes
+the stated size.
 
 Per scan k, for one run (tracking/ holds every decision, so the fast engine can make the same):
 
@@ -8,7 +10,9 @@ Per scan k, for one run (tracking/ holds every decision, so the fast engine can 
 2. its innovation covariance ``S = H P H^T + R`` and every detection's NIS against it
    (the bearing innovation wrapped); the GNN costs and their assignment (tracking/gnn.py);
 3. a track that took a detection is updated with it (Joseph form, filterpy's); a track whose
-   update fails (update.py's checks) is deleted; each track's logic moves (tracking/logic.py);
+   update fails (update.py's checks) is deleted; each track's logic moves (tracking/logic.py:
+   a hit or a miss, and for the score the detection's NIS and ``ln |S|``), then a track whose
+   ``sqrt(trace P_pos)`` passes ``delete_sigma_m`` is deleted;
 4. the detections no track took pair with the previous scan's leftovers into new tentative
    tracks (tracking/initiation.py), their state the two-point estimate (filters/initialise.py).
 
@@ -36,7 +40,18 @@ from radar_ekf.filters.reference.update import update_with
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.gnn import MISSED, GnnTracker, assigned_detections, gnn_costs, unassigned
 from radar_ekf.tracking.initiation import initiation_pairs
-from radar_ekf.tracking.logic import CONFIRMED, DELETED, history_step, start_two_point
+from radar_ekf.tracking.logic import (
+    CONFIRMED,
+    DELETED,
+    HistoryLogic,
+    ScoreLogic,
+    history_step,
+    score_increment,
+    score_step,
+    start_score,
+    start_two_point,
+    two_point_score,
+)
 
 EMPTY = -1
 
@@ -46,21 +61,25 @@ class _Track:
     ident: int
     ekf: ExtendedKalmanFilter
     status: int
-    hits: int
-    scans: int
-    misses: int
+    hits: int = 0  # the history logic's bits, scans lived and misses in a row
+    scans: int = 0
+    misses: int = 0
+    score: float = 0.0  # the score logic's score and best score
+    best: float = 0.0
 
 
 @dataclass(frozen=True)
 class PictureTracks:
     """One run's tracks, scan by scan: (T, K) ids and statuses (``EMPTY`` slots), (T, K, 6)
-    states ``[v, r]`` (r relative to the observer the tracker was given), and how many pairs
-    of detections started no track because ``max_tracks`` were live (``capped``). The engines
-    make the same decisions up to floating point (a NIS exactly at the gate could differ)."""
+    states ``[v, r]`` (r relative to the observer the tracker was given) and the square roots
+    of their covariances' diagonals, and how many pairs of detections started no track because
+    ``max_tracks`` were live (``capped``). The engines make the same decisions up to floating
+    point (a NIS exactly at the gate could differ)."""
 
     track_id: np.ndarray
     status: np.ndarray
     state: FloatArray
+    sigma: FloatArray
     capped: int
 
     def confirmed_positions(self, observer: FloatArray) -> FloatArray:
@@ -82,7 +101,7 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
     """One run's scans (T, M, 3 with their counts (T,)) from ``observer`` (T, 3) tracked."""
     logic, R = settings.logic, settings.R
     live: list[_Track] = []
-    records: list[list[tuple[int, int, FloatArray]]] = []
+    records: list[list[tuple[int, int, FloatArray, FloatArray]]] = []
     previous = np.zeros((0, 3))
     previous_z = np.zeros((0, 3))
     next_id, capped = 0, 0
@@ -112,10 +131,20 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
             if hit and update_with(track.ekf, z[taken[i]], R)[0] != 0:
                 track.status = DELETED  # a failed update ends the track, never the run
                 continue
-            track.status, track.hits, track.scans, track.misses = history_step(
-                track.status, track.hits, track.scans, track.misses, hit,
-                logic.confirm_hits, logic.confirm_scans, logic.delete_misses,
-            )  # fmt: skip
+            if isinstance(logic, HistoryLogic):
+                track.status, track.hits, track.scans, track.misses = history_step(
+                    track.status, track.hits, track.scans, track.misses, hit,
+                    logic.confirm_hits, logic.confirm_scans, logic.delete_misses,
+                )  # fmt: skip
+            else:
+                increment = (score_increment(d2[i, taken[i]], log_det_s[i], logic.p_detect, logic.false_alarm_density)
+                             if hit else logic.miss_increment)  # fmt: skip
+                track.status, track.score, track.best = score_step(
+                    track.status, track.score, track.best, increment,
+                    logic.confirm_threshold, logic.delete_threshold, logic.score_drop,
+                )  # fmt: skip
+            if not np.trace(track.ekf.P[3:, 3:]) <= settings.delete_sigma_m**2:
+                track.status = DELETED  # too uncertain to be worth a track (tracking/logic.py)
         live = [track for track in live if track.status != DELETED]
         free = unassigned(taken, z.shape[0])
         current, spread = detection_positions(z[free], observer[k], R)
@@ -134,16 +163,31 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                 obs = np.stack((observer[k - 1], observer[k]))
                 start = two_point(np.array([t[k - 1], t[k]]), two, obs, R)
                 ekf = make_ekf(start.x0[0], start.P0[0], R, None)
-                live.append(_Track(next_id, ekf, *start_two_point(logic.confirm_hits)))
+                live.append(_started(next_id, ekf, logic, settings, float(t[k] - t[k - 1]), z[free[b]]))
                 next_id += 1
         previous = current[leftover]
         previous_z = z[free[leftover]]
-        records.append([(track.ident, track.status, track.ekf.x[:, 0].copy()) for track in live])
+        records.append([(track.ident, track.status, track.ekf.x[:, 0].copy(), np.sqrt(np.diag(track.ekf.P)))
+                        for track in live])  # fmt: skip
     width = max((len(r) for r in records), default=0)
     ids = np.full((t.size, width), EMPTY, dtype=np.int64)
     status = np.full((t.size, width), EMPTY, dtype=np.int64)
     state = np.full((t.size, width, DIM_X), np.nan)
+    sigma = np.full((t.size, width, DIM_X), np.nan)
     for k, record in enumerate(records):
-        for slot, (ident, stat, x) in enumerate(record):
-            ids[k, slot], status[k, slot], state[k, slot] = ident, stat, x
-    return PictureTracks(ids, status, state, capped)
+        for slot, (ident, stat, x, s) in enumerate(record):
+            ids[k, slot], status[k, slot], state[k, slot], sigma[k, slot] = ident, stat, x, s
+    return PictureTracks(ids, status, state, sigma, capped)
+
+
+def _started(ident: int, ekf: ExtendedKalmanFilter, logic: HistoryLogic | ScoreLogic, settings: GnnTracker,
+             dt: float, second: FloatArray) -> _Track:  # fmt: skip
+    """A track started on two detections, ``second`` (range, bearing, elevation) the newer: its
+    logic's start (tracking/logic.py)."""
+    if isinstance(logic, HistoryLogic):
+        status, hits, scans, misses = start_two_point(logic.confirm_hits)
+        return _Track(ident, ekf, status, hits, scans, misses)
+    score = two_point_score(logic.initial_score, logic.p_detect, logic.false_alarm_density, settings.max_speed_mps,
+                            dt, float(second[0]), float(second[2]))  # fmt: skip
+    status, score, best = start_score(score, logic.confirm_threshold)
+    return _Track(ident, ekf, status, score=score, best=best)

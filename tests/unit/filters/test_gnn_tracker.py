@@ -99,7 +99,8 @@ def both_engines(truth, batch, settings, r):  # type: ignore[no-untyped-def]
     reference, fast = track_picture(*args), track_picture_fast(*args)
     np.testing.assert_array_equal(fast[0], reference.track_id)
     np.testing.assert_array_equal(fast[1], reference.status)
-    assert fast[3] == reference.capped
+    np.testing.assert_allclose(fast[3], reference.sigma, rtol=1e-9, atol=0)  # floating point, as the states
+    assert fast[4] == reference.capped
     return reference, fast
 
 
@@ -110,7 +111,7 @@ def test_the_fast_engine_makes_the_same_decisions() -> None:
     LAPACK products against the kernel's loops; measured 5e-11 m)."""
     _, truth, batch, settings = crossing_runs(range(20), TrackerEntry(name="gnn"))
     for r in range(20):
-        reference, (_, _, state, _) = both_engines(truth, batch, settings, r)
+        reference, (_, _, state, _, _) = both_engines(truth, batch, settings, r)
         np.testing.assert_allclose(state[..., 3:], reference.state[..., 3:], rtol=0, atol=1e-6)
         np.testing.assert_allclose(state[..., :3], reference.state[..., :3], rtol=0, atol=1e-7)
 
@@ -125,7 +126,7 @@ def test_the_engines_agree_on_an_exacting_logic_and_on_a_cap(logic: HistoryLogic
                          delete_misses=logic.delete_misses, max_tracks=max_tracks)  # fmt: skip
     _, truth, batch, settings = crossing_runs([5, 6], entry)
     for r in range(2):
-        reference, (_, _, state, capped) = both_engines(truth, batch, settings, r)
+        reference, (_, _, state, _, capped) = both_engines(truth, batch, settings, r)
         assert (capped > 0) == (max_tracks == 3)
         np.testing.assert_allclose(state, reference.state, rtol=0, atol=1e-6)  # floating point, as above
 
@@ -138,3 +139,59 @@ def test_scans_without_a_detection_start_nothing_in_either_engine() -> None:
     args = (t, np.full((10, 0, 3), np.nan), np.zeros(10, dtype=np.int64), np.zeros((10, 3)), settings)
     assert track_picture(*args).track_id.shape == (10, 0)
     assert track_picture_fast(*args)[0].shape == (10, 0)
+
+
+@pytest.mark.parametrize(
+    "entry",
+    [
+        TrackerEntry(name="score", logic="score"),
+        TrackerEntry(name="small-sigma", delete_sigma_m=400.0),  # deletes tracks as they coast through misses
+    ],
+    ids=["score", "delete-sigma"],
+)
+def test_the_engines_agree_on_the_score_logic_and_the_sigma_deletion(entry: TrackerEntry) -> None:
+    """Fast tier: two seeds with the track score's sequential test, and with the M-of-N logic
+    and a position sigma of 400 m past which a track is deleted: the same tracks, statuses and
+    states in both engines (floating point, as above)."""
+    _, truth, batch, settings = crossing_runs([7, 8], entry)
+    for r in range(2):
+        reference, (_, _, state, _, _) = both_engines(truth, batch, settings, r)
+        np.testing.assert_allclose(state, reference.state, rtol=0, atol=1e-6)
+
+
+def test_the_sigma_bound_deletes_tracks_the_logic_would_keep() -> None:
+    """The same run with and without a 400 m bound on sqrt(trace P_pos): the bound deletes
+    tracks M of N kept, so more are started (at 60 km a held track's sigma is 150 to 500 m,
+    its bearing and elevation noise across the beam; measured on this run), and every
+    confirmed track is within the bound at every scan (a new track is checked from its next
+    scan on)."""
+    _, truth, batch, plain = crossing_runs([0], TrackerEntry(name="gnn"))
+    bounded = tracker_settings(*_picture_and(TrackerEntry(name="gnn", delete_sigma_m=400.0)))
+    args = (truth.t, batch.scans[0], batch.counts[0], batch.observer_used[0])
+    kept, cut = track_picture(*args, plain), track_picture(*args, bounded)
+    ended = lambda tracks: {int(i) for i in np.unique(tracks.track_id[-1]) if i >= 0}  # noqa: E731
+    assert np.unique(cut.track_id[cut.track_id >= 0]).size > np.unique(kept.track_id[kept.track_id >= 0]).size
+    sigma = np.sqrt((cut.sigma[..., 3:] ** 2).sum(axis=-1))
+    assert (sigma[cut.status == CONFIRMED] <= 400.0).all()
+    assert ended(kept)  # both runs end with live tracks: the bound did not empty the picture
+    assert ended(cut)
+
+
+def _picture_and(entry: TrackerEntry):  # type: ignore[no-untyped-def]
+    return load_picture(SCENARIOS / "crossing.yaml"), entry
+
+
+def test_the_score_logic_holds_every_aircraft_without_false_tracks() -> None:
+    """The track score in place of M of N, on runs 0 to 3: every aircraft held for nine tenths
+    of its time, no false confirmed track (a regression, as the M-of-N tracker's above). How
+    soon each logic confirms is a rate, measured in benchmarks/picture_tracking.py: the score
+    needs a third detection soon after the two that start a track (a miss in between costs it
+    ln(1 - P_D)), so on run 3 east-1's first detections (hit, miss, hit, hit, hit, miss, miss)
+    confirm it at 28 s."""
+    picture, truth, batch, settings = crossing_runs(range(4), TrackerEntry(name="score", logic="score"))
+    for r in range(4):
+        tracks = track_picture(truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings)
+        held, ids = scored(truth, batch, tracks, r)
+        assert false_track_ids(held, ids).size == 0, r
+        for name, record in zip(picture.target_names(), truth_records(truth.t, held, truth.seen), strict=True):
+            assert record.completeness >= 0.9, (r, name, record)

@@ -21,7 +21,9 @@ from radar_ekf.tracking.logic import (
     score_increment,
     score_step,
     start_history,
+    start_score,
     start_two_point,
+    two_point_score,
 )
 
 
@@ -136,3 +138,33 @@ def test_numba_compiles_the_same_decisions() -> None:
             expected_score = score_step(*score, float(increment), 9.2, -6.9, 8.0)
             assert compiled_score(*score, float(increment), 9.2, -6.9, 8.0) == expected_score
             score = expected_score
+
+
+def test_a_two_point_starts_volume_is_the_speed_balls_in_measurement_space() -> None:
+    """V of L(2) against the ball's volume in (range, bearing, elevation) found by Monte Carlo:
+    points uniform in a measurement-space box around the detection, the share whose Cartesian
+    point lies within v_max dt of it. The two agree within 4 binomial standard errors of the
+    share (the curvature over a 1.6 km ball at 20 km is far below that)."""
+    from radar_ekf.geometry import polar_to_cartesian
+
+    r, b, e, reach = 20_000.0, 0.3, 0.2, 1600.0
+    centre = polar_to_cartesian(r, b, e)
+    half = np.array([1.05 * reach, 1.05 * reach / (r * math.cos(e)) * 1.1, 1.05 * reach / r * 1.1])
+    rng = np.random.default_rng(3)
+    points = np.array([r, b, e]) + rng.uniform(-1.0, 1.0, size=(400_000, 3)) * half
+    inside = np.linalg.norm(polar_to_cartesian(*points.T) - centre, axis=-1) <= reach
+    box = float(np.prod(2.0 * half))
+    share = inside.mean()
+    # L(2) - L(1) = ln(P_D / (beta_FA V)): with P_D = beta_FA = 1 it is -ln V
+    volume = math.exp(-two_point_score(0.0, 1.0, 1.0, reach, 1.0, r, e))
+    error = math.sqrt(share * (1.0 - share) / inside.size) * box
+    assert abs(share * box - volume) <= 4.0 * error
+
+
+def test_a_two_point_start_is_confirmed_at_once_only_past_the_threshold() -> None:
+    assert start_score(9.5, 9.2) == (CONFIRMED, 9.5, 9.5)
+    assert start_score(1.0, 9.2) == (TENTATIVE, 1.0, -math.inf)
+    compiled = njit(two_point_score)
+    assert compiled(-9.0, 0.9, 7.8e-5, 400.0, 4.0, 6e4, 0.1) == pytest.approx(
+        two_point_score(-9.0, 0.9, 7.8e-5, 400.0, 4.0, 6e4, 0.1), rel=1e-14
+    )  # floating point: numba's log and cos against the C library's
