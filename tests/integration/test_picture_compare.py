@@ -25,7 +25,7 @@ def compare(out: Path, *extra: str) -> pd.DataFrame:
 def test_compare_writes_the_picture_and_its_figures(tmp_path: Path) -> None:
     table = compare(tmp_path / "a")
     names = {"east-1", "south-1", "shallow", "pair-a", "pair-b", "turner", "passer"}
-    assert set(table["tracker"]) == {"gnn", "true-association"}
+    assert set(table["tracker"]) == {"gnn", "gnn-score", "true-association"}
     assert set(table["target"]) - {"all"} == names
     for quantity in ("gospa", "gospa_localisation", "gospa_missed", "gospa_false", "false_tracks", "completeness",
                      "time_to_first_track", "held_within_5_scans", "breaks", "swaps"):  # fmt: skip
