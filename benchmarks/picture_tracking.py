@@ -58,7 +58,7 @@ def main() -> int:
     print(f"\nfalse confirmed tracks: {value(table, 'gnn', 'false_tracks', 'all', 'count'):.0f} "
           f"({value(table, 'gnn', 'false_tracks', 'all', 'per_hour'):.2f} an hour of radar time)")  # fmt: skip
     print(f"mean GOSPA: gnn {gnn:.0f} m, true-association {yardstick:.0f} m: ratio {gnn / yardstick:.2f}")
-    settings = tracker_settings(picture, picture.trackers[0])
+    settings = tracker_settings(picture.radar, picture.trackers[0])
     batch = simulate_picture(picture, truth, range(max(args.reference_runs, 2)))
     fast, reference = [], []
     for r in range(len(batch.seeds)):

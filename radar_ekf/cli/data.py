@@ -171,6 +171,10 @@ def tracked(meas: Measurements) -> str:
 )
 @out_folder_option("Results folder (default: results/<measurement file stem>-track/).")
 @click.option("--engine", type=click.Choice(["filterpy", "fast"]), default="filterpy", show_default=True)
+@click.option("--tracker", "tracker", default=None, metavar="NAME",
+              help="A plot file: which of the config's trackers (default: its first gnn).")  # fmt: skip
+@click.option("--truth", "truth", type=click.Path(dir_okay=False, path_type=Path), default=None, metavar="TRUTH.csv",
+              help="A plot file: score the tracks against the truth `simulate` wrote (GOSPA, per target).")  # fmt: skip
 @report_options("of the configured filter")
 @force_option
 @quiet_option()
@@ -180,16 +184,35 @@ def track(
     config_file: str,
     out: Path | None,
     engine: str,
+    tracker: str | None,
+    truth: Path | None,
     report: Path | None,
     report_every: float,
     force: bool,
     quiet: bool,
 ) -> None:
-    """Filter recorded measurements (the CSV format in docs/commands.md) with the configured filter."""
+    """Filter recorded measurements (the CSV format in docs/commands.md) with the configured
+    filter; with a config of `trackers:` (a picture's), track a plot file of many targets'
+    unlabelled scans, starting, confirming and deleting tracks (docs/many-targets.md)."""
     started = time.perf_counter()
     from radar_ekf.scenario.loading import load_track_config
+    from radar_ekf.scenario.picture import is_plot_track_config
+    from radar_ekf.scenario.yaml_safe import read_yaml
     from radar_ekf.sensor.measurement_files import read_measurements
 
+    try:
+        if is_plot_track_config(read_yaml(Path(config_file))):
+            if report is not None:
+                raise InputError(config_file, "trackers", "expected one target's filter for --report (a plot file's "
+                                 "tracks are in tracks.csv)")  # fmt: skip
+            track_plot_file(Path(measurement_file), Path(config_file), out, engine, tracker, truth, force, quiet)
+            return
+        for option, value in (("--tracker", tracker), ("--truth", truth)):
+            if value is not None:
+                raise InputError(config_file, "trackers", f"expected for {option}: a plot file is tracked with a "
+                                 "config of trackers: (a picture's)")  # fmt: skip
+    except InputError as exc:
+        fail(exc.line())
     try:
         config = load_track_config(Path(config_file))
         meas = read_measurements(Path(measurement_file), config.origin, config_file)
@@ -221,3 +244,41 @@ def track(
             f"{config.name}: tracked {meas.t.size} {tracked(meas)} of "
             f"{measurement_file}; wrote {target}{os.sep} in {time.perf_counter() - started:.1f} s"
         )
+
+
+def track_plot_file(plots_path: Path, config_path: Path, out: Path | None, engine: str, tracker_name: str | None,
+                    truth_path: Path | None, force: bool, quiet: bool) -> None:  # fmt: skip
+    """``track`` of a plot file (experiments/plot_tracking.py): every input checked before
+    anything is tracked or written; the results folder staged and renamed into place."""
+    started = time.perf_counter()
+    from radar_ekf.experiments.plot_tracking import chosen_tracker, score_plots, track_lives, track_plots
+    from radar_ekf.reports.plot_tracks import write_plot_track_results
+    from radar_ekf.scenario.picture import load_plot_track_config
+    from radar_ekf.sensor.plot_files import read_picture_truth, read_plots
+
+    config = load_plot_track_config(config_path)
+    entry = chosen_tracker(config, tracker_name, str(config_path))
+    plots = read_plots(plots_path, config.origin, str(config_path))
+    truth = read_picture_truth(truth_path, plots.t) if truth_path is not None else None
+    target = out if out is not None else Path("results") / f"{plots_path.stem}-track"
+    check_writable(target)
+    check_replaceable(target, "track", config.name, force)
+    tracked = track_plots(config, plots, entry, "fast" if engine == "fast" else "filterpy")
+    score = score_plots(tracked, truth) if truth is not None else None
+    sources = {"plots": str(plots_path), "config": str(config_path)}
+    if truth_path is not None:
+        sources["truth"] = str(truth_path)
+    try:
+        write_plot_track_results(tracked, score, target, sources, command_line(), started)
+    except OSError as exc:
+        cannot_write(f"{target}: cannot write results", exc)
+    if not quiet:
+        lives = track_lives(tracked)
+        confirmed = sum(1 for life in lives.values() if life[1] >= 0)
+        scored = ""
+        if score is not None:
+            scored = (f"; mean GOSPA {score.table[:, 0].mean():,.0f} m, {score.false_tracks.size} false confirmed "
+                      f"tracks against {truth_path}")  # fmt: skip
+        click.echo(f"{config.name}: `{entry.name}` tracked {plots.t.size} scans ({int(plots.counts.sum())} "
+                   f"detections) of {plots_path}: {len(lives)} tracks started, {confirmed} confirmed{scored}; wrote "
+                   f"{target}{os.sep} in {time.perf_counter() - started:.1f} s")  # fmt: skip

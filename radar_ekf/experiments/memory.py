@@ -158,7 +158,7 @@ def memory_problems(
 
 BYTES_PER_TARGET_STEP = 64  # a picture's truth: position and velocity (48 B), alive and seen, and the plan's
 PICTURE_TRACK_SLOTS = 32  # the fast tracker's first output width (filters/fast/gnn_tracker.FIRST_WIDTH)
-BYTES_PER_TRACK_SLOT = 64  # an output slot a scan: its id, status and six states
+BYTES_PER_TRACK_SLOT = 112  # an output slot a scan: its id, status, six states and six sigmas
 
 
 def picture_memory_problems(picture: PictureScenario) -> list[tuple[str, str]]:

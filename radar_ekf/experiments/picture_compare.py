@@ -24,7 +24,7 @@ from radar_ekf.evaluation.picture import false_track_ids, scan_scores, truth_rec
 from radar_ekf.experiments.picture_simulation import PictureBatch, PictureTruth, simulate_picture
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.geometry import FloatArray
-from radar_ekf.scenario.picture import PictureScenario, TrackerEntry
+from radar_ekf.scenario.picture import PictureRadar, PictureScenario, TrackerEntry
 from radar_ekf.stats import chi2_quantile
 from radar_ekf.tracking.gnn import GnnTracker
 from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic, ScoreLogic
@@ -38,10 +38,9 @@ TRACK_ID_STRIDE = 1_000_000  # the yardstick's track ids: target n's tracks from
 Progress = typing.Callable[[int, int], None]
 
 
-def tracker_settings(picture: PictureScenario, entry: TrackerEntry) -> GnnTracker:
+def tracker_settings(radar: PictureRadar, entry: TrackerEntry) -> GnnTracker:
     """What the tracker is given: its entry's filter, gate and logic, and the radar's noise,
     detection probability and false-alarm density over its surveillance region."""
-    radar = picture.radar
     density = FALLBACK_DENSITY
     coverage = radar.coverage
     if radar.clutter is not None and coverage is not None and coverage.max_range_m is not None:
@@ -190,7 +189,7 @@ def run_picture_compare(
 
     total = runs if runs is not None else picture.compare.runs
     chunk = chunk_runs or default_chunk_runs(picture, truth)
-    settings = {e.name: tracker_settings(picture, e) for e in picture.trackers}
+    settings = {e.name: tracker_settings(picture.radar, e) for e in picture.trackers}
     summaries = {e.name: TrackerSummary(e.name, e.association, truth.t.size, truth.alive.shape[1])
                  for e in picture.trackers}  # fmt: skip
     seconds = dict.fromkeys(summaries, 0.0)

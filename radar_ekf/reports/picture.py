@@ -160,7 +160,7 @@ def write_picture_results(result: PictureComparison, out_dir: Path, source: str,
         first = next(iter(result.trackers.values()))
         assert first.first_run is not None
         ids, status, positions = first.first_run
-        figures.map_figure(stage / "map.png", f"{picture.name}, run 0: truths and `{first.name}`'s confirmed tracks",
+        figures.map_figure(stage / "map.png", f"{picture.name}, run 0: truths and {first.name}'s confirmed tracks",
                            truth.target_position, picture.target_names(), ids, status == CONFIRMED, positions,
                            truth.observer_position[0])  # fmt: skip
         figures.track_count_figure(stage / "tracks.png", f"{picture.name}: confirmed tracks over {result.runs} runs",

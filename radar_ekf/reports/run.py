@@ -29,7 +29,7 @@ from radar_ekf.reports.bounds import bounds_table
 from radar_ekf.reports.common import FILTER_LABELS, library_versions, recordings_json
 from radar_ekf.reports.run_summary import summary_markdown
 from radar_ekf.scenario.schema import Origin
-from radar_ekf.sensor.measurement_files import geodetic_from_enu
+from radar_ekf.sensor.detection_rows import geodetic_from_enu
 from radar_ekf.version import __version__
 
 

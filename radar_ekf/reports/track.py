@@ -20,7 +20,7 @@ from radar_ekf.filters.models import DIM_Z, STATE_NAMES, process_noise
 from radar_ekf.reports.common import FILTER_LABELS, library_versions
 from radar_ekf.reports.run import filter_columns, measurement_columns, sigma_and_geodetic_columns
 from radar_ekf.scenario.schema import Origin
-from radar_ekf.sensor.measurement_files import geodetic_from_enu
+from radar_ekf.sensor.detection_rows import geodetic_from_enu
 from radar_ekf.version import __version__
 
 

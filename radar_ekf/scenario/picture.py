@@ -131,6 +131,21 @@ class PictureScenario(StrictModel):
         return [(t.appear_s, self.duration_s if t.disappear_s is None else t.disappear_s) for t in self.targets]
 
 
+class PlotTrackConfig(StrictModel):
+    """What ``radar-ekf track`` needs to track a plot file (a picture's unlabelled scans): the
+    radar (its noise, P_D and surveillance region, from which the trackers' false-alarm
+    density comes), the trackers, the scoring's cutoff and order, and the frame's origin. A
+    picture file holds all of it; a file of these keys alone does too."""
+
+    schema_version: SchemaVersion = SCHEMA_VERSION
+    name: str = Field(default="", pattern=r"^$|^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+    description: str = ""
+    radar: PictureRadar
+    origin: Origin | None = Field(default=None, description="geodetic origin of the local frame (optional)")
+    trackers: list[TrackerEntry] = Field(default_factory=_default_trackers, min_length=1, max_length=20)
+    compare: PictureCompare = Field(default_factory=PictureCompare)
+
+
 def is_picture(data: Any) -> bool:
     """Whether parsed YAML is a picture of many targets (``targets:`` at its top level)."""
     return isinstance(data, dict) and TARGETS_KEY in data
@@ -160,26 +175,70 @@ def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
     if picture.observer.gps_sigma_m > 0.0:
         problems.append(("observer.gps_sigma_m", "expected 0 in a picture: its trackers do not model the "
                          "observer's GPS error yet"))  # fmt: skip
-    tracker_names = [entry.name for entry in picture.trackers]
-    for i, entry in enumerate(picture.trackers):
-        if entry.confirm.hits > entry.confirm.scans:
-            problems.append((f"trackers[{i}].confirm.hits", f"expected at most confirm.scans = "
-                             f"{entry.confirm.scans} (M of N), got {entry.confirm.hits}"))  # fmt: skip
-        if tracker_names.index(entry.name) != i:
-            problems.append((f"trackers[{i}].name", f"expected a name no other tracker has, got {entry.name!r}"))
+    problems += tracker_problems(picture.trackers)
+    problems += clutter_problems(radar)
     if radar.clutter is not None:
-        coverage = radar.coverage
-        if coverage is None or coverage.max_range_m is None:
-            problems.append(("radar.coverage.max_range_m", "expected with clutter: {per_scan: ...}: the "
-                             "surveillance region's range"))  # fmt: skip
-        elif radar.clutter.max_elevation_deg <= coverage.min_elevation_deg:
-            problems.append(("radar.clutter.max_elevation_deg", "expected above coverage.min_elevation_deg = "
-                             f"{coverage.min_elevation_deg:g}, got {radar.clutter.max_elevation_deg:g}"))  # fmt: skip
         expected = radar.clutter.per_scan + len(picture.targets)
         if expected > MAX_DETECTIONS_PER_SCAN:
             problems.append(("radar.clutter.per_scan", f"expected at most {MAX_DETECTIONS_PER_SCAN} detections a "
                              f"scan with the {len(picture.targets)} targets, got {expected:g} on average"))  # fmt: skip
     return problems
+
+
+def tracker_problems(trackers: typing.Sequence[TrackerEntry]) -> list[tuple[str, str]]:
+    """An M of N with M > N, and two trackers of one name."""
+    problems = []
+    names = [entry.name for entry in trackers]
+    for i, entry in enumerate(trackers):
+        if entry.confirm.hits > entry.confirm.scans:
+            problems.append((f"trackers[{i}].confirm.hits", f"expected at most confirm.scans = "
+                             f"{entry.confirm.scans} (M of N), got {entry.confirm.hits}"))  # fmt: skip
+        if names.index(entry.name) != i:
+            problems.append((f"trackers[{i}].name", f"expected a name no other tracker has, got {entry.name!r}"))
+    return problems
+
+
+def clutter_problems(radar: PictureRadar) -> list[tuple[str, str]]:
+    """The surveillance region of ``clutter: {per_scan}`` bounded: a range and an elevation span."""
+    if radar.clutter is None:
+        return []
+    coverage = radar.coverage
+    if coverage is None or coverage.max_range_m is None:
+        return [("radar.coverage.max_range_m", "expected with clutter: {per_scan: ...}: the surveillance region's "
+                 "range")]  # fmt: skip
+    if radar.clutter.max_elevation_deg <= coverage.min_elevation_deg:
+        return [("radar.clutter.max_elevation_deg", "expected above coverage.min_elevation_deg = "
+                 f"{coverage.min_elevation_deg:g}, got {radar.clutter.max_elevation_deg:g}")]  # fmt: skip
+    return []
+
+
+def load_plot_track_config(path: Path) -> PlotTrackConfig:
+    """A plot file's tracking config: a picture file's radar, trackers, compare and origin, or
+    a file of those keys alone; the first problem as one :class:`InputError`."""
+    data = read_yaml(path)
+    source = str(path)
+    if is_picture(data):
+        picture = picture_from_data(data, source, default_name=path.stem)
+        return PlotTrackConfig(name=picture.name, description=picture.description, radar=picture.radar,
+                               origin=picture.origin, trackers=picture.trackers, compare=picture.compare)  # fmt: skip
+    if not isinstance(data, dict):
+        raise InputError(source, "", "expected a mapping of config keys at the top level")
+    try:
+        config = PlotTrackConfig.model_validate(data)
+    except ValidationError as exc:
+        errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
+        raise InputError(source, *pydantic_problem(errors[0], PlotTrackConfig)) from None
+    problems = tracker_problems(config.trackers) + clutter_problems(config.radar)
+    if problems:
+        raise InputError(source, *problems[0])
+    if not config.name:
+        config = config.model_copy(update={"name": name_from_stem(path.stem, "track")})
+    return config
+
+
+def is_plot_track_config(data: Any) -> bool:
+    """Whether parsed YAML configures the tracking of a plot file: a picture, or ``trackers:``."""
+    return is_picture(data) or (isinstance(data, dict) and "trackers" in data)
 
 
 def picture_from_data(data: Any, source: str, default_name: str = "picture") -> PictureScenario:

@@ -16,7 +16,7 @@ from radar_ekf.cli import main
 from radar_ekf.experiments.monte_carlo import run_monte_carlo
 from radar_ekf.experiments.single import FIXED
 from radar_ekf.scenario.schema import Origin
-from radar_ekf.sensor.measurement_files import enu_from_geodetic, geodetic_from_enu
+from radar_ekf.sensor.detection_rows import enu_from_geodetic, geodetic_from_enu
 from tests.conftest import DATA, SCENARIOS, straight_scenario
 
 STATE = ["est_vx", "est_vy", "est_vz", "est_rx", "est_ry", "est_rz"]

@@ -63,14 +63,17 @@ def map_figure(path: Path, title: str, truth_positions: FloatArray, names: typin
     save(fig, path)
 
 
-def track_count_figure(path: Path, title: str, t: FloatArray, in_coverage: FloatArray,
-                       confirmed: dict[str, FloatArray]) -> None:  # fmt: skip
-    """The mean number of confirmed tracks of each tracker against the targets in coverage."""
+def track_count_figure(path: Path, title: str, t: FloatArray, in_coverage: FloatArray | None,
+                       confirmed: dict[str, FloatArray], mean: bool = True) -> None:  # fmt: skip
+    """The number of confirmed tracks of each tracker (the mean over runs, or one run's)
+    against the targets in coverage (when the truth is known)."""
     fig, ax = plt.subplots(figsize=(9, 3.6))
-    ax.step(t, in_coverage, where="mid", color="black", linewidth=1.6, label="targets in coverage")
+    if in_coverage is not None:
+        ax.step(t, in_coverage, where="mid", color="black", linewidth=1.6, label="targets in coverage")
     for c, (name, counts) in enumerate(confirmed.items()):  # dashed after the first: equal curves stay visible
+        label = f"{name}: confirmed tracks" + (" (mean)" if mean else "")
         ax.plot(t, counts, color=TRACK_COLOURS(c % 10), linewidth=2.0 if c == 0 else 1.2,
-                linestyle="-" if c == 0 else "--", label=f"{name}: confirmed tracks (mean)")  # fmt: skip
+                linestyle="-" if c == 0 else "--", label=label)  # fmt: skip
     ax.set_xlabel("time (s)")
     ax.set_ylabel("count")
     ax.grid(alpha=0.3)

@@ -106,9 +106,9 @@ def test_a_trackers_costs_come_from_the_radar_and_its_region() -> None:
     from radar_ekf.experiments.picture_compare import MAX_P_DETECT, tracker_settings
 
     picture = load_picture(CROSSING)
-    settings = tracker_settings(picture, picture.trackers[0])
+    settings = tracker_settings(picture.radar, picture.trackers[0])
     volume = 120_000 * 2 * math.pi * math.radians(20.0 - 0.5)
     assert settings.false_alarm_density == pytest.approx(20.0 / volume, rel=1e-12)
     assert settings.gate == pytest.approx(16.266, abs=1e-3)  # chi2_3(0.999)
     certain = picture.model_copy(update={"radar": picture.radar.model_copy(update={"p_detect": 1.0})})
-    assert tracker_settings(certain, picture.trackers[0]).p_detect == MAX_P_DETECT
+    assert tracker_settings(certain.radar, picture.trackers[0]).p_detect == MAX_P_DETECT

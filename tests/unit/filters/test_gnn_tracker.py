@@ -88,7 +88,7 @@ def crossing_runs(runs, entry: TrackerEntry):  # type: ignore[no-untyped-def]
     """crossing.yaml, its truth, the scans of ``runs`` and the settings ``entry`` is given."""
     picture = load_picture(SCENARIOS / "crossing.yaml")
     truth = checked_truth(picture, "crossing.yaml")
-    return picture, truth, simulate_picture(picture, truth, runs), tracker_settings(picture, entry)
+    return picture, truth, simulate_picture(picture, truth, runs), tracker_settings(picture.radar, entry)
 
 
 def both_engines(truth, batch, settings, r):  # type: ignore[no-untyped-def]
@@ -166,7 +166,8 @@ def test_the_sigma_bound_deletes_tracks_the_logic_would_keep() -> None:
     confirmed track is within the bound at every scan (a new track is checked from its next
     scan on)."""
     _, truth, batch, plain = crossing_runs([0], TrackerEntry(name="gnn"))
-    bounded = tracker_settings(*_picture_and(TrackerEntry(name="gnn", delete_sigma_m=400.0)))
+    bounded = tracker_settings(load_picture(SCENARIOS / "crossing.yaml").radar,
+                               TrackerEntry(name="gnn", delete_sigma_m=400.0))  # fmt: skip
     args = (truth.t, batch.scans[0], batch.counts[0], batch.observer_used[0])
     kept, cut = track_picture(*args, plain), track_picture(*args, bounded)
     ended = lambda tracks: {int(i) for i in np.unique(tracks.track_id[-1]) if i >= 0}  # noqa: E731
@@ -175,10 +176,6 @@ def test_the_sigma_bound_deletes_tracks_the_logic_would_keep() -> None:
     assert (sigma[cut.status == CONFIRMED] <= 400.0).all()
     assert ended(kept)  # both runs end with live tracks: the bound did not empty the picture
     assert ended(cut)
-
-
-def _picture_and(entry: TrackerEntry):  # type: ignore[no-untyped-def]
-    return load_picture(SCENARIOS / "crossing.yaml"), entry
 
 
 def test_the_score_logic_holds_every_aircraft_without_false_tracks() -> None:
