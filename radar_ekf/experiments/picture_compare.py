@@ -1,6 +1,8 @@
 """The trackers of a picture on the same seeded runs, scored as a picture: GOSPA and its parts
 per scan (evaluation/gospa.py), and per target the time to its first confirmed track,
-completeness, breaks and swaps, with the false confirmed tracks (evaluation/picture.py).
+completeness, breaks and swaps, with the false confirmed tracks (evaluation/picture.py), and
+its position and velocity RMSE over the scans a confirmed track holds it, beside its own bound
+there (experiments/picture_bounds.py).
 
 Runs go ``chunk_runs`` at a time: each chunk is simulated once (experiments/picture_simulation.py)
 and every tracker tracks the same scans; what survives a chunk is per-scan sums over runs (in
@@ -21,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from radar_ekf.evaluation.picture import false_track_ids, scan_scores, truth_records
+from radar_ekf.experiments.picture_bounds import target_bounds
 from radar_ekf.experiments.picture_simulation import PictureBatch, PictureTruth, simulate_picture
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.geometry import FloatArray
@@ -83,11 +86,21 @@ class TrackerSummary:
     capped: int = 0
     runs: int = 0
     first_run: tuple[np.ndarray, np.ndarray, FloatArray] | None = None  # run 0's ids, statuses, positions
+    bound_position: FloatArray = field(init=False)  # (T, targets): each target's own bound (NaN: none)
+    bound_velocity: FloatArray = field(init=False)
+    held_scans: np.ndarray = field(init=False)  # (T, targets): the runs whose confirmed track holds it, scan by scan
+    position_squares: FloatArray = field(init=False)  # (targets,): squared errors summed where held and bounded
+    velocity_squares: FloatArray = field(init=False)
 
     def __post_init__(self) -> None:
         self.gospa_sum = np.zeros((self.steps, 4))
         self.gospa_squares = np.zeros(self.steps)
         self.confirmed_sum = np.zeros(self.steps)
+        self.bound_position = np.full((self.steps, self.targets), np.nan)
+        self.bound_velocity = np.full((self.steps, self.targets), np.nan)
+        self.held_scans = np.zeros((self.steps, self.targets), dtype=np.int64)
+        self.position_squares = np.zeros(self.targets)
+        self.velocity_squares = np.zeros(self.targets)
 
 
 @dataclass(frozen=True)
@@ -135,7 +148,7 @@ def own_scans(batch: PictureBatch, r: int, n: int) -> tuple[FloatArray, np.ndarr
 
 def _run_tracks(entry: TrackerEntry, track: Tracker, batch: PictureBatch, r: int,
                 settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
-    """One run's confirmed tracks: ids (T, K), statuses and absolute positions (T, K, 3)."""
+    """One run's tracks: ids (T, K), statuses and absolute states ``[v, p]`` (T, K, 6)."""
     t, observer = batch.truth.t, batch.observer_used[r]
     if entry.association == "gnn":
         parts = [track(t, batch.scans[r], batch.counts[r], observer, settings)]
@@ -146,15 +159,16 @@ def _run_tracks(entry: TrackerEntry, track: Tracker, batch: PictureBatch, r: int
             parts.append((np.where(ids >= 0, ids + n * TRACK_ID_STRIDE, ids), status, state, sigma, capped))
     ids = np.concatenate([p[0] for p in parts], axis=1)
     status = np.concatenate([p[1] for p in parts], axis=1)
-    positions = np.concatenate([p[2][..., 3:] for p in parts], axis=1) + observer[:, None, :]
-    return ids, status, positions, sum(p[4] for p in parts)
+    states = np.concatenate([p[2] for p in parts], axis=1)
+    states[..., 3:] += observer[:, None, :]
+    return ids, status, states, sum(p[4] for p in parts)
 
 
 def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, status: np.ndarray,
-              positions: FloatArray, cutoff: float, order: float) -> None:  # fmt: skip
-    """One run's figures added to ``summary``."""
+              states: FloatArray, cutoff: float, order: float) -> None:  # fmt: skip
+    """One run's figures added to ``summary``; ``states`` (T, K, 6) absolute ``[v, p]``."""
     confirmed = status == CONFIRMED
-    held_positions = np.where(confirmed[..., None], positions, np.nan)
+    held_positions = np.where(confirmed[..., None], states[..., 3:], np.nan)
     held_ids = np.where(confirmed, ids, -1)
     truths = np.where(truth.seen[..., None], truth.target_position, np.nan)
     table, held = scan_scores(truths, held_positions, held_ids, cutoff, order)
@@ -168,6 +182,16 @@ def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, sta
     summary.swaps.append(np.array([r.swaps for r in records]))
     summary.false_tracks += int(false_track_ids(held, held_ids).size)
     summary.runs += 1
+    if ids.shape[1] == 0:
+        return
+    holding = (held_ids[:, None, :] == held[:, :, None]) & (held[:, :, None] != -1)  # (T, targets, K)
+    where = holding.any(axis=-1) & np.isfinite(summary.bound_position)
+    estimate = states[np.arange(ids.shape[0])[:, None], holding.argmax(axis=-1)]  # (T, targets, 6)
+    position_error = np.sum((estimate[..., 3:] - truth.target_position) ** 2, axis=-1)
+    velocity_error = np.sum((estimate[..., :3] - truth.target_velocity) ** 2, axis=-1)
+    summary.position_squares += np.where(where, position_error, 0.0).sum(axis=0)
+    summary.velocity_squares += np.where(where, velocity_error, 0.0).sum(axis=0)
+    summary.held_scans += where
 
 
 def default_chunk_runs(picture: PictureScenario, truth: PictureTruth) -> int:
@@ -192,6 +216,10 @@ def run_picture_compare(
     settings = {e.name: tracker_settings(picture.radar, e) for e in picture.trackers}
     summaries = {e.name: TrackerSummary(e.name, e.association, truth.t.size, truth.alive.shape[1])
                  for e in picture.trackers}  # fmt: skip
+    for entry in picture.trackers:
+        summary = summaries[entry.name]
+        summary.bound_position, summary.bound_velocity = target_bounds(truth, settings[entry.name],
+                                                                       entry.gate_probability)  # fmt: skip
     seconds = dict.fromkeys(summaries, 0.0)
     track = engine_tracker(engine)
     for start in range(0, total, chunk):
@@ -200,12 +228,12 @@ def run_picture_compare(
             summary = summaries[entry.name]
             for r in range(len(batch.seeds)):
                 began = time.process_time()
-                ids, status, positions, capped = _run_tracks(entry, track, batch, r, settings[entry.name])
+                ids, status, states, capped = _run_tracks(entry, track, batch, r, settings[entry.name])
                 seconds[entry.name] += time.process_time() - began
                 summary.capped += capped
                 if start == 0 and r == 0:
-                    summary.first_run = (ids, status, positions)
-                score_run(summary, truth, ids, status, positions, picture.compare.cutoff_m, picture.compare.order)
+                    summary.first_run = (ids, status, states[..., 3:])
+                score_run(summary, truth, ids, status, states, picture.compare.cutoff_m, picture.compare.order)
         if progress is not None:
             progress(min(start + chunk, total), total)
     return PictureComparison(picture, truth, total, engine, summaries, seconds)

@@ -59,6 +59,28 @@ def tracker_rows(result: PictureComparison, summary: TrackerSummary) -> list[dic
             _row(name, "breaks", target, "mean", float(np.mean(breaks[:, n])), "per run"),
             _row(name, "swaps", target, "mean", float(np.mean(swaps[:, n])), "per run"),
         ]
+        rows += _error_rows(summary, n, target)
+    return rows
+
+
+def _error_rows(summary: TrackerSummary, n: int, target: str) -> list[dict[str, Any]]:
+    """Target n's RMSE over the scans a confirmed track holds it (and its bound exists), its
+    bound's RMS over the same scans (weighted by the runs held at each), and their ratio."""
+    weights = summary.held_scans[:, n]
+    scans = int(weights.sum())
+    rows = [_row(summary.name, "held_scans", target, "count", float(scans), "run-scans")]
+    kinds = (("position", summary.position_squares, summary.bound_position, "m"),
+             ("velocity", summary.velocity_squares, summary.bound_velocity, "m/s"))  # fmt: skip
+    for quantity, squares, bound, unit in kinds:
+        rmse = math.sqrt(squares[n] / scans) if scans else math.nan
+        bounded = np.where(weights > 0, bound[:, n], 0.0)
+        bound_rms = math.sqrt(float(np.sum(weights * bounded**2)) / scans) if scans else math.nan
+        rows += [
+            _row(summary.name, f"{quantity}_rmse", target, "held", rmse, unit),
+            _row(summary.name, f"{quantity}_bound", target, "held", bound_rms, unit),
+            _row(summary.name, f"{quantity}_rmse_over_bound", target, "held", rmse / bound_rms if scans else math.nan,
+                 "ratio"),
+        ]  # fmt: skip
     return rows
 
 
@@ -100,7 +122,11 @@ def picture_markdown(result: PictureComparison, table: pd.DataFrame, source: str
         f"GOSPA (Rahmathullah, Garcia-Fernandez and Svensson 2017): cutoff c = {c:g} m, order p = {p:g}, alpha = 2, "
         f"on 3-D position, over the confirmed tracks and the targets in coverage, each scan; its parts are terms of "
         f"GOSPA^{p:g} (m^{p:g}). A target is held by the confirmed track the same assignment pairs it with (closer "
-        "than c).", "",
+        "than c). Its RMSE is over the scans a confirmed track holds it; its bound, over the same scans, is the "
+        "posterior Cramer-Rao bound along its truth (no process noise on a leg, its turns' departures as Gaussian "
+        "noise) from its second scan in coverage, with the information reduction factor of the clutter (Niu, Willett "
+        "and Bar-Shalom 2001), as if it were alone: the other targets are not in it, and on a long straight leg it "
+        "keeps falling where a tracker with process noise levels off.", "",
         "## Many targets", "",
         "| tracker | mean GOSPA (m) | RMS GOSPA (m) | localisation | missed | false | false tracks an hour |",
         "|---|---|---|---|---|---|---|",
@@ -114,15 +140,20 @@ def picture_markdown(result: PictureComparison, table: pd.DataFrame, source: str
     for name in result.trackers:
         lines += ["", f"### `{name}`, per target", "",
                   "| target | first confirmed track (median, s) | held within 5 scans | completeness | breaks a run | "
-                  "swaps a run |", "|---|---|---|---|---|---|"]  # fmt: skip
+                  "swaps a run | position RMSE (m) / bound | velocity RMSE (m/s) / bound |",
+                  "|---|---|---|---|---|---|---|---|"]  # fmt: skip
         for target in picture.target_names():
             first = _value(table, name, "time_to_first_track", target, "median")
+            errors = [f"{_value(table, name, f'{q}_rmse', target, 'held'):,.4g} / "
+                      f"{_value(table, name, f'{q}_bound', target, 'held'):,.4g} "
+                      f"({_value(table, name, f'{q}_rmse_over_bound', target, 'held'):.2f}x)"
+                      for q in ("position", "velocity")]  # fmt: skip
             lines.append(
                 f"| {target} | {'never' if math.isnan(first) else f'{first:g}'} | "
                 f"{_value(table, name, 'held_within_5_scans', target, 'share'):.1%} | "
                 f"{_value(table, name, 'completeness', target, 'mean'):.3f} | "
                 f"{_value(table, name, 'breaks', target, 'mean'):.2f} | "
-                f"{_value(table, name, 'swaps', target, 'mean'):.2f} |"
+                f"{_value(table, name, 'swaps', target, 'mean'):.2f} | {errors[0]} | {errors[1]} |"
             )
     lines += ["", "Figures: `gospa.png` (the mean parts over time), `map.png` (run 0's truths and confirmed "
               "tracks), `tracks.png` (confirmed tracks against the targets in coverage). Tables: `compare.csv`, "
