@@ -5,8 +5,9 @@ yardstick, and what it costs in each engine.
     python benchmarks/picture_tracking.py [--runs 200] [--reference-runs 10]
 
 The figures are those ``radar-ekf compare scenarios/crossing.yaml --runs N`` writes (the
-file's trackers: ``gnn`` and the ``true-association`` yardstick, the same tracker handed each
-aircraft's own detections), printed as the issue's targets read them. The time of a run is
+file's trackers: ``gnn`` with M of N, ``gnn-score`` with the track score, and the
+``true-association`` yardstick, the M-of-N tracker handed each aircraft's own detections),
+printed as the issue's targets read them. The time of a run is
 measured inside one process, after the kernel is compiled (the first run left out), as the
 median over the runs; the ratio is the reference engine's median over the fast engine's.
 """
@@ -49,15 +50,22 @@ def main() -> int:
     clutter = radar.clutter.per_scan if radar.clutter is not None else 0.0
     print(f"crossing.yaml: {args.runs} runs of {picture.duration_s:g} s, {len(picture.targets)} aircraft, "
           f"P_D {radar.p_detect:g}, {clutter:g} false alarms a scan\n")  # fmt: skip
-    print(f"{'aircraft':10s} {'held within 5 scans':>20s} {'completeness':>13s} {'swaps a run':>12s}")
-    for name in picture.target_names():
-        print(f"{name:10s} {value(table, 'gnn', 'held_within_5_scans', name, 'share'):20.1%} "
-              f"{value(table, 'gnn', 'completeness', name, 'mean'):13.3f} "
-              f"{value(table, 'gnn', 'swaps', name, 'mean'):12.2f}")  # fmt: skip
-    gnn, yardstick = (value(table, t, "gospa", "all", "mean") for t in ("gnn", "true-association"))
-    print(f"\nfalse confirmed tracks: {value(table, 'gnn', 'false_tracks', 'all', 'count'):.0f} "
-          f"({value(table, 'gnn', 'false_tracks', 'all', 'per_hour'):.2f} an hour of radar time)")  # fmt: skip
-    print(f"mean GOSPA: gnn {gnn:.0f} m, true-association {yardstick:.0f} m: ratio {gnn / yardstick:.2f}")
+    yardstick = value(table, "true-association", "gospa", "all", "mean")
+    for tracker in (e.name for e in picture.trackers if e.association == "gnn"):
+        print(f"{tracker}:")
+        print(f"  {'aircraft':10s} {'held within 5 scans':>20s} {'completeness':>13s} {'swaps a run':>12s} "
+              f"{'position RMSE / bound':>22s}")  # fmt: skip
+        for name in picture.target_names():
+            print(f"  {name:10s} {value(table, tracker, 'held_within_5_scans', name, 'share'):20.1%} "
+                  f"{value(table, tracker, 'completeness', name, 'mean'):13.3f} "
+                  f"{value(table, tracker, 'swaps', name, 'mean'):12.2f} "
+                  f"{value(table, tracker, 'position_rmse_over_bound', name, 'held'):21.2f}x")  # fmt: skip
+        held = [value(table, tracker, "held_within_5_scans", n, "share") for n in picture.target_names()]
+        gospa = value(table, tracker, "gospa", "all", "mean")
+        print(f"  every aircraft held within 5 scans in {min(held):.1%} of runs at least (mean {np.mean(held):.1%})")
+        print(f"  false confirmed tracks: {value(table, tracker, 'false_tracks', 'all', 'count'):.0f} "
+              f"({value(table, tracker, 'false_tracks', 'all', 'per_hour'):.2f} an hour of radar time)")  # fmt: skip
+        print(f"  mean GOSPA {gospa:.0f} m, true-association {yardstick:.0f} m: ratio {gospa / yardstick:.2f}\n")
     settings = tracker_settings(picture.radar, picture.trackers[0])
     batch = simulate_picture(picture, truth, range(max(args.reference_runs, 2)))
     fast, reference = [], []

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from radar_ekf.evaluation.gospa import gospa_scan
+from radar_ekf.evaluation.gospa import assigned_pairs
 from radar_ekf.geometry import FloatArray
 
 NO_TRACK = -1
@@ -37,22 +37,47 @@ NO_TRACK = -1
 def scan_scores(truths: FloatArray, tracks: FloatArray, track_ids: np.ndarray, cutoff: float,
                 order: float = 2.0) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
     """Each scan's ``[gospa, localisation, missed, false]`` (T, 4) and the id of the confirmed
-    track paired with each truth (T, N; -1 for none), both from one GOSPA assignment a scan
-    (gospa.gospa_scan).
+    track paired with each truth (T, N; -1 for none), both from one GOSPA assignment a scan:
+    gospa.gospa_scan's, with the distances of every scan computed at once and a scan whose
+    pairs closer than c are disjoint (each truth near one track at most, each track near one
+    truth at most) paired without the assignment, which can only pair them so (every other
+    pair costs c^p, as leaving both alone does): the same pairs and the same sums, in the same
+    order (tests/unit/evaluation/test_gospa.py checks it against gospa_scan).
 
     ``truths`` (T, N, 3) are NaN where a target is not seen; ``tracks`` (T, M, 3) the confirmed
     tracks' positions, NaN in slots holding none; ``track_ids`` (T, M) their ids."""
+    if not cutoff > 0.0 or not order >= 1.0:
+        raise ValueError(f"GOSPA needs a cutoff c > 0 and an order p >= 1, got c={cutoff!r}, p={order!r}")
     steps, count = truths.shape[0], truths.shape[1]
     table = np.empty((steps, 4))
     held = np.full((steps, count), NO_TRACK, dtype=np.int64)
+    truth_real = np.isfinite(truths).all(axis=-1)
+    track_real = np.isfinite(tracks).all(axis=-1)
+    with np.errstate(invalid="ignore"):
+        distance_all = distances_by_scan(truths, tracks)  # (T, N, M): NaN where either is missing
+    near_all = distance_all < cutoff
+    half = cutoff**order / 2.0
     for k in range(steps):
-        real_truths = np.flatnonzero(np.isfinite(truths[k]).all(axis=1))
-        real_tracks = np.flatnonzero(np.isfinite(tracks[k]).all(axis=1))
-        scan = gospa_scan(truths[k, real_truths], tracks[k, real_tracks], cutoff, order)
-        table[k] = scan.gospa, scan.localisation, scan.missed, scan.false
-        paired = scan.truth_of_track != NO_TRACK
-        held[k, real_truths[scan.truth_of_track[paired]]] = track_ids[k, real_tracks[paired]]
+        real_truths = np.flatnonzero(truth_real[k])
+        real_tracks = np.flatnonzero(track_real[k])
+        near = near_all[k, real_truths][:, real_tracks]
+        if near.sum(axis=0).max(initial=0) <= 1 and near.sum(axis=1).max(initial=0) <= 1:
+            rows, cols = np.nonzero(near)  # in order of truth, as the assignment's
+        else:
+            rows, cols = assigned_pairs(distance_all[k, real_truths][:, real_tracks], cutoff, order)
+        paired = distance_all[k, real_truths[rows], real_tracks[cols]]
+        localisation = float(np.sum(paired**order))
+        missed = half * (real_truths.size - rows.size)
+        false = half * (real_tracks.size - cols.size)
+        table[k] = (localisation + missed + false) ** (1.0 / order), localisation, missed, false
+        held[k, real_truths[rows]] = track_ids[k, real_tracks[cols]]
     return table, held
+
+
+def distances_by_scan(truths: FloatArray, tracks: FloatArray) -> FloatArray:
+    """gospa.distances of every scan at once: (T, N, 3) and (T, M, 3) to (T, N, M)."""
+    difference = truths[:, :, None, :] - tracks[:, None, :, :]
+    return np.asarray(np.sqrt(np.sum(difference * difference, axis=-1)), dtype=float)
 
 
 def held_by(truths: FloatArray, tracks: FloatArray, track_ids: np.ndarray, cutoff: float,

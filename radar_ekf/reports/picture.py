@@ -18,6 +18,7 @@ from radar_ekf.evaluation.picture import false_tracks_per_hour
 from radar_ekf.experiments.picture_compare import PictureComparison, TrackerSummary
 from radar_ekf.files.atomic import staged_directory, write_text_atomic
 from radar_ekf.reports.common import compare_head, library_versions
+from radar_ekf.scenario.picture import TrackerEntry
 from radar_ekf.tracking.logic import CONFIRMED
 
 PARTS = ("gospa", "localisation", "missed", "false")
@@ -102,6 +103,30 @@ def gospa_table(result: PictureComparison) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def logic_words(entry: TrackerEntry) -> str:
+    """A tracker's track logic in a few words, as its entry sets it."""
+    if entry.logic == "history":
+        words = (f"M of N: {entry.confirm.hits} of {entry.confirm.scans} to confirm, {entry.delete_misses} misses in a "
+                 "row to delete")  # fmt: skip
+    else:
+        score = entry.score
+        words = (f"track score: P_FC {score.false_confirmation:g}, P_TM {score.true_deletion:g}, beta_NT "
+                 f"{score.new_target_density:g} per m rad^2, a drop of {score.score_drop:g} deletes")  # fmt: skip
+    if entry.delete_sigma_m is not None:
+        words += f"; a position sigma past {entry.delete_sigma_m:g} m deletes"
+    return words
+
+
+def _tracker_lines(result: PictureComparison) -> list[str]:
+    lines = ["| tracker | association | track logic | filter |", "|---|---|---|---|"]
+    for entry in result.picture.trackers:
+        association = ("global nearest neighbour" if entry.association == "gnn" else
+                       "each target's own detections (the yardstick)")  # fmt: skip
+        lines.append(f"| `{entry.name}` | {association} | {logic_words(entry)} | CV EKF, sigma_w "
+                     f"{entry.sigma_w_mps2:g} m/s^2, gate P {entry.gate_probability:g} |")  # fmt: skip
+    return lines
+
+
 def _value(table: pd.DataFrame, tracker: str, quantity: str, target: str, statistic: str) -> float:
     hit = table[(table.tracker == tracker) & (table.quantity == quantity) & (table.target == target)
                 & (table.statistic == statistic)]  # fmt: skip
@@ -127,6 +152,7 @@ def picture_markdown(result: PictureComparison, table: pd.DataFrame, source: str
         "noise) from its second scan in coverage, with the information reduction factor of the clutter (Niu, Willett "
         "and Bar-Shalom 2001), as if it were alone: the other targets are not in it, and on a long straight leg it "
         "keeps falling where a tracker with process noise levels off.", "",
+        *_tracker_lines(result), "",
         "## Many targets", "",
         "| tracker | mean GOSPA (m) | RMS GOSPA (m) | localisation | missed | false | false tracks an hour |",
         "|---|---|---|---|---|---|---|",

@@ -19,6 +19,7 @@ from radar_ekf.evaluation.picture import false_tracks_per_hour
 from radar_ekf.experiments.plot_tracking import PlotScore, TrackedPlots, track_lives
 from radar_ekf.files.atomic import staged_directory, write_text_atomic
 from radar_ekf.reports.common import library_versions
+from radar_ekf.reports.picture import logic_words
 from radar_ekf.tracking.logic import CONFIRMED, TENTATIVE
 from radar_ekf.version import __version__
 
@@ -66,14 +67,7 @@ def track_markdown(tracked: TrackedPlots, score: PlotScore | None, sources: dict
     steps = plots.t.size
     confirmed = [life for life in lives.values() if life[1] >= 0]
     ended = [life for life in lives.values() if life[2] < steps - 1]
-    score_settings = entry.score
-    logic = (f"M of N: {entry.confirm.hits} of {entry.confirm.scans} to confirm, {entry.delete_misses} misses in a "
-             "row to delete" if entry.logic == "history" else
-             f"track score: P_FC {score_settings.false_confirmation:g}, P_TM {score_settings.true_deletion:g}, "
-             f"beta_NT {score_settings.new_target_density:g} per m rad^2, a drop of {score_settings.score_drop:g} "
-             "deletes")  # fmt: skip
-    if entry.delete_sigma_m is not None:
-        logic += f"; a position sigma past {entry.delete_sigma_m:g} m deletes"
+    logic = logic_words(entry)
     lines = [
         f"# {config.name}: tracking `{sources['plots']}` with `{entry.name}`", "",
         f"{steps} scans over {_duration(tracked):g} s, {int(plots.counts.sum())} detections "

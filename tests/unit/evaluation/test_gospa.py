@@ -115,3 +115,32 @@ def test_gospa_is_a_metric(x: np.ndarray, y: np.ndarray, z: np.ndarray, cutoff: 
     assert shuffled.gospa == pytest.approx(d_xy.gospa, rel=RELATIVE, abs=1e-9)
     parts = d_xy.localisation + d_xy.missed + d_xy.false
     assert parts == pytest.approx(d_xy.gospa**order, rel=RELATIVE, abs=1e-9)
+
+
+def test_scan_scores_are_gospa_scan_scan_by_scan() -> None:
+    """evaluation/picture.scan_scores (every scan's distances at once, disjoint near pairs
+    paired without the assignment) against gospa_scan scan by scan: the same floats and the
+    same pairs, on 400 scans from sparse (the shortcut) to crowded (several tracks near a
+    truth, the assignment), with NaN slots."""
+    rng = np.random.default_rng(11)
+    steps, truths_n, tracks_n, cutoff = 400, 5, 6, 100.0
+    truths = rng.uniform(-300.0, 300.0, (steps, truths_n, 3))
+    spread = np.repeat(rng.choice([5.0, 60.0, 150.0], steps), tracks_n).reshape(steps, tracks_n, 1)
+    tracks = truths[:, rng.integers(0, truths_n, tracks_n)] + rng.normal(0.0, 1.0, (steps, tracks_n, 3)) * spread
+    truths[rng.random((steps, truths_n)) < 0.2] = np.nan
+    tracks[rng.random((steps, tracks_n)) < 0.3] = np.nan
+    ids = np.arange(steps * tracks_n).reshape(steps, tracks_n)
+    table, held = scan_scores(truths, tracks, ids, cutoff, 2.0)
+    shortcut = 0
+    for k in range(steps):
+        real_truths = np.flatnonzero(np.isfinite(truths[k]).all(axis=1))
+        real_tracks = np.flatnonzero(np.isfinite(tracks[k]).all(axis=1))
+        scan = gospa_scan(truths[k, real_truths], tracks[k, real_tracks], cutoff, 2.0)
+        assert table[k].tolist() == [scan.gospa, scan.localisation, scan.missed, scan.false], k
+        expected = np.full(truths_n, -1)
+        paired = scan.truth_of_track != -1
+        expected[real_truths[scan.truth_of_track[paired]]] = ids[k, real_tracks[paired]]
+        assert held[k].tolist() == expected.tolist(), k
+        near = np.linalg.norm(truths[k, real_truths][:, None] - tracks[k, real_tracks][None], axis=-1) < cutoff
+        shortcut += int((near.sum(axis=0) <= 1).all() and (near.sum(axis=1) <= 1).all())
+    assert 50 < shortcut < steps - 50  # both ways of pairing were taken
