@@ -23,6 +23,7 @@ nav:
   - Real aircraft as targets: recorded-flights.md
   - Tuning a tracker: tuning.md
   - A radar in clutter: clutter.md
+  - Many targets: many-targets.md
   - Commands: commands.md
   - Scenario files: scenarios.md
   - Output files: outputs.md

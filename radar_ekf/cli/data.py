@@ -279,6 +279,6 @@ def track_plot_file(plots_path: Path, config_path: Path, out: Path | None, engin
         if score is not None:
             scored = (f"; mean GOSPA {score.table[:, 0].mean():,.0f} m, {score.false_tracks.size} false confirmed "
                       f"tracks against {truth_path}")  # fmt: skip
-        click.echo(f"{config.name}: `{entry.name}` tracked {plots.t.size} scans ({int(plots.counts.sum())} "
+        click.echo(f"{config.name}: tracker {entry.name} tracked {plots.t.size} scans ({int(plots.counts.sum())} "
                    f"detections) of {plots_path}: {len(lives)} tracks started, {confirmed} confirmed{scored}; wrote "
                    f"{target}{os.sep} in {time.perf_counter() - started:.1f} s")  # fmt: skip

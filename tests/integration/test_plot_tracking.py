@@ -189,3 +189,42 @@ def test_a_config_of_trackers_alone_and_its_problems(tmp_path: Path) -> None:
                              str(tmp_path / "no"))  # fmt: skip
     assert code == 2 and "expected for --truth: a plot file is tracked with a config of trackers:" in stderr
     assert not (tmp_path / "no").exists()
+
+
+def test_hostile_plot_and_truth_files_are_one_line(tmp_path: Path) -> None:
+    """The plot file and the truth file go through the guarded way in (files/inputs.py): a FIFO
+    is refused before it is opened, a binary file at its NUL byte, a file past the CSV limit
+    from its size; a plot file whose scans padded to the widest would hold more than
+    MAX_PADDED_DETECTIONS is refused before the padding is allocated (one scan of 2000
+    detections among 10 001 scans of one: 20 million cells)."""
+    import os
+
+    from radar_ekf.files.inputs import LIMITS
+    from radar_ekf.sensor.detection_rows import MAX_PADDED_DETECTIONS
+
+    good = _write(tmp_path / "good.csv", HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n")
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    binary = tmp_path / "binary.csv"
+    binary.write_bytes(HEADER.encode() + b"0,1000,10,1,0,0\x00,0\n")
+    huge = tmp_path / "huge.csv"
+    with huge.open("wb") as handle:
+        handle.truncate(LIMITS["a CSV file"] + 1)
+    wide = tmp_path / "wide.csv"
+    wide.write_text(HEADER + "0,1000,10,1,0,0,0\n" * 2000
+                    + "".join(f"{4 * (k + 1)},1000,10,1,0,0,0\n" for k in range(10_001)))  # fmt: skip
+    assert 2000 * 10_002 > MAX_PADDED_DETECTIONS
+    cases = [
+        ((fifo,), "a FIFO"),
+        ((binary,), "NUL byte"),
+        ((huge,), "MiB"),
+        ((wide,), "padded to the widest"),
+        ((good, fifo), "a FIFO"),
+        ((good, binary), "NUL byte"),
+    ]
+    for files, needle in cases:
+        out = tmp_path / "out"
+        truth = ["--truth", str(files[1])] if len(files) > 1 else []
+        code, _, stderr = invoke("track", str(files[0]), "--config", str(CROSSING), "--out", str(out), *truth)
+        assert code == 2 and stderr.count("\n") == 1 and needle in stderr, (files, stderr)
+        assert not out.exists()
