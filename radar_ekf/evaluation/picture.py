@@ -55,7 +55,7 @@ def scan_scores(truths: FloatArray, tracks: FloatArray, track_ids: np.ndarray, c
     track_real = np.isfinite(tracks).all(axis=-1)
     with np.errstate(invalid="ignore"):
         distance_all = distances_by_scan(truths, tracks)  # (T, N, M): NaN where either is missing
-    near_all = distance_all < cutoff
+    near_all = np.asarray(distance_all < cutoff)
     half = cutoff**order / 2.0
     for k in range(steps):
         real_truths = np.flatnonzero(truth_real[k])

@@ -213,7 +213,7 @@ def test_hostile_plot_and_truth_files_are_one_line(tmp_path: Path) -> None:
     wide = tmp_path / "wide.csv"
     wide.write_text(HEADER + "0,1000,10,1,0,0,0\n" * 2000
                     + "".join(f"{4 * (k + 1)},1000,10,1,0,0,0\n" for k in range(10_001)))  # fmt: skip
-    assert 2000 * 10_002 > MAX_PADDED_DETECTIONS
+    assert MAX_PADDED_DETECTIONS < 2000 * 10_002
     cases = [
         ((fifo,), "a FIFO"),
         ((binary,), "NUL byte"),
