@@ -51,8 +51,8 @@ def scan_scores(truths: FloatArray, tracks: FloatArray, track_ids: np.ndarray, c
     steps, count = truths.shape[0], truths.shape[1]
     table = np.empty((steps, 4))
     held = np.full((steps, count), NO_TRACK, dtype=np.int64)
-    truth_real = np.isfinite(truths).all(axis=-1)
-    track_real = np.isfinite(tracks).all(axis=-1)
+    truth_real = np.asarray(np.isfinite(truths).all(axis=-1))
+    track_real = np.asarray(np.isfinite(tracks).all(axis=-1))
     with np.errstate(invalid="ignore"):
         distance_all = distances_by_scan(truths, tracks)  # (T, N, M): NaN where either is missing
     near_all = np.asarray(distance_all < cutoff)
