@@ -30,10 +30,10 @@ import numpy as np
 from radar_ekf.evaluation.bounds import information_recursion_runs, maneuver_departures
 from radar_ekf.evaluation.clutter_bound import information_reduction_factor
 from radar_ekf.experiments.picture_simulation import PictureTruth
+from radar_ekf.filters.gnn_settings import GnnTracker
 from radar_ekf.filters.initialise import two_point
 from radar_ekf.filters.models import measurement_function
 from radar_ekf.geometry import FloatArray
-from radar_ekf.tracking.gnn import GnnTracker
 
 IRF_GATE_FLOOR = 0.5  # a gate below this (never given: the schema's floor) would make q meaningless
 

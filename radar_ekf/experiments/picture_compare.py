@@ -25,11 +25,12 @@ import numpy as np
 from radar_ekf.evaluation.picture import false_track_ids, scan_scores, truth_records
 from radar_ekf.experiments.picture_bounds import target_bounds
 from radar_ekf.experiments.picture_simulation import PictureBatch, PictureTruth, simulate_picture
+from radar_ekf.filters.detector import DetectorSettings
+from radar_ekf.filters.gnn_settings import GnnTracker
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.geometry import FloatArray
 from radar_ekf.scenario.picture import PictureRadar, PictureScenario, TrackerEntry
 from radar_ekf.stats import chi2_quantile
-from radar_ekf.tracking.gnn import GnnTracker
 from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic, ScoreLogic
 
 MAX_CHUNK_RUNS = 50
@@ -63,8 +64,13 @@ def tracker_settings(radar: PictureRadar, entry: TrackerEntry) -> GnnTracker:
         logic = ScoreLogic(p_detect, density, score.new_target_density, score.false_confirmation,
                            score.true_deletion, score.score_drop)  # fmt: skip
     delete_sigma = math.inf if entry.delete_sigma_m is None else entry.delete_sigma_m
+    detector = None
+    if entry.q_policy == "chi2_window":
+        detector = DetectorSettings.sliding(entry.window, entry.alpha, entry.q_factor, adapt=True)
+    elif entry.q_policy == "fading_memory":
+        detector = DetectorSettings.fading(entry.rho, entry.alpha, entry.q_factor, adapt=True)
     return GnnTracker(entry.sigma_w_mps2, R, chi2_quantile(entry.gate_probability, 3), p_detect, density, logic,
-                      entry.max_speed_mps, entry.max_tracks, delete_sigma)  # fmt: skip
+                      entry.max_speed_mps, entry.max_tracks, delete_sigma, detector)  # fmt: skip
 
 
 @dataclass

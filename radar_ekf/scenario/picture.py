@@ -80,7 +80,9 @@ class ScoreSettings(StrictModel):
 
 class TrackerEntry(StrictModel):
     """One tracker of a picture: global nearest neighbour (``gnn``), or the yardstick handed
-    each target's own detections (``truth``), with its filter, gate and track logic: M of N
+    each target's own detections (``truth``), with its filter (a CV EKF whose Q is fixed or
+    raised by a manoeuvre detector per track, as ``filters:`` entries' ``q_policy``), gate and
+    track logic: M of N
     (``logic: history``, ``confirm`` and ``delete_misses``) or the track score (``logic:
     score``, ``score``), and either may delete a track whose position sigma passes
     ``delete_sigma_m``."""
@@ -89,6 +91,13 @@ class TrackerEntry(StrictModel):
     association: Literal["gnn", "truth"] = "gnn"
     sigma_w_mps2: float = Field(default=2.0, gt=0.0, le=1e4, description="each track's CV process noise")
     gate_probability: float = Field(default=0.999, gt=0.5, lt=1.0, description="the NIS gate, chi2_3 quantile")
+    q_policy: Literal["fixed", "chi2_window", "fading_memory"] = Field(
+        default="fixed", description="each track's Q: fixed, or raised by its manoeuvre detector"
+    )
+    window: int = Field(default=5, ge=1, le=1000, description="chi2_window: L, NIS values in the window")
+    rho: float = Field(default=0.8, ge=0.05, le=0.99, description="fading_memory: D = rho D + NIS")
+    alpha: float = Field(default=0.01, ge=1e-12, lt=1.0, description="the detector's false-alarm probability")
+    q_factor: float = Field(default=10.0, ge=1.0, le=1e8, description="Q multiplier while manoeuvring")
     logic: Literal["history", "score"] = Field(default="history", description="M of N, or the track score")
     confirm: Confirmation = Field(default_factory=Confirmation)
     delete_misses: int = Field(default=3, ge=1, le=1000, description="misses in a row that delete a confirmed track")

@@ -23,12 +23,11 @@ filters/fast/assignment.py, which gives the same pairs; both build the costs her
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from radar_ekf.geometry import FloatArray
-from radar_ekf.tracking.logic import DIM_Z, HistoryLogic, ScoreLogic
+from radar_ekf.tracking.logic import DIM_Z
 
 MISSED = -1  # a track that takes no detection this scan
 
@@ -69,38 +68,3 @@ def unassigned(taken: np.ndarray, detections: int) -> np.ndarray:
     free = np.ones(detections, dtype=bool)
     free[taken[taken != MISSED]] = False
     return np.flatnonzero(free)
-
-
-@dataclass(frozen=True)
-class GnnTracker:
-    """What a global-nearest-neighbour tracker of a picture is given: each track's CV filter
-    (``sigma_w_mps2``, the radar's ``R``), the gate (a chi-square quantile of the NIS, 3 dof),
-    the detection probability and false-alarm density of its costs, its track logic (M of N,
-    or the score's, whose P_D and density are these), the initiation's speed bound and the
-    position uncertainty past which a track is deleted. Both engines read exactly these."""
-
-    sigma_w_mps2: float
-    R: FloatArray
-    gate: float
-    p_detect: float
-    false_alarm_density: float  # per m rad^2 of (range, bearing, elevation)
-    logic: HistoryLogic | ScoreLogic
-    max_speed_mps: float
-    max_tracks: int = 200  # live tracks at once; a pair past it starts none (counted)
-    delete_sigma_m: float = math.inf  # sqrt(trace P_pos) past which any track is deleted
-
-    def __post_init__(self) -> None:
-        # every track's miss column must be finite (0 < P_D < 1), so an assignment always exists
-        if not 0.0 < self.p_detect < 1.0:
-            raise ValueError(f"expected 0 < p_detect < 1 in a tracker's costs, got {self.p_detect}")
-        for name in ("false_alarm_density", "gate", "sigma_w_mps2", "max_speed_mps"):
-            if not getattr(self, name) > 0.0:
-                raise ValueError(f"expected {name} > 0, got {getattr(self, name)}")
-        if self.max_tracks < 1:
-            raise ValueError(f"expected max_tracks >= 1, got {self.max_tracks}")
-        if not self.delete_sigma_m > 0.0:
-            raise ValueError(f"expected delete_sigma_m > 0, got {self.delete_sigma_m}")
-        if isinstance(self.logic, ScoreLogic) and (
-            self.logic.p_detect != self.p_detect or self.logic.false_alarm_density != self.false_alarm_density
-        ):
-            raise ValueError("expected the score logic's P_D and false-alarm density to be the costs'")

@@ -17,13 +17,15 @@ import numpy as np
 from numba import njit
 
 from radar_ekf.filters.base import NIS_IMPLAUSIBLE
+from radar_ekf.filters.detector import FADING
 from radar_ekf.filters.fast.gnn import assigned_detections, gnn_costs
 from radar_ekf.filters.fast.linalg import quadratic3
-from radar_ekf.filters.fast.steps import innovation, predict, process_noise_into, update
+from radar_ekf.filters.fast.steps import detector_push, innovation, predict, process_noise_into, update
+from radar_ekf.filters.gnn_settings import GnnTracker
 from radar_ekf.filters.models import DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking import initiation, logic
-from radar_ekf.tracking.gnn import MISSED, GnnTracker
+from radar_ekf.tracking.gnn import MISSED
 from radar_ekf.tracking.logic import LOGIC_CODES, SCORE, HistoryLogic
 
 EMPTY = -1
@@ -79,14 +81,18 @@ def _covariance(z: FloatArray, R: FloatArray, jac: FloatArray, out: FloatArray) 
 def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray, R: FloatArray,
               sigma_w: float, gate: float, p_detect: float, beta: float, logic_code: int, confirm_hits: int,
               confirm_scans: int, delete_misses: int, score_settings: FloatArray, delete_sigma: float,
-              max_speed: float, max_tracks: int, out_ids: np.ndarray, out_status: np.ndarray, out_state: FloatArray,
+              max_speed: float, max_tracks: int, adapt: bool, fading: bool, window: int, threshold: float,
+              q_factor: float, rho: float, out_ids: np.ndarray, out_status: np.ndarray, out_state: FloatArray,
               out_sigma: FloatArray) -> tuple[int, int]:  # fmt: skip
     """One run tracked into ``out_ids`` / ``out_status`` (T, W), ``out_state`` and
     ``out_sigma`` (T, W, 6; the covariance's diagonal's square roots), the first W live tracks
     of each scan; returns (the most tracks live at one scan, the pairs that started no track
     because ``max_tracks`` were live). ``logic_code`` is tracking/logic.LOGIC_CODES'; the
     history logic reads ``confirm_*`` and ``delete_misses``, the score logic
-    ``score_settings`` (INITIAL, CONFIRM_AT, DELETE_AT, DROP, MISS)."""
+    ``score_settings`` (INITIAL, CONFIRM_AT, DELETE_AT, DROP, MISS). With ``adapt``, each
+    track's NIS values go into its own detector (steps.detector_push: the sliding window of
+    ``window`` values, or the fading sum with ``rho``, against ``threshold``) and its Q is
+    ``q_factor`` times the base while it is declared manoeuvring."""
     steps, width = scans.shape[0], scans.shape[1]
     xs = np.empty((max_tracks, DIM_X))
     Ps = np.empty((max_tracks, DIM_X, DIM_X))
@@ -97,6 +103,10 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     misses = np.empty(max_tracks, dtype=np.int64)
     score = np.empty(max_tracks)
     best = np.empty(max_tracks)
+    ring = np.zeros((max_tracks, max(window, 1)))  # each track's detector: its window, count and fading sum
+    detector_state = np.zeros((max_tracks, 2))
+    manoeuvring = np.zeros(max_tracks, dtype=np.bool_)
+    q_scale = np.ones(max_tracks)
     x_prior, shift, y = np.empty(DIM_X), np.empty(3), np.empty(DIM_Z)
     tmp, Q, IKH = np.empty((DIM_X, DIM_X)), np.empty((DIM_X, DIM_X)), np.zeros((DIM_X, DIM_X))
     H, PHT = np.zeros((DIM_Z, DIM_X)), np.empty((DIM_X, DIM_Z))
@@ -118,7 +128,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
             for c in range(3):
                 shift[c] = observer[k, c] - observer[k - 1, c]
             for i in range(live):
-                predict(xs[i], Ps[i], Q, 1.0, dt, shift, x_prior, tmp)
+                predict(xs[i], Ps[i], Q, q_scale[i], dt, shift, x_prior, tmp)
                 for c in range(DIM_X):
                     xs[i, c] = x_prior[c]
         d2 = np.empty((live, count))
@@ -148,6 +158,10 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 if failed:
                     status[i] = logic.DELETED
                     continue
+                if adapt:
+                    _, manoeuvring[i] = detector_push(nis, ring[i], detector_state[i], window, threshold, fading, rho,
+                                                      manoeuvring[i])  # fmt: skip
+                    q_scale[i] = q_factor if manoeuvring[i] else 1.0
             if logic_code == SCORE_CODE:
                 increment = score_settings[MISS]
                 if hit:
@@ -168,6 +182,8 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 ident[kept], status[kept], hits[kept] = ident[i], status[i], hits[i]
                 lived[kept], misses[kept] = lived[i], misses[i]
                 score[kept], best[kept] = score[i], best[i]
+                ring[kept], detector_state[kept] = ring[i], detector_state[i]
+                manoeuvring[kept], q_scale[kept] = manoeuvring[i], q_scale[i]
                 kept += 1
         live = kept
         free = np.ones(count, dtype=np.bool_)
@@ -213,6 +229,8 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                         Ps[live, 3 + c, d] = c_second[c, d] / dt
                         Ps[live, 3 + c, 3 + d] = c_second[c, d]
                 ident[live] = next_id
+                ring[live], detector_state[live] = 0.0, 0.0
+                manoeuvring[live], q_scale[live] = False, 1.0
                 status[live] = logic.CONFIRMED if confirm_hits <= logic.TWO_POINT_SCANS else logic.TENTATIVE
                 hits[live], lived[live], misses[live] = logic.TWO_POINT_HITS, logic.TWO_POINT_SCANS, 0
                 if logic_code == SCORE_CODE:
@@ -243,6 +261,13 @@ def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, obs
     returns."""
     steps, width = t.size, min(settings.max_tracks, FIRST_WIDTH)
     logic_ = settings.logic
+    detector = settings.detector
+    adapt = detector is not None and detector.adapt
+    window = detector.window if detector is not None else 1
+    threshold = detector.threshold if detector is not None else math.inf
+    q_factor = detector.q_factor if detector is not None else 1.0
+    rho = detector.rho if detector is not None else 0.0
+    fading = detector is not None and detector.kind == FADING
     if isinstance(logic_, HistoryLogic):
         code, history, scores = LOGIC_CODES[logic.HISTORY], logic_, np.zeros(5)
     else:
@@ -259,7 +284,8 @@ def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, obs
             np.ascontiguousarray(counts, dtype=np.int64), np.ascontiguousarray(observer, dtype=float),
             np.ascontiguousarray(settings.R, dtype=float), settings.sigma_w_mps2, settings.gate, settings.p_detect,
             settings.false_alarm_density, code, history.confirm_hits, history.confirm_scans, history.delete_misses,
-            scores, settings.delete_sigma_m, settings.max_speed_mps, settings.max_tracks, ids, status, state, sigma,
+            scores, settings.delete_sigma_m, settings.max_speed_mps, settings.max_tracks, adapt, fading, window,
+            threshold, q_factor, rho, ids, status, state, sigma,
         )  # fmt: skip
         if widest <= width:
             return ids[:, :widest], status[:, :widest], state[:, :widest], sigma[:, :widest], capped

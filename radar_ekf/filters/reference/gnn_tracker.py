@@ -6,11 +6,14 @@ the stated size.
 
 Per scan k, for one run (tracking/ holds every decision, so the fast engine can make the same):
 
-1. each live track predicted over ``dt`` with the observer's displacement ``u = o(k) - o(k-1)``;
+1. each live track predicted over ``dt`` with the observer's displacement ``u = o(k) - o(k-1)``,
+   its Q scaled by its own Q policy (filters/detector.py on the track's NIS values: the factor
+   its last decision set, 1 for a fixed Q and for a new track);
 2. its innovation covariance ``S = H P H^T + R`` and every detection's NIS against it
    (the bearing innovation wrapped); the GNN costs and their assignment (tracking/gnn.py);
-3. a track that took a detection is updated with it (Joseph form, filterpy's); a track whose
-   update fails (update.py's checks) is deleted; each track's logic moves (tracking/logic.py:
+3. a track that took a detection is updated with it (Joseph form, filterpy's) and its NIS
+   pushed into its detector; a track whose update fails (update.py's checks) is deleted; each
+   track's logic moves (tracking/logic.py:
    a hit or a miss, and for the score the detection's NIS and ``ln |S|``), then a track whose
    ``sqrt(trace P_pos)`` passes ``delete_sigma_m`` is deleted;
 4. the detections no track took pair with the previous scan's leftovers into new tentative
@@ -26,6 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
+from radar_ekf.filters.detector import FadingMemoryChi2Detector, SlidingChi2Detector, make_detector
+from radar_ekf.filters.gnn_settings import GnnTracker
 from radar_ekf.filters.initialise import positions_and_covariances, two_point
 from radar_ekf.filters.models import (
     DIM_X,
@@ -38,7 +43,7 @@ from radar_ekf.filters.models import (
 from radar_ekf.filters.reference.ekf import make_ekf
 from radar_ekf.filters.reference.update import update_with
 from radar_ekf.geometry import FloatArray
-from radar_ekf.tracking.gnn import MISSED, GnnTracker, assigned_detections, gnn_costs, unassigned
+from radar_ekf.tracking.gnn import MISSED, assigned_detections, gnn_costs, unassigned
 from radar_ekf.tracking.initiation import initiation_pairs
 from radar_ekf.tracking.logic import (
     CONFIRMED,
@@ -66,6 +71,8 @@ class _Track:
     misses: int = 0
     score: float = 0.0  # the score logic's score and best score
     best: float = 0.0
+    detector: SlidingChi2Detector | FadingMemoryChi2Detector | None = None  # its Q policy's
+    q_scale: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -111,7 +118,7 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
             dt = float(t[k] - t[k - 1])
             F, Q = transition_matrix(dt), process_noise(dt, settings.sigma_w_mps2)
             for track in live:
-                track.ekf.F, track.ekf.Q = F, Q
+                track.ekf.F, track.ekf.Q = F, track.q_scale * Q
                 track.ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
         d2 = np.empty((len(live), z.shape[0]))
         log_det_s = np.empty(len(live))
@@ -128,9 +135,13 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                                               settings.false_alarm_density), z.shape[0])  # fmt: skip
         for i, track in enumerate(live):
             hit = taken[i] != MISSED
-            if hit and update_with(track.ekf, z[taken[i]], R)[0] != 0:
-                track.status = DELETED  # a failed update ends the track, never the run
-                continue
+            if hit:
+                failed, nis = update_with(track.ekf, z[taken[i]], R)
+                if failed != 0:
+                    track.status = DELETED  # a failed update ends the track, never the run
+                    continue
+                if track.detector is not None:
+                    track.q_scale = track.detector.q_scale_after(track.detector.push(nis)[1])
             if isinstance(logic, HistoryLogic):
                 track.status, track.hits, track.scans, track.misses = history_step(
                     track.status, track.hits, track.scans, track.misses, hit,
@@ -184,10 +195,11 @@ def _started(ident: int, ekf: ExtendedKalmanFilter, logic: HistoryLogic | ScoreL
              dt: float, second: FloatArray) -> _Track:  # fmt: skip
     """A track started on two detections, ``second`` (range, bearing, elevation) the newer: its
     logic's start (tracking/logic.py)."""
+    detector = make_detector(settings.detector) if settings.detector is not None else None
     if isinstance(logic, HistoryLogic):
         status, hits, scans, misses = start_two_point(logic.confirm_hits)
-        return _Track(ident, ekf, status, hits, scans, misses)
+        return _Track(ident, ekf, status, hits, scans, misses, detector=detector)
     score = two_point_score(logic.initial_score, logic.p_detect, logic.false_alarm_density, settings.max_speed_mps,
                             dt, float(second[0]), float(second[2]))  # fmt: skip
     status, score, best = start_score(score, logic.confirm_threshold)
-    return _Track(ident, ekf, status, score=score, best=best)
+    return _Track(ident, ekf, status, score=score, best=best, detector=detector)

@@ -14,11 +14,11 @@ import pytest
 from radar_ekf.evaluation.picture import false_track_ids, held_by, truth_records
 from radar_ekf.experiments.picture_compare import tracker_settings
 from radar_ekf.experiments.picture_simulation import checked_truth, simulate_picture
+from radar_ekf.filters.gnn_settings import GnnTracker
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.filters.reference.gnn_tracker import track_picture
 from radar_ekf.scenario.picture import TrackerEntry, load_picture
 from radar_ekf.stats import chi2_quantile
-from radar_ekf.tracking.gnn import GnnTracker
 from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic
 from tests.conftest import SCENARIOS
 
@@ -146,13 +146,16 @@ def test_scans_without_a_detection_start_nothing_in_either_engine() -> None:
     [
         TrackerEntry(name="score", logic="score"),
         TrackerEntry(name="small-sigma", delete_sigma_m=400.0),  # deletes tracks as they coast through misses
+        TrackerEntry(name="chi2", q_policy="chi2_window"),  # each track's Q raised by its own detector
+        TrackerEntry(name="fading", q_policy="fading_memory", logic="score"),
     ],
-    ids=["score", "delete-sigma"],
+    ids=["score", "delete-sigma", "chi2-window", "fading-score"],
 )
 def test_the_engines_agree_on_the_score_logic_and_the_sigma_deletion(entry: TrackerEntry) -> None:
-    """Fast tier: two seeds with the track score's sequential test, and with the M-of-N logic
-    and a position sigma of 400 m past which a track is deleted: the same tracks, statuses and
-    states in both engines (floating point, as above)."""
+    """Fast tier: two seeds with the track score's sequential test, with the M-of-N logic and
+    a position sigma of 400 m past which a track is deleted, and with each track's Q raised by
+    its own chi-square window or fading-memory detector: the same tracks, statuses and states
+    in both engines (floating point, as above)."""
     _, truth, batch, settings = crossing_runs([7, 8], entry)
     for r in range(2):
         reference, (_, _, state, _, _) = both_engines(truth, batch, settings, r)
@@ -192,3 +195,20 @@ def test_the_score_logic_holds_every_aircraft_without_false_tracks() -> None:
         assert false_track_ids(held, ids).size == 0, r
         for name, record in zip(picture.target_names(), truth_records(truth.t, held, truth.seen), strict=True):
             assert record.completeness >= 0.9, (r, name, record)
+
+
+def test_a_tracks_q_policy_acts_only_through_its_factor() -> None:
+    """Each track's chi-square window raises its Q by q_factor while it declares a manoeuvre:
+    with q_factor 10 run 0's tracks differ from the fixed-Q ones (the detector fired), with
+    q_factor 1 they are the fixed-Q tracks exactly, in both engines."""
+    from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
+
+    picture, truth, batch, fixed = crossing_runs([0], TrackerEntry(name="fixed"))
+    args = (truth.t, batch.scans[0], batch.counts[0], batch.observer_used[0])
+    raised = tracker_settings(picture.radar, TrackerEntry(name="chi2", q_policy="chi2_window"))
+    neutral = tracker_settings(picture.radar, TrackerEntry(name="one", q_policy="chi2_window", q_factor=1.0))
+    for engine in (lambda *a: track_picture(*a).state, lambda *a: track_picture_fast(*a)[2]):
+        base = engine(*args, fixed)
+        np.testing.assert_array_equal(engine(*args, neutral), base)
+        changed = engine(*args, raised)
+        assert changed.shape != base.shape or not np.array_equal(changed, base, equal_nan=True)
