@@ -260,6 +260,11 @@ def track_plot_file(plots_path: Path, config_path: Path, out: Path | None, engin
     entry = chosen_tracker(config, tracker_name, str(config_path))
     plots = read_plots(plots_path, config.origin, str(config_path))
     truth = read_picture_truth(truth_path, plots.t) if truth_path is not None else None
+    from radar_ekf.experiments.memory import plot_memory_problems
+
+    memory = plot_memory_problems(plots.t.size, plots.scans.shape[1], len(truth.names) if truth is not None else 0)
+    if memory:
+        raise InputError(str(plots_path), *memory[0])
     target = out if out is not None else Path("results") / f"{plots_path.stem}-track"
     check_writable(target)
     check_replaceable(target, "track", config.name, force)

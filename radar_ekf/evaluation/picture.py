@@ -32,13 +32,14 @@ from radar_ekf.evaluation.gospa import assigned_pairs
 from radar_ekf.geometry import FloatArray
 
 NO_TRACK = -1
+SCORE_BLOCK = 1024  # scans whose distances scan_scores holds at once
 
 
 def scan_scores(truths: FloatArray, tracks: FloatArray, track_ids: np.ndarray, cutoff: float,
                 order: float = 2.0) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
     """Each scan's ``[gospa, localisation, missed, false]`` (T, 4) and the id of the confirmed
     track paired with each truth (T, N; -1 for none), both from one GOSPA assignment a scan:
-    gospa.gospa_scan's, with the distances of every scan computed at once and a scan whose
+    gospa.gospa_scan's, with the distances of a block of scans computed at once and a scan whose
     pairs closer than c are disjoint (each truth near one track at most, each track near one
     truth at most) paired without the assignment, which can only pair them so (every other
     pair costs c^p, as leaving both alone does): the same pairs and the same sums, in the same
@@ -53,19 +54,21 @@ def scan_scores(truths: FloatArray, tracks: FloatArray, track_ids: np.ndarray, c
     held = np.full((steps, count), NO_TRACK, dtype=np.int64)
     truth_real = np.asarray(np.isfinite(truths).all(axis=-1))
     track_real = np.asarray(np.isfinite(tracks).all(axis=-1))
-    with np.errstate(invalid="ignore"):
-        distance_all = distances_by_scan(truths, tracks)  # (T, N, M): NaN where either is missing
-    near_all = np.asarray(distance_all < cutoff)
     half = cutoff**order / 2.0
     for k in range(steps):
+        if k % SCORE_BLOCK == 0:  # the distances a block of scans at a time: (block, N, M) in memory
+            with np.errstate(invalid="ignore", over="ignore"):  # NaN where either is missing; inf past 1e154 m
+                block = distances_by_scan(truths[k : k + SCORE_BLOCK], tracks[k : k + SCORE_BLOCK])
+            near_block = np.asarray(block < cutoff)
+        distance, near_all = block[k % SCORE_BLOCK], near_block[k % SCORE_BLOCK]
         real_truths = np.flatnonzero(truth_real[k])
         real_tracks = np.flatnonzero(track_real[k])
-        near = near_all[k, real_truths][:, real_tracks]
+        near = near_all[real_truths][:, real_tracks]
         if near.sum(axis=0).max(initial=0) <= 1 and near.sum(axis=1).max(initial=0) <= 1:
             rows, cols = np.nonzero(near)  # in order of truth, as the assignment's
         else:
-            rows, cols = assigned_pairs(distance_all[k, real_truths][:, real_tracks], cutoff, order)
-        paired = distance_all[k, real_truths[rows], real_tracks[cols]]
+            rows, cols = assigned_pairs(distance[real_truths][:, real_tracks], cutoff, order)
+        paired = distance[real_truths[rows], real_tracks[cols]]
         localisation = float(np.sum(paired**order))
         missed = half * (real_truths.size - rows.size)
         false = half * (real_tracks.size - cols.size)

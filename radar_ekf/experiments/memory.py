@@ -181,6 +181,21 @@ def picture_memory_problems(picture: PictureScenario) -> list[tuple[str, str]]:
              f"GiB usable here ({bound}: {available / GIB:.3g} GiB)")]  # fmt: skip
 
 
+def plot_memory_problems(scans: int, widest: int, targets: int) -> list[tuple[str, str]]:
+    """A plot file whose tracks (the fast tracker's first output width, both engines'
+    records alike), padded scans and truth would not fit in what this process can be given,
+    as one problem, before anything is tracked."""
+    available, bound = memory_available()
+    usable = USABLE_SHARE * available
+    need = scans * (PICTURE_TRACK_SLOTS * BYTES_PER_TRACK_SLOT + widest * BYTES_PER_DETECTION
+                    + targets * BYTES_PER_TARGET_STEP)  # fmt: skip
+    if need <= usable:
+        return []
+    return [("", f"expected a plot file whose tracks fit in memory: {scans:,} scans of up to {widest} detections "
+             f"hold about {need / GIB:.3g} GiB, past the {usable / GIB:.3g} GiB usable here ({bound}: "
+             f"{available / GIB:.3g} GiB)")]  # fmt: skip
+
+
 def _clutter_words(scenario: Scenario) -> str:
     width = _false_alarms_per_scan(scenario)
     return f" padded to {width:,.0f} false alarms each" if width else ""

@@ -35,8 +35,6 @@ from radar_ekf.filters.initialise import two_point
 from radar_ekf.filters.models import measurement_function
 from radar_ekf.geometry import FloatArray
 
-IRF_GATE_FLOOR = 0.5  # a gate below this (never given: the schema's floor) would make q meaningless
-
 
 def target_bounds(truth: PictureTruth, settings: GnnTracker, gate_probability: float) -> tuple[FloatArray, FloatArray]:
     """The position and velocity bounds (T, n) of each target under ``settings`` (module
@@ -52,7 +50,7 @@ def target_bounds(truth: PictureTruth, settings: GnnTracker, gate_probability: f
     start = two_point(t, z, truth.observer_position, settings.R)
     sigmas = np.sqrt(np.diag(settings.R))
     whitened = settings.false_alarm_density * float(np.prod(sigmas))
-    q = information_reduction_factor(whitened, settings.p_detect, max(gate_probability, IRF_GATE_FLOOR))[0]
+    q = information_reduction_factor(whitened, settings.p_detect, gate_probability)[0]
     whole = [(float(t[0]), float(t[-1]))]  # departures at every step: zero, to rounding, on a straight leg
     departures = np.stack([maneuver_departures(t, truth.target_position[:, n], truth.target_velocity[:, n], whole)
                            for n in range(count)])  # fmt: skip

@@ -29,7 +29,7 @@ from radar_ekf.filters.detector import DetectorSettings
 from radar_ekf.filters.gnn_settings import GnnTracker
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.geometry import FloatArray
-from radar_ekf.scenario.picture import PictureRadar, PictureScenario, TrackerEntry
+from radar_ekf.scenario.picture import PictureRadar, PictureScenario, TrackerEntry, false_alarm_density
 from radar_ekf.stats import chi2_quantile
 from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic, ScoreLogic
 
@@ -37,7 +37,6 @@ MAX_CHUNK_RUNS = 50
 CHUNK_BYTES = 100e6  # what a chunk's scans may hold, as a single target's Monte Carlo (about 100 MB)
 BYTES_PER_DETECTION = 4 * 8  # range, bearing, elevation and the label
 MAX_P_DETECT = 1.0 - 1e-6  # a miss's cost is -ln(1 - P_D): finite even where the radar never misses
-FALLBACK_DENSITY = 1e-12  # per m rad^2: the false-alarm density of a radar without clutter
 TRACK_ID_STRIDE = 1_000_000  # the yardstick's track ids: target n's tracks from n * stride
 Progress = typing.Callable[[int, int], None]
 
@@ -45,16 +44,7 @@ Progress = typing.Callable[[int, int], None]
 def tracker_settings(radar: PictureRadar, entry: TrackerEntry) -> GnnTracker:
     """What the tracker is given: its entry's filter, gate and logic, and the radar's noise,
     detection probability and false-alarm density over its surveillance region."""
-    density = FALLBACK_DENSITY
-    coverage = radar.coverage
-    if radar.clutter is not None and coverage is not None and coverage.max_range_m is not None:
-        volume = (
-            coverage.max_range_m
-            * 2.0
-            * math.pi
-            * math.radians(radar.clutter.max_elevation_deg - coverage.min_elevation_deg)
-        )
-        density = max(radar.clutter.per_scan / volume, FALLBACK_DENSITY)
+    density = false_alarm_density(radar)
     R = measurement_noise(radar.sigma_range_m, math.radians(radar.sigma_bearing_deg),
                           math.radians(radar.sigma_elevation_deg))  # fmt: skip
     p_detect = min(radar.p_detect, MAX_P_DETECT)

@@ -97,9 +97,16 @@ def score_plots(tracked: TrackedPlots, truth: PlotTruth) -> PlotScore:
 
 def track_lives(tracked: TrackedPlots) -> dict[int, tuple[int, int, int]]:
     """Each track's (first scan, scan it was confirmed or -1, last scan), by id."""
-    lives: dict[int, tuple[int, int, int]] = {}
-    for ident in np.unique(tracked.track_id[tracked.track_id >= 0]):
-        k, slot = np.nonzero(tracked.track_id == ident)
-        confirmed = k[tracked.status[k, slot] == CONFIRMED]
-        lives[int(ident)] = (int(k[0]), int(confirmed[0]) if confirmed.size else -1, int(k[-1]))
-    return lives
+    k, slot = np.nonzero(tracked.track_id >= 0)
+    ids = tracked.track_id[k, slot]
+    order = np.lexsort((k, ids))  # by id, then by scan
+    ids, scans = ids[order], k[order]
+    confirmed = (tracked.status[k, slot] == CONFIRMED)[order]
+    unique, first = np.unique(ids, return_index=True)
+    if unique.size == 0:
+        return {}
+    last = np.r_[first[1:], ids.size] - 1
+    never = tracked.track_id.shape[0]
+    confirmed_at = np.minimum.reduceat(np.where(confirmed, scans, never), first)
+    return {int(i): (int(scans[a]), int(c) if c < never else -1, int(scans[b]))
+            for i, a, c, b in zip(unique, first, confirmed_at, last, strict=True)}  # fmt: skip

@@ -19,6 +19,7 @@ and ``radar-ekf compare`` runs its ``trackers:`` (experiments/picture_compare.py
 from __future__ import annotations
 
 import copy
+import math
 import typing
 from pathlib import Path
 from typing import Any, Literal
@@ -184,8 +185,8 @@ def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
     if picture.observer.gps_sigma_m > 0.0:
         problems.append(("observer.gps_sigma_m", "expected 0 in a picture: its trackers do not model the "
                          "observer's GPS error yet"))  # fmt: skip
-    problems += tracker_problems(picture.trackers)
     problems += clutter_problems(radar)
+    problems += tracker_problems(picture.trackers, radar)
     if radar.clutter is not None:
         expected = radar.clutter.per_scan + len(picture.targets)
         if expected > MAX_DETECTIONS_PER_SCAN:
@@ -194,17 +195,50 @@ def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
     return problems
 
 
-def tracker_problems(trackers: typing.Sequence[TrackerEntry]) -> list[tuple[str, str]]:
-    """An M of N with M > N, and two trackers of one name."""
+FALLBACK_DENSITY = 1e-12  # per m rad^2: the false-alarm density a tracker is given by a radar without clutter
+
+
+def false_alarm_density(radar: PictureRadar) -> float:
+    """beta_FA, the false alarms per m rad^2 of (range, bearing, elevation) that the trackers'
+    costs and track score weigh detections against: the clutter's mean a scan over the
+    surveillance region's volume (``max_range_m`` x 2 pi x the elevation span, in m rad^2), or
+    :data:`FALLBACK_DENSITY` without clutter."""
+    coverage = radar.coverage
+    if radar.clutter is None or coverage is None or coverage.max_range_m is None:
+        return FALLBACK_DENSITY
+    span = math.radians(radar.clutter.max_elevation_deg - coverage.min_elevation_deg)
+    return max(radar.clutter.per_scan / (coverage.max_range_m * 2.0 * math.pi * span), FALLBACK_DENSITY)
+
+
+def tracker_problems(trackers: typing.Sequence[TrackerEntry], radar: PictureRadar) -> list[tuple[str, str]]:
+    """An M of N with M > N, two trackers of one name, and a track score that could not
+    work: without clutter (its false-alarm density would be the fallback's, and every pair a
+    confirmed track), or with a new-target density that confirms a lone detection."""
     problems = []
     names = [entry.name for entry in trackers]
     for i, entry in enumerate(trackers):
+        if entry.logic == "score":
+            problems += _score_problems(f"trackers[{i}]", entry, radar)
         if entry.confirm.hits > entry.confirm.scans:
             problems.append((f"trackers[{i}].confirm.hits", f"expected at most confirm.scans = "
                              f"{entry.confirm.scans} (M of N), got {entry.confirm.hits}"))  # fmt: skip
         if names.index(entry.name) != i:
             problems.append((f"trackers[{i}].name", f"expected a name no other tracker has, got {entry.name!r}"))
     return problems
+
+
+def _score_problems(here: str, entry: TrackerEntry, radar: PictureRadar) -> list[tuple[str, str]]:
+    if radar.clutter is None or radar.clutter.per_scan <= 0.0:
+        return [(f"{here}.logic", "expected radar.clutter: {per_scan: N > 0} with logic: score, whose score weighs "
+                 "each detection against the false-alarm density")]  # fmt: skip
+    if clutter_problems(radar):
+        return []  # the region's own problem says it; the density needs the region
+    score = entry.score
+    most = false_alarm_density(radar) * (1.0 - score.true_deletion) / score.false_confirmation
+    if score.new_target_density >= most:
+        return [(f"{here}.score.new_target_density", f"expected below {most:.4g} per m rad^2 (beta_FA (1 - P_TM) / "
+                 f"P_FC), or a lone detection would confirm a track, got {score.new_target_density:g}")]  # fmt: skip
+    return []
 
 
 def clutter_problems(radar: PictureRadar) -> list[tuple[str, str]]:
@@ -237,7 +271,7 @@ def load_plot_track_config(path: Path) -> PlotTrackConfig:
     except ValidationError as exc:
         errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
         raise InputError(source, *pydantic_problem(errors[0], PlotTrackConfig)) from None
-    problems = tracker_problems(config.trackers) + clutter_problems(config.radar)
+    problems = clutter_problems(config.radar) + tracker_problems(config.trackers, config.radar)
     if problems:
         raise InputError(source, *problems[0])
     if not config.name:

@@ -11,7 +11,9 @@ detection, empty for a false alarm. The column is there for scoring; a tracker n
 measurement file (no per-row sigma and no ``target`` column: a picture's tracker takes its
 noise from the config); a ``truth`` column, when there, is skipped unread, so a file with it
 and one without it are tracked alike. A scan may hold up to ``MAX_DETECTIONS_PER_SCAN``
-detections; times never decrease.
+detections; times never decrease, and scans are at least 1 ms apart (a scan is the rows of one
+time, so a file with a time of its own for every plot is refused rather than tracked a
+millisecond at a time); ranges are at least 1 m.
 
 Truth CSV: one row per target and scan of its life: ``t``, ``target`` (its name), its position
 ``tgt_x_m, tgt_y_m, tgt_z_m`` and velocity ``tgt_vx_mps, tgt_vy_mps, tgt_vz_mps`` in the local
@@ -52,7 +54,9 @@ TRUTH_COLUMN = "truth"
 PLOT_COLUMNS = ("t", *MEASURED, *LOCAL, *GEODETIC, TRUTH_COLUMN)
 TRUTH_STATE = ("tgt_x_m", "tgt_y_m", "tgt_z_m", "tgt_vx_mps", "tgt_vy_mps", "tgt_vz_mps")
 TRUTH_COLUMNS = ("t", "target", *TRUTH_STATE, "seen", *LOCAL)
-MAX_TRUTH_CELLS = 20_000_000  # scans x targets of a truth file's arrays: about 1.1 GB of float64 and flags
+MAX_TRUTH_CELLS = 5_000_000  # scans x targets of a truth file's arrays: about 250 MB of float64 and flags
+MIN_SCAN_INTERVAL_S = 1e-3  # a scan is the rows of one time: scans closer than this are one radar's plots apart
+MIN_PLOT_RANGE_M = 1.0  # a detection nearer than this is no aircraft's (and its speed ball's volume underflows)
 MAX_TRUTH_TARGETS = 200  # as a picture's targets (scenario/picture.MAX_TARGETS)
 TARGET_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
@@ -75,6 +79,18 @@ def read_plots(path: Path, origin: Origin | None, config_source: str = "the conf
     starts, ends = scan_bounds(read.source, read.t, read.z, read.observer, read.sigmas, read.rows)
     if starts.size < 2:
         raise InputError(read.source, "", f"expected at least two scans (times) to start a track, got {starts.size}")
+    scan_t = read.t[starts]
+    close = np.flatnonzero(np.diff(scan_t) < MIN_SCAN_INTERVAL_S)
+    if close.size:
+        k = int(close[0]) + 1
+        raise InputError(read.source, f"row {read.rows[int(starts[k])]}, column t", f"expected scans at least "
+                         f"{MIN_SCAN_INTERVAL_S:g} s apart (a scan is the rows of one time), got t = {scan_t[k]!r} "
+                         f"s after {scan_t[k - 1]!r} s")  # fmt: skip
+    near = np.flatnonzero(read.z[:, 0] < MIN_PLOT_RANGE_M)
+    if near.size:
+        row = read.rows[int(near[0])]
+        raise InputError(read.source, f"row {row}, column range_m", f"expected a range of at least "
+                         f"{MIN_PLOT_RANGE_M:g} m, got {read.z[int(near[0]), 0]:g}")  # fmt: skip
     detected = np.isfinite(read.z[:, 0])
     counts = np.add.reduceat(detected.astype(np.int64), starts)
     scans = np.full((starts.size, int(counts.max()), 3), np.nan)

@@ -38,7 +38,8 @@ an unknown velocity as a uniform prior over the feasible ones),
     L(2) = ln(beta_NT / beta_FA) + ln(P_D / (beta_FA V)),   V = (4/3) pi (v_max dt)^3 / (r^2 cos e)
 
 ``V`` the ball's volume in measurement space (m rad^2; ``dV = r^2 cos e dr db de``) at the
-second detection's range ``r`` and elevation ``e``.
+second detection's range ``r`` and elevation ``e``. Wald's test applies to it as to any score:
+confirmed at once past the upper threshold, no track at all at or below the lower one.
 
 Either logic may also delete a track whose position has become too uncertain to be worth a
 track: ``sqrt(trace P_pos)`` above a stated size (Blackman and Popoli, sec. 6.2.5), a track
@@ -117,10 +118,6 @@ class ScoreLogic:
     def miss_increment(self) -> float:
         return math.log(1.0 - self.p_detect)
 
-    def detection_increment(self, nis: float, log_det_s: float) -> float:
-        """``ln(P_D / ((2 pi)^(M/2) beta_FA sqrt|S|)) - d^2 / 2``, ``log_det_s = ln |S|``."""
-        return score_increment(nis, log_det_s, self.p_detect, self.false_alarm_density)
-
 
 def score_increment(nis: float, log_det_s: float, p_detect: float, false_alarm_density: float) -> float:
     """A detection's change of the track score (module docstring), from its NIS ``d^2`` and
@@ -196,9 +193,12 @@ def two_point_score(initial_score: float, p_detect: float, false_alarm_density: 
     return initial_score + math.log(p_detect / (false_alarm_density * volume))
 
 
-def start_score(initial_score: float, confirm_threshold: float) -> tuple[int, float, float]:
+def start_score(initial_score: float, confirm_threshold: float, delete_threshold: float) -> tuple[int, float, float]:
     """A two-point start's ``(status, score, best)`` from its score ``L(2)``: confirmed at once
-    if it passes the upper threshold."""
+    if it passes the upper threshold, deleted at once (the pair starts no track) at or below
+    the lower one."""
     if initial_score >= confirm_threshold:
         return CONFIRMED, initial_score, initial_score
+    if initial_score <= delete_threshold:
+        return DELETED, initial_score, -math.inf
     return TENTATIVE, initial_score, -math.inf

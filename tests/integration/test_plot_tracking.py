@@ -132,8 +132,13 @@ HEADER = "t,range_m,bearing_deg,elevation_deg,obs_x_m,obs_y_m,obs_z_m\n"
          "row 1, column sigma_range_m: unknown column"),
         (HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n", ["--report", "r.jsonl"],
          "trackers: expected one target's filter for --report"),
+        (HEADER + "0,1000,10,1,0,0,0\n0.0001,1000,10,1,0,0,0\n", [],
+         "row 3, column t: expected scans at least 0.001 s apart"),
+        (HEADER + "0,1000,10,1,0,0,0\n4,0.5,10,1,0,0,0\n", [],
+         "row 3, column range_m: expected a range of at least 1 m"),
     ],
-    ids=["back-in-time", "crowded-scan", "one-scan", "unknown-tracker", "yardstick", "sigma-column", "report"],
+    ids=["back-in-time", "crowded-scan", "one-scan", "unknown-tracker", "yardstick", "sigma-column", "report",
+         "scans-too-close", "range-too-near"],
 )  # fmt: skip
 def test_a_bad_plot_file_or_option_is_one_line(tmp_path: Path, plots: str, extra: list[str], expected: str) -> None:
     source = _write(tmp_path / "plots.csv", plots)
@@ -228,3 +233,49 @@ def test_hostile_plot_and_truth_files_are_one_line(tmp_path: Path) -> None:
         code, _, stderr = invoke("track", str(files[0]), "--config", str(CROSSING), "--out", str(out), *truth)
         assert code == 2 and stderr.count("\n") == 1 and needle in stderr, (files, stderr)
         assert not out.exists()
+
+
+def test_a_track_score_that_could_not_work_is_refused(tmp_path: Path) -> None:
+    """logic: score without clutter (every pair would be confirmed: the false-alarm density
+    would be the fallback's) and a new-target density that confirms a lone detection are one
+    line each, in a plot-track config and in a picture alike."""
+    picture = yaml.safe_load(CROSSING.read_text())
+    plots = _write(tmp_path / "plots.csv", HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n")
+    clear = {"radar": {**picture["radar"], "clutter": None}, "trackers": [{"name": "s", "logic": "score"}]}
+    crowded = {"radar": picture["radar"], "trackers": [{"name": "s", "logic": "score",
+                                                         "score": {"new_target_density": 1.0}}]}  # fmt: skip
+    for config, expected in ((clear, "trackers[0].logic: expected radar.clutter"),
+                             (crowded, "trackers[0].score.new_target_density: expected below")):  # fmt: skip
+        path = _write(tmp_path / "config.yaml", yaml.safe_dump(config))
+        code, _, stderr = invoke("track", str(plots), "--config", str(path), "--out", str(tmp_path / "out"))
+        assert code == 2 and stderr.count("\n") == 1 and expected in stderr, stderr
+        picture_file = _write(tmp_path / "picture.yaml", yaml.safe_dump({**picture, **config}))
+        code, _, stderr = invoke("validate", str(picture_file))
+        assert code == 2 and expected in stderr, stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_plot_file_past_the_memory_here_is_one_line(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    from radar_ekf.experiments import memory
+
+    monkeypatch.setattr(memory, "memory_available", lambda: (1e4, "a test's limit"))
+    plots = _write(tmp_path / "plots.csv", HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n")
+    code, _, stderr = invoke("track", str(plots), "--config", str(CROSSING), "--out", str(tmp_path / "out"))
+    assert code == 2 and stderr.count("\n") == 1 and "expected a plot file whose tracks fit in memory" in stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_track_lives_are_each_tracks_first_confirmed_and_last_scan(plot_files) -> None:  # type: ignore[no-untyped-def]
+    """experiments/plot_tracking.track_lives (vectorised) against a loop over each track id."""
+    from radar_ekf.experiments.plot_tracking import track_lives, track_plots
+    from radar_ekf.scenario.picture import load_plot_track_config
+    from radar_ekf.sensor.plot_files import read_plots
+
+    config = load_plot_track_config(CROSSING)
+    tracked = track_plots(config, read_plots(plot_files[1], None), config.trackers[0])
+    expected = {}
+    for ident in np.unique(tracked.track_id[tracked.track_id >= 0]):
+        k, slot = np.nonzero(tracked.track_id == ident)
+        confirmed = k[tracked.status[k, slot] == CONFIRMED]
+        expected[int(ident)] = (int(k[0]), int(confirmed[0]) if confirmed.size else -1, int(k[-1]))
+    assert track_lives(tracked) == expected and len(expected) > 10

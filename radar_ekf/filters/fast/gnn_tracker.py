@@ -237,7 +237,10 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                     second = z[free_at[b]]
                     started = two_point_score(score_settings[INITIAL], p_detect, beta, max_speed, dt, second[0],
                                               second[2])  # fmt: skip
-                    status[live], score[live], best[live] = start_score(started, score_settings[CONFIRM_AT])
+                    status[live], score[live], best[live] = start_score(started, score_settings[CONFIRM_AT],
+                                                                        score_settings[DELETE_AT])  # fmt: skip
+                    if status[live] == logic.DELETED:
+                        continue  # a start the score deletes at once is no track (the reference engine's rule)
                 next_id += 1
                 live += 1
         previous_count = 0

@@ -174,8 +174,10 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                 obs = np.stack((observer[k - 1], observer[k]))
                 start = two_point(np.array([t[k - 1], t[k]]), two, obs, R)
                 ekf = make_ekf(start.x0[0], start.P0[0], R, None)
-                live.append(_started(next_id, ekf, logic, settings, float(t[k] - t[k - 1]), z[free[b]]))
-                next_id += 1
+                started = _started(next_id, ekf, logic, settings, float(t[k] - t[k - 1]), z[free[b]])
+                if started.status != DELETED:  # a start the score deletes at once is no track
+                    live.append(started)
+                    next_id += 1
         previous = current[leftover]
         previous_z = z[free[leftover]]
         records.append([(track.ident, track.status, track.ekf.x[:, 0].copy(), np.sqrt(np.diag(track.ekf.P)))
@@ -201,5 +203,5 @@ def _started(ident: int, ekf: ExtendedKalmanFilter, logic: HistoryLogic | ScoreL
         return _Track(ident, ekf, status, hits, scans, misses, detector=detector)
     score = two_point_score(logic.initial_score, logic.p_detect, logic.false_alarm_density, settings.max_speed_mps,
                             dt, float(second[0]), float(second[2]))  # fmt: skip
-    status, score, best = start_score(score, logic.confirm_threshold)
+    status, score, best = start_score(score, logic.confirm_threshold, logic.delete_threshold)
     return _Track(ident, ekf, status, score=score, best=best, detector=detector)

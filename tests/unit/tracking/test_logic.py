@@ -161,9 +161,10 @@ def test_a_two_point_starts_volume_is_the_speed_balls_in_measurement_space() -> 
     assert abs(share * box - volume) <= 4.0 * error
 
 
-def test_a_two_point_start_is_confirmed_at_once_only_past_the_threshold() -> None:
-    assert start_score(9.5, 9.2) == (CONFIRMED, 9.5, 9.5)
-    assert start_score(1.0, 9.2) == (TENTATIVE, 1.0, -math.inf)
+def test_a_two_point_start_is_confirmed_or_deleted_at_once_only_past_a_threshold() -> None:
+    assert start_score(9.5, 9.2, -6.9) == (CONFIRMED, 9.5, 9.5)
+    assert start_score(1.0, 9.2, -6.9) == (TENTATIVE, 1.0, -math.inf)
+    assert start_score(-7.0, 9.2, -6.9) == (DELETED, -7.0, -math.inf)
     compiled = njit(two_point_score)
     assert compiled(-9.0, 0.9, 7.8e-5, 400.0, 4.0, 6e4, 0.1) == pytest.approx(
         two_point_score(-9.0, 0.9, 7.8e-5, 400.0, 4.0, 6e4, 0.1), rel=1e-14
