@@ -79,11 +79,13 @@ radar:
     per_scan: 20            # over the whole region: range 0-120 km, every bearing, 0.5-20 deg
     max_elevation_deg: 20
 
-trackers:                   # the same CV filter and gate; two track logics and the yardstick
+trackers:                   # the same gate; two track logics, two motion models and the yardstick
   - name: gnn               # M of N: confirmed at 3 hits of 4 scans, deleted after 3 misses in a row
     confirm: {hits: 3, scans: 4}
     delete_misses: 3
   - name: gnn-score         # the sequential track score (docs/many-targets.md): P_FC 1e-4, P_TM 1e-3
     logic: score
+  - name: gnn-ct            # M of N, each track a coordinated-turn EKF (omega in its state)
+    motion: ct
   - name: true-association  # each target's own detections: what association costs
     association: truth

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from radar_ekf.filters.base import TurnModel
 from radar_ekf.filters.detector import DetectorSettings
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.logic import HistoryLogic, ScoreLogic
@@ -33,6 +34,7 @@ class GnnTracker:
     max_tracks: int = 200  # live tracks at once; a pair past it starts none (counted)
     delete_sigma_m: float = math.inf  # sqrt(trace P_pos) past which any track is deleted
     detector: DetectorSettings | None = None  # each track's Q policy; None: Q fixed
+    turn: TurnModel | None = None  # each track's CT model (omega in the state); None: CV
 
     def __post_init__(self) -> None:
         # every track's miss column must be finite (0 < P_D < 1), so an assignment always exists

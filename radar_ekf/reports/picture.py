@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from radar_ekf.evaluation.picture import false_tracks_per_hour
+from radar_ekf.experiments.filter_choice import turn_model
 from radar_ekf.experiments.picture_compare import PictureComparison, TrackerSummary
 from radar_ekf.files.atomic import staged_directory, write_text_atomic
 from radar_ekf.reports.common import compare_head, library_versions
@@ -103,6 +104,21 @@ def gospa_table(result: PictureComparison) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def filter_words(entry: TrackerEntry) -> str:
+    """A track's filter in a few words: its motion model, process noise and Q policy."""
+    words = f"CV EKF, sigma_w {entry.sigma_w_mps2:g} m/s^2"
+    turn = turn_model(entry, entry.motion)
+    if turn is not None:
+        noise, prior = math.degrees(turn.turn_rate_noise), math.degrees(turn.initial_turn_rate_sigma)
+        words = (f"CT EKF, sigma_w {entry.sigma_w_mps2:g} m/s^2, turn-rate noise {noise:g} deg/s^2, omega's prior "
+                 f"{prior:g} deg/s")  # fmt: skip
+    if entry.q_policy == "chi2_window":
+        words += f", Q x{entry.q_factor:g} on a chi-square window (L {entry.window}, alpha {entry.alpha:g})"
+    elif entry.q_policy == "fading_memory":
+        words += f", Q x{entry.q_factor:g} on a fading-memory sum (rho {entry.rho:g}, alpha {entry.alpha:g})"
+    return words
+
+
 def logic_words(entry: TrackerEntry) -> str:
     """A tracker's track logic in a few words, as its entry sets it."""
     if entry.logic == "history":
@@ -122,8 +138,8 @@ def _tracker_lines(result: PictureComparison) -> list[str]:
     for entry in result.picture.trackers:
         association = ("global nearest neighbour" if entry.association == "gnn" else
                        "each target's own detections (the yardstick)")  # fmt: skip
-        lines.append(f"| `{entry.name}` | {association} | {logic_words(entry)} | CV EKF, sigma_w "
-                     f"{entry.sigma_w_mps2:g} m/s^2, gate P {entry.gate_probability:g} |")  # fmt: skip
+        lines.append(f"| `{entry.name}` | {association} | {logic_words(entry)} | {filter_words(entry)}, gate P "
+                     f"{entry.gate_probability:g} |")  # fmt: skip
     return lines
 
 

@@ -19,7 +19,7 @@ from radar_ekf.evaluation.picture import false_tracks_per_hour
 from radar_ekf.experiments.plot_tracking import PlotScore, TrackedPlots, track_lives
 from radar_ekf.files.atomic import staged_directory, write_text_atomic
 from radar_ekf.reports.common import library_versions
-from radar_ekf.reports.picture import logic_words
+from radar_ekf.reports.picture import filter_words, logic_words
 from radar_ekf.tracking.logic import CONFIRMED, TENTATIVE
 from radar_ekf.version import __version__
 
@@ -72,8 +72,8 @@ def track_markdown(tracked: TrackedPlots, score: PlotScore | None, sources: dict
         f"# {config.name}: tracking `{sources['plots']}` with `{entry.name}`", "",
         f"{steps} scans over {_duration(tracked):g} s, {int(plots.counts.sum())} detections "
         f"({plots.counts.mean():.1f} a scan, at most {int(plots.counts.max())}), none labelled for the tracker; "
-        f"global nearest neighbour in the {tracked.engine} engine, each track a CV EKF (sigma_w "
-        f"{entry.sigma_w_mps2:g} m/s^2), gate P {entry.gate_probability:g}, two-point starts within "
+        f"global nearest neighbour in the {tracked.engine} engine, each track a {filter_words(entry)}, gate P "
+        f"{entry.gate_probability:g}, two-point starts within "
         f"{entry.max_speed_mps:g} m/s; {logic}.", "",
         "## Tracks", "",
         "| started | confirmed | deleted before the last scan | live at the last scan | confirmed and live at the "

@@ -30,6 +30,7 @@ from radar_ekf.errors import InputError
 from radar_ekf.scenario import random_fields
 from radar_ekf.scenario.clutter import MAX_DETECTIONS_PER_SCAN
 from radar_ekf.scenario.fields import SchemaVersion, StrictModel, name_from_stem
+from radar_ekf.scenario.filter_entries import Motion, TurnSettings
 from radar_ekf.scenario.overrides import apply_overrides
 from radar_ekf.scenario.problems import mover_problems, pydantic_problem, sample_count_problems
 from radar_ekf.scenario.schema import SCHEMA_VERSION, Observer, Origin, Radar, Target
@@ -79,10 +80,11 @@ class ScoreSettings(StrictModel):
     score_drop: float = Field(default=10.0, gt=0.0, le=1e4, description="a confirmed track's fall below its best")
 
 
-class TrackerEntry(StrictModel):
+class TrackerEntry(TurnSettings):
     """One tracker of a picture: global nearest neighbour (``gnn``), or the yardstick handed
-    each target's own detections (``truth``), with its filter (a CV EKF whose Q is fixed or
-    raised by a manoeuvre detector per track, as ``filters:`` entries' ``q_policy``), gate and
+    each target's own detections (``truth``), with its filter (an EKF per track, CV or CT as
+    ``filters:`` entries' ``motion`` and turn settings, whose Q is fixed or raised by a
+    manoeuvre detector per track, as their ``q_policy``), gate and
     track logic: M of N
     (``logic: history``, ``confirm`` and ``delete_misses``) or the track score (``logic:
     score``, ``score``), and either may delete a track whose position sigma passes
@@ -91,6 +93,7 @@ class TrackerEntry(StrictModel):
     name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
     association: Literal["gnn", "truth"] = "gnn"
     sigma_w_mps2: float = Field(default=2.0, gt=0.0, le=1e4, description="each track's CV process noise")
+    motion: Motion = Field(default="cv", description="each track's model: cv, or ct (coordinated turn)")
     gate_probability: float = Field(default=0.999, gt=0.5, lt=1.0, description="the NIS gate, chi2_3 quantile")
     q_policy: Literal["fixed", "chi2_window", "fading_memory"] = Field(
         default="fixed", description="each track's Q: fixed, or raised by its manoeuvre detector"

@@ -20,9 +20,17 @@ from radar_ekf.filters.base import NIS_IMPLAUSIBLE
 from radar_ekf.filters.detector import FADING
 from radar_ekf.filters.fast.gnn import assigned_detections, gnn_costs
 from radar_ekf.filters.fast.linalg import quadratic3
-from radar_ekf.filters.fast.steps import detector_push, innovation, predict, process_noise_into, update
+from radar_ekf.filters.fast.steps import (
+    ct_predict,
+    ct_process_noise_into,
+    detector_push,
+    innovation,
+    predict,
+    process_noise_into,
+    update,
+)
 from radar_ekf.filters.gnn_settings import GnnTracker
-from radar_ekf.filters.models import DIM_X, DIM_Z
+from radar_ekf.filters.models import DIM_CT, DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking import initiation, logic
 from radar_ekf.tracking.gnn import MISSED
@@ -82,7 +90,8 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
               sigma_w: float, gate: float, p_detect: float, beta: float, logic_code: int, confirm_hits: int,
               confirm_scans: int, delete_misses: int, score_settings: FloatArray, delete_sigma: float,
               max_speed: float, max_tracks: int, adapt: bool, fading: bool, window: int, threshold: float,
-              q_factor: float, rho: float, out_ids: np.ndarray, out_status: np.ndarray, out_state: FloatArray,
+              q_factor: float, rho: float, turn: bool, turn_rate_noise: float, initial_turn_sigma: float,
+              out_ids: np.ndarray, out_status: np.ndarray, out_state: FloatArray,
               out_sigma: FloatArray) -> tuple[int, int]:  # fmt: skip
     """One run tracked into ``out_ids`` / ``out_status`` (T, W), ``out_state`` and
     ``out_sigma`` (T, W, 6; the covariance's diagonal's square roots), the first W live tracks
@@ -92,10 +101,13 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     ``score_settings`` (INITIAL, CONFIRM_AT, DELETE_AT, DROP, MISS). With ``adapt``, each
     track's NIS values go into its own detector (steps.detector_push: the sliding window of
     ``window`` values, or the fading sum with ``rho``, against ``threshold``) and its Q is
-    ``q_factor`` times the base while it is declared manoeuvring."""
+    ``q_factor`` times the base while it is declared manoeuvring. With ``turn``, each track is
+    the CT model's (steps.ct_predict: omega the seventh state, its random walk
+    ``turn_rate_noise``, its prior ``initial_turn_sigma`` around 0 at the start)."""
     steps, width = scans.shape[0], scans.shape[1]
-    xs = np.empty((max_tracks, DIM_X))
-    Ps = np.empty((max_tracks, DIM_X, DIM_X))
+    n_x = DIM_CT if turn else DIM_X
+    xs = np.empty((max_tracks, n_x))
+    Ps = np.empty((max_tracks, n_x, n_x))
     ident = np.empty(max_tracks, dtype=np.int64)
     status = np.empty(max_tracks, dtype=np.int64)
     hits = np.empty(max_tracks, dtype=np.int64)
@@ -107,14 +119,15 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     detector_state = np.zeros((max_tracks, 2))
     manoeuvring = np.zeros(max_tracks, dtype=np.bool_)
     q_scale = np.ones(max_tracks)
-    x_prior, shift, y = np.empty(DIM_X), np.empty(3), np.empty(DIM_Z)
-    tmp, Q, IKH = np.empty((DIM_X, DIM_X)), np.empty((DIM_X, DIM_X)), np.zeros((DIM_X, DIM_X))
-    H, PHT = np.zeros((DIM_Z, DIM_X)), np.empty((DIM_X, DIM_Z))
+    x_prior, shift, y = np.empty(n_x), np.empty(3), np.empty(DIM_Z)
+    tmp, Q, IKH = np.empty((n_x, n_x)), np.zeros((n_x, n_x)), np.zeros((n_x, n_x))
+    F = np.zeros((n_x, n_x))
+    H, PHT = np.zeros((DIM_Z, n_x)), np.empty((n_x, DIM_Z))
     S, SI, R_k = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
-    K, KR = np.empty((DIM_X, DIM_Z)), np.empty((DIM_X, DIM_Z))
-    chol, scratch, zero = np.zeros((DIM_X, DIM_X)), np.empty(DIM_X), np.zeros(DIM_X)
+    K, KR = np.empty((n_x, DIM_Z)), np.empty((n_x, DIM_Z))
+    chol, scratch, zero = np.zeros((n_x, n_x)), np.empty(n_x), np.zeros(n_x)
     no_sigma = np.full(3, np.nan)
-    x_new = np.empty(DIM_X)
+    x_new = np.empty(n_x)
     jac = np.empty((3, 3))
     previous_z = np.empty((width + 1, 3))
     previous_count = 0
@@ -124,18 +137,24 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
         z = scans[k, :count]
         if k > 0:
             dt = t[k] - t[k - 1]
-            process_noise_into(Q, dt, sigma_w)
+            if turn:
+                ct_process_noise_into(Q, dt, sigma_w, turn_rate_noise)
+            else:
+                process_noise_into(Q, dt, sigma_w)
             for c in range(3):
                 shift[c] = observer[k, c] - observer[k - 1, c]
             for i in range(live):
-                predict(xs[i], Ps[i], Q, q_scale[i], dt, shift, x_prior, tmp)
-                for c in range(DIM_X):
+                if turn:
+                    ct_predict(xs[i], Ps[i], Q, q_scale[i], dt, shift, x_prior, F, tmp)
+                else:
+                    predict(xs[i], Ps[i], Q, q_scale[i], dt, shift, x_prior, tmp)
+                for c in range(n_x):
                     xs[i, c] = x_prior[c]
         d2 = np.empty((live, count))
         log_det_s = np.empty(live)
         for i in range(live):
             for j in range(count):
-                det = innovation(xs[i], Ps[i], z[j], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, DIM_X)
+                det = innovation(xs[i], Ps[i], z[j], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, n_x)
                 d2[i, j] = quadratic3(SI, y) if det > 0.0 else np.inf
                 log_det_s[i] = math.log(det) if det > 0.0 else np.inf
             if count == 0:
@@ -147,13 +166,13 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
         for i in range(live):
             hit = taken[i] != MISSED
             if hit:
-                det = innovation(xs[i], Ps[i], z[taken[i]], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, DIM_X)
+                det = innovation(xs[i], Ps[i], z[taken[i]], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, n_x)
                 failed = not (det > 0.0 and np.isfinite(det))
                 if not failed:
                     nis = quadratic3(SI, y)
                     failed = update(xs[i], Ps[i], x_new, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero,
-                                    DIM_X) != 0 or not nis <= NIS_IMPLAUSIBLE  # fmt: skip
-                    for c in range(DIM_X):
+                                    n_x) != 0 or not nis <= NIS_IMPLAUSIBLE  # fmt: skip
+                    for c in range(n_x):
                         xs[i, c] = x_new[c]
                 if failed:
                     status[i] = logic.DELETED
@@ -216,6 +235,12 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                     capped += 1
                     continue
                 dt = t[k] - t[k - 1]
+                for c in range(n_x):  # a CT track's omega: 0, uncorrelated, its prior's variance
+                    xs[live, c] = 0.0
+                    for d in range(n_x):
+                        Ps[live, c, d] = 0.0
+                if turn:
+                    Ps[live, DIM_X, DIM_X] = initial_turn_sigma * initial_turn_sigma
                 _cartesian(previous_z[a], R, r_first, jac)
                 _cartesian(z[free_at[b]], R, r_second, jac)
                 _covariance(previous_z[a], R, jac, c_first)
@@ -271,6 +296,7 @@ def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, obs
     q_factor = detector.q_factor if detector is not None else 1.0
     rho = detector.rho if detector is not None else 0.0
     fading = detector is not None and detector.kind == FADING
+    turn = settings.turn
     if isinstance(logic_, HistoryLogic):
         code, history, scores = LOGIC_CODES[logic.HISTORY], logic_, np.zeros(5)
     else:
@@ -288,7 +314,8 @@ def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, obs
             np.ascontiguousarray(settings.R, dtype=float), settings.sigma_w_mps2, settings.gate, settings.p_detect,
             settings.false_alarm_density, code, history.confirm_hits, history.confirm_scans, history.delete_misses,
             scores, settings.delete_sigma_m, settings.max_speed_mps, settings.max_tracks, adapt, fading, window,
-            threshold, q_factor, rho, ids, status, state, sigma,
+            threshold, q_factor, rho, turn is not None, turn.turn_rate_noise if turn is not None else 0.0,
+            turn.initial_turn_rate_sigma if turn is not None else 0.0, ids, status, state, sigma,
         )  # fmt: skip
         if widest <= width:
             return ids[:, :widest], status[:, :widest], state[:, :widest], sigma[:, :widest], capped

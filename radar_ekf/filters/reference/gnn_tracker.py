@@ -1,5 +1,6 @@
 """The reference engine's tracker of a picture of many targets: global nearest neighbour over
-one filterpy EKF per track (the CV model of MODEL.md, our HJacobian/Hx and wrapped residual),
+one filterpy EKF per track (the CV model of MODEL.md, or its CT model with omega in the state:
+reference/ekf.py's TurningEKF; our HJacobian/Hx and wrapped residual),
 started by two-point initiation and confirmed and deleted by its track logic (M of N, or the
 score's sequential test; tracking/logic.py), or deleted when its position's uncertainty passes
 the stated size.
@@ -37,10 +38,8 @@ from radar_ekf.filters.models import (
     measurement_function,
     measurement_jacobian,
     measurement_residual,
-    process_noise,
-    transition_matrix,
 )
-from radar_ekf.filters.reference.ekf import make_ekf
+from radar_ekf.filters.reference.ekf import base_process_noise, make_ekf, set_transition
 from radar_ekf.filters.reference.update import update_with
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.gnn import MISSED, assigned_detections, gnn_costs, unassigned
@@ -116,16 +115,17 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
         z = scans[k, : int(counts[k])]
         if k > 0:
             dt = float(t[k] - t[k - 1])
-            F, Q = transition_matrix(dt), process_noise(dt, settings.sigma_w_mps2)
+            Q = base_process_noise(dt, settings.sigma_w_mps2, settings.turn)
             for track in live:
-                track.ekf.F, track.ekf.Q = F, track.q_scale * Q
+                set_transition(track.ekf, dt, settings.turn)  # Phi(dt), or the CT Jacobian at the track's state
+                track.ekf.Q = track.q_scale * Q
                 track.ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
         d2 = np.empty((len(live), z.shape[0]))
         log_det_s = np.empty(len(live))
         for i, track in enumerate(live):
-            x = track.ekf.x[:, 0]
+            x = track.ekf.x[:DIM_X, 0]  # a CT track's omega does not enter h, so H P H^T is that of [v, r]
             H = measurement_jacobian(x)
-            S = H @ track.ekf.P @ H.T + R
+            S = H @ track.ekf.P[:DIM_X, :DIM_X] @ H.T + R
             log_det_s[i] = float(np.linalg.slogdet(S)[1])
             predicted = measurement_function(x)
             for j in range(z.shape[0]):
@@ -154,7 +154,7 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                     track.status, track.score, track.best, increment,
                     logic.confirm_threshold, logic.delete_threshold, logic.score_drop,
                 )  # fmt: skip
-            if not np.trace(track.ekf.P[3:, 3:]) <= settings.delete_sigma_m**2:
+            if not np.trace(track.ekf.P[3:DIM_X, 3:DIM_X]) <= settings.delete_sigma_m**2:
                 track.status = DELETED  # too uncertain to be worth a track (tracking/logic.py)
         live = [track for track in live if track.status != DELETED]
         free = unassigned(taken, z.shape[0])
@@ -173,15 +173,15 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                 two = np.stack((previous_z[a], z[free[b]]))[None]
                 obs = np.stack((observer[k - 1], observer[k]))
                 start = two_point(np.array([t[k - 1], t[k]]), two, obs, R)
-                ekf = make_ekf(start.x0[0], start.P0[0], R, None)
+                ekf = make_ekf(start.x0[0], start.P0[0], R, settings.turn)
                 started = _started(next_id, ekf, logic, settings, float(t[k] - t[k - 1]), z[free[b]])
                 if started.status != DELETED:  # a start the score deletes at once is no track
                     live.append(started)
                     next_id += 1
         previous = current[leftover]
         previous_z = z[free[leftover]]
-        records.append([(track.ident, track.status, track.ekf.x[:, 0].copy(), np.sqrt(np.diag(track.ekf.P)))
-                        for track in live])  # fmt: skip
+        records.append([(track.ident, track.status, track.ekf.x[:DIM_X, 0].copy(),
+                         np.sqrt(np.diag(track.ekf.P)[:DIM_X])) for track in live])  # fmt: skip
     width = max((len(r) for r in records), default=0)
     ids = np.full((t.size, width), EMPTY, dtype=np.int64)
     status = np.full((t.size, width), EMPTY, dtype=np.int64)

@@ -154,8 +154,9 @@ def test_scans_without_a_detection_start_nothing_in_either_engine() -> None:
         TrackerEntry(name="small-sigma", delete_sigma_m=400.0),  # deletes tracks as they coast through misses
         TrackerEntry(name="chi2", q_policy="chi2_window"),  # each track's Q raised by its own detector
         TrackerEntry(name="fading", q_policy="fading_memory", logic="score"),
+        TrackerEntry(name="ct", motion="ct"),  # each track a coordinated-turn EKF, omega in its state
     ],
-    ids=["score", "delete-sigma", "chi2-window", "fading-score"],
+    ids=["score", "delete-sigma", "chi2-window", "fading-score", "ct"],
 )
 def test_the_engines_agree_on_the_score_logic_and_the_sigma_deletion(entry: TrackerEntry) -> None:
     """Fast tier: two seeds with the track score's sequential test, with the M-of-N logic and
