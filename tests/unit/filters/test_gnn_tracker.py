@@ -107,14 +107,19 @@ def both_engines(truth, batch, settings, r):  # type: ignore[no-untyped-def]
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "entry",
-    [TrackerEntry(name="gnn"), TrackerEntry(name="score-chi2", logic="score", q_policy="chi2_window")],
-    ids=["m-of-n", "score-and-q-policy"],
+    [
+        TrackerEntry(name="gnn"),
+        TrackerEntry(name="score-chi2", logic="score", q_policy="chi2_window"),
+        TrackerEntry(name="ct", motion="ct"),
+    ],
+    ids=["m-of-n", "score-and-q-policy", "ct"],
 )
 def test_the_fast_engine_makes_the_same_decisions(entry: TrackerEntry) -> None:
-    """20 seeds of crossing.yaml through both engines, with M of N and a fixed Q, and with the
-    track score and each track's chi-square Q policy: the same tracks (ids), statuses and
+    """20 seeds of crossing.yaml through both engines, with M of N and a fixed Q, with the
+    track score and each track's chi-square Q policy, and with a CT EKF per track: the same
+    tracks (ids), statuses and
     slots at every scan, and states within 1e-6 m and 1e-7 m/s (floating point: filterpy's
-    LAPACK products against the kernel's loops; measured 5e-11 m)."""
+    LAPACK products against the kernel's loops; measured 4e-11, 7e-11 and 1.1e-10 m)."""
     _, truth, batch, settings = crossing_runs(range(20), entry)
     for r in range(20):
         reference, (_, _, state, _, _) = both_engines(truth, batch, settings, r)
