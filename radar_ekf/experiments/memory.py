@@ -161,39 +161,43 @@ PICTURE_TRACK_SLOTS = 32  # the fast tracker's first output width (filters/fast/
 BYTES_PER_TRACK_SLOT = 112  # an output slot a scan: its id, status, six states and six sigmas
 
 
+def picture_scans_bytes(scans: int, targets: int, width: float) -> float:
+    """A picture's scans in memory: its truth (``targets`` a scan), the scans padded to
+    ``width`` detections, and the tracks at the fast tracker's first output width."""
+    return scans * (targets * BYTES_PER_TARGET_STEP + width * BYTES_PER_DETECTION
+                    + PICTURE_TRACK_SLOTS * BYTES_PER_TRACK_SLOT)  # fmt: skip
+
+
+def _past_usable(need: float, what: str, field: str) -> list[tuple[str, str]]:
+    """(``field``, why) when ``need`` bytes pass what this process may use, else nothing."""
+    available, bound = memory_available()
+    usable = USABLE_SHARE * available
+    if need <= usable:
+        return []
+    return [(field, f"expected {what} about {need / GIB:.3g} GiB, past the {usable / GIB:.3g} GiB usable here "
+             f"({bound}: {available / GIB:.3g} GiB)")]  # fmt: skip
+
+
 def picture_memory_problems(picture: PictureScenario) -> list[tuple[str, str]]:
     """A picture whose truth and one run's scans and tracks would not fit in what this process
     can be given, as one problem (before the truth is made)."""
     from radar_ekf.truth.scan_times import sample_times
 
-    available, bound = memory_available()
-    usable = USABLE_SHARE * available
     steps = len(sample_times(picture.duration_s, picture.radar.dt_s))
     clutter = picture.radar.clutter
     mean = clutter.per_scan if clutter is not None else 0.0
     width = len(picture.targets) + mean + 6.0 * math.sqrt(mean) + 1.0  # a scan: the mean plus 6 Poisson sigmas
-    need = steps * (len(picture.targets) * BYTES_PER_TARGET_STEP + width * BYTES_PER_DETECTION
-                    + PICTURE_TRACK_SLOTS * BYTES_PER_TRACK_SLOT)  # fmt: skip
-    if need <= usable:
-        return []
-    return [("duration_s", f"expected a picture that fits in memory: {len(picture.targets)} targets over {steps:,} "
-             f"scans and one run's scans and tracks hold about {need / GIB:.3g} GiB, past the {usable / GIB:.3g} "
-             f"GiB usable here ({bound}: {available / GIB:.3g} GiB)")]  # fmt: skip
+    what = (f"a picture that fits in memory: {len(picture.targets)} targets over {steps:,} scans and one run's "
+            "scans and tracks hold")  # fmt: skip
+    return _past_usable(picture_scans_bytes(steps, len(picture.targets), width), what, "duration_s")
 
 
 def plot_memory_problems(scans: int, widest: int, targets: int) -> list[tuple[str, str]]:
     """A plot file whose tracks (the fast tracker's first output width, both engines'
     records alike), padded scans and truth would not fit in what this process can be given,
     as one problem, before anything is tracked."""
-    available, bound = memory_available()
-    usable = USABLE_SHARE * available
-    need = scans * (PICTURE_TRACK_SLOTS * BYTES_PER_TRACK_SLOT + widest * BYTES_PER_DETECTION
-                    + targets * BYTES_PER_TARGET_STEP)  # fmt: skip
-    if need <= usable:
-        return []
-    return [("", f"expected a plot file whose tracks fit in memory: {scans:,} scans of up to {widest} detections "
-             f"hold about {need / GIB:.3g} GiB, past the {usable / GIB:.3g} GiB usable here ({bound}: "
-             f"{available / GIB:.3g} GiB)")]  # fmt: skip
+    what = f"a plot file whose tracks fit in memory: {scans:,} scans of up to {widest} detections hold"
+    return _past_usable(picture_scans_bytes(scans, targets, widest), what, "")
 
 
 def _clutter_words(scenario: Scenario) -> str:
