@@ -152,6 +152,18 @@ def turn_model(entry: TurnSettings, motion: str) -> TurnModel | None:
     return TurnModel(math.radians(noise), math.radians(sigma0))
 
 
+def imm_settings(models: typing.Sequence[ImmModel], transition: typing.Sequence[typing.Sequence[float]],
+                 initial: typing.Sequence[float], flag_probability: float = 0.5) -> ImmSettings:  # fmt: skip
+    """An IMM's settings from its entry's models (each one's noise and motion, degrees to radians)."""
+    return ImmSettings(
+        sigma_w=tuple(m.sigma_w_mps2 for m in models),
+        transition=tuple(tuple(row) for row in transition),
+        initial_probability=tuple(initial),
+        flag_probability=flag_probability,
+        turns=tuple(turn_model(m, m.motion) for m in models),
+    )
+
+
 def resolve_filter(scenario: Scenario, entry: FilterEntry) -> ResolvedFilter:
     """Fill an entry's unset parameters from the scenario's ``filter`` and ``detector``."""
     det = scenario.detector
@@ -162,13 +174,7 @@ def resolve_filter(scenario: Scenario, entry: FilterEntry) -> ResolvedFilter:
             plugin=entry.plugin, params=tuple(entry.params.items()),
         )  # fmt: skip
     if isinstance(entry, ImmFilter):
-        imm = ImmSettings(
-            sigma_w=tuple(m.sigma_w_mps2 for m in entry.models),
-            transition=tuple(tuple(row) for row in entry.transition),
-            initial_probability=tuple(entry.initial_probabilities),
-            flag_probability=entry.flag_probability,
-            turns=tuple(turn_model(m, m.motion) for m in entry.models),
-        )
+        imm = imm_settings(entry.models, entry.transition, entry.initial_probabilities, entry.flag_probability)
         # The setup's detector is unused by the IMM; a fixed window detector keeps it complete.
         detector = DetectorSettings.sliding(det.window, det.alpha, 1.0, adapt=False)
         return ResolvedFilter(

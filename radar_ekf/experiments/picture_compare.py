@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from radar_ekf.evaluation.picture import false_track_ids, scan_scores, truth_records
-from radar_ekf.experiments.filter_choice import turn_model
+from radar_ekf.experiments.filter_choice import imm_settings, turn_model
 from radar_ekf.experiments.picture_bounds import target_bounds
 from radar_ekf.experiments.picture_simulation import PictureBatch, PictureTruth, simulate_picture
 from radar_ekf.filters.detector import DetectorSettings
@@ -60,9 +60,11 @@ def tracker_settings(radar: PictureRadar, entry: TrackerEntry) -> GnnTracker:
         detector = DetectorSettings.sliding(entry.window, entry.alpha, entry.q_factor, adapt=True)
     elif entry.q_policy == "fading_memory":
         detector = DetectorSettings.fading(entry.rho, entry.alpha, entry.q_factor, adapt=True)
+    imm = None if entry.imm is None else imm_settings(entry.imm.models, entry.imm.transition,
+                                                      entry.imm.initial_probabilities)  # fmt: skip
     return GnnTracker(entry.sigma_w_mps2, R, chi2_quantile(entry.gate_probability, 3), p_detect, density, logic,
-                      entry.max_speed_mps, entry.max_tracks, delete_sigma, detector,
-                      turn_model(entry, entry.motion))  # fmt: skip
+                      entry.max_speed_mps, entry.max_tracks, delete_sigma, detector, turn_model(entry, entry.motion),
+                      imm)  # fmt: skip
 
 
 @dataclass

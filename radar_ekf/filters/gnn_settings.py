@@ -1,6 +1,6 @@
 """What a tracker of a picture of many targets is given, read alike by both engines
 (filters/reference/gnn_tracker.py, filters/fast/gnn_tracker.py), as filters/base.FilterSetup is
-for one target: each track's filter and Q policy, the gate, the GNN costs' P_D and false-alarm
+for one target: each track's filter (an EKF and its Q policy, or an IMM), the gate, the GNN costs' P_D and false-alarm
 density (tracking/gnn.py), the track logic (tracking/logic.py), the initiation's speed bound,
 the cap on live tracks and the position sigma that deletes a track."""
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from radar_ekf.filters.base import TurnModel
+from radar_ekf.filters.base import ImmSettings, TurnModel
 from radar_ekf.filters.detector import DetectorSettings
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.logic import HistoryLogic, ScoreLogic
@@ -35,6 +35,7 @@ class GnnTracker:
     delete_sigma_m: float = math.inf  # sqrt(trace P_pos) past which any track is deleted
     detector: DetectorSettings | None = None  # each track's Q policy; None: Q fixed
     turn: TurnModel | None = None  # each track's CT model (omega in the state); None: CV
+    imm: ImmSettings | None = None  # each track an IMM of these models (sigma_w, detector and turn unused)
 
     def __post_init__(self) -> None:
         # every track's miss column must be finite (0 < P_D < 1), so an assignment always exists
@@ -47,6 +48,8 @@ class GnnTracker:
             raise ValueError(f"expected max_tracks >= 1, got {self.max_tracks}")
         if not self.delete_sigma_m > 0.0:
             raise ValueError(f"expected delete_sigma_m > 0, got {self.delete_sigma_m}")
+        if self.imm is not None and (self.turn is not None or (self.detector is not None and self.detector.adapt)):
+            raise ValueError("expected an IMM per track without a CT model or a Q policy beside it")
         if isinstance(self.logic, ScoreLogic) and (
             self.logic.p_detect != self.p_detect or self.logic.false_alarm_density != self.false_alarm_density
         ):

@@ -105,7 +105,16 @@ def gospa_table(result: PictureComparison) -> pd.DataFrame:
 
 
 def filter_words(entry: TrackerEntry) -> str:
-    """A track's filter in a few words: its motion model, process noise and Q policy."""
+    """A track's filter in a few words: its motion model, process noise and Q policy (or its
+    IMM's models and their switching probabilities)."""
+    if entry.imm is not None:
+        models = []
+        for model in entry.imm.models:
+            turn = turn_model(model, model.motion)
+            kind = "CV" if turn is None else f"CT (turn-rate noise {math.degrees(turn.turn_rate_noise):g} deg/s^2)"
+            models.append(f"{model.name}: {kind}, sigma_w {model.sigma_w_mps2:g} m/s^2")
+        stay = ", ".join(f"{row[j]:g}" for j, row in enumerate(entry.imm.transition))
+        return f"IMM of {len(models)} ({'; '.join(models)}), P(stay) {stay}"
     words = f"CV EKF, sigma_w {entry.sigma_w_mps2:g} m/s^2"
     turn = turn_model(entry, entry.motion)
     if turn is not None:

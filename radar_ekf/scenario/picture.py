@@ -30,10 +30,11 @@ from radar_ekf.errors import InputError
 from radar_ekf.scenario import random_fields
 from radar_ekf.scenario.clutter import MAX_DETECTIONS_PER_SCAN
 from radar_ekf.scenario.fields import SchemaVersion, StrictModel, name_from_stem
-from radar_ekf.scenario.filter_entries import Motion, TurnSettings
+from radar_ekf.scenario.filter_entries import ImmModel, Motion, Probability, TurnSettings
 from radar_ekf.scenario.overrides import apply_overrides
-from radar_ekf.scenario.problems import mover_problems, pydantic_problem, sample_count_problems
+from radar_ekf.scenario.problems import imm_matrix_problems, mover_problems, pydantic_problem, sample_count_problems
 from radar_ekf.scenario.schema import SCHEMA_VERSION, Observer, Origin, Radar, Target
+from radar_ekf.scenario.unused_keys import turn_problems
 from radar_ekf.scenario.yaml_safe import read_yaml
 
 MAX_TARGETS = 200
@@ -80,11 +81,22 @@ class ScoreSettings(StrictModel):
     score_drop: float = Field(default=10.0, gt=0.0, le=1e4, description="a confirmed track's fall below its best")
 
 
+class TrackImm(StrictModel):
+    """Each track an interacting multiple model filter (filters/reference/track_imm.py): its
+    models, CV or CT each with its own process noise, as a ``filters:`` IMM entry's, the
+    transition matrix ``transition[i][j]`` = P(model j | model i) a scan, and the mode
+    probabilities a new track starts with."""
+
+    models: list[ImmModel] = Field(min_length=1, max_length=10)
+    transition: list[list[Probability]] = Field(min_length=1, max_length=10)
+    initial_probabilities: list[Probability] = Field(min_length=1, max_length=10)
+
+
 class TrackerEntry(TurnSettings):
     """One tracker of a picture: global nearest neighbour (``gnn``), or the yardstick handed
     each target's own detections (``truth``), with its filter (an EKF per track, CV or CT as
     ``filters:`` entries' ``motion`` and turn settings, whose Q is fixed or raised by a
-    manoeuvre detector per track, as their ``q_policy``), gate and
+    manoeuvre detector per track, as their ``q_policy``; or an IMM per track, ``imm``), gate and
     track logic: M of N
     (``logic: history``, ``confirm`` and ``delete_misses``) or the track score (``logic:
     score``, ``score``), and either may delete a track whose position sigma passes
@@ -102,6 +114,7 @@ class TrackerEntry(TurnSettings):
     rho: float = Field(default=0.8, ge=0.05, le=0.99, description="fading_memory: D = rho D + NIS")
     alpha: float = Field(default=0.01, ge=1e-12, lt=1.0, description="the detector's false-alarm probability")
     q_factor: float = Field(default=10.0, ge=1.0, le=1e8, description="Q multiplier while manoeuvring")
+    imm: TrackImm | None = Field(default=None, description="each track an IMM of these models; none: one EKF")
     logic: Literal["history", "score"] = Field(default="history", description="M of N, or the track score")
     confirm: Confirmation = Field(default_factory=Confirmation)
     delete_misses: int = Field(default=3, ge=1, le=1000, description="misses in a row that delete a confirmed track")
@@ -225,8 +238,27 @@ def tracker_problems(trackers: typing.Sequence[TrackerEntry], radar: PictureRada
         if entry.confirm.hits > entry.confirm.scans:
             problems.append((f"trackers[{i}].confirm.hits", f"expected at most confirm.scans = "
                              f"{entry.confirm.scans} (M of N), got {entry.confirm.hits}"))  # fmt: skip
+        if entry.imm is not None:
+            problems += _imm_problems(f"trackers[{i}]", entry, entry.imm)
         if names.index(entry.name) != i:
             problems.append((f"trackers[{i}].name", f"expected a name no other tracker has, got {entry.name!r}"))
+    return problems
+
+
+def _imm_problems(here: str, entry: TrackerEntry, imm: TrackImm) -> list[tuple[str, str]]:
+    """An IMM per track: its matrices, its models' turn keys, and none of the single filter's
+    keys beside it (each model has its own noise and motion; its mode probabilities are its
+    response to a manoeuvre, so no Q policy)."""
+    problems = imm_matrix_problems(f"{here}.imm", len(imm.models), imm.transition, imm.initial_probabilities)
+    names = [m.name for m in imm.models]
+    if len(set(names)) != len(names):
+        problems.append((f"{here}.imm.models", "expected distinct model names"))
+    for m, model in enumerate(imm.models):
+        problems += turn_problems(model, f"{here}.imm.models[{m}]")
+    single = {"motion": "cv", "q_policy": "fixed", "turn_rate_noise_dps2": None, "initial_turn_rate_sigma_dps": None}
+    for key in ("sigma_w_mps2", "window", "rho", "alpha", "q_factor", *single):
+        if key in entry.model_fields_set and (key not in single or getattr(entry, key) != single[key]):
+            problems.append((f"{here}.{key}", "only used without imm (each IMM model has its own noise and motion)"))
     return problems
 
 

@@ -336,6 +336,26 @@ def installed_plugin_names() -> list[str]:
     return sorted({ep.name for ep in entry_points(group=PLUGIN_GROUP)})
 
 
+def imm_matrix_problems(here: str, models: int, transition: list[list[float]],
+                        initial: list[float]) -> list[tuple[str, str]]:  # fmt: skip
+    """An IMM's transition matrix square in its models with rows summing to 1, and its initial
+    probabilities one per model summing to 1 (within :data:`PROBABILITY_SUM_TOLERANCE`)."""
+    problems: list[tuple[str, str]] = []
+    if len(transition) != models:
+        problems.append((f"{here}.transition", f"expected {models} rows (one per model), got {len(transition)}"))
+    for r, row in enumerate(transition):
+        if len(row) != models:
+            problems.append((f"{here}.transition[{r}]", f"expected {models} probabilities, got {len(row)}"))
+        elif abs(sum(row) - 1.0) > PROBABILITY_SUM_TOLERANCE:
+            problems.append((f"{here}.transition[{r}]", f"expected probabilities summing to 1, got {sum(row):.6g}"))
+    if len(initial) != models:
+        problems.append((f"{here}.initial_probabilities", f"expected {models} probabilities, got {len(initial)}"))
+    elif abs(sum(initial) - 1.0) > PROBABILITY_SUM_TOLERANCE:
+        problems.append((f"{here}.initial_probabilities", f"expected probabilities summing to 1, got "
+                         f"{sum(initial):.6g}"))  # fmt: skip
+    return problems
+
+
 def _filter_problems(scenario: Scenario) -> list[tuple[str, str]]:
     """Names unique; IMM matrices consistent; plugins installed; parameters only where the Q
     policy, the motion model and the association method use them (unused_keys.py)."""
@@ -347,32 +367,7 @@ def _filter_problems(scenario: Scenario) -> list[tuple[str, str]]:
             problems.append((f"{here}.name", f"expected a name not used by another filter, got {entry.name!r}"))
         seen.add(entry.name)
         if isinstance(entry, ImmFilter):
-            models = len(entry.models)
-            if len(entry.transition) != models:
-                problems.append(
-                    (f"{here}.transition", f"expected {models} rows (one per model), got {len(entry.transition)}")
-                )
-            for r, row in enumerate(entry.transition):
-                if len(row) != models:
-                    problems.append((f"{here}.transition[{r}]", f"expected {models} probabilities, got {len(row)}"))
-                elif abs(sum(row) - 1.0) > PROBABILITY_SUM_TOLERANCE:
-                    problems.append(
-                        (f"{here}.transition[{r}]", f"expected probabilities summing to 1, got {sum(row):.6g}")
-                    )
-            if len(entry.initial_probabilities) != models:
-                problems.append(
-                    (
-                        f"{here}.initial_probabilities",
-                        f"expected {models} probabilities, got {len(entry.initial_probabilities)}",
-                    )
-                )
-            elif abs(sum(entry.initial_probabilities) - 1.0) > PROBABILITY_SUM_TOLERANCE:
-                problems.append(
-                    (
-                        f"{here}.initial_probabilities",
-                        f"expected probabilities summing to 1, got {sum(entry.initial_probabilities):.6g}",
-                    )
-                )
+            problems += imm_matrix_problems(here, len(entry.models), entry.transition, entry.initial_probabilities)
             names = [m.name for m in entry.models]
             if len(set(names)) != len(names):
                 problems.append((f"{here}.models", "expected distinct model names"))

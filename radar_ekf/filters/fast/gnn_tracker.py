@@ -16,10 +16,11 @@ import math
 import numpy as np
 from numba import njit
 
-from radar_ekf.filters.base import NIS_IMPLAUSIBLE
+from radar_ekf.filters.base import NIS_IMPLAUSIBLE, ImmSettings
 from radar_ekf.filters.detector import FADING
 from radar_ekf.filters.fast.gnn import assigned_detections, gnn_costs
-from radar_ekf.filters.fast.linalg import quadratic3
+from radar_ekf.filters.fast.imm_cycle import mix_and_predict_into, models_update
+from radar_ekf.filters.fast.linalg import mix_into, quadratic3
 from radar_ekf.filters.fast.steps import (
     ct_predict,
     ct_process_noise_into,
@@ -91,6 +92,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
               confirm_scans: int, delete_misses: int, score_settings: FloatArray, delete_sigma: float,
               max_speed: float, max_tracks: int, adapt: bool, fading: bool, window: int, threshold: float,
               q_factor: float, rho: float, turn: bool, turn_rate_noise: float, initial_turn_sigma: float,
+              imm_models: FloatArray, transition: FloatArray, initial_probability: FloatArray,
               out_ids: np.ndarray, out_status: np.ndarray, out_state: FloatArray,
               out_sigma: FloatArray) -> tuple[int, int]:  # fmt: skip
     """One run tracked into ``out_ids`` / ``out_status`` (T, W), ``out_state`` and
@@ -103,9 +105,20 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     ``window`` values, or the fading sum with ``rho``, against ``threshold``) and its Q is
     ``q_factor`` times the base while it is declared manoeuvring. With ``turn``, each track is
     the CT model's (steps.ct_predict: omega the seventh state, its random walk
-    ``turn_rate_noise``, its prior ``initial_turn_sigma`` around 0 at the start)."""
+    ``turn_rate_noise``, its prior ``initial_turn_sigma`` around 0 at the start). With
+    ``transition`` (M, M), M > 0, each track is an IMM (reference/track_imm.py, imm_cycle.py):
+    ``imm_models`` (M, 4) each model's sigma_w, CT flag (1.0), turn-rate noise and prior omega
+    variance; ``xs``, ``Ps`` then hold its combined estimate, gated and scored as an EKF's."""
     steps, width = scans.shape[0], scans.shape[1]
-    n_x = DIM_CT if turn else DIM_X
+    models = transition.shape[0]
+    turn_models = imm_models[:, 1] > 0.5
+    n_x = DIM_CT if turn or turn_models.any() else DIM_X
+    mxs = np.zeros((max_tracks, models, n_x))  # each IMM track's models, and their probabilities
+    mPs = np.zeros((max_tracks, models, n_x, n_x))
+    mus = np.zeros((max_tracks, models))
+    Qs, predicted, weights = np.zeros((models, n_x, n_x)), np.zeros(models), np.zeros(models)
+    mixed_x, mixed_P, log_likelihood = np.zeros((models, n_x)), np.zeros((models, n_x, n_x)), np.zeros(models)
+    zero_cv = np.zeros(DIM_X)
     xs = np.empty((max_tracks, n_x))
     Ps = np.empty((max_tracks, n_x, n_x))
     ident = np.empty(max_tracks, dtype=np.int64)
@@ -141,9 +154,21 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 ct_process_noise_into(Q, dt, sigma_w, turn_rate_noise)
             else:
                 process_noise_into(Q, dt, sigma_w)
+            for j in range(models):
+                if turn_models[j]:
+                    ct_process_noise_into(Qs[j], dt, imm_models[j, 0], imm_models[j, 2])
+                else:
+                    process_noise_into(Qs[j], dt, imm_models[j, 0])
             for c in range(3):
                 shift[c] = observer[k, c] - observer[k - 1, c]
             for i in range(live):
+                if models > 0:  # mixing and the models' predictions; the combined prior
+                    mix_and_predict_into(mxs[i], mPs[i], mus[i], transition, Qs, turn_models, dt, shift, predicted,
+                                         weights, mixed_x, mixed_P, F, tmp)  # fmt: skip
+                    for j in range(models):
+                        mus[i, j] = predicted[j]
+                    mix_into(mxs[i], mPs[i], mus[i], xs[i], Ps[i])
+                    continue
                 if turn:
                     ct_predict(xs[i], Ps[i], Q, q_scale[i], dt, shift, x_prior, F, tmp)
                 else:
@@ -168,7 +193,13 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
             if hit:
                 det = innovation(xs[i], Ps[i], z[taken[i]], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, n_x)
                 failed = not (det > 0.0 and np.isfinite(det))
-                if not failed:
+                if not failed and models > 0:
+                    nis = quadratic3(SI, y)
+                    failed = models_update(mxs[i], mPs[i], mus[i], z[taken[i]], R, no_sigma, turn_models,
+                                           log_likelihood, x_prior, x_new, H, PHT, S, SI, R_k, y, K, KR, IKH, tmp,
+                                           chol, scratch, zero, zero_cv) != 0 or not nis <= NIS_IMPLAUSIBLE  # fmt: skip
+                    mix_into(mxs[i], mPs[i], mus[i], xs[i], Ps[i])
+                elif not failed:
                     nis = quadratic3(SI, y)
                     failed = update(xs[i], Ps[i], x_new, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero,
                                     n_x) != 0 or not nis <= NIS_IMPLAUSIBLE  # fmt: skip
@@ -198,6 +229,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
         for i in range(live):  # the deleted tracks dropped, the others in their order
             if status[i] != logic.DELETED:
                 xs[kept], Ps[kept] = xs[i], Ps[i]
+                mxs[kept], mPs[kept], mus[kept] = mxs[i], mPs[i], mus[i]
                 ident[kept], status[kept], hits[kept] = ident[i], status[i], hits[i]
                 lived[kept], misses[kept] = lived[i], misses[i]
                 score[kept], best[kept] = score[i], best[i]
@@ -253,6 +285,16 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                         Ps[live, c, 3 + d] = c_second[c, d] / dt
                         Ps[live, 3 + c, d] = c_second[c, d] / dt
                         Ps[live, 3 + c, 3 + d] = c_second[c, d]
+                for j in range(models):  # each model starts at the two-point estimate, omega 0
+                    for c in range(n_x):
+                        mxs[live, j, c] = xs[live, c]
+                        for d in range(n_x):
+                            mPs[live, j, c, d] = Ps[live, c, d]
+                    if n_x > DIM_X:
+                        mPs[live, j, DIM_X, DIM_X] = imm_models[j, 3]
+                    mus[live, j] = initial_probability[j]
+                if models > 0:
+                    mix_into(mxs[live], mPs[live], mus[live], xs[live], Ps[live])
                 ident[live] = next_id
                 ring[live], detector_state[live] = 0.0, 0.0
                 manoeuvring[live], q_scale[live] = False, 1.0
@@ -282,6 +324,21 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     return widest, capped
 
 
+def imm_arrays(imm: ImmSettings | None) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """An IMM per track as track_run reads it: (M, 4) each model's sigma_w, CT flag, turn-rate
+    noise and prior omega variance, the (M, M) transition and the (M,) initial probabilities;
+    M = 0 without one."""
+    if imm is None:
+        return np.zeros((0, 4)), np.zeros((0, 0)), np.zeros(0)
+    rows = []
+    for j, sigma in enumerate(imm.sigma_w):
+        turn = imm.turn(j)
+        rows.append((sigma, 0.0, 0.0, 0.0) if turn is None else
+                    (sigma, 1.0, turn.turn_rate_noise, turn.initial_turn_rate_sigma**2))  # fmt: skip
+    return (np.array(rows, dtype=float), np.asarray(imm.transition, dtype=float),
+            np.asarray(imm.initial_probability, dtype=float))  # fmt: skip
+
+
 def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
                        settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int]:  # fmt: skip
     """One run tracked: (T, K) ids and statuses (``EMPTY`` slots), (T, K, 6) states and their
@@ -303,6 +360,7 @@ def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, obs
         code, history = SCORE_CODE, HistoryLogic()
         scores = np.array([logic_.initial_score, logic_.confirm_threshold, logic_.delete_threshold,
                            logic_.score_drop, logic_.miss_increment])  # fmt: skip
+    imm_models, transition, initial = imm_arrays(settings.imm)
     while True:  # the outputs as wide as the most tracks live at once: tried narrow, widened if need be
         ids = np.full((steps, width), EMPTY, dtype=np.int64)
         status = np.full((steps, width), EMPTY, dtype=np.int64)
@@ -315,7 +373,8 @@ def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, obs
             settings.false_alarm_density, code, history.confirm_hits, history.confirm_scans, history.delete_misses,
             scores, settings.delete_sigma_m, settings.max_speed_mps, settings.max_tracks, adapt, fading, window,
             threshold, q_factor, rho, turn is not None, turn.turn_rate_noise if turn is not None else 0.0,
-            turn.initial_turn_rate_sigma if turn is not None else 0.0, ids, status, state, sigma,
+            turn.initial_turn_rate_sigma if turn is not None else 0.0, imm_models, transition, initial, ids, status,
+            state, sigma,
         )  # fmt: skip
         if widest <= width:
             return ids[:, :widest], status[:, :widest], state[:, :widest], sigma[:, :widest], capped

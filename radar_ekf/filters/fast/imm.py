@@ -34,13 +34,12 @@ from radar_ekf.filters.fast.association import (
     scan_buffers,
     scan_row,
 )
+from radar_ekf.filters.fast.imm_cycle import mix_and_predict_into, mode_posterior_into
 from radar_ekf.filters.fast.linalg import copy_block, copy_vector, mahalanobis, mix_into, quadratic3
 from radar_ekf.filters.fast.marshal import association_inputs, kernel_inputs, run_in_threads, size_marker
 from radar_ekf.filters.fast.steps import (
-    ct_predict,
     ct_process_noise_into,
     innovation,
-    predict,
     process_noise_into,
     update,
 )
@@ -144,30 +143,8 @@ def _imm_one_run(
         for i in range(3):
             shift[i] = observer[k, i] - observer[k - 1, i]
         # 1. Mixing, then 2. each model's prediction from its mixed initial condition.
-        for j in range(models):
-            acc = 0.0
-            for i in range(models):
-                acc += transition[i, j] * mu[i]
-            predicted[j] = acc
-        for j in range(models):
-            if predicted[j] > 0.0:
-                for i in range(models):
-                    weights[i] = transition[i, j] * mu[i] / predicted[j]
-                mix_into(xs, Ps, weights, mixed_x[j], mixed_P[j])
-            else:
-                copy_vector(xs[j], mixed_x[j])
-                copy_block(Ps[j], mixed_P[j])
-        for j in range(models):
-            copy_block(mixed_P[j], Ps[j])
-            if turn_models[j]:
-                ct_predict(mixed_x[j], Ps[j], Qs[j], 1.0, dt, shift, xs[j], F, tmp)
-            else:
-                predict(mixed_x[j], Ps[j], Qs[j], 1.0, dt, shift, xs[j], tmp)  # the six CV states
-                for i in range(DIM_X, n_x):  # omega held at 0 (reference.imm: a 6-state EKF, augmented)
-                    xs[j, i] = 0.0
-                    for m in range(n_x):
-                        Ps[j, i, m] = 0.0
-                        Ps[j, m, i] = 0.0
+        mix_and_predict_into(xs, Ps, mu, transition, Qs, turn_models, dt, shift, predicted, weights, mixed_x, mixed_P,
+                             F, tmp)  # fmt: skip
         q_out[k] = np.nan
         row = k if sigma_rows.shape[0] > 1 else 0
         z_k = z[k]
@@ -242,22 +219,8 @@ def _imm_one_run(
             if not nis <= NIS_IMPLAUSIBLE:
                 return k, FAILED_NIS
             nis_out[k] = nis
-            # 3. Mode probabilities, from log-likelihoods shifted by the largest among the models
-            # with c_j > 0 (reference.imm.mode_posterior): the sum cannot underflow to 0.
-            best = -np.inf
-            for j in range(models):
-                if predicted[j] > 0.0:
-                    best = max(best, log_likelihood[j])
-            if np.isfinite(best):  # else every model's likelihood is 0 (a PDA scan far from all): nothing learnt
-                total = 0.0
-                for j in range(models):
-                    mu[j] = predicted[j] * np.exp(log_likelihood[j] - best) if predicted[j] > 0.0 else 0.0
-                    total += mu[j]
-                for j in range(models):
-                    mu[j] = mu[j] / total
-            else:
-                for j in range(models):
-                    mu[j] = predicted[j]
+            # 3. Mode probabilities (imm_cycle.mode_posterior_into).
+            mode_posterior_into(predicted, log_likelihood, mu)
         else:
             for j in range(models):
                 mu[j] = predicted[j]

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
+from radar_ekf.filters.base import NIS_IMPLAUSIBLE
 from radar_ekf.filters.detector import FadingMemoryChi2Detector, SlidingChi2Detector, make_detector
 from radar_ekf.filters.gnn_settings import GnnTracker
 from radar_ekf.filters.initialise import positions_and_covariances, two_point
@@ -40,6 +41,7 @@ from radar_ekf.filters.models import (
     measurement_residual,
 )
 from radar_ekf.filters.reference.ekf import base_process_noise, make_ekf, set_transition
+from radar_ekf.filters.reference.track_imm import TrackImm, process_noises
 from radar_ekf.filters.reference.update import update_with
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.gnn import MISSED, assigned_detections, gnn_costs, unassigned
@@ -63,7 +65,7 @@ EMPTY = -1
 @dataclass
 class _Track:
     ident: int
-    ekf: ExtendedKalmanFilter
+    ekf: ExtendedKalmanFilter | None  # its EKF, or None for an IMM track
     status: int
     hits: int = 0  # the history logic's bits, scans lived and misses in a row
     scans: int = 0
@@ -72,6 +74,14 @@ class _Track:
     best: float = 0.0
     detector: SlidingChi2Detector | FadingMemoryChi2Detector | None = None  # its Q policy's
     q_scale: float = 1.0
+    imm: TrackImm | None = None  # its models, with an IMM per track (track_imm.py)
+
+    def estimate(self) -> tuple[FloatArray, FloatArray]:
+        """The track's estimate (the combined one of an IMM), in its filter's states."""
+        if self.imm is not None:
+            return self.imm.estimate()
+        assert self.ekf is not None
+        return self.ekf.x[:, 0], self.ekf.P
 
 
 @dataclass(frozen=True)
@@ -116,16 +126,23 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
         if k > 0:
             dt = float(t[k] - t[k - 1])
             Q = base_process_noise(dt, settings.sigma_w_mps2, settings.turn)
+            q_models = process_noises(settings.imm, dt) if settings.imm is not None else []
+            u = (observer[k] - observer[k - 1]).reshape(3, 1)
             for track in live:
+                if track.imm is not None:
+                    track.imm.predict(dt, u, q_models)
+                    continue
+                assert track.ekf is not None
                 set_transition(track.ekf, dt, settings.turn)  # Phi(dt), or the CT Jacobian at the track's state
                 track.ekf.Q = track.q_scale * Q
-                track.ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
+                track.ekf.predict(u=u)
         d2 = np.empty((len(live), z.shape[0]))
         log_det_s = np.empty(len(live))
         for i, track in enumerate(live):
-            x = track.ekf.x[:DIM_X, 0]  # a CT track's omega does not enter h, so H P H^T is that of [v, r]
+            x, P = track.estimate()  # a CT track's omega does not enter h, so H P H^T is that of [v, r]
+            x = x[:DIM_X]
             H = measurement_jacobian(x)
-            S = H @ track.ekf.P[:DIM_X, :DIM_X] @ H.T + R
+            S = H @ P[:DIM_X, :DIM_X] @ H.T + R
             log_det_s[i] = float(np.linalg.slogdet(S)[1])
             predicted = measurement_function(x)
             for j in range(z.shape[0]):
@@ -135,7 +152,13 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                                               settings.false_alarm_density), z.shape[0])  # fmt: skip
         for i, track in enumerate(live):
             hit = taken[i] != MISSED
-            if hit:
+            if hit and track.imm is not None:  # every model updated; the NIS is the combined prior's
+                failed = track.imm.update(z[taken[i]], R)
+                if failed != 0 or not d2[i, taken[i]] <= NIS_IMPLAUSIBLE:
+                    track.status = DELETED
+                    continue
+            elif hit:
+                assert track.ekf is not None
                 failed, nis = update_with(track.ekf, z[taken[i]], R)
                 if failed != 0:
                     track.status = DELETED  # a failed update ends the track, never the run
@@ -154,7 +177,7 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                     track.status, track.score, track.best, increment,
                     logic.confirm_threshold, logic.delete_threshold, logic.score_drop,
                 )  # fmt: skip
-            if not np.trace(track.ekf.P[3:DIM_X, 3:DIM_X]) <= settings.delete_sigma_m**2:
+            if not np.trace(track.estimate()[1][3:DIM_X, 3:DIM_X]) <= settings.delete_sigma_m**2:
                 track.status = DELETED  # too uncertain to be worth a track (tracking/logic.py)
         live = [track for track in live if track.status != DELETED]
         free = unassigned(taken, z.shape[0])
@@ -173,15 +196,16 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                 two = np.stack((previous_z[a], z[free[b]]))[None]
                 obs = np.stack((observer[k - 1], observer[k]))
                 start = two_point(np.array([t[k - 1], t[k]]), two, obs, R)
-                ekf = make_ekf(start.x0[0], start.P0[0], R, settings.turn)
-                started = _started(next_id, ekf, logic, settings, float(t[k] - t[k - 1]), z[free[b]])
+                started = _started(next_id, start.x0[0], start.P0[0], logic, settings, float(t[k] - t[k - 1]),
+                                   z[free[b]])  # fmt: skip
                 if started.status != DELETED:  # a start the score deletes at once is no track
                     live.append(started)
                     next_id += 1
         previous = current[leftover]
         previous_z = z[free[leftover]]
-        records.append([(track.ident, track.status, track.ekf.x[:DIM_X, 0].copy(),
-                         np.sqrt(np.diag(track.ekf.P)[:DIM_X])) for track in live])  # fmt: skip
+        estimates = [track.estimate() for track in live]
+        records.append([(track.ident, track.status, x[:DIM_X].copy(), np.sqrt(np.diag(P)[:DIM_X]))
+                        for track, (x, P) in zip(live, estimates, strict=True)])  # fmt: skip
     width = max((len(r) for r in records), default=0)
     ids = np.full((t.size, width), EMPTY, dtype=np.int64)
     status = np.full((t.size, width), EMPTY, dtype=np.int64)
@@ -193,15 +217,18 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
     return PictureTracks(ids, status, state, sigma, capped)
 
 
-def _started(ident: int, ekf: ExtendedKalmanFilter, logic: HistoryLogic | ScoreLogic, settings: GnnTracker,
+def _started(ident: int, x0: FloatArray, P0: FloatArray, logic: HistoryLogic | ScoreLogic, settings: GnnTracker,
              dt: float, second: FloatArray) -> _Track:  # fmt: skip
-    """A track started on two detections, ``second`` (range, bearing, elevation) the newer: its
-    logic's start (tracking/logic.py)."""
+    """A track started on two detections (their estimate ``x0``, ``P0``), ``second`` (range,
+    bearing, elevation) the newer: its filter (an EKF, or an IMM whose models all start there)
+    and its logic's start (tracking/logic.py)."""
     detector = make_detector(settings.detector) if settings.detector is not None else None
+    imm = None if settings.imm is None else TrackImm(settings.imm, x0, P0, settings.R)
+    ekf = make_ekf(x0, P0, settings.R, settings.turn) if imm is None else None
     if isinstance(logic, HistoryLogic):
         status, hits, scans, misses = start_two_point(logic.confirm_hits)
-        return _Track(ident, ekf, status, hits, scans, misses, detector=detector)
+        return _Track(ident, ekf, status, hits, scans, misses, detector=detector, imm=imm)
     score = two_point_score(logic.initial_score, logic.p_detect, logic.false_alarm_density, settings.max_speed_mps,
                             dt, float(second[0]), float(second[2]))  # fmt: skip
     status, score, best = start_score(score, logic.confirm_threshold, logic.delete_threshold)
-    return _Track(ident, ekf, status, score=score, best=best, detector=detector)
+    return _Track(ident, ekf, status, score=score, best=best, detector=detector, imm=imm)

@@ -53,6 +53,7 @@ from radar_ekf.filters.base import (
     FilterSetup,
     FilterTrack,
     ImmSettings,
+    TurnModel,
     augment_state,
     empty_track,
 )
@@ -122,6 +123,47 @@ def mixing_estimates(filters: list[ExtendedKalmanFilter], dim: int) -> tuple[lis
         means.append(x)
         covariances.append(P)
     return means, covariances
+
+
+def mix_and_predict(filters: list[ExtendedKalmanFilter], mu: FloatArray, transition: FloatArray, dim: int, dt: float,
+                    turns: list[TurnModel | None], q_base: list[FloatArray], u: FloatArray) -> FloatArray:  # fmt: skip
+    """Steps 1 and 2 of the cycle: each model's mixed initial condition (in ``dim`` states; a
+    model with ``c_j = 0`` keeps its own), then its prediction over ``dt`` with its ``Q_j`` and
+    the common ``B u``; returns the predicted mode probabilities ``c_j``."""
+    models = len(filters)
+    predicted = np.zeros(models)
+    for j in range(models):
+        for i in range(models):
+            predicted[j] += transition[i, j] * mu[i]
+    means, covariances = mixing_estimates(filters, dim)
+    for j, ekf in enumerate(filters):
+        weights = np.array([transition[i, j] * mu[i] for i in range(models)])
+        if predicted[j] > 0.0:
+            weights = weights / predicted[j]
+            x_mixed, P_mixed = mix(means, covariances, weights)
+            own = ekf.dim_x  # a CV model takes the six states of the mixed estimate
+            ekf.x = x_mixed[:own].reshape(own, 1)
+            ekf.P = P_mixed[:own, :own]
+        set_transition(ekf, dt, turns[j])
+        ekf.Q = q_base[j]
+        ekf.predict(u=u)
+    return predicted
+
+
+def model_update(ekf: ExtendedKalmanFilter, z_k: FloatArray, R: FloatArray) -> tuple[int, float]:
+    """One model's update with ``z_k`` (3,): 0 or the FAILED_* code that ends the track (S
+    singular, a non-finite state, P not positive definite), and its log-likelihood
+    ``ln N(y_j; 0, S_j)``."""
+    if not innovation_covariance_ok(ekf, R):
+        return FAILED_SINGULAR_S, math.nan
+    ekf.update(z_k.reshape(DIM_Z, 1), HJacobian=hjacobian, Hx=hx, R=R, residual=residual_column)
+    if not np.isfinite(ekf.x).all():
+        return FAILED_NON_FINITE, math.nan
+    ekf.P = 0.5 * (ekf.P + ekf.P.T)
+    if not positive_definite(ekf.P):
+        return FAILED_NOT_PD, math.nan
+    nis_j = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
+    return 0, -0.5 * (nis_j + math.log(float(np.linalg.det(ekf.S))) + LOG_2PI_DIM_Z)
 
 
 def prior_nis(
@@ -212,24 +254,9 @@ def run_filterpy_imm(
             if dt != cached_dt:
                 cached_dt = dt
                 q_base = [base_process_noise(dt, sigma, turn) for sigma, turn in zip(imm.sigma_w, turns, strict=True)]
-            # 1. Mixing.
-            predicted = np.zeros(models)
-            for j in range(models):
-                for i in range(models):
-                    predicted[j] += transition[i, j] * mu[i]
-            means, covariances = mixing_estimates(filters, dim)
-            for j, ekf in enumerate(filters):
-                weights = np.array([transition[i, j] * mu[i] for i in range(models)])
-                if predicted[j] > 0.0:
-                    weights = weights / predicted[j]
-                    x_mixed, P_mixed = mix(means, covariances, weights)
-                    own = ekf.dim_x  # a CV model takes the six states of the mixed estimate
-                    ekf.x = x_mixed[:own].reshape(own, 1)
-                    ekf.P = P_mixed[:own, :own]
-                # 2. Mode-matched prediction.
-                set_transition(ekf, dt, turns[j])
-                ekf.Q = q_base[j]
-                ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
+            # 1. Mixing and 2. mode-matched prediction.
+            predicted = mix_and_predict(filters, mu, transition, dim, dt, turns, q_base,
+                                        (observer[k] - observer[k - 1]).reshape(3, 1))  # fmt: skip
             track.q_scale[k] = np.nan
             failed = 0
             row = None if sigma_rows is None else sigma_rows[k]
@@ -265,20 +292,9 @@ def run_filterpy_imm(
                 prior_mean, prior_cov = mix(*mixing_estimates(filters, dim), predicted)
                 log_likelihood = np.zeros(models)
                 for j, ekf in enumerate(filters):
-                    R = update_noise(setup, row, ekf.x[:, 0])
-                    if not innovation_covariance_ok(ekf, R):
-                        failed = FAILED_SINGULAR_S
+                    failed, log_likelihood[j] = model_update(ekf, z_k, update_noise(setup, row, ekf.x[:, 0]))
+                    if failed:
                         break
-                    ekf.update(z_k.reshape(DIM_Z, 1), HJacobian=hjacobian, Hx=hx, R=R, residual=residual_column)
-                    if not np.isfinite(ekf.x).all():
-                        failed = FAILED_NON_FINITE
-                        break
-                    ekf.P = 0.5 * (ekf.P + ekf.P.T)
-                    if not positive_definite(ekf.P):
-                        failed = FAILED_NOT_PD
-                        break
-                    nis_j = float((ekf.y.T @ ekf.SI @ ekf.y)[0, 0])
-                    log_likelihood[j] = -0.5 * (nis_j + math.log(float(np.linalg.det(ekf.S))) + LOG_2PI_DIM_Z)
                 if failed:
                     track.failed_at, track.failed_reason = k, failed
                     break

@@ -23,6 +23,14 @@ from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic
 from tests.conftest import SCENARIOS
 
 CUTOFF = 2000.0  # m: a track farther than this from a truth holds none
+IMM_CV_CT = {"models": [{"name": "cv", "sigma_w_mps2": 1.0}, {"name": "ct", "sigma_w_mps2": 1.0, "motion": "ct"}],
+             "transition": [[0.95, 0.05], [0.05, 0.95]], "initial_probabilities": [0.8, 0.2]}  # fmt: skip
+IMM_THREE = {  # CV, CT with omega estimated, and a high-noise CV
+    "models": [{"name": "cv", "sigma_w_mps2": 1.0}, {"name": "ct", "sigma_w_mps2": 1.0, "motion": "ct"},
+               {"name": "loud", "sigma_w_mps2": 20.0}],
+    "transition": [[0.9, 0.05, 0.05], [0.05, 0.9, 0.05], [0.1, 0.1, 0.8]],
+    "initial_probabilities": [0.6, 0.2, 0.2],
+}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -111,15 +119,16 @@ def both_engines(truth, batch, settings, r):  # type: ignore[no-untyped-def]
         TrackerEntry(name="gnn"),
         TrackerEntry(name="score-chi2", logic="score", q_policy="chi2_window"),
         TrackerEntry(name="ct", motion="ct"),
+        TrackerEntry(name="imm", imm=IMM_CV_CT),
     ],
-    ids=["m-of-n", "score-and-q-policy", "ct"],
+    ids=["m-of-n", "score-and-q-policy", "ct", "imm-cv-ct"],
 )
 def test_the_fast_engine_makes_the_same_decisions(entry: TrackerEntry) -> None:
     """20 seeds of crossing.yaml through both engines, with M of N and a fixed Q, with the
-    track score and each track's chi-square Q policy, and with a CT EKF per track: the same
-    tracks (ids), statuses and
-    slots at every scan, and states within 1e-6 m and 1e-7 m/s (floating point: filterpy's
-    LAPACK products against the kernel's loops; measured 4e-11, 7e-11 and 1.1e-10 m)."""
+    track score and each track's chi-square Q policy, with a CT EKF per track and with a CV-CT
+    IMM per track: the same tracks (ids), statuses and slots at every scan, and states within
+    1e-6 m and 1e-7 m/s (floating point: filterpy's LAPACK products against the kernel's loops;
+    measured 4e-11, 7e-11, 1.1e-10 and 1.5e-10 m)."""
     _, truth, batch, settings = crossing_runs(range(20), entry)
     for r in range(20):
         reference, (_, _, state, _, _) = both_engines(truth, batch, settings, r)
@@ -160,14 +169,15 @@ def test_scans_without_a_detection_start_nothing_in_either_engine() -> None:
         TrackerEntry(name="chi2", q_policy="chi2_window"),  # each track's Q raised by its own detector
         TrackerEntry(name="fading", q_policy="fading_memory", logic="score"),
         TrackerEntry(name="ct", motion="ct"),  # each track a coordinated-turn EKF, omega in its state
+        TrackerEntry(name="imm3", imm=IMM_THREE, logic="score"),  # each track an IMM of three models
     ],
-    ids=["score", "delete-sigma", "chi2-window", "fading-score", "ct"],
+    ids=["score", "delete-sigma", "chi2-window", "fading-score", "ct", "imm3-score"],
 )
 def test_the_engines_agree_on_the_score_logic_and_the_sigma_deletion(entry: TrackerEntry) -> None:
     """Fast tier: two seeds with the track score's sequential test, with the M-of-N logic and
-    a position sigma of 400 m past which a track is deleted, and with each track's Q raised by
-    its own chi-square window or fading-memory detector: the same tracks, statuses and states
-    in both engines (floating point, as above)."""
+    a position sigma of 400 m past which a track is deleted, with each track's Q raised by
+    its own chi-square window or fading-memory detector, and with an IMM of three models per
+    track: the same tracks, statuses and states in both engines (floating point, as above)."""
     _, truth, batch, settings = crossing_runs([7, 8], entry)
     for r in range(2):
         reference, (_, _, state, _, _) = both_engines(truth, batch, settings, r)
@@ -224,3 +234,20 @@ def test_a_tracks_q_policy_acts_only_through_its_factor() -> None:
         np.testing.assert_array_equal(engine(*args, neutral), base)
         changed = engine(*args, raised)
         assert changed.shape != base.shape or not np.array_equal(changed, base, equal_nan=True)
+
+
+def test_an_imm_of_one_model_is_its_ekf_exactly() -> None:
+    """An IMM of one CV model per track mixes with weight 1.0 and spreads by exactly 0, so its
+    tracks are the CV EKF tracker's bit for bit, in both engines; an IMM of two differs."""
+    from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
+
+    one = {"models": [{"name": "cv", "sigma_w_mps2": 2.0}], "transition": [[1.0]], "initial_probabilities": [1.0]}
+    picture, truth, batch, plain = crossing_runs([0], TrackerEntry(name="gnn"))  # sigma_w 2 m/s^2
+    args = (truth.t, batch.scans[0], batch.counts[0], batch.observer_used[0])
+    single = tracker_settings(picture.radar, TrackerEntry(name="imm1", imm=one))
+    two = tracker_settings(picture.radar, TrackerEntry(name="imm", imm=IMM_CV_CT))
+    for engine in (lambda *a: track_picture(*a).state, lambda *a: track_picture_fast(*a)[2]):
+        base = engine(*args, plain)
+        np.testing.assert_array_equal(engine(*args, single), base)
+        mixed = engine(*args, two)
+        assert mixed.shape != base.shape or not np.array_equal(mixed, base, equal_nan=True)

@@ -85,3 +85,49 @@ def test_a_tracker_confirming_m_of_fewer_scans_and_a_cutoff_at_zero() -> None:
     assert field == "trackers[0].confirm.hits" and "at most confirm.scans = 3" in line
     assert problem(lambda d: d.update(compare={"cutoff_m": 0}))[0] == "compare.cutoff_m"
     assert problem(lambda d: d.update(trackers=[{"name": "g"}, {"name": "g"}]))[0] == "trackers[1].name"
+
+
+IMM = {"models": [{"name": "cv", "sigma_w_mps2": 1.0}, {"name": "ct", "sigma_w_mps2": 1.0, "motion": "ct"}],
+       "transition": [[0.95, 0.05], [0.05, 0.95]], "initial_probabilities": [0.8, 0.2]}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("change", "field", "words"),
+    [
+        (lambda t: t["imm"]["transition"].pop(), "trackers[0].imm.transition", "2 rows"),
+        (lambda t: t["imm"]["transition"][1].__setitem__(0, 0.5), "trackers[0].imm.transition[1]", "summing to 1"),
+        (
+            lambda t: t["imm"].update(initial_probabilities=[1.0]),
+            "trackers[0].imm.initial_probabilities",
+            "2 probabilities",
+        ),
+        (
+            lambda t: t["imm"]["models"][0].update(turn_rate_noise_dps2=0.3),
+            "trackers[0].imm.models[0].turn_rate_noise_dps2",
+            "motion ct",
+        ),
+        (lambda t: t["imm"]["models"][1].update(name="cv"), "trackers[0].imm.models", "distinct"),
+        (lambda t: t.update(motion="ct"), "trackers[0].motion", "without imm"),
+        (lambda t: t.update(q_policy="chi2_window"), "trackers[0].q_policy", "without imm"),
+        (lambda t: t.update(sigma_w_mps2=3.0), "trackers[0].sigma_w_mps2", "without imm"),
+    ],
+    ids=["rows", "row-sum", "initial", "ct-key-on-cv", "names", "motion", "q-policy", "sigma-w"],
+)
+def test_an_imm_per_track_that_cannot_be(change: Any, field: str, words: str) -> None:
+    """An IMM tracker's matrices, its models, and the single filter's keys beside it: each
+    one problem at its path."""
+
+    def with_imm(data: dict[str, Any]) -> None:
+        tracker = {"name": "imm", "imm": copy.deepcopy(IMM)}
+        change(tracker)
+        data["trackers"] = [tracker]
+
+    path, line = problem(with_imm)
+    assert path == field and words in line, line
+
+
+def test_an_imm_per_track_reads() -> None:
+    data = crossing_data()
+    data["trackers"] = [{"name": "imm", "imm": IMM, "logic": "score"}]
+    entry = picture_from_data(data, "crossing.yaml").trackers[0]
+    assert entry.imm is not None and [m.motion for m in entry.imm.models] == ["cv", "ct"]
