@@ -133,7 +133,7 @@ def simulate_picture_files(path: Path, out: Path | None, truth: Path | None, run
 
     batch = simulate_picture(picture, picture_truth, [run_index])
     names = picture.target_names()
-    tr = batch.truth
+    tr = batch.run_truth(0)  # its own targets, if the picture draws them
     texts = (
         plots_csv(tr.t, batch.scans[0], batch.labels[0], batch.counts[0], batch.observer_used[0], names),
         picture_truth_csv(tr.t, tr.target_position, tr.target_velocity, tr.alive, tr.seen, tr.observer_position, names),

@@ -86,27 +86,29 @@ class TrackerSummary:
     capped: int = 0
     runs: int = 0
     first_run: tuple[np.ndarray, np.ndarray, FloatArray] | None = None  # run 0's ids, statuses, positions
-    bound_position: FloatArray = field(init=False)  # (T, targets): each target's own bound (NaN: none)
-    bound_velocity: FloatArray = field(init=False)
     held_scans: np.ndarray = field(init=False)  # (T, targets): the runs whose confirmed track holds it, scan by scan
     position_squares: FloatArray = field(init=False)  # (targets,): squared errors summed where held and bounded
     velocity_squares: FloatArray = field(init=False)
+    position_bound_squares: FloatArray = field(init=False)  # (targets,): the bound's squares over the same scans
+    velocity_bound_squares: FloatArray = field(init=False)
+    seen_sum: FloatArray = field(init=False)  # (T,): the targets in coverage, summed over runs
 
     def __post_init__(self) -> None:
         self.gospa_sum = np.zeros((self.steps, 4))
         self.gospa_squares = np.zeros(self.steps)
         self.confirmed_sum = np.zeros(self.steps)
-        self.bound_position = np.full((self.steps, self.targets), np.nan)
-        self.bound_velocity = np.full((self.steps, self.targets), np.nan)
         self.held_scans = np.zeros((self.steps, self.targets), dtype=np.int64)
         self.position_squares = np.zeros(self.targets)
         self.velocity_squares = np.zeros(self.targets)
+        self.position_bound_squares = np.zeros(self.targets)
+        self.velocity_bound_squares = np.zeros(self.targets)
+        self.seen_sum = np.zeros(self.steps)
 
 
 @dataclass(frozen=True)
 class PictureComparison:
     picture: PictureScenario
-    truth: PictureTruth
+    truth: PictureTruth  # run 0's (the map's; the scan times every run shares)
     runs: int
     engine: str
     trackers: dict[str, TrackerSummary]
@@ -164,9 +166,10 @@ def _run_tracks(entry: TrackerEntry, track: Tracker, batch: PictureBatch, r: int
     return ids, status, states, sum(p[4] for p in parts)
 
 
-def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, status: np.ndarray,
-              states: FloatArray, cutoff: float, order: float) -> None:  # fmt: skip
-    """One run's figures added to ``summary``; ``states`` (T, K, 6) absolute ``[v, p]``."""
+def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, status: np.ndarray, states: FloatArray,
+              cutoff: float, order: float, bounds: tuple[FloatArray, FloatArray]) -> None:  # fmt: skip
+    """One run's figures added to ``summary``; ``states`` (T, K, 6) absolute ``[v, p]``,
+    ``bounds`` the run's position and velocity bounds (T, targets; NaN: none)."""
     confirmed = status == CONFIRMED
     held_positions = np.where(confirmed[..., None], states[..., 3:], np.nan)
     held_ids = np.where(confirmed, ids, -1)
@@ -181,16 +184,19 @@ def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, sta
     summary.breaks.append(np.array([r.breaks for r in records]))
     summary.swaps.append(np.array([r.swaps for r in records]))
     summary.false_tracks += int(false_track_ids(held, held_ids).size)
+    summary.seen_sum += truth.seen.sum(axis=1)
     summary.runs += 1
     if ids.shape[1] == 0:
         return
     holding = (held_ids[:, None, :] == held[:, :, None]) & (held[:, :, None] != -1)  # (T, targets, K)
-    where = holding.any(axis=-1) & np.isfinite(summary.bound_position)
+    where = holding.any(axis=-1) & np.isfinite(bounds[0])
     estimate = states[np.arange(ids.shape[0])[:, None], holding.argmax(axis=-1)]  # (T, targets, 6)
     position_error = np.sum((estimate[..., 3:] - truth.target_position) ** 2, axis=-1)
     velocity_error = np.sum((estimate[..., :3] - truth.target_velocity) ** 2, axis=-1)
     summary.position_squares += np.where(where, position_error, 0.0).sum(axis=0)
     summary.velocity_squares += np.where(where, velocity_error, 0.0).sum(axis=0)
+    summary.position_bound_squares += np.where(where, bounds[0] ** 2, 0.0).sum(axis=0)
+    summary.velocity_bound_squares += np.where(where, bounds[1] ** 2, 0.0).sum(axis=0)
     summary.held_scans += where
 
 
@@ -216,14 +222,15 @@ def run_picture_compare(
     settings = {e.name: tracker_settings(picture.radar, e) for e in picture.trackers}
     summaries = {e.name: TrackerSummary(e.name, e.association, truth.t.size, truth.alive.shape[1])
                  for e in picture.trackers}  # fmt: skip
-    for entry in picture.trackers:
-        summary = summaries[entry.name]
-        summary.bound_position, summary.bound_velocity = target_bounds(truth, settings[entry.name],
-                                                                       entry.gate_probability)  # fmt: skip
+    fixed_bounds = {} if picture.random_fields else run_bounds(picture, truth, settings)
     seconds = dict.fromkeys(summaries, 0.0)
+    first_truth = truth
     track = engine_tracker(engine)
     for start in range(0, total, chunk):
         batch = simulate_picture(picture, truth, range(start, min(start + chunk, total)))
+        bounds = [fixed_bounds or run_bounds(picture, batch.run_truth(r), settings) for r in range(len(batch.seeds))]
+        if start == 0 and batch.seeds:
+            first_truth = batch.run_truth(0)
         for entry in picture.trackers:
             summary = summaries[entry.name]
             for r in range(len(batch.seeds)):
@@ -233,7 +240,21 @@ def run_picture_compare(
                 summary.capped += capped
                 if start == 0 and r == 0:
                     summary.first_run = (ids, status, states[..., 3:])
-                score_run(summary, truth, ids, status, states, picture.compare.cutoff_m, picture.compare.order)
+                score_run(summary, batch.run_truth(r), ids, status, states, picture.compare.cutoff_m,
+                          picture.compare.order, bounds[r][entry.name])  # fmt: skip
         if progress is not None:
             progress(min(start + chunk, total), total)
-    return PictureComparison(picture, truth, total, engine, summaries, seconds)
+    return PictureComparison(picture, first_truth, total, engine, summaries, seconds)
+
+
+def run_bounds(picture: PictureScenario, truth: PictureTruth,
+               settings: dict[str, GnnTracker]) -> dict[str, tuple[FloatArray, FloatArray]]:  # fmt: skip
+    """Each tracker's position and velocity bounds (T, targets) along ``truth``: one recursion
+    per gate probability, which with the radar is all a bound reads of a tracker."""
+    made: dict[float, tuple[FloatArray, FloatArray]] = {}
+    out = {}
+    for entry in picture.trackers:
+        if entry.gate_probability not in made:
+            made[entry.gate_probability] = target_bounds(truth, settings[entry.name], entry.gate_probability)
+        out[entry.name] = made[entry.gate_probability]
+    return out

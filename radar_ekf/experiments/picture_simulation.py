@@ -1,6 +1,7 @@
 """A picture's runs simulated: the door through which truth/ and sensor/ see a scenario of many
-targets (scenario/picture.py). Each target's truth is planned once (a picture's targets do
-not wander: no process noise), alive over its interval; each run's scans are the targets'
+targets (scenario/picture.py). Each target's truth is made once (a picture's targets do
+not wander: no process noise), planned from its legs and turns or its recorded flight smoothed
+(truth/recorded.py: a hole in it is a scan it is not alive), alive over its interval; each run's scans are the targets'
 detections, from streams of each target's own, and the false alarms over the surveillance
 region, merged in order of range with their labels beside them (sensor/surveillance.py).
 
@@ -20,6 +21,9 @@ import numpy as np
 from radar_ekf.errors import InputError
 from radar_ekf.geometry import FloatArray, separation_problem
 from radar_ekf.scenario.picture import PictureScenario
+from radar_ekf.scenario.picture_draws import drawn_targets, targets_with
+from radar_ekf.scenario.picture_targets import PictureRecordedTarget, frame_origin
+from radar_ekf.scenario.random_fields import corner_assignments, describe_assignment, draw_values
 from radar_ekf.scenario.seeds import CLUTTER_STREAM, TARGETS_STREAM, child_stream, run_seed, target_seed
 from radar_ekf.sensor.coverage import seen_by
 from radar_ekf.sensor.measure import measured, reported_observer
@@ -44,12 +48,17 @@ class PictureTruth:
 class PictureBatch:
     """Many runs' scans of a picture: (N, T, M, ...) arrays, M the widest scan of the batch."""
 
-    truth: PictureTruth
+    truth: PictureTruth  # the picture's at its nominal values: the scan times, and every run's truth if none is drawn
     seeds: list[np.random.SeedSequence]
     observer_used: FloatArray  # (N, T, 3): what the trackers are given
     scans: FloatArray  # (N, T, M, 3): range (m), bearing (rad), elevation (rad); NaN past counts
     labels: np.ndarray  # (N, T, M): the target that made each detection, -1 a false alarm, -2 padding
     counts: np.ndarray  # (N, T)
+    truths: tuple[PictureTruth, ...]  # each run's: ``truth`` itself unless the picture draws its targets
+
+    def run_truth(self, r: int) -> PictureTruth:
+        """Run r's truth (its own targets, if the picture draws them)."""
+        return self.truths[r]
 
 
 def picture_truth(picture: PictureScenario) -> PictureTruth:
@@ -62,9 +71,18 @@ def picture_truth(picture: PictureScenario) -> PictureTruth:
     position = np.full((t.size, count, 3), np.nan)
     velocity = np.full((t.size, count, 3), np.nan)
     alive = np.zeros((t.size, count), dtype=bool)
+    from radar_ekf.truth.recorded import recorded_truth  # scipy's splines, imported when a flight is read
+
+    frame = frame_origin(picture.observer, picture.origin)
     for n, (target, (appear, disappear)) in enumerate(zip(picture.targets, picture.lives(), strict=True)):
         alive[:, n] = (t >= appear) & (t <= disappear)
-        p, v = trajectory(target_segments(target, origin), t)
+        if isinstance(target, PictureRecordedTarget):  # its smoothed flight; a hole is a scan it is not alive
+            assert frame is not None  # scenario/picture_targets.recorded_frame_problems
+            recorded = recorded_truth(target.active, frame, t, target.where_in(f"targets[{n}]"))
+            p, v = recorded.position, recorded.velocity
+            alive[:, n] &= recorded.has_truth
+        else:
+            p, v = trajectory(target_segments(target, origin), t)
         position[alive[:, n], n], velocity[alive[:, n], n] = p[alive[:, n]], v[alive[:, n]]
     site = picture.observer.site  # the radar's site, else the frame's origin (Scenario.frame_origin's rule)
     site_alt = site.alt_m if site is not None else picture.origin.alt_m if picture.origin is not None else 0.0
@@ -103,10 +121,24 @@ def checked_truth(picture: PictureScenario, source: str) -> PictureTruth:
     if memory:
         raise InputError(source, *memory[0])
     truth = picture_truth(picture)
-    problems = truth_problems(picture, truth)
+    problems = truth_problems(picture, truth) or corner_truth_problems(picture)
     if problems:
         raise InputError(source, *problems[0])
     return truth
+
+
+def corner_truth_problems(picture: PictureScenario) -> list[tuple[str, str]]:
+    """A drawn picture's truth at the ends of its fields' ranges (random_fields.corner_assignments):
+    the first assignment that leaves a target unseen or takes one over the radar, named. A
+    value inside the ranges that does so stops its run (:func:`run_truths`)."""
+    for values in corner_assignments(picture.random_fields):
+        _, targets = targets_with(picture.targets, picture.duration_s, values)  # the file's check passed them
+        realised = picture.model_copy(update={"targets": targets})
+        problems = truth_problems(realised, picture_truth(realised))
+        if problems:
+            path, message = problems[0]
+            return [(path, f"{message} when {describe_assignment(values)} (ends of their ranges)")]
+    return []
 
 
 def simulate_picture(picture: PictureScenario, truth: PictureTruth, run_indices: typing.Sequence[int]) -> PictureBatch:
@@ -114,11 +146,17 @@ def simulate_picture(picture: PictureScenario, truth: PictureTruth, run_indices:
     seeds = [run_seed(picture.seed, i) for i in run_indices]
     radar = picture.radar
     steps = truth.t.size
+    truths = run_truths(picture, truth, seeds)
     detections = []
     for n in range(len(picture.targets)):
-        relative = (truth.target_position[:, n] - truth.observer_position)[None]
-        own = [target_seed(seed, TARGETS_STREAM, n) for seed in seeds]
-        z, _ = measured(np.where(np.isfinite(relative), relative, 1.0), truth.seen[None, :, n], own, radar)
+        if picture.random_fields:  # each run's own truth
+            relative = np.stack([own.target_position[:, n] - own.observer_position for own in truths])
+            seen = np.stack([own.seen[:, n] for own in truths])
+        else:  # one truth: its ranges and angles computed once, as a single target's shared truth
+            relative = (truth.target_position[:, n] - truth.observer_position)[None]
+            seen = truth.seen[None, :, n]
+        own_seeds = [target_seed(seed, TARGETS_STREAM, n) for seed in seeds]
+        z, _ = measured(np.where(np.isfinite(relative), relative, 1.0), seen, own_seeds, radar)
         detections.append(z)  # (N, T, 3); NaN where missed or not seen
     runs = []
     for r, seed in enumerate(seeds):
@@ -139,7 +177,28 @@ def simulate_picture(picture: PictureScenario, truth: PictureTruth, run_indices:
         labels[r, :, : label.shape[1]] = label
     counts = np.stack([c for _, _, c in runs]) if runs else np.zeros((0, steps), dtype=np.int64)
     observer_used = reported_observer(truth.observer_position, seeds, picture.observer.gps_sigma_m)
-    return PictureBatch(truth, seeds, observer_used, scans, labels, counts)
+    return PictureBatch(truth, seeds, observer_used, scans, labels, counts, tuple(truths))
+
+
+def run_truths(picture: PictureScenario, truth: PictureTruth,
+               seeds: typing.Sequence[np.random.SeedSequence]) -> list[PictureTruth]:  # fmt: skip
+    """Each run's truth: ``truth`` for every run of a fixed picture; with random fields, the
+    picture each run draws (scenario/picture_draws.py), its truth checked as the file's is (a
+    draw that leaves a target unseen stops the run with one line naming the draw)."""
+    if not picture.random_fields:
+        return [truth] * len(seeds)
+    source = picture.random_fields[0].source or picture.name
+    out = []
+    for seed in seeds:
+        targets = drawn_targets(picture.targets, picture.duration_s, picture.random_fields, seed, source)
+        realised = picture.model_copy(update={"targets": targets})
+        own = picture_truth(realised)
+        problems = truth_problems(realised, own)
+        if problems:
+            drawn = describe_assignment(draw_values(picture.random_fields, seed))
+            raise InputError(source, problems[0][0], f"{problems[0][1]} (run {seed.spawn_key[-1]} drew {drawn})")
+        out.append(own)
+    return out
 
 
 def picture_file_problems(source: str, data: object) -> list[InputError]:
@@ -149,12 +208,14 @@ def picture_file_problems(source: str, data: object) -> list[InputError]:
     from pathlib import Path
 
     from radar_ekf.experiments.memory import picture_memory_problems
-    from radar_ekf.scenario.picture import validate_picture
+    from radar_ekf.scenario.picture import validate_picture, with_targets_beside
 
     problems, picture = validate_picture(data, source, Path(source).stem)
     if picture is None:
         return problems
+    picture = with_targets_beside(picture, Path(source))
     memory = picture_memory_problems(picture)
     if memory:
         return [InputError(source, where, message) for where, message in memory]
-    return [InputError(source, where, message) for where, message in truth_problems(picture, picture_truth(picture))]
+    found = truth_problems(picture, picture_truth(picture)) or corner_truth_problems(picture)
+    return [InputError(source, where, message) for where, message in found]

@@ -68,15 +68,13 @@ def tracker_rows(result: PictureComparison, summary: TrackerSummary) -> list[dic
 def _error_rows(summary: TrackerSummary, n: int, target: str) -> list[dict[str, Any]]:
     """Target n's RMSE over the scans a confirmed track holds it (and its bound exists), its
     bound's RMS over the same scans (weighted by the runs held at each), and their ratio."""
-    weights = summary.held_scans[:, n]
-    scans = int(weights.sum())
+    scans = int(summary.held_scans[:, n].sum())
     rows = [_row(summary.name, "held_scans", target, "count", float(scans), "run-scans")]
-    kinds = (("position", summary.position_squares, summary.bound_position, "m"),
-             ("velocity", summary.velocity_squares, summary.bound_velocity, "m/s"))  # fmt: skip
-    for quantity, squares, bound, unit in kinds:
+    kinds = (("position", summary.position_squares, summary.position_bound_squares, "m"),
+             ("velocity", summary.velocity_squares, summary.velocity_bound_squares, "m/s"))  # fmt: skip
+    for quantity, squares, bound_squares, unit in kinds:
         rmse = math.sqrt(squares[n] / scans) if scans else math.nan
-        bounded = np.where(weights > 0, bound[:, n], 0.0)
-        bound_rms = math.sqrt(float(np.sum(weights * bounded**2)) / scans) if scans else math.nan
+        bound_rms = math.sqrt(bound_squares[n] / scans) if scans else math.nan
         rows += [
             _row(summary.name, f"{quantity}_rmse", target, "held", rmse, unit),
             _row(summary.name, f"{quantity}_bound", target, "held", bound_rms, unit),
@@ -99,7 +97,7 @@ def gospa_table(result: PictureComparison) -> pd.DataFrame:
         frame.insert(0, "t", result.truth.t)
         frame.insert(0, "tracker", summary.name)
         frame["confirmed_tracks"] = summary.confirmed_sum / summary.runs
-        frame["targets_in_coverage"] = result.truth.seen.sum(axis=1)
+        frame["targets_in_coverage"] = summary.seen_sum / summary.runs
         frames.append(frame)
     return pd.concat(frames, ignore_index=True)
 
@@ -246,7 +244,7 @@ def write_picture_results(result: PictureComparison, out_dir: Path, source: str,
                            truth.target_position, picture.target_names(), ids, status == CONFIRMED, positions,
                            truth.observer_position[0])  # fmt: skip
         figures.track_count_figure(stage / "tracks.png", f"{picture.name}: confirmed tracks over {result.runs} runs",
-                                   truth.t, truth.seen.sum(axis=1).astype(float),
+                                   truth.t, first.seen_sum / first.runs,
                                    {s.name: s.confirmed_sum / s.runs for s in result.trackers.values()})  # fmt: skip
         payload = picture_json(result, source, command, time.perf_counter() - started)
         write_text_atomic(stage / "compare.json", json.dumps(payload, indent=2, allow_nan=False) + "\n")

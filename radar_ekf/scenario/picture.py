@@ -9,11 +9,12 @@ over its surveillance region (range up to ``coverage.max_range_m``, every bearin
 from ``coverage.min_elevation_deg`` to ``clutter.max_elevation_deg``). A scan's detections are
 given in order of range, with no name on them.
 
-What is not read yet, and refused with one line: random fields in ``targets`` (draw the
-picture's targets with a sweep over seeds instead), recorded targets in ``targets``, and the
-per-noise-gate ``clutter`` of a single target. ``radar-ekf simulate`` makes a picture's plots
-and ``radar-ekf compare`` runs its ``trackers:`` (experiments/picture_compare.py); ``run`` and
-``track`` of a plot file take one target.
+A target may be a recorded flight (scenario/picture_targets.py), and any target field may be
+drawn anew for each run (scenario/picture_draws.py). What is not read yet, and refused with one
+line: random fields outside ``targets``, and the per-noise-gate ``clutter`` of a single target.
+``radar-ekf simulate`` makes a picture's plots and ``radar-ekf compare`` runs its
+``trackers:`` (experiments/picture_compare.py); ``run`` and ``track`` of a plot file take one
+target.
 """
 
 from __future__ import annotations
@@ -32,21 +33,21 @@ from radar_ekf.scenario.clutter import MAX_DETECTIONS_PER_SCAN
 from radar_ekf.scenario.fields import SchemaVersion, StrictModel, name_from_stem
 from radar_ekf.scenario.filter_entries import ImmModel, Motion, Probability, TurnSettings
 from radar_ekf.scenario.overrides import apply_overrides
+from radar_ekf.scenario.picture_draws import outside_targets, random_target_problems
+from radar_ekf.scenario.picture_targets import (
+    AnyPictureTarget,
+    recorded_frame_problems,
+    target_problems,
+    with_recordings_beside,
+)
 from radar_ekf.scenario.problems import imm_matrix_problems, mover_problems, pydantic_problem, sample_count_problems
-from radar_ekf.scenario.schema import SCHEMA_VERSION, Observer, Origin, Radar, Target
+from radar_ekf.scenario.random_fields import RandomField
+from radar_ekf.scenario.schema import SCHEMA_VERSION, Observer, Origin, Radar
 from radar_ekf.scenario.unused_keys import turn_problems
 from radar_ekf.scenario.yaml_safe import read_yaml
 
 MAX_TARGETS = 200
 TARGETS_KEY = "targets"
-
-
-class PictureTarget(Target):
-    """A target of legs and turns with the interval it is in the picture."""
-
-    name: str = Field(default="", pattern=r"^$|^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$", description="defaults to target-<i>")
-    appear_s: float = Field(default=0.0, ge=0.0, le=1e8, description="when it enters the picture, s")
-    disappear_s: float | None = Field(default=None, ge=0.0, le=1e8, description="when it leaves; none: the run's end")
 
 
 class SurveillanceClutter(StrictModel):
@@ -142,12 +143,16 @@ class PictureScenario(StrictModel):
     description: str = ""
     duration_s: float = Field(gt=0.0, le=1e8)
     seed: int = Field(ge=0, lt=2**63, description="root seed of every random draw")
-    targets: list[PictureTarget] = Field(min_length=1, max_length=MAX_TARGETS)
+    targets: list[AnyPictureTarget] = Field(min_length=1, max_length=MAX_TARGETS)
     observer: Observer = Field(default_factory=Observer)
     radar: PictureRadar
     origin: Origin | None = Field(default=None, description="geodetic origin of the local frame (optional)")
     trackers: list[TrackerEntry] = Field(default_factory=_default_trackers, min_length=1, max_length=20)
     compare: PictureCompare = Field(default_factory=PictureCompare)
+    random_fields: tuple[RandomField, ...] = Field(
+        default=(), description="filled by the loader from the targets' fields written as {uniform|normal|choice} "
+        "(scenario/picture_draws.py); not written by hand",
+    )  # fmt: skip
 
     def target_names(self) -> list[str]:
         return [t.name or f"target-{i}" for i, t in enumerate(self.targets)]
@@ -187,17 +192,13 @@ def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
         problems.append(("radar.time_jitter_s", f"expected less than dt_s / 2 = {radar.dt_s / 2:g}, "
                          f"got {radar.time_jitter_s:g}"))  # fmt: skip
     names = picture.target_names()
-    for i, (target, (appear, disappear)) in enumerate(zip(picture.targets, picture.lives(), strict=True)):
+    for i, target in enumerate(picture.targets):
         here = f"targets[{i}]"
-        if appear >= picture.duration_s:
-            problems.append((f"{here}.appear_s", f"expected a time inside the run (< duration_s = "
-                             f"{picture.duration_s:g}), got {appear:g}"))  # fmt: skip
-        if disappear <= appear:
-            problems.append((f"{here}.disappear_s", f"expected a time after appear_s = {appear:g}, got {disappear:g}"))
+        problems += target_problems(here, target, picture.duration_s)
         if names.index(names[i]) != i:
             problems.append((f"{here}.name", f"expected a name no other target has, got {names[i]!r}"))
-        problems += mover_problems(here, target, picture.duration_s)
     problems += mover_problems("observer", picture.observer, picture.duration_s)
+    problems += recorded_frame_problems(picture.targets, picture.observer, picture.origin)
     if picture.observer.gps_sigma_m > 0.0:
         problems.append(("observer.gps_sigma_m", "expected 0 in a picture: its trackers do not model the "
                          "observer's GPS error yet"))  # fmt: skip
@@ -334,23 +335,22 @@ def validate_picture(
     """All problems with ``data`` as a picture, and the picture if none."""
     if not isinstance(data, dict):
         return [InputError(source, "", "expected a mapping of scenario keys at the top level")], None
-    fields, found = random_fields.extract(copy.deepcopy(data))
-    drawn = [f.dotted for f in fields] + [path for path, _ in found]
-    if drawn:
-        return [InputError(source, drawn[0], "expected a fixed value: random fields are not read in a picture "
-                           "of many targets yet")], None  # fmt: skip
-    targets = data.get(TARGETS_KEY)
-    if isinstance(targets, list):
-        for i, target in enumerate(targets):
-            if isinstance(target, dict) and ("recording" in target or "flights" in target):
-                return [InputError(source, f"targets[{i}]", "expected legs and turns: recorded targets are not "
-                                   "read in targets: yet")], None  # fmt: skip
+    data = copy.deepcopy(data)  # the distributions are replaced by their nominal values in the copy
+    fields, found = random_fields.extract(data)
+    found += outside_targets(fields)
+    if found:
+        return [InputError(source, path, message) for path, message in found], None
     try:
         picture = PictureScenario.model_validate(data)
     except ValidationError as exc:
         errors = sorted(exc.errors(), key=lambda err: err["type"] != "extra_forbidden")
         return [InputError(source, *pydantic_problem(err, PictureScenario)) for err in errors], None
     problems = [InputError(source, path, message) for path, message in picture_problems(picture)]
+    if not problems and fields:
+        problems = [InputError(source, path, message) for path, message in
+                    random_target_problems(picture.targets, picture.duration_s, picture.seed, fields)]  # fmt: skip
+        picture = picture.model_copy(update={"random_fields": tuple(f.model_copy(update={"source": source})
+                                                                    for f in fields)})  # fmt: skip
     if problems:
         return problems, None
     if not picture.name:
@@ -363,4 +363,9 @@ def load_picture(path: Path, overrides: typing.Sequence[str] = ()) -> PictureSce
     data = read_yaml(path)
     if overrides and isinstance(data, dict):
         apply_overrides(data, overrides, str(path))
-    return picture_from_data(data, str(path), default_name=path.stem)
+    return with_targets_beside(picture_from_data(data, str(path), default_name=path.stem), path)
+
+
+def with_targets_beside(picture: PictureScenario, path: Path) -> PictureScenario:
+    """The picture with its recorded targets' relative files read from beside its file ``path``."""
+    return picture.model_copy(update={"targets": with_recordings_beside(picture.targets, path)})

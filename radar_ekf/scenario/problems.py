@@ -240,6 +240,18 @@ def _clutter_problems(scenario: Scenario) -> list[tuple[str, str]]:
              "the density or cell_sigmas)")]  # fmt: skip
 
 
+def fixed_radar_problems(observer: Observer, origin: object) -> list[tuple[str, str]]:
+    """A radar with a site stands still at the frame's origin, and no other origin is given."""
+    moving = [key for key in ("speed_mps", "climb_rate_mps") if getattr(observer, key) != 0.0]
+    moving += ["maneuvers"] if observer.maneuvers else []
+    moving += ["start"] if (observer.start.x_m, observer.start.y_m, observer.start.z_m) != (0.0, 0.0, 0.0) else []
+    problems = [(f"observer.{key}", "expected none with a site (a fixed radar at the frame's origin)")
+                for key in moving]  # fmt: skip
+    if origin is not None:
+        problems.append(("origin", "expected no origin with a site (the site is the frame's origin)"))
+    return problems
+
+
 def _site_problems(scenario: Scenario) -> list[tuple[str, str]]:
     """A fixed radar stands still at the frame's origin; a recorded target needs a geodetic frame."""
     problems: list[tuple[str, str]] = []
@@ -256,13 +268,7 @@ def _site_problems(scenario: Scenario) -> list[tuple[str, str]]:
     if observer.site is not None:
         problems += [(f"{where}.site", "expected one site: observer.site or this one, not both") for where in own_sites]
     if observer.site is not None or own_sites:
-        moving = [key for key in ("speed_mps", "climb_rate_mps") if getattr(observer, key) != 0.0]
-        moving += ["maneuvers"] if observer.maneuvers else []
-        moving += ["start"] if (observer.start.x_m, observer.start.y_m, observer.start.z_m) != (0.0, 0.0, 0.0) else []
-        for key in moving:
-            problems.append((f"observer.{key}", "expected none with a site (a fixed radar at the frame's origin)"))
-        if scenario.origin is not None:
-            problems.append(("origin", "expected no origin with a site (the site is the frame's origin)"))
+        problems += fixed_radar_problems(observer, scenario.origin)
     if observer.site is None and scenario.origin is None:
         for where, recording in recordings.items():
             if recording is not None and recording.site is None and where == "target.recording":

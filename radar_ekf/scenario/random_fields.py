@@ -35,7 +35,7 @@ from radar_ekf.scenario.seeds import RANDOM_FIELDS_STREAM, child_stream
 
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 DISTRIBUTION_KEYS = (*DISTRIBUTIONS, "truncate")
-RANDOM_SECTIONS = ("target",)
+RANDOM_SECTIONS = ("target", "targets")  # a picture's targets too (scenario/picture_draws.py)
 MIN_TRUNCATED_MASS = 0.01  # a truncation keeping less of the normal than this is refused (rejection cost)
 MAX_CORNERS = 256  # combinations of range ends checked together; more fields are checked one by one
 MAX_CHOICES = 100

@@ -59,14 +59,36 @@ def test_clutter_over_no_bounded_region() -> None:
     assert field == "radar.coverage.max_range_m"
 
 
-def test_a_random_field_in_a_picture_is_not_read_yet() -> None:
-    field, line = problem(lambda d: d["targets"][2].update(speed_mps={"uniform": [200, 250]}))
-    assert field == "targets[2].speed_mps" and "not read in a picture" in line
+def test_a_random_field_in_a_picture_reads_and_outside_targets_is_refused() -> None:
+    data = crossing_data()
+    data["targets"][2]["speed_mps"] = {"uniform": [200, 250]}
+    picture = picture_from_data(data, "crossing.yaml")
+    assert [f.dotted for f in picture.random_fields] == ["targets[2].speed_mps"]
+    assert picture.targets[2].speed_mps == 225.0  # its nominal value, the midpoint
+    field, line = problem(lambda d: d["radar"].update(p_detect={"uniform": [0.8, 0.9]}))
+    assert field == "radar.p_detect" and "target fields only" in line
 
 
-def test_a_recorded_target_in_a_picture_is_not_read_yet() -> None:
-    field, _ = problem(lambda d: d["targets"].append({"recording": {"file": "x.json"}}))
-    assert field == "targets[7]"
+def test_a_random_field_whose_range_breaks_a_target() -> None:
+    """A disappear time drawn before its target appears at one end of its range: one line
+    naming the field and the value that breaks it."""
+    field, line = problem(lambda d: d["targets"][4].update(disappear_s={"uniform": [30, 500]}))
+    assert field == "targets[4].disappear_s" and "reaches 30" in line and "after appear_s = 60" in line
+    field, line = problem(lambda d: d["targets"][5]["maneuvers"][0].update(start_s={"uniform": [100, 700]}))
+    assert field == "targets[5].maneuvers[0].start_s" and "reaches 700" in line
+
+
+def test_a_recorded_target_needs_the_radars_site_and_no_site_of_its_own() -> None:
+    field, line = problem(lambda d: d["targets"].append({"recording": {"file": "x.json"}}))
+    assert field == "observer.site" and "targets[7].recording" in line
+    site = {"lat_deg": 43.6, "lon_deg": 1.36}
+
+    def own_site(d: dict[str, Any]) -> None:
+        d["observer"] = {"site": site}
+        d["targets"].append({"recording": {"file": "x.json", "site": site}})
+
+    field, _ = problem(own_site)
+    assert field == "targets[7].recording.site"
 
 
 def test_an_unknown_key_and_a_bad_value() -> None:
