@@ -5,11 +5,12 @@ yardstick, and what it costs in each engine.
     python benchmarks/picture_tracking.py [--runs 200] [--reference-runs 10]
 
 The figures are those ``radar-ekf compare scenarios/crossing.yaml --runs N`` writes (the
-file's trackers: ``gnn`` with M of N, ``gnn-score`` with the track score, and the
-``true-association`` yardstick, the M-of-N tracker handed each aircraft's own detections),
-printed as the issue's targets read them. The time of a run is
-measured inside one process, after the kernel is compiled (the first run left out), as the
-median over the runs; the ratio is the reference engine's median over the fast engine's.
+file's trackers: ``gnn`` with M of N, ``gnn-score`` with the track score, ``gnn-ct`` and
+``gnn-imm`` with a CT EKF and a CV-CT IMM per track, and the ``true-association`` yardstick,
+the M-of-N tracker handed each aircraft's own detections), printed as the issue's targets read
+them. Each GNN tracker's time of a run is measured inside one process, after its kernel is
+compiled (the first run left out), as the median over the runs; the ratio is the reference
+engine's median over the fast engine's.
 """
 
 from __future__ import annotations
@@ -66,20 +67,21 @@ def main() -> int:
         print(f"  false confirmed tracks: {value(table, tracker, 'false_tracks', 'all', 'count'):.0f} "
               f"({value(table, tracker, 'false_tracks', 'all', 'per_hour'):.2f} an hour of radar time)")  # fmt: skip
         print(f"  mean GOSPA {gospa:.0f} m, true-association {yardstick:.0f} m: ratio {gospa / yardstick:.2f}\n")
-    settings = tracker_settings(picture.radar, picture.trackers[0])
     batch = simulate_picture(picture, truth, range(max(args.reference_runs, 2)))
-    fast, reference = [], []
-    for r in range(len(batch.seeds)):
-        args_r = (truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings)
-        started = time.perf_counter()
-        track_picture_fast(*args_r)
-        fast.append(time.perf_counter() - started)
-        started = time.perf_counter()
-        track_picture(*args_r)
-        reference.append(time.perf_counter() - started)
-    fast_s, reference_s = float(np.median(fast[1:])), float(np.median(reference))
-    print(f"time a run (median, in one process): fast {fast_s * 1e3:.1f} ms, reference {reference_s * 1e3:.0f} ms "
-          f"({len(reference)} runs): {reference_s / fast_s:.0f} times")  # fmt: skip
+    for entry in (e for e in picture.trackers if e.association == "gnn"):
+        settings = tracker_settings(picture.radar, entry)
+        fast, reference = [], []
+        for r in range(len(batch.seeds)):
+            args_r = (truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings)
+            started = time.perf_counter()
+            track_picture_fast(*args_r)
+            fast.append(time.perf_counter() - started)
+            started = time.perf_counter()
+            track_picture(*args_r)
+            reference.append(time.perf_counter() - started)
+        fast_s, reference_s = float(np.median(fast[1:])), float(np.median(reference))
+        print(f"{entry.name}: time a run (median, in one process): fast {fast_s * 1e3:.1f} ms, reference "
+              f"{reference_s * 1e3:.0f} ms ({len(reference)} runs): {reference_s / fast_s:.0f} times")  # fmt: skip
     return 0
 
 

@@ -79,7 +79,7 @@ radar:
     per_scan: 20            # over the whole region: range 0-120 km, every bearing, 0.5-20 deg
     max_elevation_deg: 20
 
-trackers:                   # the same gate; two track logics, two motion models and the yardstick
+trackers:                   # the same gate; two track logics, three filters per track and the yardstick
   - name: gnn               # M of N: confirmed at 3 hits of 4 scans, deleted after 3 misses in a row
     confirm: {hits: 3, scans: 4}
     delete_misses: 3
@@ -87,5 +87,12 @@ trackers:                   # the same gate; two track logics, two motion models
     logic: score
   - name: gnn-ct            # M of N, each track a coordinated-turn EKF (omega in its state)
     motion: ct
+  - name: gnn-imm           # M of N, each track an IMM of a CV and a CT model (untuned: the textbook pair)
+    imm:
+      models:
+        - {name: cv, sigma_w_mps2: 1}
+        - {name: ct, sigma_w_mps2: 1, motion: ct}
+      transition: [[0.95, 0.05], [0.05, 0.95]]
+      initial_probabilities: [0.8, 0.2]
   - name: true-association  # each target's own detections: what association costs
     association: truth
