@@ -9,6 +9,7 @@ import typing
 from typing import Any
 
 import yaml
+from pydantic import BaseModel
 
 from radar_ekf.errors import InputError, shown
 from radar_ekf.scenario.problems import fields_at, format_path, unknown_key_message
@@ -33,8 +34,10 @@ def parse_dotted_path(path: str) -> list[str | int]:
     return parts
 
 
-def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source: str, dotted: str) -> None:
-    """Set ``value`` at ``parts`` inside ``data``, checking the path against the schema."""
+def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source: str, dotted: str,
+                root: type[BaseModel] | None = None) -> None:  # fmt: skip
+    """Set ``value`` at ``parts`` inside ``data``, checking the path against the schema
+    (``root``: the file's model, a single target's :class:`Scenario` by default)."""
     model_loc: list[str | int] = []
     node: Any = data
     in_distribution = plugin_params = False
@@ -59,9 +62,9 @@ def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source
                                  f"after {format_path(model_loc)} (a distribution)")  # fmt: skip
             in_distribution = True
         else:
-            known = fields_at(model_loc)
+            known = fields_at(model_loc, root)
             if part not in known:
-                raise InputError(source, f"--set {dotted}", unknown_key_message([*model_loc, part]))
+                raise InputError(source, f"--set {dotted}", unknown_key_message([*model_loc, part], root))
             if not isinstance(node, dict):
                 raise InputError(source, f"--set {dotted}", f"{format_path(model_loc)} is not a mapping")
         model_loc.append(part)
@@ -75,9 +78,11 @@ def set_checked(data: dict[str, Any], parts: list[str | int], value: Any, source
             node = node[part]
 
 
-def apply_overrides(data: dict[str, Any], overrides: typing.Sequence[str], source: str) -> None:
+def apply_overrides(data: dict[str, Any], overrides: typing.Sequence[str], source: str,
+                    root: type[BaseModel] | None = None) -> None:  # fmt: skip
     """Apply ``--set path.to.key=value`` overrides; each value is parsed as a YAML scalar
-    (``safe_load``, never evaluated) and validated with the rest of the file."""
+    (``safe_load``, never evaluated) and validated with the rest of the file (``root``: its
+    model, a picture's :class:`PictureScenario` or a single target's :class:`Scenario`)."""
     for item in overrides:
         if "=" not in item:
             raise InputError(source, f"--set {item}", "expected path.to.key=value")
@@ -91,4 +96,4 @@ def apply_overrides(data: dict[str, Any], overrides: typing.Sequence[str], sourc
             value = load_yaml_text(text) if text.strip() else None
         except (yaml.YAMLError, RecursionError, ValueError, IndexError, AttributeError, TypeError):  # odd tags too
             raise InputError(source, f"--set {dotted}", f"cannot parse value {shown(text)} as YAML") from None
-        set_checked(data, parts, value, source, dotted)
+        set_checked(data, parts, value, source, dotted, root)

@@ -362,7 +362,7 @@ def load_picture(path: Path, overrides: typing.Sequence[str] = ()) -> PictureSce
     """Read, override and validate one picture file."""
     data = read_yaml(path)
     if overrides and isinstance(data, dict):
-        apply_overrides(data, overrides, str(path))
+        apply_overrides(data, overrides, str(path), PictureScenario)
     return with_targets_beside(picture_from_data(data, str(path), default_name=path.stem), path)
 
 

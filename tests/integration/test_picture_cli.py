@@ -93,3 +93,22 @@ def test_a_picture_too_long_or_too_large_is_one_line_before_any_allocation(tmp_p
         code, _, err = invoke(command, str(CROSSING), *args)
         assert code == 2 and "duration_s: expected a picture that fits in memory" in err and err.count("\n") == 1
     assert not (tmp_path / "p.csv").exists() and not (tmp_path / "c").exists()
+
+
+def test_set_reaches_a_pictures_trackers_and_targets(tmp_path: Path) -> None:
+    """``--set`` paths are checked against the picture's schema: a tracker's and a target's
+    fields change the results, a misspelt one is one line naming the key it meant."""
+    out = tmp_path / "out"
+    code, _, err = invoke("compare", str(CROSSING), "--runs", "1", "--out", str(out), "--quiet",
+                          "--set", "trackers[0].sigma_w_mps2=3", "--set", "targets[0].speed_mps=240")  # fmt: skip
+    assert code == 0, err
+    assert "CV EKF, sigma_w 3 m/s^2" in (out / "compare.md").read_text(encoding="utf-8")
+    code, _, err = invoke("simulate", str(CROSSING), "--out", str(tmp_path / "p.csv"), "--truth",
+                          str(tmp_path / "t.csv"), "--set", "targets[0].speed_mps=240")  # fmt: skip
+    assert code == 0, err
+    truth = pd.read_csv(tmp_path / "t.csv")
+    east = truth[truth["target"] == "east-1"]
+    assert abs((east["tgt_vx_mps"] ** 2 + east["tgt_vy_mps"] ** 2).iloc[0] ** 0.5 - 240.0) < 1e-6  # floating point
+    code, _, err = invoke("compare", str(CROSSING), "--runs", "1", "--out", str(tmp_path / "x"), "--set",
+                          "trackers[0].sigmaw=3")  # fmt: skip
+    assert code == 2 and "trackers[0].sigmaw: unknown key (did you mean 'sigma_w_mps2'?)" in err, err
