@@ -120,7 +120,7 @@ def main() -> int:
     for r in range(args.runs + 1):
         run = (truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r])
         started = time.perf_counter()
-        ids, status, state, _, _ = track_picture_fast(*run, settings)
+        ids, status, state, _, _, _ = track_picture_fast(*run, settings)
         ours.append(time.perf_counter() - started)
         if r == 0:
             continue  # the compile

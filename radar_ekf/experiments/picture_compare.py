@@ -27,7 +27,7 @@ from radar_ekf.experiments.filter_choice import imm_settings, turn_model
 from radar_ekf.experiments.picture_bounds import target_bounds
 from radar_ekf.experiments.picture_simulation import PictureBatch, PictureTruth, simulate_picture
 from radar_ekf.filters.detector import DetectorSettings
-from radar_ekf.filters.gnn_settings import GnnTracker
+from radar_ekf.filters.gnn_settings import GNN, JPDA, GnnTracker, Tracks
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.geometry import FloatArray
 from radar_ekf.scenario.picture import PictureRadar, PictureScenario, TrackerEntry, false_alarm_density
@@ -64,7 +64,8 @@ def tracker_settings(radar: PictureRadar, entry: TrackerEntry) -> GnnTracker:
                                                       entry.imm.initial_probabilities)  # fmt: skip
     return GnnTracker(entry.sigma_w_mps2, R, chi2_quantile(entry.gate_probability, 3), p_detect, density, logic,
                       entry.max_speed_mps, entry.max_tracks, delete_sigma, detector, turn_model(entry, entry.motion),
-                      imm)  # fmt: skip
+                      imm, JPDA if entry.association == "jpda" else GNN, entry.gate_probability, entry.hit_threshold,
+                      entry.max_joint_events)  # fmt: skip
 
 
 @dataclass
@@ -84,6 +85,7 @@ class TrackerSummary:
     swaps: list[np.ndarray] = field(default_factory=list)
     false_tracks: int = 0
     capped: int = 0
+    approximated: int = 0  # JPDA's track-scans whose cluster passed its cap (its most probable event alone)
     runs: int = 0
     first_run: tuple[np.ndarray, np.ndarray, FloatArray] | None = None  # run 0's ids, statuses, positions
     held_scans: np.ndarray = field(init=False)  # (T, targets): the runs whose confirmed track holds it, scan by scan
@@ -115,15 +117,12 @@ class PictureComparison:
     seconds: dict[str, float]
 
 
-Tracker = typing.Callable[
-    [FloatArray, FloatArray, np.ndarray, FloatArray, GnnTracker],
-    tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int],
-]
+Tracker = typing.Callable[[FloatArray, FloatArray, np.ndarray, FloatArray, GnnTracker], Tracks]
 
 
 def engine_tracker(engine: str) -> Tracker:
-    """The engine's tracker of one run: (ids, statuses, states, sigmas, capped) as the fast one
-    returns them."""
+    """The engine's tracker of one run: (ids, statuses, states, sigmas, capped, JPDA's
+    approximated) as the fast one returns them."""
     if engine == "fast":
         from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
 
@@ -131,9 +130,9 @@ def engine_tracker(engine: str) -> Tracker:
     from radar_ekf.filters.reference.gnn_tracker import track_picture
 
     def reference(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
-                  settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int]:  # fmt: skip
+                  settings: GnnTracker) -> Tracks:  # fmt: skip
         tracks = track_picture(t, scans, counts, observer, settings)
-        return tracks.track_id, tracks.status, tracks.state, tracks.sigma, tracks.capped
+        return tracks.track_id, tracks.status, tracks.state, tracks.sigma, tracks.capped, tracks.approximated
 
     return reference
 
@@ -149,21 +148,23 @@ def own_scans(batch: PictureBatch, r: int, n: int) -> tuple[FloatArray, np.ndarr
 
 
 def _run_tracks(entry: TrackerEntry, track: Tracker, batch: PictureBatch, r: int,
-                settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int]:  # fmt: skip
-    """One run's tracks: ids (T, K), statuses and absolute states ``[v, p]`` (T, K, 6)."""
+                settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, int, int]:  # fmt: skip
+    """One run's tracks: ids (T, K), statuses and absolute states ``[v, p]`` (T, K, 6), and
+    the two counts (pairs capped, JPDA's track-scans past its cap)."""
     t, observer = batch.truth.t, batch.observer_used[r]
-    if entry.association == "gnn":
+    if entry.association != "truth":
         parts = [track(t, batch.scans[r], batch.counts[r], observer, settings)]
     else:
         parts = []
         for n in range(batch.truth.alive.shape[1]):
-            ids, status, state, sigma, capped = track(t, *own_scans(batch, r, n), observer, settings)
-            parts.append((np.where(ids >= 0, ids + n * TRACK_ID_STRIDE, ids), status, state, sigma, capped))
+            ids, status, state, sigma, capped, approximated = track(t, *own_scans(batch, r, n), observer, settings)
+            parts.append((np.where(ids >= 0, ids + n * TRACK_ID_STRIDE, ids), status, state, sigma, capped,
+                          approximated))  # fmt: skip
     ids = np.concatenate([p[0] for p in parts], axis=1)
     status = np.concatenate([p[1] for p in parts], axis=1)
     states = np.concatenate([p[2] for p in parts], axis=1)
     states[..., 3:] += observer[:, None, :]
-    return ids, status, states, sum(p[4] for p in parts)
+    return ids, status, states, sum(p[4] for p in parts), sum(p[5] for p in parts)
 
 
 def score_run(summary: TrackerSummary, truth: PictureTruth, ids: np.ndarray, status: np.ndarray, states: FloatArray,
@@ -235,9 +236,10 @@ def run_picture_compare(
             summary = summaries[entry.name]
             for r in range(len(batch.seeds)):
                 began = time.process_time()
-                ids, status, states, capped = _run_tracks(entry, track, batch, r, settings[entry.name])
+                ids, status, states, capped, approximated = _run_tracks(entry, track, batch, r, settings[entry.name])
                 seconds[entry.name] += time.process_time() - began
                 summary.capped += capped
+                summary.approximated += approximated
                 if start == 0 and r == 0:
                     summary.first_run = (ids, status, states[..., 3:])
                 score_run(summary, batch.run_truth(r), ids, status, states, picture.compare.cutoff_m,

@@ -66,19 +66,19 @@ def chosen_tracker(config: PlotTrackConfig, name: str | None, source: str) -> Tr
     else:
         entry = next((e for e in config.trackers if e.association != "truth"), None)
         if entry is None:
-            raise InputError(source, "trackers", "expected a tracker with association: gnn; a plot file gives the "
-                             "tracker no labels")  # fmt: skip
+            raise InputError(source, "trackers", "expected a tracker with association: gnn or jpda; a plot file "
+                             "gives the tracker no labels")  # fmt: skip
     if entry.association == "truth":
         i = config.trackers.index(entry)
-        raise InputError(source, f"trackers[{i}].association", "expected gnn: the yardstick is handed each "
-                         "target's own detections, and a plot file tells the tracker none")  # fmt: skip
+        raise InputError(source, f"trackers[{i}].association", "expected gnn or jpda: the yardstick is handed "
+                         "each target's own detections, and a plot file tells the tracker none")  # fmt: skip
     return entry
 
 
 def track_plots(config: PlotTrackConfig, plots: Plots, tracker: TrackerEntry, engine: str = "fast") -> TrackedPlots:
     """The plot file's scans tracked by ``tracker`` in ``engine`` (module docstring)."""
     track = engine_tracker(engine)
-    ids, status, state, sigma, capped = track(plots.t, plots.scans, plots.counts, plots.observer,
+    ids, status, state, sigma, capped, _ = track(plots.t, plots.scans, plots.counts, plots.observer,
                                               tracker_settings(config.radar, tracker))  # fmt: skip
     absolute = state.copy()
     absolute[..., 3:] += plots.observer[:, None, :]

@@ -9,17 +9,25 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from radar_ekf.filters.base import ImmSettings, TurnModel
 from radar_ekf.filters.detector import DetectorSettings
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.logic import HistoryLogic, ScoreLogic
 
+GNN, JPDA = "gnn", "jpda"
+# one run's tracks as both engines' trackers give them: (T, K) ids and statuses, (T, K, 6)
+# states and sigmas, the pairs that started no track (the cap), JPDA's track-scans past its cap
+Tracks = tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int, int]
+
 
 @dataclass(frozen=True)
 class GnnTracker:
-    """What a global-nearest-neighbour tracker of a picture is given: each track's CV filter
-    (``sigma_w_mps2``, the radar's ``R``, and its manoeuvre detector and Q policy,
-    filters/detector.py, run on the track's own NIS values), the gate (a chi-square quantile of the NIS, 3 dof),
+    """What a tracker of a picture is given, global nearest neighbour or JPDA (``association``):
+    each track's filter (``sigma_w_mps2``, the radar's ``R``, and its manoeuvre detector and Q
+    policy, filters/detector.py, run on the track's own NIS values; or an IMM), the gate (a
+    chi-square quantile of the NIS, 3 dof, of probability ``gate_probability``),
     the detection probability and false-alarm density of its costs, its track logic (M of N,
     or the score's, whose P_D and density are these), the initiation's speed bound and the
     position uncertainty past which a track is deleted. Both engines read exactly these."""
@@ -36,6 +44,10 @@ class GnnTracker:
     detector: DetectorSettings | None = None  # each track's Q policy; None: Q fixed
     turn: TurnModel | None = None  # each track's CT model (omega in the state); None: CV
     imm: ImmSettings | None = None  # each track an IMM of these models (sigma_w, detector and turn unused)
+    association: str = GNN  # GNN: one assignment a scan; JPDA: every gated detection weighed (tracking/jpda.py)
+    gate_probability: float = 0.999  # P_G of ``gate``: JPDA's miss weight 1 - P_D P_G
+    hit_threshold: float = 0.2  # JPDA: a track whose association probability reaches it scores a hit
+    max_joint_events: int = 10_000  # JPDA: a cluster of more joint events gets its most probable one alone
 
     def __post_init__(self) -> None:
         # every track's miss column must be finite (0 < P_D < 1), so an assignment always exists
@@ -50,6 +62,12 @@ class GnnTracker:
             raise ValueError(f"expected delete_sigma_m > 0, got {self.delete_sigma_m}")
         if self.imm is not None and (self.turn is not None or (self.detector is not None and self.detector.adapt)):
             raise ValueError("expected an IMM per track without a CT model or a Q policy beside it")
+        if self.association not in (GNN, JPDA):
+            raise ValueError(f"expected association {GNN} or {JPDA}, got {self.association!r}")
+        if self.association == JPDA and self.imm is not None:
+            raise ValueError("expected an EKF per track with JPDA (the IMM-JPDA is not built)")
+        if not 0.0 < self.gate_probability < 1.0 or not 0.0 < self.hit_threshold <= 1.0 or self.max_joint_events < 1:
+            raise ValueError("expected 0 < gate_probability < 1, 0 < hit_threshold <= 1 and max_joint_events >= 1")
         if isinstance(self.logic, ScoreLogic) and (
             self.logic.p_detect != self.p_detect or self.logic.false_alarm_density != self.false_alarm_density
         ):

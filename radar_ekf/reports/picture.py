@@ -46,6 +46,8 @@ def tracker_rows(result: PictureComparison, summary: TrackerSummary) -> list[dic
     rows.append(_row(name, "false_tracks", "all", "per_hour", per_hour, "1/h"))
     rows.append(_row(name, "false_tracks", "all", "count", float(summary.false_tracks), "tracks"))
     rows.append(_row(name, "capped_detections", "all", "count", float(summary.capped), "detections"))
+    if summary.association == "jpda":  # the track-scans whose cluster passed the cap on joint events
+        rows.append(_row(name, "jpda_past_cap", "all", "count", float(summary.approximated), "track-scans"))
     first = np.array(summary.time_to_first)
     completeness, breaks, swaps = (np.array(a, dtype=float) for a in (summary.completeness, summary.breaks,
                                                                        summary.swaps))  # fmt: skip
@@ -143,8 +145,10 @@ def logic_words(entry: TrackerEntry) -> str:
 def _tracker_lines(result: PictureComparison) -> list[str]:
     lines = ["| tracker | association | track logic | filter |", "|---|---|---|---|"]
     for entry in result.picture.trackers:
-        association = ("global nearest neighbour" if entry.association == "gnn" else
-                       "each target's own detections (the yardstick)")  # fmt: skip
+        association = {"gnn": "global nearest neighbour",
+                       "jpda": f"JPDA (a hit at {entry.hit_threshold:g}; at most {entry.max_joint_events:,} joint "
+                               "events a cluster)"}.get(entry.association,
+                                                        "each target's own detections (the yardstick)")  # fmt: skip
         lines.append(f"| `{entry.name}` | {association} | {logic_words(entry)} | {filter_words(entry)}, gate P "
                      f"{entry.gate_probability:g} |")  # fmt: skip
     return lines

@@ -104,7 +104,11 @@ class TrackerEntry(TurnSettings):
     ``delete_sigma_m``."""
 
     name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
-    association: Literal["gnn", "truth"] = "gnn"
+    association: Literal["gnn", "jpda", "truth"] = Field(
+        default="gnn", description="gnn: one assignment a scan; jpda: gated detections weighed; truth: the yardstick"
+    )
+    hit_threshold: float = Field(default=0.2, gt=0.0, le=1.0, description="jpda: the association probability of a hit")
+    max_joint_events: int = Field(default=10_000, ge=1, le=10_000_000, description="jpda: a cluster's events, at most")
     sigma_w_mps2: float = Field(default=2.0, gt=0.0, le=1e4, description="each track's CV process noise")
     motion: Motion = Field(default="cv", description="each track's model: cv, or ct (coordinated turn)")
     gate_probability: float = Field(default=0.999, gt=0.5, lt=1.0, description="the NIS gate, chi2_3 quantile")
@@ -241,6 +245,13 @@ def tracker_problems(trackers: typing.Sequence[TrackerEntry], radar: PictureRada
                              f"{entry.confirm.scans} (M of N), got {entry.confirm.hits}"))  # fmt: skip
         if entry.imm is not None:
             problems += _imm_problems(f"trackers[{i}]", entry, entry.imm)
+            if entry.association == "jpda":
+                problems.append((f"trackers[{i}].imm", "expected no imm with association jpda: the IMM-JPDA is not "
+                                 "built yet (an EKF per track, CV or CT)"))  # fmt: skip
+        for key in ("hit_threshold", "max_joint_events"):
+            if key in entry.model_fields_set and entry.association != "jpda":
+                problems.append((f"trackers[{i}].{key}", f"only used with association jpda (this one's is "
+                                 f"{entry.association})"))  # fmt: skip
         if names.index(entry.name) != i:
             problems.append((f"trackers[{i}].name", f"expected a name no other tracker has, got {entry.name!r}"))
     return problems

@@ -168,7 +168,7 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
 
 
 def test_the_committed_picture_matches_a_fresh_one() -> None:
-    """results/crossing (100 runs of seven aircraft, five trackers) against a fresh comparison:
+    """results/crossing (100 runs of seven aircraft, six trackers) against a fresh comparison:
     the same rows, every figure of compare.csv to FLOAT_ORDER (the trackers' decisions are
     integers, their GOSPA and errors sums of floats in a fixed order) and gospa.csv's to its 7
     significant digits (half a unit of the 7th: 5e-7 relative)."""

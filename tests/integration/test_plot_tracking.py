@@ -85,7 +85,7 @@ def test_the_file_carries_the_scans_exactly(plot_files, tmp_path: Path) -> None:
     picture = load_picture(CROSSING)
     truth = checked_truth(picture, "crossing")
     batch = simulate_picture(picture, truth, [RUN])
-    ids, status, state, _, _ = engine_tracker("fast")(truth.t, batch.scans[0], batch.counts[0],
+    ids, status, state, _, _, _ = engine_tracker("fast")(truth.t, batch.scans[0], batch.counts[0],
                                                       batch.observer_used[0],
                                                       tracker_settings(picture.radar, picture.trackers[0]))  # fmt: skip
     tracks = pd.read_csv(out / "tracks.csv")
@@ -127,7 +127,7 @@ HEADER = "t,range_m,bearing_deg,elevation_deg,obs_x_m,obs_y_m,obs_z_m\n"
         (HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n", ["--tracker", "nope"],
          "trackers: expected a tracker named 'nope'"),
         (HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n", ["--tracker", "true-association"],
-         "trackers[4].association: expected gnn"),
+         "trackers[5].association: expected gnn"),
         (HEADER.replace("obs_z_m", "sigma_range_m,obs_z_m") + "0,1000,10,1,0,0,5,0\n", [],
          "row 1, column sigma_range_m: unknown column"),
         (HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n", ["--report", "r.jsonl"],

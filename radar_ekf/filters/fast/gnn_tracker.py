@@ -16,11 +16,13 @@ import math
 import numpy as np
 from numba import njit
 
-from radar_ekf.filters.base import NIS_IMPLAUSIBLE, ImmSettings
+from radar_ekf.filters.base import NIS_IMPLAUSIBLE
 from radar_ekf.filters.detector import FADING
 from radar_ekf.filters.fast.gnn import assigned_detections, gnn_costs
 from radar_ekf.filters.fast.imm_cycle import mix_and_predict_into, models_update
+from radar_ekf.filters.fast.jpda import in_no_gate, jpda_update, jpda_weights, scan_score
 from radar_ekf.filters.fast.linalg import mix_into, quadratic3
+from radar_ekf.filters.fast.marshal import imm_arrays
 from radar_ekf.filters.fast.steps import (
     ct_predict,
     ct_process_noise_into,
@@ -30,7 +32,7 @@ from radar_ekf.filters.fast.steps import (
     process_noise_into,
     update,
 )
-from radar_ekf.filters.gnn_settings import GnnTracker
+from radar_ekf.filters.gnn_settings import JPDA, GnnTracker, Tracks
 from radar_ekf.filters.models import DIM_CT, DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking import initiation, logic
@@ -92,9 +94,10 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
               confirm_scans: int, delete_misses: int, score_settings: FloatArray, delete_sigma: float,
               max_speed: float, max_tracks: int, adapt: bool, fading: bool, window: int, threshold: float,
               q_factor: float, rho: float, turn: bool, turn_rate_noise: float, initial_turn_sigma: float,
-              imm_models: FloatArray, transition: FloatArray, initial_probability: FloatArray,
-              out_ids: np.ndarray, out_status: np.ndarray, out_state: FloatArray,
-              out_sigma: FloatArray) -> tuple[int, int]:  # fmt: skip
+              imm_models: FloatArray, transition: FloatArray, initial_probability: FloatArray, jpda: bool,
+              log_miss: float, hit_threshold: float, max_events: int, out_ids: np.ndarray, out_status: np.ndarray,
+              out_state: FloatArray,
+              out_sigma: FloatArray) -> tuple[int, int, int]:  # fmt: skip
     """One run tracked into ``out_ids`` / ``out_status`` (T, W), ``out_state`` and
     ``out_sigma`` (T, W, 6; the covariance's diagonal's square roots), the first W live tracks
     of each scan; returns (the most tracks live at one scan, the pairs that started no track
@@ -108,7 +111,10 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     ``turn_rate_noise``, its prior ``initial_turn_sigma`` around 0 at the start). With
     ``transition`` (M, M), M > 0, each track is an IMM (reference/track_imm.py, imm_cycle.py):
     ``imm_models`` (M, 4) each model's sigma_w, CT flag (1.0), turn-rate noise and prior omega
-    variance; ``xs``, ``Ps`` then hold its combined estimate, gated and scored as an EKF's."""
+    variance; ``xs``, ``Ps`` then hold its combined estimate, gated and scored as an EKF's.
+    With ``jpda``, every gated detection is weighed by its marginal (filters/fast/jpda.py: the
+    miss's log weight ``log_miss``, a hit at ``hit_threshold``, at most ``max_events`` joint
+    events a cluster); the third number returned is the track-scans past that cap."""
     steps, width = scans.shape[0], scans.shape[1]
     models = transition.shape[0]
     turn_models = imm_models[:, 1] > 0.5
@@ -144,7 +150,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     jac = np.empty((3, 3))
     previous_z = np.empty((width + 1, 3))
     previous_count = 0
-    live, next_id, capped, widest = 0, 0, 0, 0
+    live, next_id, capped, widest, approximated = 0, 0, 0, 0, 0
     for k in range(steps):
         count = counts[k]
         z = scans[k, :count]
@@ -185,12 +191,25 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
             if count == 0:
                 log_det_s[i] = 0.0
         cost = gnn_costs(d2, log_det_s, gate, p_detect, beta)
-        taken = np.empty(live, dtype=np.int64)
-        if assigned_detections(cost, count, taken) != 0:
+        taken = np.full(live, MISSED, dtype=np.int64)
+        marginals = np.empty((live, count + 1))
+        if jpda:
+            approximated += jpda_weights(cost, count, log_miss, max_events, marginals)
+        elif assigned_detections(cost, count, taken) != 0:
             raise ValueError("the GNN assignment found no solution (a NaN cost)")
         for i in range(live):
             hit = taken[i] != MISSED
-            if hit:
+            if jpda:
+                failed_code, nis = jpda_update(xs[i], Ps[i], cost[i], marginals[i], z, count, R, no_sigma, d2[i])
+                if failed_code != 0:
+                    status[i] = logic.DELETED
+                    continue
+                hit = 1.0 - marginals[i, count] >= hit_threshold
+                if adapt and np.isfinite(nis):
+                    _, manoeuvring[i] = detector_push(nis, ring[i], detector_state[i], window, threshold, fading, rho,
+                                                      manoeuvring[i])  # fmt: skip
+                    q_scale[i] = q_factor if manoeuvring[i] else 1.0
+            elif hit:
                 det = innovation(xs[i], Ps[i], z[taken[i]], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, n_x)
                 failed = not (det > 0.0 and np.isfinite(det))
                 if not failed and models > 0:
@@ -216,6 +235,8 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 increment = score_settings[MISS]
                 if hit:
                     increment = score_increment(d2[i, taken[i]], log_det_s[i], p_detect, beta)
+                if jpda:
+                    increment = scan_score(cost, i, count, p_detect)
                 status[i], score[i], best[i] = score_step(status[i], score[i], best[i], increment,
                                                           score_settings[CONFIRM_AT], score_settings[DELETE_AT],
                                                           score_settings[DROP])  # fmt: skip
@@ -238,6 +259,8 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 kept += 1
         live = kept
         free = np.ones(count, dtype=np.bool_)
+        if jpda:  # tracks start from the detections in no gate
+            in_no_gate(cost, count, free)
         for i in range(taken.size):
             if taken[i] != MISSED:
                 free[taken[i]] = False
@@ -321,29 +344,14 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 out_state[k, i, c] = xs[i, c]
                 out_sigma[k, i, c] = math.sqrt(Ps[i, c, c])
         widest = max(widest, live)
-    return widest, capped
-
-
-def imm_arrays(imm: ImmSettings | None) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """An IMM per track as track_run reads it: (M, 4) each model's sigma_w, CT flag, turn-rate
-    noise and prior omega variance, the (M, M) transition and the (M,) initial probabilities;
-    M = 0 without one."""
-    if imm is None:
-        return np.zeros((0, 4)), np.zeros((0, 0)), np.zeros(0)
-    rows = []
-    for j, sigma in enumerate(imm.sigma_w):
-        turn = imm.turn(j)
-        rows.append((sigma, 0.0, 0.0, 0.0) if turn is None else
-                    (sigma, 1.0, turn.turn_rate_noise, turn.initial_turn_rate_sigma**2))  # fmt: skip
-    return (np.array(rows, dtype=float), np.asarray(imm.transition, dtype=float),
-            np.asarray(imm.initial_probability, dtype=float))  # fmt: skip
+    return widest, capped, approximated
 
 
 def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
-                       settings: GnnTracker) -> tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int]:  # fmt: skip
+                       settings: GnnTracker) -> Tracks:  # fmt: skip
     """One run tracked: (T, K) ids and statuses (``EMPTY`` slots), (T, K, 6) states and their
-    sigmas, the detections capped; K the most tracks live at one scan, as the reference engine
-    returns."""
+    sigmas, the detections capped, and JPDA's track-scans past its cap on joint events; K the
+    most tracks live at one scan, as the reference engine returns."""
     steps, width = t.size, min(settings.max_tracks, FIRST_WIDTH)
     logic_ = settings.logic
     detector = settings.detector
@@ -366,16 +374,18 @@ def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, obs
         status = np.full((steps, width), EMPTY, dtype=np.int64)
         state = np.full((steps, width, DIM_X), np.nan)
         sigma = np.full((steps, width, DIM_X), np.nan)
-        widest, capped = track_run(
+        widest, capped, approximated = track_run(
             np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(scans, dtype=float),
             np.ascontiguousarray(counts, dtype=np.int64), np.ascontiguousarray(observer, dtype=float),
             np.ascontiguousarray(settings.R, dtype=float), settings.sigma_w_mps2, settings.gate, settings.p_detect,
             settings.false_alarm_density, code, history.confirm_hits, history.confirm_scans, history.delete_misses,
             scores, settings.delete_sigma_m, settings.max_speed_mps, settings.max_tracks, adapt, fading, window,
             threshold, q_factor, rho, turn is not None, turn.turn_rate_noise if turn is not None else 0.0,
-            turn.initial_turn_rate_sigma if turn is not None else 0.0, imm_models, transition, initial, ids, status,
+            turn.initial_turn_rate_sigma if turn is not None else 0.0, imm_models, transition, initial,
+            settings.association == JPDA, math.log(1.0 - settings.p_detect * settings.gate_probability),
+            settings.hit_threshold, settings.max_joint_events, ids, status,
             state, sigma,
         )  # fmt: skip
         if widest <= width:
-            return ids[:, :widest], status[:, :widest], state[:, :widest], sigma[:, :widest], capped
+            return ids[:, :widest], status[:, :widest], state[:, :widest], sigma[:, :widest], capped, approximated
         width = widest

@@ -15,6 +15,7 @@ import numpy as np
 from radar_ekf.filters.base import (
     AssociationSettings,
     FilterSetup,
+    ImmSettings,
 )
 from radar_ekf.filters.models import DIM_Z
 from radar_ekf.geometry import FloatArray
@@ -100,3 +101,18 @@ def run_in_threads(kernel: Callable[..., None], runs: int, *args: Any) -> None:
         parts = [pool.submit(kernel, *args, int(a), int(b)) for a, b in itertools.pairwise(bounds)]
         for part in parts:
             part.result()
+
+
+def imm_arrays(imm: ImmSettings | None) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """An IMM per track as track_run reads it: (M, 4) each model's sigma_w, CT flag, turn-rate
+    noise and prior omega variance, the (M, M) transition and the (M,) initial probabilities;
+    M = 0 without one."""
+    if imm is None:
+        return np.zeros((0, 4)), np.zeros((0, 0)), np.zeros(0)
+    rows = []
+    for j, sigma in enumerate(imm.sigma_w):
+        turn = imm.turn(j)
+        rows.append((sigma, 0.0, 0.0, 0.0) if turn is None else
+                    (sigma, 1.0, turn.turn_rate_noise, turn.initial_turn_rate_sigma**2))  # fmt: skip
+    return (np.array(rows, dtype=float), np.asarray(imm.transition, dtype=float),
+            np.asarray(imm.initial_probability, dtype=float))  # fmt: skip

@@ -96,6 +96,16 @@ def pda_update(
     """The PDAF's update of ``ekf`` with the ``validated`` detections' innovations against its
     prior (m >= 1): 0 or a FAILED_* code, and the scan's likelihood ``b`` (pda_weights)."""
     beta_0, beta, total = pda_weights(validated.d2, float(np.linalg.det(validated.S)), association, density)
+    failed = weighted_update(ekf, validated, beta_0, beta, R)
+    return failed, (math.nan if failed else total)
+
+
+def weighted_update(ekf: ExtendedKalmanFilter, validated: Innovations, beta_0: float, beta: FloatArray,
+                    R: FloatArray) -> int:  # fmt: skip
+    """The PDA update of ``ekf`` with the ``validated`` detections weighed by ``beta`` (m,) and
+    none by ``beta_0``: the combined innovation ``y = sum_i beta_i y_i``, the Kalman update with
+    it, ``P = beta_0 P- + (1 - beta_0) P_c + K (sum_i beta_i y_i y_i^T - y y^T) K^T``
+    (Bar-Shalom and Tse 1975; JPDA's too, its betas the joint events' marginals); 0 or a FAILED_* code."""
     y = np.zeros(3)
     spread = np.zeros((3, 3))
     for b, y_i in zip(beta, validated.y, strict=True):
@@ -105,10 +115,10 @@ def pda_update(
     P_prior = ekf.P.copy()
     failed, _ = update_with(ekf, validated.predicted + y, R)
     if failed:
-        return failed, math.nan
+        return failed
     P = beta_0 * P_prior + (1.0 - beta_0) * ekf.P + ekf.K @ spread @ ekf.K.T
     ekf.P = 0.5 * (P + P.T)
-    return 0, total
+    return 0
 
 
 def associated_update(

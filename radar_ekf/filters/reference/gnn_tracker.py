@@ -25,6 +25,7 @@ never given the detections' labels."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,7 +33,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from radar_ekf.filters.base import NIS_IMPLAUSIBLE
 from radar_ekf.filters.detector import FadingMemoryChi2Detector, SlidingChi2Detector, make_detector
-from radar_ekf.filters.gnn_settings import GnnTracker
+from radar_ekf.filters.gnn_settings import JPDA, GnnTracker
 from radar_ekf.filters.initialise import positions_and_covariances, two_point
 from radar_ekf.filters.models import (
     DIM_X,
@@ -40,12 +41,14 @@ from radar_ekf.filters.models import (
     measurement_jacobian,
     measurement_residual,
 )
+from radar_ekf.filters.reference.association import innovations_of, weighted_update
 from radar_ekf.filters.reference.ekf import base_process_noise, make_ekf, set_transition
 from radar_ekf.filters.reference.track_imm import TrackImm, process_noises
 from radar_ekf.filters.reference.update import update_with
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.gnn import MISSED, assigned_detections, gnn_costs, unassigned
 from radar_ekf.tracking.initiation import initiation_pairs
+from radar_ekf.tracking.jpda import in_no_gate, jpda_marginals, most_probable_costs, scan_score
 from radar_ekf.tracking.logic import (
     CONFIRMED,
     DELETED,
@@ -97,6 +100,7 @@ class PictureTracks:
     state: FloatArray
     sigma: FloatArray
     capped: int
+    approximated: int = 0  # JPDA: track-scans whose cluster passed the cap, given its most probable event
 
     def confirmed_positions(self, observer: FloatArray) -> FloatArray:
         """The confirmed tracks' absolute positions (T, K, 3), NaN elsewhere."""
@@ -120,7 +124,7 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
     records: list[list[tuple[int, int, FloatArray, FloatArray]]] = []
     previous = np.zeros((0, 3))
     previous_z = np.zeros((0, 3))
-    next_id, capped = 0, 0
+    next_id, capped, approximated = 0, 0, 0
     for k in range(t.size):
         z = scans[k, : int(counts[k])]
         if k > 0:
@@ -148,11 +152,26 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
             for j in range(z.shape[0]):
                 nu = measurement_residual(z[j], predicted)
                 d2[i, j] = float(nu @ np.linalg.solve(S, nu))
-        taken = assigned_detections(gnn_costs(d2, log_det_s, settings.gate, settings.p_detect,
-                                              settings.false_alarm_density), z.shape[0])  # fmt: skip
+        cost = gnn_costs(d2, log_det_s, settings.gate, settings.p_detect, settings.false_alarm_density)
+        jpda = settings.association == JPDA
+        taken = np.full(len(live), MISSED, dtype=np.int64)
+        if jpda:  # every gated detection weighed; tracks start from those in no gate
+            beta, over = jpda_weights(cost, z.shape[0], settings)
+            approximated += over
+            ungated = np.empty(z.shape[0], dtype=bool)
+            in_no_gate(cost, z.shape[0], ungated)
+            free = np.flatnonzero(ungated)
+        else:
+            taken = assigned_detections(cost, z.shape[0])
+            free = unassigned(taken, z.shape[0])
         for i, track in enumerate(live):
             hit = taken[i] != MISSED
-            if hit and track.imm is not None:  # every model updated; the NIS is the combined prior's
+            if jpda:
+                failed, hit = _jpda_update(track, i, cost, beta, d2, z, settings)
+                if failed != 0:
+                    track.status = DELETED
+                    continue
+            elif hit and track.imm is not None:  # every model updated; the NIS is the combined prior's
                 failed = track.imm.update(z[taken[i]], R)
                 if failed != 0 or not d2[i, taken[i]] <= NIS_IMPLAUSIBLE:
                     track.status = DELETED
@@ -173,6 +192,8 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
             else:
                 increment = (score_increment(d2[i, taken[i]], log_det_s[i], logic.p_detect, logic.false_alarm_density)
                              if hit else logic.miss_increment)  # fmt: skip
+                if jpda:
+                    increment = scan_score(cost, i, z.shape[0], logic.p_detect)
                 track.status, track.score, track.best = score_step(
                     track.status, track.score, track.best, increment,
                     logic.confirm_threshold, logic.delete_threshold, logic.score_drop,
@@ -180,7 +201,6 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
             if not np.trace(track.estimate()[1][3:DIM_X, 3:DIM_X]) <= settings.delete_sigma_m**2:
                 track.status = DELETED  # too uncertain to be worth a track (tracking/logic.py)
         live = [track for track in live if track.status != DELETED]
-        free = unassigned(taken, z.shape[0])
         current, spread = detection_positions(z[free], observer[k], R)
         leftover = np.ones(free.size, dtype=bool)
         if k > 0 and free.size and previous.shape[0]:
@@ -214,7 +234,40 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
     for k, record in enumerate(records):
         for slot, (ident, stat, x, s) in enumerate(record):
             ids[k, slot], status[k, slot], state[k, slot], sigma[k, slot] = ident, stat, x, s
-    return PictureTracks(ids, status, state, sigma, capped)
+    return PictureTracks(ids, status, state, sigma, capped, approximated)
+
+
+def jpda_weights(cost: FloatArray, detections: int, settings: GnnTracker) -> tuple[FloatArray, int]:
+    """JPDA's marginals (tracks, detections + 1) of tracking/jpda.py, a cluster past the cap
+    given its most probable joint event (scipy's assignment) alone; and the tracks so given."""
+    tracks = cost.shape[0]
+    beta = np.empty((tracks, detections + 1))
+    over = np.empty(tracks, dtype=bool)
+    log_miss = math.log(1.0 - settings.p_detect * settings.gate_probability)
+    jpda_marginals(cost, detections, log_miss, settings.max_joint_events, beta, over)
+    if over.any():
+        best = assigned_detections(most_probable_costs(cost, detections, log_miss), detections)
+        for i in np.flatnonzero(over):
+            beta[i, best[i] if best[i] != MISSED else detections] = 1.0
+    return beta, int(over.sum())
+
+
+def _jpda_update(track: _Track, i: int, cost: FloatArray, beta: FloatArray, d2: FloatArray, z: FloatArray,
+                 settings: GnnTracker) -> tuple[int, bool]:  # fmt: skip
+    """Track i's PDA update with its gated detections weighed by their marginals (0 or a
+    FAILED_* code), and whether it scores a hit: its association probability at least
+    ``hit_threshold``. Its Q policy is pushed the nearest gated detection's NIS."""
+    count = z.shape[0]
+    inside = np.flatnonzero(np.isfinite(cost[i, :count]))
+    if inside.size == 0:
+        return 0, False
+    ekf = track.ekf
+    assert ekf is not None
+    failed = weighted_update(ekf, innovations_of(ekf.x, ekf.P, z[inside], settings.R), float(beta[i, count]),
+                             beta[i, inside], settings.R)  # fmt: skip
+    if failed == 0 and track.detector is not None:
+        track.q_scale = track.detector.q_scale_after(track.detector.push(float(d2[i, inside].min()))[1])
+    return failed, bool(1.0 - beta[i, count] >= settings.hit_threshold)
 
 
 def _started(ident: int, x0: FloatArray, P0: FloatArray, logic: HistoryLogic | ScoreLogic, settings: GnnTracker,

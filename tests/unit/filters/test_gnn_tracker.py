@@ -120,18 +120,19 @@ def both_engines(truth, batch, settings, r):  # type: ignore[no-untyped-def]
         TrackerEntry(name="score-chi2", logic="score", q_policy="chi2_window"),
         TrackerEntry(name="ct", motion="ct"),
         TrackerEntry(name="imm", imm=IMM_CV_CT),
+        TrackerEntry(name="jpda", association="jpda"),
     ],
-    ids=["m-of-n", "score-and-q-policy", "ct", "imm-cv-ct"],
+    ids=["m-of-n", "score-and-q-policy", "ct", "imm-cv-ct", "jpda"],
 )
 def test_the_fast_engine_makes_the_same_decisions(entry: TrackerEntry) -> None:
     """20 seeds of crossing.yaml through both engines, with M of N and a fixed Q, with the
     track score and each track's chi-square Q policy, with a CT EKF per track and with a CV-CT
-    IMM per track: the same tracks (ids), statuses and slots at every scan, and states within
-    1e-6 m and 1e-7 m/s (floating point: filterpy's LAPACK products against the kernel's loops;
-    measured 4e-11, 7e-11, 1.1e-10 and 1.5e-10 m)."""
+    IMM per track, and with JPDA: the same tracks (ids), statuses and slots at every scan, and
+    states within 1e-6 m and 1e-7 m/s (floating point: filterpy's LAPACK products against the
+    kernel's loops; measured 4e-11, 7e-11, 1.1e-10, 1.5e-10 and 4.7e-11 m)."""
     _, truth, batch, settings = crossing_runs(range(20), entry)
     for r in range(20):
-        reference, (_, _, state, _, _) = both_engines(truth, batch, settings, r)
+        reference, (_, _, state, _, _, _) = both_engines(truth, batch, settings, r)
         np.testing.assert_allclose(state[..., 3:], reference.state[..., 3:], rtol=0, atol=1e-6)
         np.testing.assert_allclose(state[..., :3], reference.state[..., :3], rtol=0, atol=1e-7)
 
@@ -146,7 +147,7 @@ def test_the_engines_agree_on_an_exacting_logic_and_on_a_cap(logic: HistoryLogic
                          delete_misses=logic.delete_misses, max_tracks=max_tracks)  # fmt: skip
     _, truth, batch, settings = crossing_runs([5, 6], entry)
     for r in range(2):
-        reference, (_, _, state, _, capped) = both_engines(truth, batch, settings, r)
+        reference, (_, _, state, _, capped, _) = both_engines(truth, batch, settings, r)
         assert (capped > 0) == (max_tracks == 3)
         np.testing.assert_allclose(state, reference.state, rtol=0, atol=1e-6)  # floating point, as above
 
@@ -170,17 +171,23 @@ def test_scans_without_a_detection_start_nothing_in_either_engine() -> None:
         TrackerEntry(name="fading", q_policy="fading_memory", logic="score"),
         TrackerEntry(name="ct", motion="ct"),  # each track a coordinated-turn EKF, omega in its state
         TrackerEntry(name="imm3", imm=IMM_THREE, logic="score"),  # each track an IMM of three models
+        TrackerEntry(name="jpda-ct", association="jpda", motion="ct", logic="score", q_policy="chi2_window"),
+        TrackerEntry(name="jpda-one", association="jpda", max_joint_events=1),  # every cluster past the cap
     ],
-    ids=["score", "delete-sigma", "chi2-window", "fading-score", "ct", "imm3-score"],
+    ids=["score", "delete-sigma", "chi2-window", "fading-score", "ct", "imm3-score", "jpda-ct-score", "jpda-capped"],
 )
 def test_the_engines_agree_on_the_score_logic_and_the_sigma_deletion(entry: TrackerEntry) -> None:
     """Fast tier: two seeds with the track score's sequential test, with the M-of-N logic and
     a position sigma of 400 m past which a track is deleted, with each track's Q raised by
-    its own chi-square window or fading-memory detector, and with an IMM of three models per
-    track: the same tracks, statuses and states in both engines (floating point, as above)."""
+    its own chi-square window or fading-memory detector, with an IMM of three models per
+    track, with JPDA (a CT EKF per track, the score and a chi-square Q policy) and with JPDA
+    whose every cluster passes its cap of one joint event (each given its most probable one,
+    by scipy's assignment and the fast engine's): the same tracks, statuses and states in
+    both engines (floating point, as above), and the same count of track-scans past the cap."""
     _, truth, batch, settings = crossing_runs([7, 8], entry)
     for r in range(2):
-        reference, (_, _, state, _, _) = both_engines(truth, batch, settings, r)
+        reference, (_, _, state, _, _, approximated) = both_engines(truth, batch, settings, r)
+        assert approximated == reference.approximated and (approximated > 0) == (entry.max_joint_events == 1)
         np.testing.assert_allclose(state, reference.state, rtol=0, atol=1e-6)
 
 

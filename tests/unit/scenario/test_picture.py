@@ -153,3 +153,17 @@ def test_an_imm_per_track_reads() -> None:
     data["trackers"] = [{"name": "imm", "imm": IMM, "logic": "score"}]
     entry = picture_from_data(data, "crossing.yaml").trackers[0]
     assert entry.imm is not None and [m.motion for m in entry.imm.models] == ["cv", "ct"]
+
+
+def test_jpda_keys_and_the_imm_jpda_not_built() -> None:
+    def tracker(entry: dict[str, Any]) -> Any:
+        return lambda d: d.update(trackers=[entry])
+
+    field, line = problem(tracker({"name": "j", "association": "jpda", "imm": IMM}))
+    assert field == "trackers[0].imm" and "IMM-JPDA is not built" in line
+    field, line = problem(tracker({"name": "g", "hit_threshold": 0.5}))
+    assert field == "trackers[0].hit_threshold" and "only used with association jpda" in line
+    data = crossing_data()
+    data["trackers"] = [{"name": "j", "association": "jpda", "hit_threshold": 0.5, "max_joint_events": 100}]
+    entry = picture_from_data(data, "crossing.yaml").trackers[0]
+    assert (entry.association, entry.hit_threshold, entry.max_joint_events) == ("jpda", 0.5, 100)
