@@ -6,9 +6,9 @@ yardstick, and what it costs in each engine.
 
 The figures are those ``radar-ekf compare scenarios/crossing.yaml --runs N`` writes (the
 file's trackers: ``gnn`` with M of N, ``gnn-score`` with the track score, ``gnn-ct`` and
-``gnn-imm`` with a CT EKF and a CV-CT IMM per track, and the ``true-association`` yardstick,
+``gnn-imm`` with a CT EKF and a CV-CT IMM per track, ``jpda``, and the ``true-association`` yardstick,
 the M-of-N tracker handed each aircraft's own detections), printed as the issue's targets read
-them. Each GNN tracker's time of a run is measured inside one process, after its kernel is
+them. Each tracker's time of a run is measured inside one process, after its kernel is
 compiled (the first run left out), as the median over the runs; the ratio is the reference
 engine's median over the fast engine's.
 """
@@ -52,7 +52,7 @@ def main() -> int:
     print(f"crossing.yaml: {args.runs} runs of {picture.duration_s:g} s, {len(picture.targets)} aircraft, "
           f"P_D {radar.p_detect:g}, {clutter:g} false alarms a scan\n")  # fmt: skip
     yardstick = value(table, "true-association", "gospa", "all", "mean")
-    for tracker in (e.name for e in picture.trackers if e.association == "gnn"):
+    for tracker in (e.name for e in picture.trackers if e.association != "truth"):
         print(f"{tracker}:")
         print(f"  {'aircraft':10s} {'held within 5 scans':>20s} {'completeness':>13s} {'swaps a run':>12s} "
               f"{'position RMSE / bound':>22s}")  # fmt: skip
@@ -68,7 +68,7 @@ def main() -> int:
               f"({value(table, tracker, 'false_tracks', 'all', 'per_hour'):.2f} an hour of radar time)")  # fmt: skip
         print(f"  mean GOSPA {gospa:.0f} m, true-association {yardstick:.0f} m: ratio {gospa / yardstick:.2f}\n")
     batch = simulate_picture(picture, truth, range(max(args.reference_runs, 2)))
-    for entry in (e for e in picture.trackers if e.association == "gnn"):
+    for entry in (e for e in picture.trackers if e.association != "truth"):
         settings = tracker_settings(picture.radar, entry)
         fast, reference = [], []
         for r in range(len(batch.seeds)):
