@@ -107,29 +107,13 @@ def _target_with(
     return mover_problems("target", target, scenario.duration_s), target
 
 
-UNBOUNDED = 1e300  # a normal's tail, as a value: refused by every bounded field
-
-
 def random_field_problems(scenario: Scenario, fields: list[random_fields.RandomField]) -> list[tuple[str, str]]:
     """Each drawn field checked over its whole range: a normal's tails against the field's
     bounds, each range end alone, then the ends together and 500 draws of all the fields
     (random_fields.check_assignments); the first problem found, with the values that make it."""
-    for field in fields:
-        if field.distribution == "normal" and field.truncate is None:
-            for tail in (-UNBOUNDED, UNBOUNDED):
-                problems, _ = _target_with(scenario, {field.path: tail})
-                if problems:
-                    return [(field.dotted, f"{field.describe()}: its tails leave this field's bounds; "
-                             "add truncate: [a, b] inside them")]  # fmt: skip
-        for value in field.extremes():
-            problems, _ = _target_with(scenario, {field.path: value})
-            for path, message in problems:
-                shown = f"{value:g}" if isinstance(value, float) else str(value)
-                if path == field.dotted:
-                    reach = f"option {shown} of the choice" if field.distribution == "choice" else (
-                        f"{field.describe()} reaches {shown}")  # fmt: skip
-                    return [(path, f"{reach}: {message}")]
-                return [(path, f"{message} when {field.dotted} = {shown} ({field.describe()})")]
+    ends = random_fields.range_end_problems(fields, lambda values: _target_with(scenario, values)[0])
+    if ends:
+        return ends
     checks = random_fields.check_assignments(fields, scenario.seed)
     corners = len(checks) - random_fields.CHECK_DRAWS
     failing = [(i, problems) for i, values in enumerate(checks) for problems in [_target_with(scenario, values)[0]]

@@ -21,7 +21,6 @@ from radar_ekf.scenario import random_fields
 from radar_ekf.scenario.picture_targets import PictureRecordedTarget, PictureTarget, target_problems
 from radar_ekf.scenario.problems import pydantic_problem
 
-UNBOUNDED = 1e300  # a normal's tail, as a value: refused by every bounded field
 TARGETS = "targets"
 
 AnyTarget = PictureTarget | PictureRecordedTarget
@@ -65,20 +64,9 @@ def random_target_problems(targets: typing.Sequence[AnyTarget], duration_s: floa
                            fields: Fields) -> list[tuple[str, str]]:  # fmt: skip
     """Each drawn field over its whole range (module docstring); the first problem found, with
     the values that make it."""
-    for field in fields:
-        if field.distribution == "normal" and field.truncate is None:
-            for tail in (-UNBOUNDED, UNBOUNDED):
-                if targets_with(targets, duration_s, {field.path: tail})[0]:
-                    return [(field.dotted, f"{field.describe()}: its tails leave this field's bounds; "
-                             "add truncate: [a, b] inside them")]  # fmt: skip
-        for value in field.extremes():
-            for path, message in targets_with(targets, duration_s, {field.path: value})[0]:
-                shown = f"{value:g}" if isinstance(value, float) else str(value)
-                if path == field.dotted:
-                    reach = f"option {shown} of the choice" if field.distribution == "choice" else (
-                        f"{field.describe()} reaches {shown}")  # fmt: skip
-                    return [(path, f"{reach}: {message}")]
-                return [(path, f"{message} when {field.dotted} = {shown} ({field.describe()})")]
+    ends = random_fields.range_end_problems(fields, lambda values: targets_with(targets, duration_s, values)[0])
+    if ends:
+        return ends
     checks = random_fields.check_assignments(fields, seed)
     corners = len(checks) - random_fields.CHECK_DRAWS
     for i, values in enumerate(checks):

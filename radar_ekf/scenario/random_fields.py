@@ -272,3 +272,31 @@ def describe_assignment(values: dict[Path, Value]) -> str:
     """``target.maneuvers[0].start_s = 400, ...`` (for a message)."""
     return ", ".join(f"{format_parts(p)} = {v:g}" if isinstance(v, float) else f"{format_parts(p)} = {v}"
                      for p, v in values.items())  # fmt: skip
+
+
+UNBOUNDED = 1e300  # a normal's tail, as a value: refused by every bounded field
+
+
+Problems = list[tuple[str, str]]
+
+
+def range_end_problems(fields: typing.Sequence[RandomField],
+                       problems_at: typing.Callable[[dict[Path, Value]], Problems]) -> Problems:  # fmt: skip
+    """Each field alone over its range, by ``problems_at`` (the problems of the scenario with
+    those values set): an untruncated normal whose tails leave the field's bounds, then each
+    end of its range (each option of a choice); the first problem, with the value that makes it."""
+    for field in fields:
+        if field.distribution == "normal" and field.truncate is None:
+            for tail in (-UNBOUNDED, UNBOUNDED):
+                if problems_at({field.path: tail}):
+                    return [(field.dotted, f"{field.describe()}: its tails leave this field's bounds; "
+                             "add truncate: [a, b] inside them")]  # fmt: skip
+        for value in field.extremes():
+            for path, message in problems_at({field.path: value}):
+                shown = f"{value:g}" if isinstance(value, float) else str(value)
+                if path == field.dotted:
+                    reach = f"option {shown} of the choice" if field.distribution == "choice" else (
+                        f"{field.describe()} reaches {shown}")  # fmt: skip
+                    return [(path, f"{reach}: {message}")]
+                return [(path, f"{message} when {field.dotted} = {shown} ({field.describe()})")]
+    return []
