@@ -182,13 +182,13 @@ def compare_picture(path: Path, runs: int | None, out: Path | None, overrides: t
                     chunk_runs: int | None, force: bool, quiet: bool, started: float) -> None:  # fmt: skip
     """``compare`` of a picture of many targets: its trackers on the same runs, scored as a
     picture (experiments/picture_compare.py); bad input raises before any work."""
-    from radar_ekf.experiments.picture_simulation import checked_truth
+    from radar_ekf.experiments.picture_simulation import checked_truth, with_aircraft
     from radar_ekf.scenario.picture import load_picture
 
     if runs is not None:
         check_runs(runs, "--runs")
     check_chunk_runs(chunk_runs, "--chunk-runs")
-    picture = load_picture(path, overrides)
+    picture = with_aircraft(load_picture(path, overrides), str(path))  # an air picture's aircraft as targets
     truth = checked_truth(picture, str(path))
     target = out if out is not None else Path("results") / picture.name
     check_writable(target)

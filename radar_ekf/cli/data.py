@@ -122,10 +122,10 @@ def simulate_picture_files(path: Path, out: Path | None, truth: Path | None, run
                            overrides: tuple[str, ...], quiet: bool) -> None:  # fmt: skip
     """``simulate`` of a picture of many targets: run ``run_index``'s plots (sensor/plot_files.py)
     and the targets' truth, each written atomically; bad input raises before anything is written."""
-    from radar_ekf.experiments.picture_simulation import checked_truth, simulate_picture
+    from radar_ekf.experiments.picture_simulation import checked_truth, simulate_picture, with_aircraft
     from radar_ekf.scenario.picture import load_picture
 
-    picture = load_picture(path, overrides)
+    picture = with_aircraft(load_picture(path, overrides), str(path))  # an air picture's aircraft as targets
     picture_truth = checked_truth(picture, str(path))
     plots_path, truth_path = output_paths(out, truth, Path("results") / picture.name / "plots.csv")
     from radar_ekf.sensor.measurement_files import write_simulation

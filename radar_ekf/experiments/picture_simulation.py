@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import typing
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -91,6 +92,41 @@ def picture_truth(picture: PictureScenario) -> PictureTruth:
         relative = position[:, n] - observer
         seen[:, n] = alive[:, n] & seen_by(radar.coverage, site_alt, relative, observer)
     return PictureTruth(t, observer, position, velocity, alive, seen)
+
+
+def with_aircraft(picture: PictureScenario, source: str) -> PictureScenario:
+    """The picture with its air picture's aircraft as targets (truth/air_picture.py), named by
+    icao24 in its order, after the targets the file lists: every aircraft whose smoothed truth
+    holds two scans of the window at least and that the radar sees at one of them; the others
+    are in no scan. A picture without an air picture is returned as it is."""
+    air = picture.air_picture
+    if air is None:
+        return picture
+    from radar_ekf.truth.air_picture import read_collection
+    from radar_ekf.truth.recorded import recorded_truth
+
+    frame = frame_origin(picture.observer, picture.origin)
+    assert frame is not None  # scenario/picture_targets.recorded_frame_problems
+    flights = read_collection(Path(air.file), air.format, air.altitude).flights
+    t = scan_grid(picture.duration_s, picture.radar.dt_s, picture.radar.time_jitter_s, picture.seed)
+    taken = set(picture.target_names())
+    heard = []
+    for icao24 in sorted(flights):
+        span = flights[icao24].t
+        if span[-1] < air.start_s or span[0] > air.start_s + picture.duration_s:
+            continue
+        if icao24 in taken:
+            raise InputError(source, "air_picture", f"expected no target named {icao24!r}: an aircraft of the "
+                             "air picture is named by its icao24")  # fmt: skip
+        try:
+            recorded_truth(air.recording(icao24), frame, t, "air_picture")
+        except InputError:
+            continue  # fewer than two scans of smoothed truth in the window
+        heard.append(PictureRecordedTarget(name=icao24, recording=air.recording(icao24)))
+    candidate = picture.model_copy(update={"targets": [*picture.targets, *heard]})
+    seen = np.asarray(picture_truth(candidate).seen.any(axis=0))
+    kept = [target for target, visible in zip(heard, seen[len(picture.targets):], strict=True) if visible]
+    return picture.model_copy(update={"targets": [*picture.targets, *kept]})
 
 
 def truth_problems(picture: PictureScenario, truth: PictureTruth) -> list[tuple[str, str]]:
@@ -205,7 +241,6 @@ def picture_file_problems(source: str, data: object) -> list[InputError]:
     """Every problem of a parsed picture file, as ``radar-ekf validate`` lists them: the
     schema's and the checks across fields, then the truth's (a target never seen, one over the
     radar)."""
-    from pathlib import Path
 
     from radar_ekf.experiments.memory import picture_memory_problems
     from radar_ekf.scenario.picture import validate_picture, with_targets_beside
@@ -214,6 +249,10 @@ def picture_file_problems(source: str, data: object) -> list[InputError]:
     if picture is None:
         return problems
     picture = with_targets_beside(picture, Path(source))
+    try:
+        picture = with_aircraft(picture, source)
+    except InputError as exc:
+        return [exc]
     memory = picture_memory_problems(picture)
     if memory:
         return [InputError(source, where, message) for where, message in memory]

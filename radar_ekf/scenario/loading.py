@@ -36,10 +36,10 @@ def validate_data(data: Any, source: str, default_name: str = "scenario") -> tup
     if not isinstance(data, dict):
         kind = "an empty file" if data is None else type(data).__name__
         return [InputError(source, "", f"expected a mapping of scenario keys at the top level, got {kind}")], None
-    if "targets" in data:  # scenario/picture.py
+    if "targets" in data or "air_picture" in data:  # scenario/picture.py
         expected = ("expected target: (one target) here: a picture of many targets is read by radar-ekf "
                     "simulate, validate and compare")  # fmt: skip
-        return [InputError(source, "targets", expected)], None
+        return [InputError(source, "targets" if "targets" in data else "air_picture", expected)], None
     data = copy.deepcopy(data)  # the distributions are replaced by nominal values in the copy
     fields, found = random_fields.extract(data)
     if found:

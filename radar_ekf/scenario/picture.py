@@ -35,7 +35,9 @@ from radar_ekf.scenario.filter_entries import ImmModel, Motion, Probability, Tur
 from radar_ekf.scenario.overrides import apply_overrides
 from radar_ekf.scenario.picture_draws import outside_targets, random_target_problems
 from radar_ekf.scenario.picture_targets import (
+    AirPicture,
     AnyPictureTarget,
+    beside,
     recorded_frame_problems,
     target_problems,
     with_recordings_beside,
@@ -48,6 +50,7 @@ from radar_ekf.scenario.yaml_safe import read_yaml
 
 MAX_TARGETS = 200
 TARGETS_KEY = "targets"
+AIR_PICTURE_KEY = "air_picture"
 
 
 class SurveillanceClutter(StrictModel):
@@ -147,7 +150,8 @@ class PictureScenario(StrictModel):
     description: str = ""
     duration_s: float = Field(gt=0.0, le=1e8)
     seed: int = Field(ge=0, lt=2**63, description="root seed of every random draw")
-    targets: list[AnyPictureTarget] = Field(min_length=1, max_length=MAX_TARGETS)
+    targets: list[AnyPictureTarget] = Field(default_factory=list, max_length=MAX_TARGETS)
+    air_picture: AirPicture | None = Field(default=None, description="every aircraft of a recorded collection too")
     observer: Observer = Field(default_factory=Observer)
     radar: PictureRadar
     origin: Origin | None = Field(default=None, description="geodetic origin of the local frame (optional)")
@@ -182,8 +186,8 @@ class PlotTrackConfig(StrictModel):
 
 
 def is_picture(data: Any) -> bool:
-    """Whether parsed YAML is a picture of many targets (``targets:`` at its top level)."""
-    return isinstance(data, dict) and TARGETS_KEY in data
+    """Whether parsed YAML is a picture of many targets (``targets:`` or ``air_picture:`` at its top level)."""
+    return isinstance(data, dict) and (TARGETS_KEY in data or AIR_PICTURE_KEY in data)
 
 
 def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
@@ -202,7 +206,9 @@ def picture_problems(picture: PictureScenario) -> list[tuple[str, str]]:
         if names.index(names[i]) != i:
             problems.append((f"{here}.name", f"expected a name no other target has, got {names[i]!r}"))
     problems += mover_problems("observer", picture.observer, picture.duration_s)
-    problems += recorded_frame_problems(picture.targets, picture.observer, picture.origin)
+    problems += recorded_frame_problems(picture.targets, picture.observer, picture.origin, picture.air_picture)
+    if not picture.targets and picture.air_picture is None:
+        problems.append(("targets", "expected at least one target, or an air_picture"))
     if picture.observer.gps_sigma_m > 0.0:
         problems.append(("observer.gps_sigma_m", "expected 0 in a picture: its trackers do not model the "
                          "observer's GPS error yet"))  # fmt: skip
@@ -378,5 +384,8 @@ def load_picture(path: Path, overrides: typing.Sequence[str] = ()) -> PictureSce
 
 
 def with_targets_beside(picture: PictureScenario, path: Path) -> PictureScenario:
-    """The picture with its recorded targets' relative files read from beside its file ``path``."""
-    return picture.model_copy(update={"targets": with_recordings_beside(picture.targets, path)})
+    """The picture with its recorded targets' and air picture's relative files read from beside
+    its file ``path``."""
+    air = picture.air_picture
+    moved = None if air is None else air.model_copy(update={"file": beside(air.file, path)})
+    return picture.model_copy(update={"targets": with_recordings_beside(picture.targets, path), "air_picture": moved})

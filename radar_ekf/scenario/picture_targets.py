@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import typing
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, Tag
 
+from radar_ekf.scenario.fields import StrictModel
 from radar_ekf.scenario.problems import fixed_radar_problems, mover_problems
 from radar_ekf.scenario.recording import RecordedTarget, Recording
 from radar_ekf.scenario.schema import Observer, Origin, Target
@@ -39,6 +40,26 @@ class PictureRecordedTarget(RecordedTarget):
     def where_in(self, here: str) -> str:
         """The dotted path of the recording flown, as target ``here`` of the picture."""
         return f"{here}.recording" if self.recording is not None else f"{here}.flights.{self.flight}"
+
+
+class AirPicture(StrictModel):
+    """Every aircraft of a recorded collection (truth/air_picture.py: the ``traffic`` library's
+    JSON or OpenSky's state-vector CSV, many aircraft interleaved) as a target of the picture:
+    each one heard inside the window, born where its smoothed truth begins or it enters
+    coverage, dying where it ends or leaves; its ground reports and implausible ones left out."""
+
+    file: str = Field(min_length=1, description="path, relative to the picture file")
+    format: Literal["auto", "traffic-json", "opensky-csv"] = Field(default="auto")
+    start_s: float = Field(default=0.0, ge=0.0, le=1e8, description="the picture's t = 0, after the first report, s")
+    altitude: Literal["barometric", "geometric"] = Field(default="barometric")
+    max_gap_s: float = Field(default=20.0, gt=0.0, le=1e6, description="a longer gap between reports is a hole")
+    smoothing_s: float = Field(default=5.0, gt=0.0, le=600.0, description="the smoothing spline's half-width, s")
+
+    def recording(self, icao24: str) -> Recording:
+        """Aircraft ``icao24``'s recording: the collection's, on its clock, from ``start_s``."""
+        return Recording(file=self.file, format=self.format, icao24=icao24, start_s=self.start_s,
+                         altitude=self.altitude, max_gap_s=self.max_gap_s, smoothing_s=self.smoothing_s,
+                         collection=True)  # fmt: skip
 
 
 def _kind(data: Any) -> str:
@@ -79,13 +100,15 @@ def recordings_of(target: PictureRecordedTarget, here: str) -> dict[str, Recordi
 
 
 def recorded_frame_problems(targets: typing.Sequence[PictureTarget | PictureRecordedTarget], observer: Observer,
-                            origin: Origin | None) -> list[tuple[str, str]]:  # fmt: skip
-    """Recorded targets need one geodetic frame: ``observer.site`` (the radar at rest at its
-    origin) or ``origin``, and no recording's own site."""
+                            origin: Origin | None, air: AirPicture | None = None) -> list[tuple[str, str]]:  # fmt: skip
+    """Recorded targets and an air picture need one geodetic frame: ``observer.site`` (the
+    radar at rest at its origin) or ``origin``, and no recording's own site."""
     recordings: dict[str, Recording] = {}
     for n, target in enumerate(targets):
         if isinstance(target, PictureRecordedTarget):
             recordings |= recordings_of(target, f"targets[{n}]")
+    if air is not None:
+        recordings["air_picture"] = air.recording("")
     if not recordings:
         return []
     problems = [(f"{where}.site", "expected none in a picture: its one radar's site is observer.site")
@@ -104,19 +127,23 @@ def frame_origin(observer: Observer, origin: Origin | None) -> Origin | None:
     return Origin(lat_deg=site.lat_deg, lon_deg=site.lon_deg, alt_m=site.alt_m) if site is not None else origin
 
 
+def beside(file: str, path: Path) -> str:
+    """A file a picture names, relative to the picture file ``path`` unless absolute."""
+    return file if Path(file).is_absolute() else str(path.parent / file)
+
+
 def with_recordings_beside(targets: list[Any], path: Path) -> list[Any]:
     """The targets with their recordings' relative files read from beside the picture file ``path``."""
 
-    def beside(recording: Recording) -> Recording:
-        if Path(recording.file).is_absolute():
-            return recording
-        return recording.model_copy(update={"file": str(path.parent / recording.file)})
+    def moved_file(recording: Recording) -> Recording:
+        return recording.model_copy(update={"file": beside(recording.file, path)})
 
     moved = []
     for target in targets:
         if isinstance(target, PictureRecordedTarget) and target.recording is not None:
-            target = target.model_copy(update={"recording": beside(target.recording)})
+            target = target.model_copy(update={"recording": moved_file(target.recording)})
         elif isinstance(target, PictureRecordedTarget):
-            target = target.model_copy(update={"flights": {k: beside(v) for k, v in (target.flights or {}).items()}})
+            flights = {k: moved_file(v) for k, v in (target.flights or {}).items()}
+            target = target.model_copy(update={"flights": flights})
         moved.append(target)
     return moved

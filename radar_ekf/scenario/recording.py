@@ -58,6 +58,10 @@ class Recording(StrictModel):
     site: Site | None = Field(
         default=None, description="the radar that watched this flight (else observer.site): the frame's origin"
     )
+    collection: bool = Field(
+        default=False, description="the aircraft icao24 of a file of many, on the file's clock, its ground and "
+        "implausible reports left out (truth/air_picture.py): how a picture's air_picture names its aircraft",
+    )
 
 
 FLIGHT_NAME = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"  # no '.': a flight's name is a part of dotted paths

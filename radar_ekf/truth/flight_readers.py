@@ -193,7 +193,8 @@ def _check_columns(source: str, columns: list[str], fmt: str) -> tuple[str, ...]
     return unused
 
 
-def _number(value: Any, source: str, row: int, column: str, required: bool, time_unit: float | None = None) -> float:
+def cell_number(value: Any, source: str, row: int, column: str, required: bool,
+                time_unit: float | None = None) -> float:  # fmt: skip
     """A cell as a float: NaN when empty and not ``required``. A time column (``time_unit``: its
     unit in seconds) may hold an ISO 8601 time instead, returned in that unit."""
     if isinstance(value, str):
@@ -256,18 +257,27 @@ def _pick(
     return chosen
 
 
+Rows = list[tuple[int, dict[str, Any]]]
+
+
+def read_table(path: Path, fmt: str = "auto") -> tuple[str, list[str], Rows, tuple[str, ...]]:
+    """A recording's format (``auto`` resolved), its columns, its rows numbered as a message
+    names them (a JSON file's records from 1, a CSV's data rows from 2) and the columns read past."""
+    text = read_text(path)
+    fmt = detect_format(text, fmt)
+    columns, records = _records(path, text, fmt)
+    read_past = _check_columns(str(path), columns, fmt)
+    first_row = 1 if fmt == "traffic-json" else 2
+    return fmt, columns, list(enumerate(records, start=first_row)), read_past
+
+
 def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsign: str | None = None,
                 altitude: str = "barometric") -> Flight:  # fmt: skip
     """One aircraft's points from ``path`` (module docstring); ``icao24``/``callsign`` narrow a
     file of several aircraft, which is an error without them."""
     source = str(path)
-    text = read_text(path)
-    fmt = detect_format(text, fmt)
-    columns, records = _records(path, text, fmt)
-    read_past = _check_columns(source, columns, fmt)
+    fmt, columns, rows, read_past = read_table(path, fmt)
     spec = COLUMNS[fmt]
-    first_row = 1 if fmt == "traffic-json" else 2
-    rows = list(enumerate(records, start=first_row))
     rows = _pick(source, rows, "icao24", icao24)
     rows = _pick(source, rows, "callsign", callsign)
     aircraft = {str(r.get("icao24") or "").strip().lower() for _, r in rows} - {""}
@@ -291,7 +301,8 @@ def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsi
         required = key == "t"  # a missing position or altitude is a partial report (below)
         present = name in columns
         time_unit = factor if key == "t" else None
-        column = [_number(r.get(name), source, n, name, required, time_unit) if present else math.nan for n, r in rows]
+        column = [cell_number(r.get(name), source, n, name, required, time_unit) if present else math.nan
+                  for n, r in rows]  # fmt: skip
         values[key] = np.asarray(column, dtype=float) * factor
     # ADS-B sends position and altitude in messages of their own: a report without both (an
     # OpenSky state vector with no position yet, a traffic row before the altitude was decoded)
@@ -328,3 +339,12 @@ def read_flight(path: Path, fmt: str = "auto", icao24: str | None = None, callsi
         )
     return Flight(source, float(t[0]), t - t[0], values["lat"], values["lon"], values[altitude],
                   values["speed"], values["track"], values["vertical_rate"], read_past, fmt)  # fmt: skip
+
+
+def file_stamp(path: str) -> tuple[float, int]:
+    """A file's mtime and size, in a cache's key so that a file changed on disk is read again."""
+    try:
+        info = Path(path).stat()
+    except (OSError, ValueError):  # ValueError: a NUL byte in the path
+        return (0.0, 0)  # read_flight says what is wrong with it
+    return (info.st_mtime, info.st_size)

@@ -34,7 +34,7 @@ from radar_ekf.errors import InputError
 from radar_ekf.geometry import FloatArray
 from radar_ekf.scenario.recording import RecordedTarget, Recording
 from radar_ekf.scenario.schema import Origin
-from radar_ekf.truth.flight_readers import Flight, read_flight
+from radar_ekf.truth.flight_readers import Flight, file_stamp, read_flight
 
 WGS84_A = 6_378_137.0  # semi-major axis, m
 WGS84_F = 1.0 / 298.257223563
@@ -137,18 +137,25 @@ class SmoothedFlight:
     parts: list[Stretch]
 
 
-@functools.lru_cache(maxsize=16)
+@functools.lru_cache(maxsize=256)  # an air picture's aircraft each one (truth/air_picture.py)
 def _flight(path: str, stamp: tuple[float, int], reading_json: str) -> Flight:
     """The flight's points as read (``stamp``: :func:`file_stamp`), once per process."""
     recording = Recording.model_validate_json(reading_json)
+    if recording.collection:  # one aircraft of an air picture, on the file's clock (truth/air_picture.py)
+        from radar_ekf.truth.air_picture import read_collection
+
+        flights = read_collection(Path(path), recording.format, recording.altitude).flights
+        if recording.icao24 is None or recording.icao24.lower() not in flights:
+            raise InputError(path, "air_picture", f"expected aircraft {recording.icao24!r} in the collection")
+        return flights[recording.icao24.lower()]
     return read_flight(Path(path), recording.format, recording.icao24, recording.callsign, recording.altitude)
 
 
 def _reading(recording: Recording) -> str:
-    return recording.model_dump_json(include={"file", "format", "icao24", "callsign", "altitude"})
+    return recording.model_dump_json(include={"file", "format", "icao24", "callsign", "altitude", "collection"})
 
 
-@functools.lru_cache(maxsize=16)
+@functools.lru_cache(maxsize=256)
 def _smoothed(path: str, stamp: tuple[float, int], reading_json: str, origin_json: str) -> SmoothedFlight:
     """The flight's points read, put in the frame at the origin and smoothed (``stamp``:
     :func:`file_stamp`)."""
@@ -162,7 +169,7 @@ def _smoothed(path: str, stamp: tuple[float, int], reading_json: str, origin_jso
 def smoothed_flight(recording: Recording, origin: Origin) -> SmoothedFlight:
     """:class:`SmoothedFlight` of ``recording`` in the frame at ``origin``, made once per process
     for the same file and the settings that shape the splines (not the window's start)."""
-    shaping = recording.model_dump_json(include={"file", "format", "icao24", "callsign", "altitude",
+    shaping = recording.model_dump_json(include={"file", "format", "icao24", "callsign", "altitude", "collection",
                                                  "max_gap_s", "smoothing_s"})  # fmt: skip
     return _smoothed(recording.file, file_stamp(recording.file), shaping, origin.model_dump_json())
 
@@ -179,15 +186,6 @@ def recordings_read(target: RecordedTarget) -> list[dict[str, object]]:
     return out
 
 
-def file_stamp(path: str) -> tuple[float, int]:
-    """A file's mtime and size, in a cache's key so that a file changed on disk is read again."""
-    try:
-        info = Path(path).stat()
-    except (OSError, ValueError):  # ValueError: a NUL byte in the path
-        return (0.0, 0)  # read_flight says what is wrong with it
-    return (info.st_mtime, info.st_size)
-
-
 def recorded_truth(
     recording: Recording, origin: Origin, scans: FloatArray, where: str = "target.recording"
 ) -> RecordedTruth:
@@ -199,7 +197,7 @@ def recorded_truth(
     return _window(recording.model_dump_json(), stamp, origin.model_dump_json(), scan_bytes, where)
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=512)
 def _window(
     recording_json: str, stamp: tuple[float, int], origin_json: str, scan_bytes: bytes, where: str
 ) -> RecordedTruth:

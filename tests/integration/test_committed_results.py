@@ -167,25 +167,28 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
         assert beyond.empty, f"{file}: {len(beyond)} rows beyond the contract:\n{beyond.head(20).to_string()}"
 
 
-def test_the_committed_picture_matches_a_fresh_one() -> None:
-    """results/crossing (100 runs of seven aircraft, six trackers) against a fresh comparison:
-    the same rows, every figure of compare.csv to FLOAT_ORDER (the trackers' decisions are
-    integers, their GOSPA and errors sums of floats in a fixed order) and gospa.csv's to its 7
-    significant digits (half a unit of the 7th: 5e-7 relative)."""
+@pytest.mark.parametrize("name", ["crossing", "paris-cdg"])
+def test_the_committed_picture_matches_a_fresh_one(name: str) -> None:
+    """results/crossing (100 runs of seven aircraft, six trackers) and results/paris-cdg (20
+    runs of the Paris hour's 99 aircraft, four trackers) against a fresh comparison: the same
+    rows, every figure of compare.csv to FLOAT_ORDER (the trackers' decisions are integers,
+    their GOSPA and errors sums of floats in a fixed order) and gospa.csv's to its 7 significant
+    digits (half a unit of the 7th: 5e-7 relative)."""
     from radar_ekf.experiments.picture_compare import run_picture_compare
-    from radar_ekf.experiments.picture_simulation import checked_truth
+    from radar_ekf.experiments.picture_simulation import checked_truth, with_aircraft
     from radar_ekf.reports.picture import gospa_table, picture_table
     from radar_ekf.scenario.picture import load_picture
 
-    picture = load_picture(ROOT / "scenarios" / "crossing.yaml")
-    result = run_picture_compare(picture, checked_truth(picture, "crossing.yaml"))
+    path = ROOT / "scenarios" / f"{name}.yaml"
+    picture = with_aircraft(load_picture(path), str(path))
+    result = run_picture_compare(picture, checked_truth(picture, str(path)))
     fresh = picture_table(result)
-    committed = pd.read_csv(COMMITTED / "crossing" / "compare.csv", keep_default_na=False, na_values=[""])
+    committed = pd.read_csv(COMMITTED / name / "compare.csv", keep_default_na=False, na_values=[""])
     keys = ["tracker", "quantity", "target", "statistic", "unit"]
     pd.testing.assert_frame_equal(fresh[keys], committed[keys])
     moves = relative_moves(fresh["value"].to_numpy(dtype=float), committed["value"].to_numpy(dtype=float))
     assert (moves <= FLOAT_ORDER).all(), committed[moves > FLOAT_ORDER].head(20).to_string()
-    steps = pd.read_csv(COMMITTED / "crossing" / "gospa.csv")
+    steps = pd.read_csv(COMMITTED / name / "gospa.csv")
     fresh_steps = gospa_table(result)
     assert (fresh_steps["tracker"] == steps["tracker"]).all()
     numbers = [c for c in steps.columns if c != "tracker"]

@@ -143,3 +143,61 @@ def test_a_draw_that_hides_a_target_is_one_line() -> None:
         simulate_picture(picture, picture_truth(picture), range(20))  # runs drawing 449.5 among them
     assert caught.value.path == "targets[6]" and "drew" in caught.value.line()
     assert "targets[6].appear_s = 449.5" in caught.value.line()
+
+
+def air_picture_file(folder: Path, **air: Any) -> Path:
+    """A picture of the three-aircraft collection of tests/unit/truth/test_air_picture.py, from
+    a radar 10 km from them, the collection beside the file."""
+    from tests.unit.truth.test_air_picture import write_collection
+
+    write_collection(folder / "few.json.gz")
+    data: dict[str, Any] = {
+        "schema_version": 1, "name": "few", "duration_s": 70, "seed": 5,
+        "air_picture": {"file": "few.json.gz", **air},
+        "observer": {"site": {"lat_deg": 48.95, "lon_deg": 2.45, "alt_m": 100}},
+        "radar": {"dt_s": 4, "sigma_range_m": 50, "sigma_bearing_deg": 0.1, "sigma_elevation_deg": 0.3,
+                  "p_detect": 0.9, "coverage": {"max_range_m": 60000, "min_elevation_deg": 0.5},
+                  "clutter": {"per_scan": 2, "max_elevation_deg": 30}},
+        "trackers": [{"name": "gnn"}, {"name": "jpda", "association": "jpda"}],
+    }  # fmt: skip
+    path = folder / "few.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def test_an_air_picture_makes_every_airborne_aircraft_a_target(tmp_path: Path) -> None:
+    """The taxiing aircraft is in no scan, the one with a transmission error flies its kept
+    reports; compare and simulate name them by icao24."""
+    path = air_picture_file(tmp_path)
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["compare", str(path), "--runs", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    table = pd.read_csv(out / "compare.csv")
+    assert set(table["target"]) - {"all"} == {"aaaaaa", "cccccc"}
+    assert np.isfinite(table["value"].dropna()).all()
+    result = CliRunner().invoke(main, ["simulate", str(path), "--out", str(tmp_path / "p.csv"), "--truth",
+                                       str(tmp_path / "t.csv")])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    truth = pd.read_csv(tmp_path / "t.csv")
+    assert set(truth["target"]) == {"aaaaaa", "cccccc"}
+    assert truth["tgt_z_m"].max() < 8000 * 0.3048  # the 100 000 ft report left out, not smoothed through
+
+
+@pytest.mark.parametrize(
+    ("change", "where"),
+    [
+        (lambda d: d["air_picture"].update(file="missing.json.gz"), "missing.json.gz"),
+        (lambda d: d.pop("observer"), "observer.site"),
+        (lambda d: d["air_picture"].update(start_s=-1), "air_picture.start_s"),
+    ],
+    ids=["no-file", "no-site", "negative-start"],
+)
+def test_a_bad_air_picture_is_one_line_and_writes_nothing(tmp_path: Path, change: Any, where: str) -> None:
+    path = air_picture_file(tmp_path)
+    data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    change(data)
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["compare", str(path), "--runs", "1", "--out", str(out)])
+    assert result.exit_code == 2 and where in result.stderr and result.stderr.count("\n") == 1, result.stderr
+    assert not out.exists()
