@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import time
+import typing
 from pathlib import Path
 
 import click
@@ -50,6 +51,12 @@ def sweep(
         if runs is not None:
             check_runs(runs, "--runs")
         check_workers(jobs, cluster, 1, "--jobs", "--cluster")
+        from radar_ekf.experiments.picture_sweep import is_picture_base
+
+        picture, base_data, base_path, spec = is_picture_base(Path(sweep_file))
+        if picture:
+            picture_sweep(Path(sweep_file), spec, base_data, base_path, runs, (jobs, cluster, resume), out, quiet)
+            return
         plan = load_sweep(Path(sweep_file), runs)
         target = out if out is not None else Path("results") / plan.name
         check_writable(target)
@@ -88,6 +95,42 @@ def sweep(
             f"{plan.name}: {len(plan.cells)} cells ({reused} reused) x {plan.runs} runs in "
             f"{time.perf_counter() - started:.1f} s; wrote {target}{os.sep}"
         )
+
+
+def picture_sweep(path: Path, spec: typing.Any, base_data: dict[str, typing.Any], base_path: Path, runs: int | None,
+                  workers: tuple[int, str | None, bool], out: Path | None, quiet: bool) -> None:  # fmt: skip
+    """A sweep whose base is a picture (experiments/picture_sweep.py), in this process."""
+    started = time.perf_counter()
+    from radar_ekf.experiments.picture_sweep import load_picture_sweep, run_picture_sweep
+    from radar_ekf.reports.picture_sweep import write_picture_sweep
+
+    jobs, cluster, resume = workers
+    for flag, used in (("--jobs", jobs != 1), ("--cluster", cluster is not None), ("--resume", resume)):
+        if used:
+            raise InputError(flag, "", f"not read for a sweep of a picture ({path}): its cells run one after the "
+                             "other in this process")  # fmt: skip
+    sweep = load_picture_sweep(path, spec, base_data, base_path, runs)
+    target = out if out is not None else Path("results") / sweep.name
+    check_writable(target)
+    if target.is_dir() and any(target.iterdir()):  # replaced whole: only this sweep's earlier folder
+        from radar_ekf.experiments.results_folder import held_results, held_results_line
+
+        held = held_results(target)
+        if held != ("sweep", sweep.name):
+            raise InputError(str(target), "", f"holds {held_results_line(held, 'this sweep')}; use another --out")
+    progress = TerminalProgress.on_terminal(f"{sweep.name}: cells", quiet)
+    try:
+        rows = run_picture_sweep(sweep, progress)
+    finally:
+        if progress is not None:
+            progress.close()
+    try:
+        write_picture_sweep(sweep, rows, target, command_line(), time.perf_counter() - started)
+    except OSError as exc:
+        cannot_write(f"{target}: cannot write results", exc)
+    if not quiet:
+        click.echo(f"{sweep.name}: {len(sweep.cells)} cells x {sweep.runs} runs of a picture in "
+                   f"{time.perf_counter() - started:.1f} s; wrote {target}{os.sep}")  # fmt: skip
 
 
 def kept_cells(target: Path, total: int) -> str:

@@ -127,7 +127,7 @@ def _cell_digest(scenario: Scenario, index: int, runs: int, spec: SweepFile) -> 
     return hashlib.sha256(_canonical(payload).encode()).hexdigest()
 
 
-def _grid_rows(spec: SweepFile, source: str) -> list[dict[str, Scalar]]:
+def grid_rows(spec: SweepFile, source: str) -> list[dict[str, Scalar]]:
     keys = list(spec.grid)
     values = [spec.grid[k] for k in keys]
     for key, vals in zip(keys, values, strict=True):
@@ -176,7 +176,7 @@ def load_sweep(path: Path, runs: int | None = None) -> Sweep:
     cell_count = math.prod(len(v) for v in spec.grid.values()) if spec.mode == "product" else 0
     if cell_count > MAX_CELLS:
         raise InputError(source, "grid", f"expected at most {MAX_CELLS:,} cells, got {cell_count:,}")
-    rows = _grid_rows(spec, source)
+    rows = grid_rows(spec, source)
     if spec.axis is not None and len(spec.axis.values) != len(rows):
         raise InputError(
             source, "axis.values", f"expected one value per cell ({len(rows)}), got {len(spec.axis.values)}"

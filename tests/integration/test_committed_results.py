@@ -196,6 +196,22 @@ def test_the_committed_picture_matches_a_fresh_one(name: str) -> None:
                                rtol=5e-7, atol=1e-9)  # fmt: skip
 
 
+def test_the_committed_picture_sweep_matches_a_fresh_one() -> None:
+    """results/crossing-sweep (8 cells x 50 runs of crossing.yaml, four trackers) against a
+    fresh sweep: the same rows, every figure to FLOAT_ORDER (counts of decisions, and sums of
+    floats in a fixed order)."""
+    from radar_ekf.experiments.picture_sweep import is_picture_base, load_picture_sweep, run_picture_sweep
+
+    path = ROOT / "scenarios" / "crossing-sweep.yaml"
+    _, base_data, base_path, spec = is_picture_base(path)
+    fresh = pd.DataFrame(run_picture_sweep(load_picture_sweep(path, spec, base_data, base_path, None)))
+    committed = pd.read_csv(COMMITTED / "crossing-sweep" / "sweep.csv")
+    keys = [c for c in committed.columns if c != "value"]
+    pd.testing.assert_frame_equal(fresh[keys], committed[keys], check_dtype=False)
+    moves = relative_moves(fresh["value"].to_numpy(dtype=float), committed["value"].to_numpy(dtype=float))
+    assert (moves <= FLOAT_ORDER).all(), committed[moves > FLOAT_ORDER].head(20).to_string()
+
+
 def test_the_committed_clutter_comparison_says_what_the_guide_says() -> None:
     """docs/clutter.md's reading of results/s2-clutter (200 runs): the IMM-PDAF keeps the track
     in at least 95 % of the runs where nearest neighbour keeps it in at most half, and no

@@ -80,3 +80,33 @@ def track_count_figure(path: Path, title: str, t: FloatArray, in_coverage: Float
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title(title, fontsize=11)
     save(fig, path)
+
+
+SWEEP_PANELS = (("gospa", "mean GOSPA (m)"), ("swaps", "identity swaps a run (all targets)"),
+                ("completeness", "completeness (mean over targets)"),
+                ("false_tracks_per_hour", "false confirmed tracks an hour"))  # fmt: skip
+
+
+def picture_sweep_figure(path: Path, title: str, frame: typing.Any, axis: str, other: str | None) -> None:
+    """Four panels against the sweep's ``axis`` key: mean GOSPA, swaps, completeness and false
+    tracks an hour; one colour a tracker, one line style a value of the ``other`` key."""
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    styles = ("-", "--", ":", "-.")
+    levels = list(dict.fromkeys(frame[other])) if other is not None else [None]
+    trackers = list(dict.fromkeys(frame["tracker"]))
+    for ax, (quantity, label) in zip(axes.flat, SWEEP_PANELS, strict=True):
+        for c, tracker in enumerate(trackers):
+            for s, level in enumerate(levels):
+                part = frame[(frame["tracker"] == tracker) & (frame["quantity"] == quantity)]
+                if other is not None:
+                    part = part[part[other] == level]
+                name = tracker if other is None else f"{tracker}, {other.rsplit('.', 1)[-1]} {level:g}"
+                ax.plot(part[axis], part["value"], color=TRACK_COLOURS(c % 10), linestyle=styles[s % len(styles)],
+                        marker="o", markersize=3, label=name)  # fmt: skip
+        ax.set_ylabel(label, fontsize=9)
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel(axis)
+    axes.flat[0].legend(loc="best", fontsize=7)
+    fig.suptitle(title, fontsize=11)
+    save(fig, path)
