@@ -13,6 +13,7 @@ the GPS error from child 3."""
 from __future__ import annotations
 
 import math
+import re
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -115,18 +116,32 @@ def with_aircraft(picture: PictureScenario, source: str) -> PictureScenario:
         span = flights[icao24].t
         if span[-1] < air.start_s or span[0] > air.start_s + picture.duration_s:
             continue
-        if icao24 in taken:
-            raise InputError(source, "air_picture", f"expected no target named {icao24!r}: an aircraft of the "
-                             "air picture is named by its icao24")  # fmt: skip
+        if aircraft_name(icao24) in taken:
+            raise InputError(source, "air_picture", f"expected no target named {aircraft_name(icao24)!r}: an "
+                             "aircraft of the air picture is named by its icao24")  # fmt: skip
+        taken.add(aircraft_name(icao24))
         try:
             recorded_truth(air.recording(icao24), frame, t, "air_picture")
         except InputError:
             continue  # fewer than two scans of smoothed truth in the window
-        heard.append(PictureRecordedTarget(name=icao24, recording=air.recording(icao24)))
+        heard.append(PictureRecordedTarget(name=aircraft_name(icao24), recording=air.recording(icao24)))
     candidate = picture.model_copy(update={"targets": [*picture.targets, *heard]})
     seen = np.asarray(picture_truth(candidate).seen.any(axis=0))
     kept = [target for target, visible in zip(heard, seen[len(picture.targets):], strict=True) if visible]
+    if not picture.targets and not kept:
+        raise InputError(source, "air_picture", f"expected an aircraft the radar sees inside the window (from "
+                         f"start_s = {air.start_s:g} s, {picture.duration_s:g} s long), got none")  # fmt: skip
     return picture.model_copy(update={"targets": [*picture.targets, *kept]})
+
+
+def aircraft_name(icao24: str) -> str:
+    """A target name for an air picture's aircraft: its icao24, or for an address that is no
+    name (OpenSky writes a non-ICAO, TIS-B one as ``~3c6444``) ``tisb-`` or ``ac-`` and its
+    letters and digits."""
+    if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}", icao24):
+        return icao24
+    safe = re.sub(r"[^A-Za-z0-9]", "", icao24)[:58]
+    return ("tisb-" if icao24.startswith("~") else "ac-") + (safe or "unknown")
 
 
 def truth_problems(picture: PictureScenario, truth: PictureTruth) -> list[tuple[str, str]]:

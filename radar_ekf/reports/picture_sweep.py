@@ -24,6 +24,11 @@ LABELS = {"gospa": "mean GOSPA (m)", "gospa_localisation": "GOSPA's localisation
           "false_tracks_per_hour": "false confirmed tracks an hour"}  # fmt: skip
 
 
+def shown_value(value: Any) -> str:
+    """A grid value in a table: a number as ``:g``, text (a tracker's ``logic``, say) as it is."""
+    return f"{value:g}" if isinstance(value, int | float) and not isinstance(value, bool) else str(value)
+
+
 def sweep_markdown(sweep: PictureSweep, frame: pd.DataFrame) -> str:
     lines = [f"# Sweep: {sweep.name}", "", f"{len(sweep.cells)} cells of `{sweep.spec.base}` (a picture), "
              f"{sweep.runs} runs each from root seed {sweep.spec.seed}, the trackers "
@@ -35,7 +40,7 @@ def sweep_markdown(sweep: PictureSweep, frame: pd.DataFrame) -> str:
                   "|" + "---|" * (len(sweep.keys) + len(sweep.trackers))]  # fmt: skip
         for key, row in table.iterrows():
             cells = key if isinstance(key, tuple) else (key,)
-            lines.append("| " + " | ".join(f"{v:g}" for v in cells) + " | " +
+            lines.append("| " + " | ".join(shown_value(v) for v in cells) + " | " +
                          " | ".join(f"{v:.4g}" for v in row) + " |")  # fmt: skip
         lines.append("")
     return "\n".join(lines)

@@ -97,8 +97,9 @@ class TrackImm(StrictModel):
 
 
 class TrackerEntry(TurnSettings):
-    """One tracker of a picture: global nearest neighbour (``gnn``), or the yardstick handed
-    each target's own detections (``truth``), with its filter (an EKF per track, CV or CT as
+    """One tracker of a picture: global nearest neighbour (``gnn``), JPDA (``jpda``, with
+    ``hit_threshold`` and ``max_joint_events``), or the yardstick handed each target's own
+    detections (``truth``), with its filter (an EKF per track, CV or CT as
     ``filters:`` entries' ``motion`` and turn settings, whose Q is fixed or raised by a
     manoeuvre detector per track, as their ``q_policy``; or an IMM per track, ``imm``), gate and
     track logic: M of N

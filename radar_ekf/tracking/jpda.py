@@ -150,20 +150,20 @@ def most_probable_costs(cost: FloatArray, detections: int, log_miss: float) -> F
     return out
 
 
-def scan_score(cost: FloatArray, i: int, detections: int, p_detect: float) -> float:
+def scan_score(cost: FloatArray, beta: FloatArray, i: int, detections: int, log_miss: float) -> float:
     """Track i's score increment with JPDA (tracking/logic.py's score): the log-likelihood ratio
-    of its gated detections, target against none, ``ln((1 - P_D) + sum_j L[i, j])`` (the
-    PDA's scan likelihood over the false-alarm density; Musicki, Evans and Stankovic 1994,
-    as IPDA's), summed in log space; ``ln(1 - P_D)``, the GNN's miss, with none gated."""
-    best = math.log(1.0 - p_detect)
+    of the scan given the cluster's events, target against none, ``ln(1 - P_D P_G) - ln
+    beta[i, none]`` (for a track alone in its gates, ``ln((1 - P_D P_G) + sum_j L[i, j])``: the
+    PDA's scan likelihood over the false-alarm density, as IPDA's, Musicki, Evans and
+    Stankovic 1994; detections other tracks claim count as much less as they claim them), and
+    ``ln(1 - P_D P_G)`` with none gated. A track of a cluster past the cap, given one detection
+    outright (``beta[i, none]`` 0), adds that pair's ``ln L`` as GNN does."""
+    if beta[i, detections] > 0.0:
+        return log_miss - math.log(beta[i, detections])
     for j in range(detections):
-        if math.isfinite(cost[i, j]):
-            best = max(best, -cost[i, j])
-    total = math.exp(math.log(1.0 - p_detect) - best)
-    for j in range(detections):
-        if math.isfinite(cost[i, j]):
-            total += math.exp(-cost[i, j] - best)
-    return best + math.log(total)
+        if beta[i, j] == 1.0:
+            return float(-cost[i, j])
+    return log_miss
 
 
 def in_no_gate(cost: FloatArray, detections: int, free: np.ndarray) -> None:

@@ -12,17 +12,19 @@ a stated rule rather than smoothed through:
   is left below its lowest elevation);
 - **partial**: a report without a position or without the chosen altitude (ADS-B sends them in
   messages of their own), and a repeated time (the first report kept);
-- **implausible** (:func:`plausible`): a report whose altitude or horizontal position is farther
-  from the median of its neighbours (the 5 reports either side, itself included) than an
-  aircraft could fly in the time between them: ``300 m + 100 m/s |t - t_m|`` in altitude (100 m/s
-  is 20 000 ft/min, beyond any aircraft's climb or dive) and ``1 km + 350 m/s |t - t_m|`` in
-  horizontal position (350 m/s is past any airliner's ground speed at these heights), ``t_m``
-  the median of the neighbours' times. A window median (Hampel's filter, Pearson 2002, "Outlier
-  detection in process modelling", IEEE Trans. Control Syst. Technol. 10(1)) is not moved by a
-  few wild values, so a transmission error of 100 000 ft is rejected and its neighbours kept;
-  an altitude outside -500 m to 20 km is rejected whatever its neighbours.
+- **implausible** (:func:`plausible`): a report that most of its neighbours (the 5 reports
+  either side) could not have been reached from in the time between them: for neighbour i, more
+  than ``300 m + 100 m/s |t - t_i|`` away in altitude (100 m/s is 20 000 ft/min, beyond any
+  aircraft's climb or dive) or ``1 km + 350 m/s |t - t_i|`` in horizontal position (past any
+  airliner's ground speed at these heights). A report is kept when at least half of its
+  neighbours are within reach: a vote of the window, as Hampel's median filter (Pearson 2002,
+  "Outliers in process modeling and identification", IEEE Trans. Control Syst. Technol. 10(1)),
+  that a few wild values do not carry, so a transmission error of 100 000 ft (even two in a
+  row) is left out and its neighbours kept, and a turn, a climb or a sparse sampling is not
+  cut. An altitude outside -500 m to 20 km is left out whatever its neighbours.
 
-An aircraft with fewer than 4 reports left has no flight. Every report left out is counted."""
+An aircraft with fewer than 4 reports left has no flight. Every report left out is counted
+(``Collection.left_out``), those without an identity too."""
 
 from __future__ import annotations
 
@@ -57,22 +59,29 @@ class Collection:
 
 def plausible(t: FloatArray, lat_deg: FloatArray, lon_deg: FloatArray, alt_m: FloatArray) -> np.ndarray:
     """Which reports the implausibility rule keeps (module docstring), for one aircraft's
-    reports in time order."""
+    reports in time order: each is kept when at least half of its neighbours (the
+    :data:`HALF_WINDOW` reports either side) are within what an aircraft could fly from it in
+    the time between them, and its altitude is inside :data:`ALTITUDE_BOUNDS_M`."""
+    n = t.size
     keep = (alt_m >= ALTITUDE_BOUNDS_M[0]) & (alt_m <= ALTITUDE_BOUNDS_M[1])
-    if t.size == 0:
+    if n < 2:
         return np.asarray(keep)
     north = np.radians(lat_deg) * EARTH_RADIUS_M
     east = np.radians(lon_deg) * EARTH_RADIUS_M * math.cos(math.radians(float(np.median(lat_deg))))
-
-    def median(values: FloatArray) -> FloatArray:  # of each report's window, cut at the ends
-        padded = np.pad(values.astype(float), HALF_WINDOW, constant_values=np.nan)
-        windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * HALF_WINDOW + 1)
-        return np.asarray(np.nanmedian(windows, axis=1))
-
-    elapsed = np.abs(t - median(t))
-    keep &= np.abs(alt_m - median(alt_m)) <= ALTITUDE_SLACK_M + CLIMB_MPS * elapsed
-    keep &= np.hypot(north - median(north), east - median(east)) <= POSITION_SLACK_M + SPEED_MPS * elapsed
-    return np.asarray(keep)
+    agree = np.zeros(n, dtype=np.int64)
+    count = np.zeros(n, dtype=np.int64)
+    for shift in range(1, HALF_WINDOW + 1):  # report k against k + shift (and so k + shift against k)
+        if shift >= n:
+            break
+        a, b = slice(0, n - shift), slice(shift, n)
+        elapsed = np.abs(t[b] - t[a])
+        fits = (np.abs(alt_m[b] - alt_m[a]) <= ALTITUDE_SLACK_M + CLIMB_MPS * elapsed) & (
+            np.hypot(north[b] - north[a], east[b] - east[a]) <= POSITION_SLACK_M + SPEED_MPS * elapsed)  # fmt: skip
+        agree[a] += fits
+        agree[b] += fits
+        count[a] += 1
+        count[b] += 1
+    return np.asarray(keep & (2 * agree >= count))
 
 
 def _flag(value: object) -> bool:
@@ -97,8 +106,8 @@ def _collection(path: str, stamp: tuple[float, int], fmt: str, altitude: str) ->
     groups: dict[str, list[int]] = {}
     for k, (_, row) in enumerate(rows):
         groups.setdefault(str(row.get("icao24") or "").strip().lower(), []).append(k)
-    groups.pop("", None)
-    left_out = {"on the ground": 0, "partial": 0, "implausible": 0, "too few reports": 0}
+    left_out = {"no identity": len(groups.pop("", [])), "on the ground": 0, "partial": 0, "implausible": 0,
+                "too few reports": 0}
     flights: dict[str, Flight] = {}
     for icao24, members in groups.items():
         order = sorted(members, key=lambda k: times[k])
@@ -114,9 +123,11 @@ def _collection(path: str, stamp: tuple[float, int], fmt: str, altitude: str) ->
                                     for k in order]) * factor  # fmt: skip
         t = times[order] - epoch
         whole = np.isfinite(values["lat"]) & np.isfinite(values["lon"]) & np.isfinite(values[altitude])
-        whole[1:] &= np.diff(t) > 0.0  # a repeated time: the first report kept
-        left_out["partial"] += int((~whole).sum())
         t, values = t[whole], {key: column[whole] for key, column in values.items()}
+        once = np.ones(t.size, dtype=bool)
+        once[1:] = np.diff(t) > 0.0  # a repeated time among the whole reports: the first kept
+        left_out["partial"] += int((~whole).sum() + (~once).sum())
+        t, values = t[once], {key: column[once] for key, column in values.items()}
         sane = plausible(t, values["lat"], values["lon"], values[altitude])
         left_out["implausible"] += int((~sane).sum())
         t, values = t[sane], {key: column[sane] for key, column in values.items()}

@@ -64,3 +64,12 @@ def test_what_a_picture_sweep_cannot_take_is_one_line(tmp_path: Path, args: list
     result = CliRunner().invoke(main, ["sweep", str(sweep_file(tmp_path, **changes)), "--out", str(out), *args])
     assert result.exit_code == 2 and words in result.stderr and result.stderr.count("\n") == 1, result.stderr
     assert not out.exists()
+
+
+def test_a_text_value_on_the_grid(tmp_path: Path) -> None:
+    """A grid of a tracker's logic (text, not a number) runs and is tabled and drawn."""
+    out = tmp_path / "sweep"
+    path = sweep_file(tmp_path, grid={"trackers[0].logic": ["history", "score"]}, runs=1, filters=["gnn"])
+    result = CliRunner().invoke(main, ["sweep", str(path), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "| score |" in (out / "sweep.md").read_text(encoding="utf-8")

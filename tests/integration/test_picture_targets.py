@@ -189,8 +189,9 @@ def test_an_air_picture_makes_every_airborne_aircraft_a_target(tmp_path: Path) -
         (lambda d: d["air_picture"].update(file="missing.json.gz"), "missing.json.gz"),
         (lambda d: d.pop("observer"), "observer.site"),
         (lambda d: d["air_picture"].update(start_s=-1), "air_picture.start_s"),
+        (lambda d: d["air_picture"].update(start_s=100_000), "air_picture: expected an aircraft the radar sees"),
     ],
-    ids=["no-file", "no-site", "negative-start"],
+    ids=["no-file", "no-site", "negative-start", "empty-window"],
 )
 def test_a_bad_air_picture_is_one_line_and_writes_nothing(tmp_path: Path, change: Any, where: str) -> None:
     path = air_picture_file(tmp_path)
@@ -201,3 +202,11 @@ def test_a_bad_air_picture_is_one_line_and_writes_nothing(tmp_path: Path, change
     result = CliRunner().invoke(main, ["compare", str(path), "--runs", "1", "--out", str(out)])
     assert result.exit_code == 2 and where in result.stderr and result.stderr.count("\n") == 1, result.stderr
     assert not out.exists()
+
+
+def test_an_address_that_is_no_name_still_names_its_aircraft() -> None:
+    """OpenSky writes a non-ICAO (TIS-B) address as ~3c6444: a target name all the same."""
+    from radar_ekf.experiments.picture_simulation import aircraft_name
+
+    assert aircraft_name("3c6444") == "3c6444"
+    assert aircraft_name("~3c6444") == "tisb-3c6444" and aircraft_name("#!") == "ac-unknown"

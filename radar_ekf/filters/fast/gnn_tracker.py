@@ -1,6 +1,7 @@
 """The fast engine's tracker of a picture of many targets: the algorithm of
-filters/reference/gnn_tracker.py (global nearest neighbour, two-point initiation, M-of-N or
-score logic, deletion by the position's uncertainty, one CV EKF per track), compiled per run
+filters/reference/gnn_tracker.py (global nearest neighbour or JPDA, two-point initiation, M-of-N
+or score logic, deletion by the position's uncertainty, a CV or CT EKF or an IMM per track,
+imm_cycle.py and jpda.py), compiled per run
 over padded arrays, with tracking/'s decisions compiled from the very functions the reference
 engine runs (the GNN costs, the initiation pairs, the history and score logics) and the EKF
 steps of steps.py. A track is a row of fixed-size arrays, never a
@@ -236,7 +237,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                 if hit:
                     increment = score_increment(d2[i, taken[i]], log_det_s[i], p_detect, beta)
                 if jpda:
-                    increment = scan_score(cost, i, count, p_detect)
+                    increment = scan_score(cost, marginals, i, count, log_miss)
                 status[i], score[i], best[i] = score_step(status[i], score[i], best[i], increment,
                                                           score_settings[CONFIRM_AT], score_settings[DELETE_AT],
                                                           score_settings[DROP])  # fmt: skip

@@ -1,6 +1,8 @@
-"""The reference engine's tracker of a picture of many targets: global nearest neighbour over
-one filterpy EKF per track (the CV model of MODEL.md, or its CT model with omega in the state:
-reference/ekf.py's TurningEKF; our HJacobian/Hx and wrapped residual),
+"""The reference engine's tracker of a picture of many targets: global nearest neighbour (or
+JPDA, tracking/jpda.py: every gated detection weighed by its marginal, a PDA update per track)
+over one filterpy EKF per track (the CV model of MODEL.md, or its CT model with omega in the
+state: reference/ekf.py's TurningEKF; our HJacobian/Hx and wrapped residual; or an IMM of them,
+track_imm.py),
 started by two-point initiation and confirmed and deleted by its track logic (M of N, or the
 score's sequential test; tracking/logic.py), or deleted when its position's uncertainty passes
 the stated size.
@@ -193,7 +195,8 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
                 increment = (score_increment(d2[i, taken[i]], log_det_s[i], logic.p_detect, logic.false_alarm_density)
                              if hit else logic.miss_increment)  # fmt: skip
                 if jpda:
-                    increment = scan_score(cost, i, z.shape[0], logic.p_detect)
+                    increment = scan_score(cost, beta, i, z.shape[0],
+                                           math.log(1.0 - settings.p_detect * settings.gate_probability))  # fmt: skip
                 track.status, track.score, track.best = score_step(
                     track.status, track.score, track.best, increment,
                     logic.confirm_threshold, logic.delete_threshold, logic.score_drop,

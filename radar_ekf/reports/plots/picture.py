@@ -100,7 +100,8 @@ def picture_sweep_figure(path: Path, title: str, frame: typing.Any, axis: str, o
                 part = frame[(frame["tracker"] == tracker) & (frame["quantity"] == quantity)]
                 if other is not None:
                     part = part[part[other] == level]
-                name = tracker if other is None else f"{tracker}, {other.rsplit('.', 1)[-1]} {level:g}"
+                shown = f"{level:g}" if isinstance(level, int | float) and not isinstance(level, bool) else str(level)
+                name = tracker if other is None else f"{tracker}, {other.rsplit('.', 1)[-1]} {shown}"
                 ax.plot(part[axis], part["value"], color=TRACK_COLOURS(c % 10), linestyle=styles[s % len(styles)],
                         marker="o", markersize=3, label=name)  # fmt: skip
         ax.set_ylabel(label, fontsize=9)

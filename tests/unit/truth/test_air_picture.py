@@ -28,6 +28,18 @@ def test_a_real_descent_is_kept_whole() -> None:
     assert plausible(*descent()).all()
 
 
+def test_a_standard_rate_turn_sampled_sparsely_is_kept_whole() -> None:
+    """250 m/s turning at 3 deg/s, a report every 10 s (OpenSky's state vectors): every report
+    within reach of its neighbours, none cut."""
+    t = np.arange(40) * 10.0
+    heading = np.radians(3.0) * t
+    radius = 250.0 / np.radians(3.0)
+    north, east = radius * np.sin(heading), radius * (1.0 - np.cos(heading))
+    lat = 49.0 + np.degrees(north / 6_371_000.0)
+    lon = 2.5 + np.degrees(east / (6_371_000.0 * np.cos(np.radians(49.0))))
+    assert plausible(t, lat, lon, np.full(t.size, 9000.0)).all()
+
+
 def test_a_transmission_error_is_left_out_and_its_neighbours_kept() -> None:
     t, lat, lon, alt = descent()
     alt[30] = 100_000 * FEET  # ADS-B's 100 000 ft error
@@ -63,7 +75,8 @@ def test_a_collection_is_read_into_its_airborne_aircraft(tmp_path: Path) -> None
     write_collection(path)
     collection = read_collection(path)
     assert sorted(collection.flights) == ["aaaaaa", "cccccc"]
-    assert collection.left_out == {"on the ground": 40, "partial": 0, "implausible": 1, "too few reports": 0}
+    assert collection.left_out == {"no identity": 0, "on the ground": 40, "partial": 0, "implausible": 1,
+                                   "too few reports": 0}
     flight = collection.flights["cccccc"]
     assert flight.t.size == 39 and flight.alt_m.max() == 8000.0 * FEET
     assert flight.t[0] == 0.0  # the file's clock: its first report at 0
