@@ -1,8 +1,13 @@
-"""The fast engine's GNN tracker against Stone Soup's on the same scans of scenarios/crossing.yaml
-(issue 32's target: at least 100 times as fast), side by side in one run.
+"""The fast engine's GNN tracker (or its JPDA) against Stone Soup's on the same scans of
+scenarios/crossing.yaml (issue 32's and issue 33's targets: at least 100 times as fast), side by
+side in one run.
 
     pip install -e ".[benchmark]"          # Stone Soup, for this benchmark only
-    python benchmarks/stonesoup_gnn.py [--runs 5]
+    python benchmarks/stonesoup_gnn.py [--runs 5] [--association jpda]
+
+With ``--association jpda`` ours is crossing.yaml's ``jpda`` tracker and Stone Soup's its
+``MultiTargetMixtureTracker`` with ``JPDA`` over a ``PDAHypothesiser`` given our clutter
+density, P_D and gate probability, its initiation and deletion as below.
 
 Stone Soup's tracker is its ``MultiTargetTracker`` with ``GNNWith2DAssignment`` over a
 ``DistanceHypothesiser`` (Mahalanobis distance, the missed distance at our gate's square root),
@@ -40,8 +45,9 @@ from radar_ekf.tracking.logic import CONFIRMED  # noqa: E402
 EPOCH = datetime.datetime(2026, 1, 1)
 
 
-def stone_soup_tracker(settings, scans):  # type: ignore[no-untyped-def]
-    """Stone Soup's GNN tracker (module docstring) over ``scans``: a list of (time, detections)."""
+def stone_soup_tracker(settings, scans, association="gnn"):  # type: ignore[no-untyped-def]
+    """Stone Soup's GNN (or JPDA) tracker (module docstring) over ``scans``: a list of (time,
+    detections)."""
     from stonesoup.dataassociator.neighbour import GNNWith2DAssignment
     from stonesoup.deleter.time import UpdateTimeStepsDeleter
     from stonesoup.hypothesiser.distance import DistanceHypothesiser
@@ -66,6 +72,15 @@ def stone_soup_tracker(settings, scans):  # type: ignore[no-untyped-def]
     initiator = MultiMeasurementInitiator(prior, deleter=UpdateTimeStepsDeleter(time_steps_since_update=1),
                                           data_associator=GNNWith2DAssignment(hypothesiser), updater=updater,
                                           measurement_model=None, min_points=3)  # fmt: skip
+    if association == "jpda":
+        from stonesoup.dataassociator.probability import JPDA
+        from stonesoup.hypothesiser.probability import PDAHypothesiser
+        from stonesoup.tracker.simple import MultiTargetMixtureTracker
+
+        pda = PDAHypothesiser(predictor, updater, clutter_spatial_density=settings.false_alarm_density,
+                              prob_detect=settings.p_detect, prob_gate=settings.gate_probability)  # fmt: skip
+        return MultiTargetMixtureTracker(initiator=initiator, deleter=deleter, detector=scans,
+                                         data_associator=JPDA(pda), updater=updater)  # fmt: skip
     return MultiTargetTracker(initiator=initiator, deleter=deleter, detector=scans, data_associator=associator,
                               updater=updater)  # fmt: skip
 
@@ -109,10 +124,12 @@ def stone_soup_positions(tracker, t):  # type: ignore[no-untyped-def]
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--association", choices=("gnn", "jpda"), default="gnn")
     args = parser.parse_args()
     picture = load_picture(ROOT / "scenarios" / "crossing.yaml")
     truth = checked_truth(picture, "crossing.yaml")
-    settings = tracker_settings(picture.radar, picture.trackers[0])
+    entry = next(e for e in picture.trackers if e.name == args.association)
+    settings = tracker_settings(picture.radar, entry)
     batch = simulate_picture(picture, truth, range(args.runs + 1))
     truths = np.where(truth.seen[..., None], truth.target_position, np.nan)
     cutoff, order = picture.compare.cutoff_m, picture.compare.order
@@ -128,7 +145,7 @@ def main() -> int:
         our_gospa.append(scan_scores(truths, positions, ids, cutoff, order)[0][:, 0].mean())
         scans = stone_soup_scans(*run, settings.R)
         started = time.perf_counter()
-        positions, ids = stone_soup_positions(stone_soup_tracker(settings, scans), truth.t)
+        positions, ids = stone_soup_positions(stone_soup_tracker(settings, scans, args.association), truth.t)
         theirs.append(time.perf_counter() - started)
         their_gospa.append(scan_scores(truths, positions, ids, cutoff, order)[0][:, 0].mean())
     ours_s, theirs_s = float(np.median(ours[1:])), float(np.median(theirs))
@@ -136,9 +153,12 @@ def main() -> int:
 
     print(f"crossing.yaml, runs 1 to {args.runs}: {truth.t.size} scans of "
           f"{batch.counts[1:].mean():.1f} detections on average")  # fmt: skip
-    print(f"radar-ekf fast engine: {ours_s * 1e3:.2f} ms a run (median), mean GOSPA {np.mean(our_gospa):.0f} m")
-    print(f"Stone Soup {stonesoup.__version__} MultiTargetTracker + GNNWith2DAssignment: {theirs_s * 1e3:.0f} ms a "
-          f"run (median), mean GOSPA {np.mean(their_gospa):.0f} m")  # fmt: skip
+    theirs_name = ("MultiTargetMixtureTracker + JPDA" if args.association == "jpda" else
+                   "MultiTargetTracker + GNNWith2DAssignment")  # fmt: skip
+    print(f"radar-ekf fast engine ({entry.name}): {ours_s * 1e3:.2f} ms a run (median), mean GOSPA "
+          f"{np.mean(our_gospa):.0f} m")  # fmt: skip
+    print(f"Stone Soup {stonesoup.__version__} {theirs_name}: {theirs_s * 1e3:.0f} ms a run (median), mean GOSPA "
+          f"{np.mean(their_gospa):.0f} m")  # fmt: skip
     print(f"ratio: {theirs_s / ours_s:.0f} times")
     return 0
 
