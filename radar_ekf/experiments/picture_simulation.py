@@ -22,7 +22,7 @@ import numpy as np
 
 from radar_ekf.errors import InputError
 from radar_ekf.geometry import FloatArray, separation_problem
-from radar_ekf.scenario.picture import PictureScenario
+from radar_ekf.scenario.picture import MAX_TARGETS, PictureScenario
 from radar_ekf.scenario.picture_draws import drawn_targets, targets_with
 from radar_ekf.scenario.picture_targets import PictureRecordedTarget, frame_origin
 from radar_ekf.scenario.random_fields import corner_assignments, describe_assignment, draw_values
@@ -128,6 +128,10 @@ def with_aircraft(picture: PictureScenario, source: str) -> PictureScenario:
     candidate = picture.model_copy(update={"targets": [*picture.targets, *heard]})
     seen = np.asarray(picture_truth(candidate).seen.any(axis=0))
     kept = [target for target, visible in zip(heard, seen[len(picture.targets):], strict=True) if visible]
+    if len(picture.targets) + len(kept) > MAX_TARGETS:
+        raise InputError(source, "air_picture", f"expected at most {MAX_TARGETS} targets in a picture, got "
+                         f"{len(picture.targets) + len(kept)} with the aircraft in the window: shorten duration_s "
+                         "or the radar's range")  # fmt: skip
     if not picture.targets and not kept:
         raise InputError(source, "air_picture", f"expected an aircraft the radar sees inside the window (from "
                          f"start_s = {air.start_s:g} s, {picture.duration_s:g} s long), got none")  # fmt: skip

@@ -210,3 +210,14 @@ def test_an_address_that_is_no_name_still_names_its_aircraft() -> None:
 
     assert aircraft_name("3c6444") == "3c6444"
     assert aircraft_name("~3c6444") == "tisb-3c6444" and aircraft_name("#!") == "ac-unknown"
+
+
+def test_an_air_picture_of_more_aircraft_than_a_picture_holds_is_one_line(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The aircraft count is checked against the picture's limit (here lowered to 1)."""
+    from radar_ekf.experiments import picture_simulation
+
+    monkeypatch.setattr(picture_simulation, "MAX_TARGETS", 1)
+    path = air_picture_file(tmp_path)
+    result = CliRunner().invoke(main, ["compare", str(path), "--runs", "1", "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2 and "expected at most 1 targets in a picture, got 2" in result.stderr, result.stderr
+    assert not (tmp_path / "out").exists()
