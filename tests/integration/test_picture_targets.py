@@ -23,6 +23,18 @@ TOULOUSE = ROOT / "data" / "flights" / "toulouse.json.gz"
 SITE = {"lat_deg": 43.6293, "lon_deg": 1.3638, "alt_m": 200}  # Toulouse-Blagnac (scenarios/flight-toulouse.yaml)
 
 
+def radar(max_range_m: float, per_scan: float, max_elevation_deg: float) -> dict[str, Any]:
+    """A surveillance radar of a 4 s scan, P_D 0.9, its range and clutter as given."""
+    return {"dt_s": 4, "sigma_range_m": 50, "sigma_bearing_deg": 0.1, "sigma_elevation_deg": 0.3, "p_detect": 0.9,
+            "coverage": {"max_range_m": max_range_m, "min_elevation_deg": 0.5},
+            "clutter": {"per_scan": per_scan, "max_elevation_deg": max_elevation_deg}}  # fmt: skip
+
+
+def written(path: Path, data: dict[str, Any]) -> Path:
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
 def recorded_picture(folder: Path) -> Path:
     """Two windows of the Toulouse calibration flight (the second from 100 s) and one planned
     aircraft, from the airport's radar, the flight file beside the picture (a relative path)."""
@@ -36,14 +48,10 @@ def recorded_picture(folder: Path) -> Path:
              "course_deg": 270, "speed_mps": 200},
         ],
         "observer": {"site": SITE},
-        "radar": {"dt_s": 4, "sigma_range_m": 50, "sigma_bearing_deg": 0.1, "sigma_elevation_deg": 0.3,
-                  "p_detect": 0.9, "coverage": {"max_range_m": 150000, "min_elevation_deg": 0.5},
-                  "clutter": {"per_scan": 10, "max_elevation_deg": 20}},
+        "radar": radar(150_000, 10, 20),
         "trackers": [{"name": "gnn"}, {"name": "true-association", "association": "truth"}],
     }  # fmt: skip
-    path = folder / "pair.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
-    return path
+    return written(folder / "pair.yaml", data)
 
 
 def test_a_recorded_target_flies_its_smoothed_flight(tmp_path: Path) -> None:
@@ -155,14 +163,10 @@ def air_picture_file(folder: Path, **air: Any) -> Path:
         "schema_version": 1, "name": "few", "duration_s": 70, "seed": 5,
         "air_picture": {"file": "few.json.gz", **air},
         "observer": {"site": {"lat_deg": 48.95, "lon_deg": 2.45, "alt_m": 100}},
-        "radar": {"dt_s": 4, "sigma_range_m": 50, "sigma_bearing_deg": 0.1, "sigma_elevation_deg": 0.3,
-                  "p_detect": 0.9, "coverage": {"max_range_m": 60000, "min_elevation_deg": 0.5},
-                  "clutter": {"per_scan": 2, "max_elevation_deg": 30}},
+        "radar": radar(60_000, 2, 30),
         "trackers": [{"name": "gnn"}, {"name": "jpda", "association": "jpda"}],
     }  # fmt: skip
-    path = folder / "few.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
-    return path
+    return written(folder / "few.yaml", data)
 
 
 def test_an_air_picture_makes_every_airborne_aircraft_a_target(tmp_path: Path) -> None:
