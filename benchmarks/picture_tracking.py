@@ -6,7 +6,7 @@ yardstick, and what it costs in each engine.
 
 The figures are those ``radar-ekf compare scenarios/crossing.yaml --runs N`` writes (the
 file's trackers: ``gnn`` with M of N, ``gnn-score`` with the track score, ``gnn-ct`` and
-``gnn-imm`` with a CT EKF and a CV-CT IMM per track, ``jpda``, and the ``true-association`` yardstick,
+``gnn-imm`` with a CT EKF and a CV-CT IMM per track, ``jpda``, ``mht``, and the ``true-association`` yardstick,
 the M-of-N tracker handed each aircraft's own detections), printed as the issue's targets read
 them. Each tracker's time of a run is measured inside one process, after its kernel is
 compiled (the first run left out), as the median over the runs; the ratio is the reference
@@ -25,10 +25,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from radar_ekf.experiments.picture_compare import run_picture_compare, tracker_settings  # noqa: E402
+from radar_ekf.experiments.picture_compare import engine_tracker, run_picture_compare, tracker_settings  # noqa: E402
 from radar_ekf.experiments.picture_simulation import checked_truth, simulate_picture  # noqa: E402
-from radar_ekf.filters.fast.gnn_tracker import track_picture_fast  # noqa: E402
-from radar_ekf.filters.reference.gnn_tracker import track_picture  # noqa: E402
 from radar_ekf.reports.picture import picture_table  # noqa: E402
 from radar_ekf.scenario.picture import load_picture  # noqa: E402
 
@@ -70,6 +68,8 @@ def main() -> int:
     batch = simulate_picture(picture, truth, range(max(args.reference_runs, 2)))
     for entry in (e for e in picture.trackers if e.association != "truth"):
         settings = tracker_settings(picture.radar, entry)
+        track_picture_fast = engine_tracker("fast", settings.association)
+        track_picture = engine_tracker("reference", settings.association)
         fast, reference = [], []
         for r in range(len(batch.seeds)):
             args_r = (truth.t, batch.scans[r], batch.counts[r], batch.observer_used[r], settings)

@@ -41,6 +41,8 @@ trackers:
         - {name: ct, sigma_w_mps2: 1, motion: ct}
       transition: [[0.95, 0.05], [0.05, 0.95]]
       initial_probabilities: [0.8, 0.2]
+  - name: mht               # the track-oriented MHT: hypotheses over the last 3 scans, its score's logic
+    association: mht
   - name: true-association
     association: truth
 

@@ -9,8 +9,10 @@ and every tracker tracks the same scans; what survives a chunk is per-scan sums 
 run order) and a few numbers a run and target, never the runs' scans or tracks (but run 0's,
 kept for the map). The trackers:
 
-- ``gnn``: global nearest neighbour on the scans without their labels (filters/*/gnn_tracker.py,
-  in the engine asked for);
+- ``gnn``, ``jpda``: global nearest neighbour or JPDA on the scans without their labels
+  (filters/*/gnn_tracker.py, in the engine asked for);
+- ``mht``: the track-oriented MHT (filters/mht_tracker.py over the engine's leaf steps,
+  filters/*/mht_leaves.py);
 - ``truth``: the yardstick, the same tracker handed each target's own detections alone (no
   false alarm, no other target): the difference is what association itself costs."""
 
@@ -27,10 +29,11 @@ from radar_ekf.experiments.filter_choice import imm_settings, turn_model
 from radar_ekf.experiments.picture_bounds import target_bounds
 from radar_ekf.experiments.picture_simulation import PictureBatch, PictureTruth, simulate_picture
 from radar_ekf.filters.detector import DetectorSettings
-from radar_ekf.filters.gnn_settings import GNN, JPDA, GnnTracker, Tracks
+from radar_ekf.filters.gnn_settings import GNN, JPDA, MHT, GnnTracker, Tracks
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.geometry import FloatArray
-from radar_ekf.scenario.picture import PictureRadar, PictureScenario, TrackerEntry, false_alarm_density
+from radar_ekf.scenario.picture import PictureScenario
+from radar_ekf.scenario.picture_trackers import PictureRadar, TrackerEntry, false_alarm_density
 from radar_ekf.stats import chi2_quantile
 from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic, ScoreLogic
 
@@ -62,10 +65,13 @@ def tracker_settings(radar: PictureRadar, entry: TrackerEntry) -> GnnTracker:
         detector = DetectorSettings.fading(entry.rho, entry.alpha, entry.q_factor, adapt=True)
     imm = None if entry.imm is None else imm_settings(entry.imm.models, entry.imm.transition,
                                                       entry.imm.initial_probabilities)  # fmt: skip
+    association = {"jpda": JPDA, "mht": MHT}.get(entry.association, GNN)
+    mht = entry.mht
     return GnnTracker(entry.sigma_w_mps2, R, chi2_quantile(entry.gate_probability, 3), p_detect, density, logic,
                       entry.max_speed_mps, entry.max_tracks, delete_sigma, detector, turn_model(entry, entry.motion),
-                      imm, JPDA if entry.association == "jpda" else GNN, entry.gate_probability, entry.hit_threshold,
-                      entry.max_joint_events)  # fmt: skip
+                      imm, association, entry.gate_probability, entry.hit_threshold, entry.max_joint_events,
+                      mht.n_scan, mht.max_branches, mht.k_best, mht.max_search_nodes,
+                      mht.death_probability)  # fmt: skip
 
 
 @dataclass
@@ -120,9 +126,23 @@ class PictureComparison:
 Tracker = typing.Callable[[FloatArray, FloatArray, np.ndarray, FloatArray, GnnTracker], Tracks]
 
 
-def engine_tracker(engine: str) -> Tracker:
-    """The engine's tracker of one run: (ids, statuses, states, sigmas, capped, JPDA's
-    approximated) as the fast one returns them."""
+def engine_tracker(engine: str, association: str = GNN) -> Tracker:
+    """The engine's tracker of one run: (ids, statuses, states, sigmas, capped, JPDA's or the
+    MHT's approximated) as the fast one returns them."""
+    if association == MHT:
+        from radar_ekf.filters.mht_tracker import track_picture_mht
+
+        if engine == "fast":
+            from radar_ekf.filters.fast.mht_leaves import FastLeaves as Leaves
+        else:
+            from radar_ekf.filters.reference.mht_leaves import ReferenceLeaves as Leaves  # type: ignore[assignment]
+
+        def mht(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
+                settings: GnnTracker) -> Tracks:  # fmt: skip
+            return track_picture_mht(t, scans, counts, observer, settings,
+                                     Leaves(settings.sigma_w_mps2, settings.R, settings.turn))  # fmt: skip
+
+        return mht
     if engine == "fast":
         from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
 
@@ -226,7 +246,7 @@ def run_picture_compare(
     fixed_bounds = {} if picture.random_fields else run_bounds(picture, truth, settings)
     seconds = dict.fromkeys(summaries, 0.0)
     first_truth = truth
-    track = engine_tracker(engine)
+    trackers = {e.name: engine_tracker(engine, settings[e.name].association) for e in picture.trackers}
     for start in range(0, total, chunk):
         batch = simulate_picture(picture, truth, range(start, min(start + chunk, total)))
         bounds = [fixed_bounds or run_bounds(picture, batch.run_truth(r), settings) for r in range(len(batch.seeds))]
@@ -236,7 +256,8 @@ def run_picture_compare(
             summary = summaries[entry.name]
             for r in range(len(batch.seeds)):
                 began = time.process_time()
-                ids, status, states, capped, approximated = _run_tracks(entry, track, batch, r, settings[entry.name])
+                ids, status, states, capped, approximated = _run_tracks(entry, trackers[entry.name], batch, r,
+                                                                          settings[entry.name])  # fmt: skip
                 seconds[entry.name] += time.process_time() - began
                 summary.capped += capped
                 summary.approximated += approximated

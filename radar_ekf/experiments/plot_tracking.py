@@ -16,7 +16,8 @@ from radar_ekf.errors import InputError
 from radar_ekf.evaluation.picture import TruthRecord, false_track_ids, scan_scores, truth_records
 from radar_ekf.experiments.picture_compare import engine_tracker, tracker_settings
 from radar_ekf.geometry import FloatArray
-from radar_ekf.scenario.picture import PlotTrackConfig, TrackerEntry
+from radar_ekf.scenario.picture import PlotTrackConfig
+from radar_ekf.scenario.picture_trackers import TrackerEntry
 from radar_ekf.sensor.plot_files import Plots, PlotTruth
 from radar_ekf.tracking.logic import CONFIRMED
 
@@ -66,20 +67,21 @@ def chosen_tracker(config: PlotTrackConfig, name: str | None, source: str) -> Tr
     else:
         entry = next((e for e in config.trackers if e.association != "truth"), None)
         if entry is None:
-            raise InputError(source, "trackers", "expected a tracker with association: gnn or jpda; a plot file "
+            raise InputError(source, "trackers", "expected a tracker with association: gnn, jpda or mht; a plot file "
                              "gives the tracker no labels")  # fmt: skip
     if entry.association == "truth":
         i = config.trackers.index(entry)
-        raise InputError(source, f"trackers[{i}].association", "expected gnn or jpda: the yardstick is handed "
+        raise InputError(source, f"trackers[{i}].association", "expected gnn, jpda or mht: the yardstick is handed "
                          "each target's own detections, and a plot file tells the tracker none")  # fmt: skip
     return entry
 
 
 def track_plots(config: PlotTrackConfig, plots: Plots, tracker: TrackerEntry, engine: str = "fast") -> TrackedPlots:
     """The plot file's scans tracked by ``tracker`` in ``engine`` (module docstring)."""
-    track = engine_tracker(engine)
+    settings = tracker_settings(config.radar, tracker)
+    track = engine_tracker(engine, settings.association)
     ids, status, state, sigma, capped, _ = track(plots.t, plots.scans, plots.counts, plots.observer,
-                                              tracker_settings(config.radar, tracker))  # fmt: skip
+                                              settings)  # fmt: skip
     absolute = state.copy()
     absolute[..., 3:] += plots.observer[:, None, :]
     return TrackedPlots(config, tracker, engine, plots, ids, status, absolute, sigma, capped)

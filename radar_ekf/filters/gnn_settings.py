@@ -13,10 +13,12 @@ import numpy as np
 
 from radar_ekf.filters.base import ImmSettings, TurnModel
 from radar_ekf.filters.detector import DetectorSettings
+from radar_ekf.filters.models import DIM_X
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.logic import HistoryLogic, ScoreLogic
 
-GNN, JPDA = "gnn", "jpda"
+GNN, JPDA, MHT = "gnn", "jpda", "mht"
+EMPTY = -1  # a slot of the padded track arrays that holds no track
 # one run's tracks as both engines' trackers give them: (T, K) ids and statuses, (T, K, 6)
 # states and sigmas, the pairs that started no track (the cap), JPDA's track-scans past its cap
 Tracks = tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int, int]
@@ -24,7 +26,8 @@ Tracks = tuple[np.ndarray, np.ndarray, FloatArray, FloatArray, int, int]
 
 @dataclass(frozen=True)
 class GnnTracker:
-    """What a tracker of a picture is given, global nearest neighbour or JPDA (``association``):
+    """What a tracker of a picture is given, global nearest neighbour, JPDA or the MHT
+    (``association``; the MHT's pruning: ``n_scan``, ``max_branches``, ``k_best``):
     each track's filter (``sigma_w_mps2``, the radar's ``R``, and its manoeuvre detector and Q
     policy, filters/detector.py, run on the track's own NIS values; or an IMM), the gate (a
     chi-square quantile of the NIS, 3 dof, of probability ``gate_probability``),
@@ -48,6 +51,11 @@ class GnnTracker:
     gate_probability: float = 0.999  # P_G of ``gate``: JPDA's miss weight 1 - P_D P_G
     hit_threshold: float = 0.2  # JPDA: a track whose association probability reaches it scores a hit
     max_joint_events: int = 10_000  # JPDA: a cluster of more joint events gets its most probable one alone
+    n_scan: int = 3  # MHT: decisions older than this many scans are made final (tracking/mht.py)
+    max_branches: int = 3  # MHT: leaves a track keeps at most (MATLAB trackerTOMHT's default)
+    k_best: int = 5  # MHT: global hypotheses of a cluster whose leaves the cap keeps first
+    max_search_nodes: int = 100_000  # MHT: a cluster's branch and bound stops here (counted)
+    death_probability: float = 1e-3  # MHT: the chance a scan that a target leaves (its ended leaves)
 
     def __post_init__(self) -> None:
         # every track's miss column must be finite (0 < P_D < 1), so an assignment always exists
@@ -62,8 +70,15 @@ class GnnTracker:
             raise ValueError(f"expected delete_sigma_m > 0, got {self.delete_sigma_m}")
         if self.imm is not None and (self.turn is not None or (self.detector is not None and self.detector.adapt)):
             raise ValueError("expected an IMM per track without a CT model or a Q policy beside it")
-        if self.association not in (GNN, JPDA):
-            raise ValueError(f"expected association {GNN} or {JPDA}, got {self.association!r}")
+        if self.association not in (GNN, JPDA, MHT):
+            raise ValueError(f"expected association {GNN}, {JPDA} or {MHT}, got {self.association!r}")
+        if self.association == MHT and (not isinstance(self.logic, ScoreLogic) or self.imm is not None
+                                        or (self.detector is not None and self.detector.adapt)):  # fmt: skip
+            raise ValueError("expected the MHT with the score logic and an EKF of fixed Q per hypothesis")
+        if min(self.n_scan, self.max_branches, self.k_best, self.max_search_nodes) < 1:
+            raise ValueError("expected n_scan, max_branches, k_best and max_search_nodes >= 1")
+        if not 0.0 < self.death_probability < 1.0:
+            raise ValueError(f"expected 0 < death_probability < 1, got {self.death_probability}")
         if self.association == JPDA and self.imm is not None:
             raise ValueError("expected an EKF per track with JPDA (the IMM-JPDA is not built)")
         if not 0.0 < self.gate_probability < 1.0 or not 0.0 < self.hit_threshold <= 1.0 or self.max_joint_events < 1:
@@ -72,3 +87,18 @@ class GnnTracker:
             self.logic.p_detect != self.p_detect or self.logic.false_alarm_density != self.false_alarm_density
         ):
             raise ValueError("expected the score logic's P_D and false-alarm density to be the costs'")
+
+
+def padded_tracks(records: list[list[tuple[int, int, FloatArray, FloatArray]]],
+            ) -> tuple[np.ndarray, np.ndarray, FloatArray, FloatArray]:  # fmt: skip
+    """Each scan's live tracks ``(id, status, x, sigma)`` as both engines' trackers return them:
+    padded (T, K) ids and statuses (``EMPTY`` slots) and (T, K, 6) states and sigmas."""
+    width = max((len(r) for r in records), default=0)
+    ids = np.full((len(records), width), EMPTY, dtype=np.int64)
+    status = np.full((len(records), width), EMPTY, dtype=np.int64)
+    state = np.full((len(records), width, DIM_X), np.nan)
+    sigma = np.full((len(records), width, DIM_X), np.nan)
+    for k, record in enumerate(records):
+        for slot, (ident, stat, x, s) in enumerate(record):
+            ids[k, slot], status[k, slot], state[k, slot], sigma[k, slot] = ident, stat, x, s
+    return ids, status, state, sigma

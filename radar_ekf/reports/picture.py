@@ -19,7 +19,7 @@ from radar_ekf.experiments.filter_choice import turn_model
 from radar_ekf.experiments.picture_compare import PictureComparison, TrackerSummary
 from radar_ekf.files.atomic import staged_directory, write_text_atomic
 from radar_ekf.reports.common import compare_head, library_versions
-from radar_ekf.scenario.picture import TrackerEntry
+from radar_ekf.scenario.picture_trackers import TrackerEntry
 from radar_ekf.tracking.logic import CONFIRMED
 
 PARTS = ("gospa", "localisation", "missed", "false")
@@ -48,6 +48,8 @@ def tracker_rows(result: PictureComparison, summary: TrackerSummary) -> list[dic
     rows.append(_row(name, "capped_detections", "all", "count", float(summary.capped), "detections"))
     if summary.association == "jpda":  # the track-scans whose cluster passed the cap on joint events
         rows.append(_row(name, "jpda_past_cap", "all", "count", float(summary.approximated), "track-scans"))
+    if summary.association == "mht":  # the cluster-scans whose search passed its cap on nodes
+        rows.append(_row(name, "mht_past_cap", "all", "count", float(summary.approximated), "cluster-scans"))
     first = np.array(summary.time_to_first)
     completeness, breaks, swaps = (np.array(a, dtype=float) for a in (summary.completeness, summary.breaks,
                                                                        summary.swaps))  # fmt: skip
@@ -145,10 +147,14 @@ def logic_words(entry: TrackerEntry) -> str:
 def _tracker_lines(result: PictureComparison) -> list[str]:
     lines = ["| tracker | association | track logic | filter |", "|---|---|---|---|"]
     for entry in result.picture.trackers:
-        association = {"gnn": "global nearest neighbour",
-                       "jpda": f"JPDA (a hit at {entry.hit_threshold:g}; at most {entry.max_joint_events:,} joint "
-                               "events a cluster)"}.get(entry.association,
-                                                        "each target's own detections (the yardstick)")  # fmt: skip
+        mht = entry.mht
+        association = {
+            "gnn": "global nearest neighbour",
+            "jpda": f"JPDA (a hit at {entry.hit_threshold:g}; at most {entry.max_joint_events:,} joint events a "
+                    "cluster)",
+            "mht": f"track-oriented MHT (N = {mht.n_scan}, {mht.max_branches} branches a track, {mht.k_best} best "
+                   f"hypotheses, P_death {mht.death_probability:g})",
+        }.get(entry.association, "each target's own detections (the yardstick)")  # fmt: skip
         lines.append(f"| `{entry.name}` | {association} | {logic_words(entry)} | {filter_words(entry)}, gate P "
                      f"{entry.gate_probability:g} |")  # fmt: skip
     return lines

@@ -52,3 +52,13 @@ def initiation_pairs(previous: FloatArray, previous_spread: FloatArray, current:
             pairs[found, 1] = b
             found += 1
     return found
+
+
+def feasible_pairs(previous: FloatArray, previous_spread: FloatArray, current: FloatArray,
+                   current_spread: FloatArray, dt: float, max_speed: float) -> list[tuple[int, int]]:  # fmt: skip
+    """Every pair ``(a, b)`` under the speed bound of :func:`initiation_pairs`, in order of ``a``
+    then ``b``, none taken over another: the MHT's starts (tracking/mht.py), where each first
+    detection is a family and each second one a branch of it."""
+    distance = np.sqrt(((current[None, :, :] - previous[:, None, :]) ** 2).sum(axis=-1))
+    bound = max_speed * dt + K_SIGMA * np.sqrt(previous_spread[:, None] + current_spread[None, :])
+    return [(int(a), int(b)) for a, b in np.argwhere(distance <= bound)]

@@ -41,7 +41,8 @@ KERNEL_SOURCES = (
     _HERE.parent / "base.py",
     _HERE.parent / "detector.py",
     _HERE.parent / "models.py",  # turn_coefficients and the state sizes are compiled in
-    *sorted((_HERE.parent.parent / "tracking").glob("*.py")),  # a track's logic and GNN's costs
+    # a track's logic and GNN's costs; not the MHT's hypotheses, plain Python that no kernel compiles
+    *sorted(p for p in (_HERE.parent.parent / "tracking").glob("*.py") if p.name != "mht.py"),
 )
 
 

@@ -33,14 +33,13 @@ from radar_ekf.filters.fast.steps import (
     process_noise_into,
     update,
 )
-from radar_ekf.filters.gnn_settings import JPDA, GnnTracker, Tracks
+from radar_ekf.filters.gnn_settings import EMPTY, JPDA, GnnTracker, Tracks
 from radar_ekf.filters.models import DIM_CT, DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking import initiation, logic
 from radar_ekf.tracking.gnn import MISSED
 from radar_ekf.tracking.logic import LOGIC_CODES, SCORE, HistoryLogic
 
-EMPTY = -1
 FIRST_WIDTH = 32  # output slots first allocated (T, 32, 6); a run with more live tracks is run again wider
 history_step = njit(error_model="numpy")(logic.history_step)
 score_step = njit(error_model="numpy")(logic.score_step)

@@ -35,7 +35,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from radar_ekf.filters.base import NIS_IMPLAUSIBLE
 from radar_ekf.filters.detector import FadingMemoryChi2Detector, SlidingChi2Detector, make_detector
-from radar_ekf.filters.gnn_settings import JPDA, GnnTracker
+from radar_ekf.filters.gnn_settings import JPDA, GnnTracker, padded_tracks
 from radar_ekf.filters.initialise import positions_and_covariances, two_point
 from radar_ekf.filters.models import (
     DIM_X,
@@ -63,8 +63,6 @@ from radar_ekf.tracking.logic import (
     start_two_point,
     two_point_score,
 )
-
-EMPTY = -1
 
 
 @dataclass
@@ -229,15 +227,7 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
         estimates = [track.estimate() for track in live]
         records.append([(track.ident, track.status, x[:DIM_X].copy(), np.sqrt(np.diag(P)[:DIM_X]))
                         for track, (x, P) in zip(live, estimates, strict=True)])  # fmt: skip
-    width = max((len(r) for r in records), default=0)
-    ids = np.full((t.size, width), EMPTY, dtype=np.int64)
-    status = np.full((t.size, width), EMPTY, dtype=np.int64)
-    state = np.full((t.size, width, DIM_X), np.nan)
-    sigma = np.full((t.size, width, DIM_X), np.nan)
-    for k, record in enumerate(records):
-        for slot, (ident, stat, x, s) in enumerate(record):
-            ids[k, slot], status[k, slot], state[k, slot], sigma[k, slot] = ident, stat, x, s
-    return PictureTracks(ids, status, state, sigma, capped, approximated)
+    return PictureTracks(*padded_tracks(records), capped, approximated)
 
 
 def jpda_weights(cost: FloatArray, detections: int, settings: GnnTracker) -> tuple[FloatArray, int]:

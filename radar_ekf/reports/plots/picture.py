@@ -4,6 +4,7 @@ of targets in coverage."""
 
 from __future__ import annotations
 
+import math
 import typing
 from pathlib import Path
 
@@ -90,7 +91,7 @@ SWEEP_PANELS = (("gospa", "mean GOSPA (m)"), ("swaps", "identity swaps a run (al
 def picture_sweep_figure(path: Path, title: str, frame: typing.Any, axis: str, other: str | None) -> None:
     """Four panels against the sweep's ``axis`` key: mean GOSPA, swaps, completeness and false
     tracks an hour; one colour a tracker, one line style a value of the ``other`` key."""
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.8), sharex=True)
     styles = ("-", "--", ":", "-.")
     levels = list(dict.fromkeys(frame[other])) if other is not None else [None]
     trackers = list(dict.fromkeys(frame["tracker"]))
@@ -108,6 +109,7 @@ def picture_sweep_figure(path: Path, title: str, frame: typing.Any, axis: str, o
         ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel(axis)
-    axes.flat[0].legend(loc="best", fontsize=7)
+    handles, labels = axes.flat[0].get_legend_handles_labels()  # below the panels: over none of their lines
+    fig.legend(handles, labels, loc="lower center", fontsize=7, ncol=min(len(labels), 5), frameon=False)
     fig.suptitle(title, fontsize=11)
-    save(fig, path)
+    save(fig, path, rect=(0.0, 0.02 + 0.022 * math.ceil(len(labels) / 5), 1.0, 1.0))

@@ -72,10 +72,11 @@ def settled_limits(t: np.ndarray, values: list[np.ndarray], pad: float) -> tuple
     return float(low - 0.15 * span), float(high + 0.15 * span)
 
 
-def save(fig: Any, path: Path) -> None:
+def save(fig: Any, path: Path, rect: tuple[float, float, float, float] | None = None) -> None:
     """Render to memory, then write whole: a sweep's figures are written in place, and a
-    process killed mid-write must not leave a truncated PNG."""
-    fig.tight_layout()
+    process killed mid-write must not leave a truncated PNG. ``rect``: the part of the figure
+    the panels fill (room left for a legend below them)."""
+    fig.tight_layout(rect=rect)
     image = io.BytesIO()
     fig.savefig(image, dpi=DPI, format=path.suffix.lstrip(".") or "png")
     plt.close(fig)

@@ -17,7 +17,8 @@ from radar_ekf.experiments.picture_simulation import checked_truth, simulate_pic
 from radar_ekf.filters.gnn_settings import GnnTracker
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.filters.reference.gnn_tracker import track_picture
-from radar_ekf.scenario.picture import TrackerEntry, load_picture
+from radar_ekf.scenario.picture import load_picture
+from radar_ekf.scenario.picture_trackers import TrackerEntry
 from radar_ekf.stats import chi2_quantile
 from radar_ekf.tracking.logic import CONFIRMED, HistoryLogic
 from tests.conftest import SCENARIOS

@@ -167,3 +167,31 @@ def test_jpda_keys_and_the_imm_jpda_not_built() -> None:
     data["trackers"] = [{"name": "j", "association": "jpda", "hit_threshold": 0.5, "max_joint_events": 100}]
     entry = picture_from_data(data, "crossing.yaml").trackers[0]
     assert (entry.association, entry.hit_threshold, entry.max_joint_events) == ("jpda", 0.5, 100)
+
+
+def test_mht_entries_read_with_the_score_logic_and_refuse_what_is_not_built() -> None:
+    """An MHT entry's logic is the score unless written; M of N, an IMM, a Q policy and the
+    ``mht`` section on another association are each one problem at its path."""
+
+    def tracker(entry: dict[str, Any]) -> Any:
+        return lambda d: d.update(trackers=[entry])
+
+    data = crossing_data()
+    data["trackers"] = [{"name": "m", "association": "mht", "mht": {"n_scan": 2, "max_branches": 5}}]
+    entry = picture_from_data(data, "crossing.yaml").trackers[0]
+    assert (entry.logic, entry.mht.n_scan, entry.mht.max_branches, entry.mht.k_best) == ("score", 2, 5, 5)
+    cases = [
+        ({"name": "m", "association": "mht", "logic": "history"}, "trackers[0].logic", "weighed by their"),
+        ({"name": "m", "association": "mht", "imm": IMM}, "trackers[0].imm", "IMM per hypothesis is not built"),
+        ({"name": "m", "association": "mht", "q_policy": "chi2_window"}, "trackers[0].q_policy", "not built"),
+        ({"name": "g", "mht": {"n_scan": 2}}, "trackers[0].mht", "only used with association mht"),
+        ({"name": "m", "association": "mht", "mht": {"n_scan": 0}}, "trackers[0].mht.n_scan", "expected >= 1"),
+    ]
+    for entry_data, field, words in cases:
+        path, line = problem(tracker(entry_data))
+        assert path == field and words in line, line
+    no_clutter = crossing_data()
+    del no_clutter["radar"]["clutter"]
+    no_clutter["trackers"] = [{"name": "m", "association": "mht"}]
+    with pytest.raises(InputError, match=r"radar\.clutter"):
+        picture_from_data(no_clutter, "crossing.yaml")
