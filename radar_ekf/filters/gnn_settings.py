@@ -55,7 +55,7 @@ class GnnTracker:
     max_branches: int = 3  # MHT: leaves a track keeps at most (MATLAB trackerTOMHT's default)
     k_best: int = 5  # MHT: global hypotheses of a cluster whose leaves the cap keeps first
     max_search_nodes: int = 100_000  # MHT: a cluster's branch and bound stops here (counted)
-    death_probability: float = 1e-3  # MHT: the chance a scan that a target leaves (its ended leaves)
+    death_probability: float = 1e-3  # MHT: each scan's probability that a target leaves (its ended leaves)
 
     def __post_init__(self) -> None:
         # every track's miss column must be finite (0 < P_D < 1), so an assignment always exists

@@ -67,7 +67,8 @@ class MhtSettings(StrictModel):
     made final, at most ``max_branches`` hypotheses a track (those in one of its cluster's
     ``k_best`` global hypotheses first), and the branch and bound of a cluster's hypotheses
     stopped at ``max_search_nodes`` (the best found so far kept, counted); ``death_probability``
-    the chance a scan that a target leaves (a hypothesis that it did). The defaults of
+    the probability, each scan, that a target leaves the picture (the prior of the hypothesis
+    that it did). The defaults of
     branches and hypotheses are MATLAB trackerTOMHT's; N = 3 is Blackman's (2004) usual one."""
 
     n_scan: int = Field(default=3, ge=1, le=20, description="scans after which a decision is final")
@@ -75,12 +76,13 @@ class MhtSettings(StrictModel):
     k_best: int = Field(default=5, ge=1, le=100, description="a cluster's global hypotheses the cap keeps")
     max_search_nodes: int = Field(default=100_000, ge=100, le=100_000_000, description="a cluster's search, at most")
     death_probability: float = Field(default=1e-3, gt=0.0, lt=0.5,
-                                     description="the chance a scan that a target leaves")  # fmt: skip
+                                     description="each scan's probability that a target leaves")  # fmt: skip
 
 
 class TrackerEntry(TurnSettings):
     """One tracker of a picture: global nearest neighbour (``gnn``), JPDA (``jpda``, with
-    ``hit_threshold`` and ``max_joint_events``), or the yardstick handed each target's own
+    ``hit_threshold`` and ``max_joint_events``), the track-oriented MHT (``mht``, with its
+    ``mht`` pruning; its logic the score), or the yardstick handed each target's own
     detections (``truth``), with its filter (an EKF per track, CV or CT as
     ``filters:`` entries' ``motion`` and turn settings, whose Q is fixed or raised by a
     manoeuvre detector per track, as their ``q_policy``; or an IMM per track, ``imm``), gate and

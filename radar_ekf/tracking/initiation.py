@@ -14,7 +14,8 @@ earlier one took; a detection that starts a track is not used again. The new tra
 first two scans are hits (tracking/logic.start_two_point: tentative for M >= 3), its state and
 covariance the two-point estimate of filters/initialise.py.
 
-Loops and scalars only: the fast engine compiles this very function."""
+:func:`initiation_pairs` is loops and scalars only: the fast engine compiles this very function.
+:func:`feasible_pairs`, the MHT's (whose hypotheses are Python in both engines), is NumPy."""
 
 from __future__ import annotations
 

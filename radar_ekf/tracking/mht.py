@@ -26,16 +26,20 @@ cluster (the connected leaves of the conflict graph) are found exactly by a dept
 and bound over its families (best leaves first, bound: the sum of each remaining family's best
 positive score: the 0-1 programme Blackman poses, solved exactly); the k best are sought
 only in a cluster where the branch cap binds (the best alone elsewhere), and a cluster past
-``max_search_nodes`` nodes keeps the best found so far (counted).
+``max_search_nodes`` nodes keeps the best found so far (counted; the search goes on past the
+cap until it has found one, which its first, greedy descent does).
 
-**Pruning.** (1) The cap: a family of more than ``max_branches`` leaves keeps those in one of
-its cluster's k best hypotheses, then the best scores. (2) N-scan pruning: after the solve at
-scan k, every decision at scan k - N is made final: a family keeps only the leaves that agree at
-that scan with its leaf in the best hypothesis (its best leaf if none is in it), so branches
-differ over the last N scans alone. A detection made final in a family of the best hypothesis is
-that family's: any other family whose final history holds it is deleted; one made final in
-several families none of which is in the best hypothesis makes them exclusive (never in one
-hypothesis together) until one of them is chosen, which deletes the others.
+**Pruning.** (1) The cap: a family of more than ``max_branches`` leaves keeps its leaf in the
+best hypothesis, its best ended leaf (so that the hypothesis that its target left is never
+crowded out by branches on clutter), then the leaves in one of its cluster's k best hypotheses,
+then the best scores. (2) N-scan pruning: after the solve at scan k, every decision at scan
+k - N is made final: a family keeps only the leaves that agree at that scan with its leaf in
+the best hypothesis (if none is in it, with its best leaf that shares no detection with the
+best hypothesis, else its best), so branches differ over the last N scans alone. A detection
+made final in a family of the best hypothesis is that family's: any other family whose final
+history holds it is deleted; one made final in several families none of which is in the best
+hypothesis makes them exclusive (never in one hypothesis together) until one of them is
+chosen, which deletes the others.
 
 Plain Python over small lists, run alike by both engines (filters/mht_tracker.py): numba
 compiles none of it, and only the leaves' filter steps are the engine's."""
@@ -48,7 +52,7 @@ from typing import Any
 
 from radar_ekf.tracking.gnn import MISSED
 
-Decision = tuple[int, int]  # (scan, detection index, MISSED or ENDED)
+Decision = tuple[int, int]  # (scan, what the leaf did there: a detection's index, MISSED or ENDED)
 ENDED = -2  # the decision of a leaf whose target left the picture at that scan
 
 
@@ -177,7 +181,7 @@ def k_best(cluster: list[Leaf], exclusive: dict[int, set[int]], k: int,
     def visit(i: int, total: float) -> None:
         nonlocal nodes, stopped, worst
         nodes += 1
-        if nodes > max_nodes:
+        if nodes > max_nodes and found:  # the cap stops the search once it holds a hypothesis
             stopped = True
             return
         if i == len(families):
@@ -237,15 +241,18 @@ def prune(forest: Forest, solution: Solution, scan: int, n_scan: int, max_branch
         if len(leaves) > max_branches:
             leaves.sort(key=lambda leaf: (id(leaf) not in solution.ranked, -leaf.score, leaf.order))
             chosen = solution.chosen.get(family)
-            kept = ([chosen] if chosen is not None else []) + [leaf for leaf in leaves if leaf is not chosen]
+            ended = next((leaf for leaf in leaves if not leaf.alive and leaf is not chosen), None)
+            first = [leaf for leaf in (chosen, ended) if leaf is not None]
+            kept = first + [leaf for leaf in leaves if leaf is not chosen and leaf is not ended]
             forest.families[family] = sorted(kept[:max_branches], key=lambda leaf: leaf.order)
     horizon = scan - n_scan
     final_owners: dict[Decision, list[int]] = {}
+    taken = {key for leaf in solution.chosen.values() for key in leaf.keys}
     for family in sorted(forest.families):
         leaves = forest.families[family]
         chosen = solution.chosen.get(family)
-        if chosen is None:
-            chosen = min(leaves, key=lambda leaf: (-leaf.score, leaf.order))
+        if chosen is None:  # its best leaf that the best hypothesis leaves room for, else its best
+            chosen = min(leaves, key=lambda leaf: (any(key in taken for key in leaf.keys), -leaf.score, leaf.order))
         while chosen.decisions and chosen.decisions[0][0] <= horizon:
             final = chosen.decisions[0]
             leaves = [leaf for leaf in leaves if leaf.decisions[0] == final]

@@ -43,10 +43,14 @@ class ReferenceLeaves:
         for i in range(xs.shape[0]):  # a CT leaf's omega does not enter h: H P H^T is that of [v, r]
             H = measurement_jacobian(xs[i, :DIM_X])
             S = H @ Ps[i, :DIM_X, :DIM_X] @ H.T + self.R
+            sign, log_det = np.linalg.slogdet(S) if np.isfinite(S).all() else (0.0, np.nan)
+            if not (sign > 0.0 and np.isfinite(log_det)):  # S singular: no detection in its gate (as the fast engine)
+                d2[i], log_det_s[i] = np.inf, np.inf
+                continue
             y = z - measurement_function(xs[i, :DIM_X])
             y[:, 1] = wrap_pi(y[:, 1])
             d2[i] = np.einsum("mi,mi->m", y, np.linalg.solve(S, y.T).T)
-            log_det_s[i] = float(np.linalg.slogdet(S)[1])
+            log_det_s[i] = float(log_det)
         return d2, log_det_s
 
     def update(self, xs: FloatArray, Ps: FloatArray, z: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:

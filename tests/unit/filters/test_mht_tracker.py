@@ -3,7 +3,8 @@
 results/crossing's): every aircraft held within five scans of entering coverage and for nine
 tenths of its time, no false confirmed track, no track outliving its aircraft, the CT model per
 hypothesis; and both engines' leaf steps giving the same tracks and decisions, states within
-1e-6 m (the contract; measured: about 1e-10 m, the EKF kernels' rounding against filterpy's)."""
+1e-6 m (the contract; measured: at most 4.4e-11 m on runs 0 to 4, the EKF
+kernels' rounding against filterpy's)."""
 
 from __future__ import annotations
 
@@ -58,14 +59,18 @@ def test_every_aircraft_is_held_soon_and_nearly_always_and_no_track_is_false(cro
 
 def test_no_track_outlives_its_aircraft(crossing) -> None:  # type: ignore[no-untyped-def]
     """pair-b leaves at 540 s beside pair-a (1 km away), passer at 450 s: from five scans later
-    the confirmed tracks are no more than the aircraft alive (without the hypothesis that a
-    target left, pair-b's track lived on by sharing pair-a's detections)."""
-    picture, truth, _, _, runs = crossing
+    every confirmed track holds an aircraft in coverage (GOSPA's pairing, cutoff 2 km), and there
+    are no more of them than aircraft (without the hypothesis that a target left, pair-b's track
+    lived on by sharing pair-a's detections)."""
+    picture, truth, batch, _, runs = crossing
     later = truth.t > 540.0 + 5 * picture.radar.dt_s
     alive = truth.seen[later].sum(axis=1)
     for r, tracks in enumerate(runs):
-        confirmed = (tracks.status[later] == CONFIRMED).sum(axis=1)
-        assert (confirmed <= alive).all(), (r, confirmed, alive)
+        held, ids = scored(truth, batch, tracks, r)
+        for k in np.flatnonzero(later):
+            confirmed = ids[k][ids[k] >= 0]
+            assert set(confirmed.tolist()) <= set(held[k].tolist()), (r, k, confirmed, held[k])
+        assert ((tracks.status[later] == CONFIRMED).sum(axis=1) <= alive).all(), r
 
 
 def test_ct_hypotheses_track(crossing) -> None:  # type: ignore[no-untyped-def]
