@@ -24,6 +24,7 @@ def validate(scenario_files: tuple[str, ...]) -> None:
     from radar_ekf.experiments.geometry_check import geometry_problems
     from radar_ekf.experiments.memory import kept_runs_problems, memory_problems
     from radar_ekf.experiments.picture_simulation import picture_file_problems
+    from radar_ekf.experiments.picture_sweep import is_picture_base, load_picture_sweep
     from radar_ekf.experiments.sweep_plan import is_sweep_data, load_sweep
     from radar_ekf.scenario.loading import check_scenario_file
     from radar_ekf.scenario.picture import is_picture
@@ -40,8 +41,12 @@ def validate(scenario_files: tuple[str, ...]) -> None:
         else:
             problems = []
         if is_sweep_data(data):
-            try:  # a sweep file: its grid, and every cell's resolved scenario
-                load_sweep(Path(name))
+            try:  # a sweep file: its grid, and every cell's resolved scenario (or picture)
+                picture, base_data, base_path, spec = is_picture_base(Path(name))
+                if picture:
+                    load_picture_sweep(Path(name), spec, base_data, base_path, None)
+                else:
+                    load_sweep(Path(name))
             except InputError as exc:
                 problems = [exc]
         elif is_study_data(data):

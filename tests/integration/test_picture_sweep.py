@@ -73,3 +73,15 @@ def test_a_text_value_on_the_grid(tmp_path: Path) -> None:
     result = CliRunner().invoke(main, ["sweep", str(path), "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert "| score |" in (out / "sweep.md").read_text(encoding="utf-8")
+
+
+def test_validate_checks_a_picture_sweep_as_one(tmp_path: Path) -> None:
+    """`radar-ekf validate` reads a sweep of a picture through the picture's schema: the bundled
+    ones pass, and a tracker the picture lacks or a cell that breaks it is one line, exit 2."""
+    good = CliRunner().invoke(main, ["validate", str(SCENARIOS / "crossing-sweep.yaml"), str(sweep_file(tmp_path))])
+    assert good.exit_code == 0, good.output
+    cases = (({"filters": ["gnn", "nope"]}, "filters[1]: unknown tracker 'nope'"),
+             ({"grid": {"radar.p_detect": [0.9, 1.5]}}, "grid (cell 1: radar.p_detect=1.5)"))
+    for changes, words in cases:
+        result = CliRunner().invoke(main, ["validate", str(sweep_file(tmp_path, **changes))])
+        assert result.exit_code == 2 and result.output.count("\n") == 1 and words in result.output, result.output
