@@ -154,3 +154,11 @@ def earliest_start(t: FloatArray, init: Initialisation) -> float:
     runs a batch (or a chunk of one) happens to contain."""
     first = 1 if init.method == "two_point" else 0
     return float(t[min(first, t.size - 1)])
+
+
+def detection_positions(z: FloatArray, observer: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Detections (n, 3; m, rad, rad) as absolute positions (n, 3) and their ``trace(J R J^T)``
+    (the two-point start's position covariances): where the trackers of a picture pair
+    detections under a speed bound (tracking/initiation.py)."""
+    positions, covariances = positions_and_covariances(z, R)
+    return positions + observer, np.trace(covariances, axis1=-2, axis2=-1)

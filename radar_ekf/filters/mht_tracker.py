@@ -33,7 +33,7 @@ import typing
 import numpy as np
 
 from radar_ekf.filters.gnn_settings import GnnTracker, Tracks, padded_tracks
-from radar_ekf.filters.initialise import positions_and_covariances, two_point
+from radar_ekf.filters.initialise import detection_positions, two_point
 from radar_ekf.filters.models import DIM_X
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.gnn import MISSED
@@ -131,10 +131,9 @@ def _start_families(forest: Forest, next_family: int, order: typing.Iterator[int
     logic = settings.logic
     assert isinstance(logic, ScoreLogic)
     dt = float(t[k] - t[k - 1])
-    before, before_cov = positions_and_covariances(previous_z, settings.R)
-    after, after_cov = positions_and_covariances(z, settings.R)
-    pairs = feasible_pairs(before + observer[k - 1], np.trace(before_cov, axis1=-2, axis2=-1), after + observer[k],
-                           np.trace(after_cov, axis1=-2, axis2=-1), dt, settings.max_speed_mps)  # fmt: skip
+    before, before_spread = detection_positions(previous_z, observer[k - 1], settings.R)
+    after, after_spread = detection_positions(z, observer[k], settings.R)
+    pairs = feasible_pairs(before, before_spread, after, after_spread, dt, settings.max_speed_mps)
     if not pairs:
         return next_family, 0
     first, second = (np.array(p) for p in zip(*pairs, strict=True))

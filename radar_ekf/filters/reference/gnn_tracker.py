@@ -36,7 +36,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from radar_ekf.filters.base import NIS_IMPLAUSIBLE
 from radar_ekf.filters.detector import FadingMemoryChi2Detector, SlidingChi2Detector, make_detector
 from radar_ekf.filters.gnn_settings import JPDA, GnnTracker, padded_tracks
-from radar_ekf.filters.initialise import positions_and_covariances, two_point
+from radar_ekf.filters.initialise import detection_positions, two_point
 from radar_ekf.filters.models import (
     DIM_X,
     measurement_function,
@@ -107,13 +107,6 @@ class PictureTracks:
         out = self.state[..., 3:] + observer[:, None, :]
         out[self.status != CONFIRMED] = np.nan
         return np.asarray(out)
-
-
-def detection_positions(z: FloatArray, observer: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Detections (n, 3; m, rad, rad) as absolute positions (n, 3) and their ``trace(J R J^T)``
-    (the two-point start's position covariances, filters/initialise.py)."""
-    positions, covariances = positions_and_covariances(z, R)
-    return positions + observer, np.trace(covariances, axis1=-2, axis2=-1)
 
 
 def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
