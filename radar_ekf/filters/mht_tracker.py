@@ -61,8 +61,7 @@ def track_picture_mht(t: FloatArray, scans: FloatArray, counts: np.ndarray, obse
     """One run's scans (T, M, 3 with their counts (T,)) from ``observer`` (T, 3) tracked by the
     MHT, as the other trackers return them (the last count: cluster-scans past the search cap)."""
     logic = settings.logic
-    if not isinstance(logic, ScoreLogic):
-        raise ValueError("expected the score logic: the MHT weighs its hypotheses by their scores")
+    assert isinstance(logic, ScoreLogic)  # GnnTracker refuses an MHT of another logic
     forest = Forest()
     order = iter(range(2**62))  # the leaves' creation order (tracking/mht.Leaf.order)
     records: list[list[tuple[int, int, FloatArray, FloatArray]]] = []

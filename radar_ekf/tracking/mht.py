@@ -74,9 +74,6 @@ class Leaf:
     def __post_init__(self) -> None:
         self.keys = tuple(d for d in self.decisions if d[1] >= 0)
 
-    def detections(self) -> tuple[Decision, ...]:
-        return self.keys
-
     def drop_oldest(self) -> None:
         """Its oldest decision made final: no longer part of its undecided history."""
         if self.keys and self.keys[0] == self.decisions[0]:
@@ -138,7 +135,7 @@ def _clusters(leaves: list[Leaf], forest: Forest) -> list[list[Leaf]]:
 
     first_of: dict[Any, int] = {}
     for i, leaf in enumerate(leaves):
-        for key in [("family", leaf.family)] + [("detection", d) for d in leaf.detections()]:
+        for key in [("family", leaf.family)] + [("detection", d) for d in leaf.keys]:
             if key in first_of:
                 join(first_of[key], i)
             else:
@@ -261,7 +258,7 @@ def prune(forest: Forest, solution: Solution, scan: int, n_scan: int, max_branch
             if final[1] >= 0:
                 final_owners.setdefault(final, []).append(family)
         forest.families[family] = leaves
-    doomed = {f for f, leaves in forest.families.items() if not any(leaf.alive or leaf.detections() for leaf in leaves)}
+    doomed = {f for f, leaves in forest.families.items() if not any(leaf.alive or leaf.keys for leaf in leaves)}
     for owners in final_owners.values():
         if len(owners) < 2:
             continue

@@ -42,7 +42,7 @@ def _brute_force(forest: Forest) -> list[float]:
     totals = []
     for choice in itertools.product(*options):
         picked = [leaf for leaf in choice if leaf is not None]
-        keys = [key for leaf in picked for key in leaf.detections()]
+        keys = [key for leaf in picked for key in leaf.keys]
         families = {leaf.family for leaf in picked}
         if len(keys) == len(set(keys)) and not any(forest.exclusive.get(f, set()) & families for f in families):
             totals.append(sum(leaf.score for leaf in picked))
@@ -58,7 +58,7 @@ def test_k_best_hypotheses_equal_brute_force(seed: int) -> None:
     expected = _brute_force(forest)
     solution = solve(forest, k=3, max_nodes=10**6, max_branches=3)
     chosen = list(solution.chosen.values())
-    keys = [key for leaf in chosen for key in leaf.detections()]
+    keys = [key for leaf in chosen for key in leaf.keys]
     assert len(keys) == len(set(keys))
     assert not any(forest.exclusive.get(f, set()) & set(solution.chosen) for f in solution.chosen)
     assert sum(leaf.score for leaf in chosen) == pytest.approx(expected[0], abs=1e-9)
