@@ -79,7 +79,7 @@ radar:
     per_scan: 20            # over the whole region: range 0-120 km, every bearing, 0.5-20 deg
     max_elevation_deg: 20
 
-trackers:                   # the same gate; three associations, two track logics, three filters and the yardstick
+trackers:                   # the same gate; four associations, two track logics, three filters and the yardstick
   - name: gnn               # M of N: confirmed at 3 hits of 4 scans, deleted after 3 misses in a row
     confirm: {hits: 3, scans: 4}
     delete_misses: 3
@@ -96,6 +96,14 @@ trackers:                   # the same gate; three associations, two track logic
       initial_probabilities: [0.8, 0.2]
   - name: jpda              # M of N, each track's update weighing every gated detection (JPDA)
     association: jpda
+  - name: jpda-imm          # JPDA over gnn-imm's IMM per track (the IMM-JPDA: each model weighed on its own)
+    association: jpda
+    imm:
+      models:
+        - {name: cv, sigma_w_mps2: 1}
+        - {name: ct, sigma_w_mps2: 1, motion: ct}
+      transition: [[0.95, 0.05], [0.05, 0.95]]
+      initial_probabilities: [0.8, 0.2]
   - name: mht               # the track-oriented MHT: hypotheses over the last 3 scans, its score's logic
     association: mht
   - name: true-association  # each target's own detections: what association costs

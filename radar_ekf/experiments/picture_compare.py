@@ -70,8 +70,9 @@ def tracker_settings(radar: PictureRadar, entry: TrackerEntry) -> GnnTracker:
     return GnnTracker(entry.sigma_w_mps2, R, chi2_quantile(entry.gate_probability, 3), p_detect, density, logic,
                       entry.max_speed_mps, entry.max_tracks, delete_sigma, detector, turn_model(entry, entry.motion),
                       imm, association, entry.gate_probability, entry.hit_threshold, entry.max_joint_events,
-                      mht.n_scan, mht.max_branches, mht.k_best, mht.max_search_nodes,
-                      mht.death_probability)  # fmt: skip
+                      k_best_events=entry.k_best_events, n_scan=mht.n_scan, max_branches=mht.max_branches,
+                      k_best=mht.k_best, max_search_nodes=mht.max_search_nodes,
+                      death_probability=mht.death_probability)  # fmt: skip
 
 
 @dataclass

@@ -50,7 +50,8 @@ class GnnTracker:
     association: str = GNN  # GNN: one assignment a scan; JPDA: every gated detection weighed (tracking/jpda.py)
     gate_probability: float = 0.999  # P_G of ``gate``: JPDA's miss weight 1 - P_D P_G
     hit_threshold: float = 0.2  # JPDA: a track whose association probability reaches it scores a hit
-    max_joint_events: int = 10_000  # JPDA: a cluster of more joint events gets its most probable one alone
+    max_joint_events: int = 10_000  # JPDA: a cluster of more joint events gets the marginals of its k best
+    k_best_events: int = 100  # JPDA: those k, ranked by Murty's algorithm (tracking/jpda.k_best_marginals)
     n_scan: int = 3  # MHT: decisions older than this many scans are made final (tracking/mht.py)
     max_branches: int = 3  # MHT: leaves a track keeps at most (MATLAB trackerTOMHT's default)
     k_best: int = 5  # MHT: global hypotheses of a cluster whose leaves the cap keeps first
@@ -79,10 +80,10 @@ class GnnTracker:
             raise ValueError("expected n_scan, max_branches, k_best and max_search_nodes >= 1")
         if not 0.0 < self.death_probability < 1.0:
             raise ValueError(f"expected 0 < death_probability < 1, got {self.death_probability}")
-        if self.association == JPDA and self.imm is not None:
-            raise ValueError("expected an EKF per track with JPDA (the IMM-JPDA is not built)")
         if not 0.0 < self.gate_probability < 1.0 or not 0.0 < self.hit_threshold <= 1.0 or self.max_joint_events < 1:
             raise ValueError("expected 0 < gate_probability < 1, 0 < hit_threshold <= 1 and max_joint_events >= 1")
+        if self.k_best_events < 1:
+            raise ValueError(f"expected k_best_events >= 1, got {self.k_best_events}")
         if isinstance(self.logic, ScoreLogic) and (
             self.logic.p_detect != self.p_detect or self.logic.false_alarm_density != self.false_alarm_density
         ):

@@ -150,8 +150,9 @@ def _tracker_lines(result: PictureComparison) -> list[str]:
         mht = entry.mht
         association = {
             "gnn": "global nearest neighbour",
-            "jpda": f"JPDA (a hit at {entry.hit_threshold:g}; at most {entry.max_joint_events:,} joint events a "
-                    "cluster)",
+            "jpda": f"{'IMM-JPDA' if entry.imm is not None else 'JPDA'} (a hit at {entry.hit_threshold:g}; "
+                    f"exact up to {entry.max_joint_events:,} joint events a cluster, past that its "
+                    f"{entry.k_best_events:,} most probable)",
             "mht": f"track-oriented MHT (N = {mht.n_scan}, {mht.max_branches} branches a track, {mht.k_best} best "
                    f"hypotheses, P_death {mht.death_probability:g})",
         }.get(entry.association, "each target's own detections (the yardstick)")  # fmt: skip

@@ -81,7 +81,7 @@ class MhtSettings(StrictModel):
 
 class TrackerEntry(TurnSettings):
     """One tracker of a picture: global nearest neighbour (``gnn``), JPDA (``jpda``, with
-    ``hit_threshold`` and ``max_joint_events``), the track-oriented MHT (``mht``, with its
+    ``hit_threshold``, ``max_joint_events`` and ``k_best_events``), the track-oriented MHT (``mht``, with its
     ``mht`` pruning; its logic the score), or the yardstick handed each target's own
     detections (``truth``), with its filter (an EKF per track, CV or CT as
     ``filters:`` entries' ``motion`` and turn settings, whose Q is fixed or raised by a
@@ -98,7 +98,10 @@ class TrackerEntry(TurnSettings):
     )  # fmt: skip
     mht: MhtSettings = Field(default_factory=MhtSettings, description="mht: its pruning")
     hit_threshold: float = Field(default=0.2, gt=0.0, le=1.0, description="jpda: the association probability of a hit")
-    max_joint_events: int = Field(default=10_000, ge=1, le=10_000_000, description="jpda: a cluster's events, at most")
+    max_joint_events: int = Field(default=10_000, ge=1, le=10_000_000,
+                                  description="jpda: a cluster's joint events enumerated exactly, at most")  # fmt: skip
+    k_best_events: int = Field(default=100, ge=1, le=10_000,
+                               description="jpda: a larger cluster's most probable events kept (Murty)")  # fmt: skip
     sigma_w_mps2: float = Field(default=2.0, gt=0.0, le=1e4, description="each track's CV process noise")
     motion: Motion = Field(default="cv", description="each track's model: cv, or ct (coordinated turn)")
     gate_probability: float = Field(default=0.999, gt=0.5, lt=1.0, description="the NIS gate, chi2_3 quantile")
@@ -161,15 +164,12 @@ def tracker_problems(trackers: typing.Sequence[TrackerEntry], radar: PictureRada
                              f"{entry.confirm.scans} (M of N), got {entry.confirm.hits}"))  # fmt: skip
         if entry.imm is not None:
             problems += _imm_problems(f"trackers[{i}]", entry, entry.imm)
-            if entry.association == "jpda":
-                problems.append((f"trackers[{i}].imm", "expected no imm with association jpda: the IMM-JPDA is not "
-                                 "built yet (an EKF per track, CV or CT)"))  # fmt: skip
         if entry.association == "mht":
             problems += _mht_problems(f"trackers[{i}]", entry)
         elif "mht" in entry.model_fields_set:
             problems.append((f"trackers[{i}].mht", f"only used with association mht (this one's is "
                              f"{entry.association})"))  # fmt: skip
-        for key in ("hit_threshold", "max_joint_events"):
+        for key in ("hit_threshold", "max_joint_events", "k_best_events"):
             if key in entry.model_fields_set and entry.association != "jpda":
                 problems.append((f"trackers[{i}].{key}", f"only used with association jpda (this one's is "
                                  f"{entry.association})"))  # fmt: skip

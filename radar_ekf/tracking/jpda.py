@@ -17,10 +17,15 @@ through others, are independent: the events are enumerated cluster by cluster (a
 connected tracks of the gate graph), exactly, in log space shifted by the cluster's most
 probable event (two passes: its log, then the sums), so no product underflows to a zero total.
 
-A cluster of more than ``max_events`` joint events is not enumerated: its tracks are marked,
-and the caller gives them the cluster's single most probable event (an assignment with the miss
-cost ``-ln(1 - P_D P_G)``; the k = 1 case of Murty's k-best ranking, Murty 1968), counted in
-the results. Plain loops over arrays: the fast engine compiles this very function."""
+A cluster of more than ``max_events`` joint events is not enumerated: its marginals are those
+of its ``k_best`` most probable joint events alone, ranked by Murty's algorithm (Murty, "An
+algorithm for ranking all the assignments in order of increasing cost", Operations Research
+16(3), 1968; the partition as Cox and Miller, "On finding ranked assignments with application
+to multitarget tracking and motion correspondence", IEEE Trans. AES 31(1), 1995, give it) over
+the cluster's assignment matrix (its gated pairs' ``-ln L`` and each track's own miss column at
+``-ln(1 - P_D P_G)``); its tracks are marked and counted in the results. Plain loops over
+arrays: the fast engine compiles these very functions, with its own assignment solver
+(filters/fast/assignment.py, scipy's pairs) in place of scipy's."""
 
 from __future__ import annotations
 
@@ -101,13 +106,14 @@ def _walk(members: np.ndarray, options: np.ndarray, counts: np.ndarray, weights:
     return events, best, total
 
 
-def jpda_marginals(cost: FloatArray, detections: int, log_miss: float, max_events: int, beta: FloatArray,
-                   over_limit: np.ndarray) -> int:  # fmt: skip
+def jpda_marginals(cost: FloatArray, detections: int, log_miss: float, max_events: int, k_best: int,
+                   beta: FloatArray, over_limit: np.ndarray) -> int:  # fmt: skip
     """The marginal association probabilities into ``beta`` (tracks, detections + 1; the last
     column: no detection) from tracking/gnn.gnn_costs' matrix (its pairs' ``-ln L``; its miss
     columns are not read) and the miss's log weight ``ln(1 - P_D P_G)``; ``over_limit``
-    (tracks,) marks the tracks of clusters past ``max_events``, whose rows are left 0. Returns
-    the joint events enumerated."""
+    (tracks,) marks the tracks of clusters past ``max_events``, whose rows are the marginals of
+    their ``k_best`` most probable events (:func:`k_best_marginals`). Returns the joint events
+    enumerated exactly."""
     tracks = cost.shape[0]
     for i in range(tracks):
         over_limit[i] = False
@@ -131,6 +137,7 @@ def jpda_marginals(cost: FloatArray, detections: int, log_miss: float, max_event
         if events > max_events:
             for a in range(m):
                 over_limit[members[a]] = True
+            k_best_marginals(cost, members, options, counts, log_miss, k_best, beta)
             continue
         enumerated += events
         _, _, total = _walk(members, options, counts, weights, log_miss, detections, best, max_events, beta)
@@ -140,14 +147,119 @@ def jpda_marginals(cost: FloatArray, detections: int, log_miss: float, max_event
     return enumerated
 
 
-def most_probable_costs(cost: FloatArray, detections: int, log_miss: float) -> FloatArray:
-    """``cost`` with every track's miss column at JPDA's ``-ln(1 - P_D P_G)``: its optimal
-    assignment is the most probable joint event of every cluster at once (the clusters are
-    independent), which a cluster past the cap is given alone."""
-    out = cost.copy()
-    for i in range(cost.shape[0]):
-        out[i, detections + i] = -log_miss
-    return out
+def _assign(cost: FloatArray, rows_out: np.ndarray, columns_out: np.ndarray) -> int:
+    """The minimum-cost assignment of ``cost`` (n <= m columns) by scipy's
+    ``linear_sum_assignment``: n pairs in ``rows_out``, ``columns_out`` (rows in order), or -1
+    when no complete assignment of finite cost exists (the fast engine compiles its own,
+    filters/fast/assignment.solve, in its place)."""
+    from scipy.optimize import linear_sum_assignment
+
+    try:
+        rows, columns = linear_sum_assignment(cost)
+    except ValueError:  # "cost matrix is infeasible"
+        return -1
+    rows_out[: rows.size] = rows
+    columns_out[: columns.size] = columns
+    return int(rows.size)
+
+
+def _constrained(base: FloatArray, forced: np.ndarray, forbidden: np.ndarray, out: FloatArray) -> None:
+    """``base`` with a node's constraints: ``forbidden`` pairs at +inf, and each row forced to a
+    column (``forced[a] >= 0``) left only that column, which no other row may take."""
+    rows, columns = base.shape
+    for a in range(rows):
+        for c in range(columns):
+            out[a, c] = math.inf if forbidden[a, c] else base[a, c]
+    for a in range(rows):
+        if forced[a] >= 0:
+            for c in range(columns):
+                if c != forced[a]:
+                    out[a, c] = math.inf
+            for b in range(rows):
+                if b != a:
+                    out[b, forced[a]] = math.inf
+
+
+def k_best_marginals(cost: FloatArray, members: np.ndarray, options: np.ndarray, counts: np.ndarray,
+                     log_miss: float, k_best: int, beta: FloatArray) -> int:  # fmt: skip
+    """A cluster's marginals into its members' rows of ``beta`` from its ``k_best`` most
+    probable joint events (fewer if it has fewer), found in order by Murty's partition: the
+    best assignment of the cluster's matrix (member a, column c < g its c-th gated detection of
+    the cluster, column g + a its miss), then, each time the best node of the list is taken,
+    its children, the t-th forbidding its assignment's t-th free pair and forcing the free
+    pairs before it. Each event weighs ``exp(-(cost - best cost))``; returns the events used."""
+    m, detections = members.size, beta.shape[1] - 1
+    seen = np.zeros(detections, dtype=np.bool_)
+    for a in range(m):
+        for c in range(1, counts[a]):
+            seen[options[a, c]] = True
+    gated = np.flatnonzero(seen)
+    g = gated.size
+    base = np.full((m, g + m), math.inf)
+    for a in range(m):
+        base[a, g + a] = -log_miss
+        for c in range(g):
+            base[a, c] = cost[members[a], gated[c]]
+    capacity = k_best * m + 1  # each node taken makes at most m children
+    node_cost = np.full(capacity, math.inf)
+    node_pick = np.zeros((capacity, m), dtype=np.int64)
+    node_forced = np.full((capacity, m), -1, dtype=np.int64)
+    node_forbidden = np.zeros((capacity, m, g + m), dtype=np.bool_)
+    open_node = np.zeros(capacity, dtype=np.bool_)
+    work = np.empty((m, g + m))
+    rows, columns = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+    nodes = 0
+    if _assign(base, rows, columns) == m:
+        total_cost = 0.0
+        for a in range(m):
+            node_pick[0, a] = columns[a]
+            total_cost += base[a, columns[a]]
+        node_cost[0], open_node[0], nodes = total_cost, True, 1
+    weights = np.zeros((m, g + 1))  # the kept events' weights by member and choice (g: none)
+    used, best, total = 0, math.nan, 0.0
+    while used < k_best:
+        pick = -1
+        for n in range(nodes):  # the open node of least cost, the first of equals
+            if open_node[n] and (pick < 0 or node_cost[n] < node_cost[pick]):
+                pick = n
+        if pick < 0:
+            break
+        open_node[pick] = False
+        if used == 0:
+            best = node_cost[pick]
+        p = math.exp(-(node_cost[pick] - best))
+        total += p
+        for a in range(m):
+            c = node_pick[pick, a]
+            weights[a, c if c < g else g] += p
+        used += 1
+        forced = node_forced[pick].copy()
+        forbidden = node_forbidden[pick].copy()
+        for a in range(m):  # the children: free pair a forbidden, the free pairs before it forced
+            if forced[a] >= 0:
+                continue
+            if nodes < capacity:
+                forbidden[a, node_pick[pick, a]] = True
+                _constrained(base, forced, forbidden, work)
+                if _assign(work, rows, columns) == m:
+                    child_cost = 0.0
+                    for b in range(m):
+                        child_cost += work[b, columns[b]]
+                    if math.isfinite(child_cost):
+                        node_cost[nodes] = child_cost
+                        for b in range(m):
+                            node_pick[nodes, b] = columns[b]
+                            node_forced[nodes, b] = forced[b]
+                        node_forbidden[nodes] = forbidden
+                        open_node[nodes] = True
+                        nodes += 1
+                forbidden[a, node_pick[pick, a]] = False
+            forced[a] = node_pick[pick, a]
+    for a in range(m):
+        for c in range(g):
+            beta[members[a], gated[c]] = weights[a, c] / total
+        beta[members[a], detections] = weights[a, g] / total
+    return used
 
 
 def scan_score(cost: FloatArray, beta: FloatArray, i: int, detections: int, log_miss: float) -> float:
@@ -156,14 +268,18 @@ def scan_score(cost: FloatArray, beta: FloatArray, i: int, detections: int, log_
     beta[i, none]`` (for a track alone in its gates, ``ln((1 - P_D P_G) + sum_j L[i, j])``: the
     PDA's scan likelihood over the false-alarm density, as IPDA's, Musicki, Evans and
     Stankovic 1994; detections other tracks claim count as much less as they claim them), and
-    ``ln(1 - P_D P_G)`` with none gated. A track of a cluster past the cap, given one detection
-    outright (``beta[i, none]`` 0), adds that pair's ``ln L`` as GNN does."""
+    ``ln(1 - P_D P_G)`` with none gated. A track of a cluster past the cap that misses in none
+    of its k best events (``beta[i, none]`` 0) adds ``sum_j beta[i, j] ln L[i, j]``: with one
+    event, that pair's ``ln L`` as GNN does."""
     if beta[i, detections] > 0.0:
         return log_miss - math.log(beta[i, detections])
+    increment, gated = 0.0, False
     for j in range(detections):
-        if beta[i, j] == 1.0:
-            return float(-cost[i, j])
-    return log_miss
+        if math.isfinite(cost[i, j]):
+            gated = True
+            if beta[i, j] > 0.0:
+                increment -= beta[i, j] * cost[i, j]
+    return increment if gated else log_miss
 
 
 def in_no_gate(cost: FloatArray, detections: int, free: np.ndarray) -> None:
@@ -174,3 +290,70 @@ def in_no_gate(cost: FloatArray, detections: int, free: np.ndarray) -> None:
             if math.isfinite(cost[i, j]):
                 free[j] = False
                 break
+
+
+def mixture_costs(cost: FloatArray, log_normal: FloatArray, predicted: FloatArray, detections: int,
+                  p_detect: float, false_alarm_density: float, log_ratio: FloatArray) -> None:  # fmt: skip
+    """The IMM-JPDA's costs in place (Blom and Bloem, "Probabilistic data association avoiding
+    track coalescence", IEEE Trans. AC 45(2), 2000, sec. 4: each track's detection likelihood
+    the mixture of its models'): for every gated pair (``cost[i, j]`` finite; the gate the
+    combined prior's, as the GNN-IMM's),
+
+        cost[i, j] = -ln(P_D sum_r c_r N(nu_ij^r; 0, S_i^r) / beta_FA)
+
+    from ``log_normal[i, r, j] = ln N(nu_ij^r; 0, S_i^r)`` (model r's prior) and the predicted
+    mode probabilities ``predicted[i, r] = c_r``; ``log_ratio[i, r, j]`` gets
+    ``ln(c_r N_r / sum_s c_s N_s)``, the probability of model r given that the track made j
+    (-inf for a model of ``c_r = 0``). The sum is taken shifted by its largest term."""
+    tracks, models = log_normal.shape[0], log_normal.shape[1]
+    base = math.log(p_detect / false_alarm_density)
+    for i in range(tracks):
+        for j in range(detections):
+            if not math.isfinite(cost[i, j]):
+                continue
+            top = -math.inf
+            for r in range(models):
+                if predicted[i, r] > 0.0:
+                    top = max(top, math.log(predicted[i, r]) + log_normal[i, r, j])
+            total = 0.0
+            for r in range(models):
+                if predicted[i, r] > 0.0:
+                    total += math.exp(math.log(predicted[i, r]) + log_normal[i, r, j] - top)
+            log_mixture = top + math.log(total)
+            cost[i, j] = -(base + log_mixture)
+            for r in range(models):
+                log_ratio[i, r, j] = (math.log(predicted[i, r]) + log_normal[i, r, j] - log_mixture
+                                      if predicted[i, r] > 0.0 else -math.inf)  # fmt: skip
+
+
+def mode_conditioned(cost_row: FloatArray, beta_row: FloatArray, log_ratio: FloatArray, predicted: FloatArray,
+                     detections: int, mu: FloatArray, model_beta: FloatArray) -> None:  # fmt: skip
+    """One IMM-JPDA track's posterior mode probabilities into ``mu`` (models,) and each model's
+    association weights into ``model_beta`` (models, detections + 1; the last: none), from the
+    track's marginals ``beta_row`` and :func:`mixture_costs`' ``log_ratio`` (models, detections)
+    (Blom and Bloem 2000, eq. 25-27: the joint posterior of event and mode summed either way):
+
+        mu_r            = c_r beta_none + sum_j beta_j exp(log_ratio[r, j])
+        model_beta[r,j] = beta_j exp(log_ratio[r, j]) / mu_r,   model_beta[r, none] = c_r beta_none / mu_r
+
+    so each model's weights sum to 1 and ``sum_r mu_r = 1`` (divided by its sum, 1 to rounding);
+    with one model, JPDA's own. A
+    model of ``mu_r = 0`` gets weights 0 (its caller leaves it at its prior)."""
+    models = predicted.size
+    for r in range(models):
+        acc = predicted[r] * beta_row[detections]
+        for j in range(detections):
+            if math.isfinite(cost_row[j]) and beta_row[j] > 0.0:
+                acc += beta_row[j] * math.exp(log_ratio[r, j])
+        mu[r] = acc
+    for r in range(models):
+        for j in range(detections):
+            model_beta[r, j] = 0.0
+            if mu[r] > 0.0 and math.isfinite(cost_row[j]) and beta_row[j] > 0.0:
+                model_beta[r, j] = beta_row[j] * math.exp(log_ratio[r, j]) / mu[r]
+        model_beta[r, detections] = predicted[r] * beta_row[detections] / mu[r] if mu[r] > 0.0 else 0.0
+    total = 0.0
+    for r in range(models):
+        total += mu[r]
+    for r in range(models):  # 1 to rounding already: divided so that it cannot drift over scans
+        mu[r] = mu[r] / total

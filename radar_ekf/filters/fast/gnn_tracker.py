@@ -1,5 +1,5 @@
 """The fast engine's tracker of a picture of many targets: the algorithm of
-filters/reference/gnn_tracker.py (global nearest neighbour or JPDA, two-point initiation, M-of-N
+filters/reference/gnn_tracker.py (global nearest neighbour, JPDA or the IMM-JPDA, two-point initiation, M-of-N
 or score logic, deletion by the position's uncertainty, a CV or CT EKF or an IMM per track,
 imm_cycle.py and jpda.py), compiled per run
 over padded arrays, with tracking/'s decisions compiled from the very functions the reference
@@ -19,9 +19,17 @@ from numba import njit
 
 from radar_ekf.filters.base import NIS_IMPLAUSIBLE
 from radar_ekf.filters.detector import FADING
+from radar_ekf.filters.fast.detection_frame import cartesian, detection_covariance
 from radar_ekf.filters.fast.gnn import assigned_detections, gnn_costs
 from radar_ekf.filters.fast.imm_cycle import mix_and_predict_into, models_update
-from radar_ekf.filters.fast.jpda import in_no_gate, jpda_update, jpda_weights, scan_score
+from radar_ekf.filters.fast.jpda import (
+    imm_jpda_costs,
+    imm_jpda_update,
+    in_no_gate,
+    jpda_update,
+    jpda_weights,
+    scan_score,
+)
 from radar_ekf.filters.fast.linalg import mix_into, quadratic3
 from radar_ekf.filters.fast.marshal import imm_arrays
 from radar_ekf.filters.fast.steps import (
@@ -53,50 +61,14 @@ initiation_pairs = njit(error_model="numpy")(initiation.initiation_pairs)
 
 
 @njit(cache=True, error_model="numpy")
-def _cartesian(z: FloatArray, R: FloatArray, out: FloatArray, jac: FloatArray) -> float:
-    """A detection's position relative to the radar (geometry.polar_to_cartesian) into ``out``
-    and ``trace(J R J^T)`` (J: geometry.polar_to_cartesian_jacobian) returned; ``jac`` holds J."""
-    r, b, e = z[0], z[1], z[2]
-    ce, se, cb, sb = math.cos(e), math.sin(e), math.cos(b), math.sin(b)
-    out[0], out[1], out[2] = r * ce * sb, r * ce * cb, r * se
-    jac[0, 0], jac[0, 1], jac[0, 2] = ce * sb, r * ce * cb, -r * se * sb
-    jac[1, 0], jac[1, 1], jac[1, 2] = ce * cb, -r * ce * sb, -r * se * cb
-    jac[2, 0], jac[2, 1], jac[2, 2] = se, 0.0, r * ce
-    trace = 0.0
-    for i in range(3):
-        for j in range(3):
-            acc = 0.0
-            for m in range(3):
-                acc += jac[i, m] * R[m, j]
-            trace += acc * jac[i, j]
-    return trace
-
-
-@njit(cache=True, error_model="numpy")
-def _covariance(z: FloatArray, R: FloatArray, jac: FloatArray, out: FloatArray) -> None:
-    """``J R J^T`` (3, 3) of a detection (filters/initialise.py's position covariance)."""
-    tmp = np.empty(3)
-    _cartesian(z, R, tmp, jac)
-    for i in range(3):
-        for j in range(3):
-            acc = 0.0
-            for m in range(3):
-                inner = 0.0
-                for n in range(3):
-                    inner += jac[i, n] * R[n, m]
-                acc += inner * jac[j, m]
-            out[i, j] = acc
-
-
-@njit(cache=True, error_model="numpy")
 def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray, R: FloatArray,
               sigma_w: float, gate: float, p_detect: float, beta: float, logic_code: int, confirm_hits: int,
               confirm_scans: int, delete_misses: int, score_settings: FloatArray, delete_sigma: float,
               max_speed: float, max_tracks: int, adapt: bool, fading: bool, window: int, threshold: float,
               q_factor: float, rho: float, turn: bool, turn_rate_noise: float, initial_turn_sigma: float,
               imm_models: FloatArray, transition: FloatArray, initial_probability: FloatArray, jpda: bool,
-              log_miss: float, hit_threshold: float, max_events: int, out_ids: np.ndarray, out_status: np.ndarray,
-              out_state: FloatArray,
+              log_miss: float, hit_threshold: float, max_events: int, k_best_events: int, out_ids: np.ndarray,
+              out_status: np.ndarray, out_state: FloatArray,
               out_sigma: FloatArray) -> tuple[int, int, int]:  # fmt: skip
     """One run tracked into ``out_ids`` / ``out_status`` (T, W), ``out_state`` and
     ``out_sigma`` (T, W, 6; the covariance's diagonal's square roots), the first W live tracks
@@ -114,7 +86,9 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     variance; ``xs``, ``Ps`` then hold its combined estimate, gated and scored as an EKF's.
     With ``jpda``, every gated detection is weighed by its marginal (filters/fast/jpda.py: the
     miss's log weight ``log_miss``, a hit at ``hit_threshold``, at most ``max_events`` joint
-    events a cluster); the third number returned is the track-scans past that cap."""
+    events a cluster enumerated, a larger one's ``k_best_events`` best; with an IMM, the
+    IMM-JPDA's mixture costs and each model's own weights); the third number returned is the
+    track-scans past that cap."""
     steps, width = scans.shape[0], scans.shape[1]
     models = transition.shape[0]
     turn_models = imm_models[:, 1] > 0.5
@@ -193,14 +167,24 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
         cost = gnn_costs(d2, log_det_s, gate, p_detect, beta)
         taken = np.full(live, MISSED, dtype=np.int64)
         marginals = np.empty((live, count + 1))
+        log_ratio = np.full((live, models, count), -np.inf)
+        if jpda and models > 0:  # the IMM-JPDA: each gated detection's likelihood the mixture of the models'
+            imm_jpda_costs(cost, mxs, mPs, mus, live, z, count, R, no_sigma, p_detect, beta, log_ratio)
         if jpda:
-            approximated += jpda_weights(cost, count, log_miss, max_events, marginals)
+            approximated += jpda_weights(cost, count, log_miss, max_events, k_best_events, marginals)
         elif assigned_detections(cost, count, taken) != 0:
             raise ValueError("the GNN assignment found no solution (a NaN cost)")
         for i in range(live):
             hit = taken[i] != MISSED
             if jpda:
-                failed_code, nis = jpda_update(xs[i], Ps[i], cost[i], marginals[i], z, count, R, no_sigma, d2[i])
+                if models > 0:
+                    nis = np.nan
+                    failed_code = imm_jpda_update(mxs[i], mPs[i], mus[i], cost[i], marginals[i], log_ratio[i], z,
+                                                  count, R, no_sigma, d2[i], turn_models)  # fmt: skip
+                    mix_into(mxs[i], mPs[i], mus[i], xs[i], Ps[i])
+                else:
+                    failed_code, nis = jpda_update(xs[i], Ps[i], cost[i], marginals[i], z, count, R, no_sigma, d2[i],
+                                                   n_x)  # fmt: skip
                 if failed_code != 0:
                     status[i] = logic.DELETED
                     continue
@@ -268,7 +252,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
         current = np.empty((free_at.size, 3))
         spread = np.empty(free_at.size)
         for b in range(free_at.size):
-            spread[b] = _cartesian(z[free_at[b]], R, current[b], jac)
+            spread[b] = cartesian(z[free_at[b]], R, current[b], jac)
             for c in range(3):
                 current[b, c] += observer[k, c]
         leftover = np.ones(free_at.size, dtype=np.bool_)
@@ -276,7 +260,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
             previous = np.empty((previous_count, 3))
             previous_spread = np.empty(previous_count)
             for a in range(previous_count):
-                previous_spread[a] = _cartesian(previous_z[a], R, previous[a], jac)
+                previous_spread[a] = cartesian(previous_z[a], R, previous[a], jac)
                 for c in range(3):
                     previous[a, c] += observer[k - 1, c]
             pairs = np.empty((free_at.size, 2), dtype=np.int64)
@@ -296,10 +280,10 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
                         Ps[live, c, d] = 0.0
                 if turn:
                     Ps[live, DIM_X, DIM_X] = initial_turn_sigma * initial_turn_sigma
-                _cartesian(previous_z[a], R, r_first, jac)
-                _cartesian(z[free_at[b]], R, r_second, jac)
-                _covariance(previous_z[a], R, jac, c_first)
-                _covariance(z[free_at[b]], R, jac, c_second)
+                cartesian(previous_z[a], R, r_first, jac)
+                cartesian(z[free_at[b]], R, r_second, jac)
+                detection_covariance(previous_z[a], R, jac, c_first)
+                detection_covariance(z[free_at[b]], R, jac, c_second)
                 for c in range(3):  # filters/initialise.two_point: [v, r] and its covariance
                     xs[live, c] = ((observer[k, c] + r_second[c]) - (observer[k - 1, c] + r_first[c])) / dt
                     xs[live, 3 + c] = r_second[c]
@@ -383,7 +367,7 @@ def track_picture_fast(t: FloatArray, scans: FloatArray, counts: np.ndarray, obs
             threshold, q_factor, rho, turn is not None, turn.turn_rate_noise if turn is not None else 0.0,
             turn.initial_turn_rate_sigma if turn is not None else 0.0, imm_models, transition, initial,
             settings.association == JPDA, math.log(1.0 - settings.p_detect * settings.gate_probability),
-            settings.hit_threshold, settings.max_joint_events, ids, status,
+            settings.hit_threshold, settings.max_joint_events, settings.k_best_events, ids, status,
             state, sigma,
         )  # fmt: skip
         if widest <= width:

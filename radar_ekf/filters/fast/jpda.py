@@ -1,8 +1,11 @@
 """JPDA in the fast engine (reference/gnn_tracker.py's ``jpda_weights`` and ``_jpda_update``):
-tracking/jpda.py's marginals compiled from the very function the reference engine runs, a
-cluster past the cap given its most probable joint event by filters/fast/assignment.py (which
-gives scipy's pairs), and each track's PDA update with its gated detections weighed by their
-marginals (the single-target PDAF's combined innovation and covariance, association.py).
+tracking/jpda.py's marginals compiled from the very functions the reference engine runs, a
+cluster past the cap given those of its k best joint events by Murty's ranking over
+filters/fast/assignment.py's solutions (which are scipy's pairs), and each track's PDA update
+with its gated detections weighed by their marginals (the single-target PDAF's combined
+innovation and covariance, association.py); with an
+IMM per track the IMM-JPDA (reference/track_imm.py): the mixture costs and each model's own
+weights of tracking/jpda.py.
 
 Compiled as the package docstring says (``error_model="numpy"``, ``cache=True``)."""
 
@@ -15,13 +18,15 @@ import numpy as np
 from numba import njit
 
 from radar_ekf.filters.base import FAILED_NIS, FAILED_SINGULAR_S, NIS_IMPLAUSIBLE
+from radar_ekf.filters.fast.assignment import solve
 from radar_ekf.filters.fast.association import pda_covariance, predicted_measurement, residual
-from radar_ekf.filters.fast.gnn import MISSED, assigned_detections
 from radar_ekf.filters.fast.linalg import copy_block, quadratic3
 from radar_ekf.filters.fast.steps import innovation, update
-from radar_ekf.filters.models import DIM_Z
+from radar_ekf.filters.models import DIM_X, DIM_Z
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking import jpda
+
+LOG_2PI_3 = DIM_Z * np.log(2.0 * np.pi)
 
 
 def _with_callees(func: typing.Callable[..., typing.Any], **callees: typing.Any) -> typing.Any:
@@ -33,41 +38,40 @@ def _with_callees(func: typing.Callable[..., typing.Any], **callees: typing.Any)
     return njit(error_model="numpy")(copy)
 
 
+_walk = njit(error_model="numpy")(jpda._walk)
+_constrained = njit(error_model="numpy")(jpda._constrained)
+k_best_marginals = _with_callees(jpda.k_best_marginals, _assign=solve, _constrained=_constrained)
 jpda_marginals = _with_callees(jpda.jpda_marginals, clusters_of=njit(error_model="numpy")(jpda.clusters_of),
-                               _walk=njit(error_model="numpy")(jpda._walk))  # fmt: skip
-most_probable_costs = njit(error_model="numpy")(jpda.most_probable_costs)
+                               _walk=_walk, k_best_marginals=k_best_marginals)  # fmt: skip
+mixture_costs = njit(error_model="numpy")(jpda.mixture_costs)
+mode_conditioned = njit(error_model="numpy")(jpda.mode_conditioned)
 scan_score = njit(error_model="numpy")(jpda.scan_score)
 in_no_gate = njit(error_model="numpy")(jpda.in_no_gate)
 
 
 @njit(cache=True, error_model="numpy")
-def jpda_weights(cost: FloatArray, detections: int, log_miss: float, max_events: int, beta: FloatArray) -> int:
+def jpda_weights(cost: FloatArray, detections: int, log_miss: float, max_events: int, k_best: int,
+                 beta: FloatArray) -> int:  # fmt: skip
     """The marginals into ``beta`` (tracks, detections + 1), a cluster past ``max_events``
-    given its most probable joint event alone; returns the tracks so given."""
+    given those of its ``k_best`` most probable joint events; returns the tracks so given."""
     tracks = cost.shape[0]
     over = np.empty(tracks, dtype=np.bool_)
-    jpda_marginals(cost, detections, log_miss, max_events, beta, over)
+    jpda_marginals(cost, detections, log_miss, max_events, k_best, beta, over)
     given = 0
     for i in range(tracks):
         given += over[i]
-    if given > 0:
-        best = np.empty(tracks, dtype=np.int64)
-        if assigned_detections(most_probable_costs(cost, detections, log_miss), detections, best) != 0:
-            raise ValueError("the JPDA cluster's assignment found no solution (a NaN cost)")
-        for i in range(tracks):
-            if over[i]:
-                beta[i, best[i] if best[i] != MISSED else detections] = 1.0
     return given
 
 
 @njit(cache=True, error_model="numpy")
 def jpda_update(x: FloatArray, P: FloatArray, cost_row: FloatArray, beta_row: FloatArray, z: FloatArray,
-                detections: int, R: FloatArray, no_sigma: FloatArray,
-                d2_row: FloatArray) -> tuple[int, float]:  # fmt: skip
+                detections: int, R: FloatArray, no_sigma: FloatArray, d2_row: FloatArray,
+                pd_dim: int) -> tuple[int, float]:  # fmt: skip
     """One track's PDA update in place with its gated detections (``cost_row`` finite) weighed
     by ``beta_row`` (its last entry: none): 0 or a FAILED_* code (the reference engine's
-    checks: S, the combined innovation's NIS, the update's), and the nearest one's NIS (NaN: none
-    gated, nothing done)."""
+    checks: S, the combined innovation's NIS, the update's; P's positive-definiteness on its
+    leading ``pd_dim`` states, six for a CV model held in an IMM's seven), and the nearest one's
+    NIS (NaN: none gated, nothing done)."""
     n_x = x.size
     nearest = np.inf
     first = -1
@@ -101,7 +105,7 @@ def jpda_update(x: FloatArray, P: FloatArray, cost_row: FloatArray, beta_row: Fl
     P_prior, x_new = np.empty((n_x, n_x)), np.empty(n_x)
     copy_block(P, P_prior)
     K, KR, IKH, tmp = np.empty((n_x, DIM_Z)), np.empty((n_x, DIM_Z)), np.zeros((n_x, n_x)), np.empty((n_x, n_x))
-    chol, scratch, zero, KS = np.zeros((n_x, n_x)), np.empty(n_x), np.zeros(n_x), np.empty((n_x, DIM_Z))
+    chol, scratch, zero, KS = np.zeros((n_x, n_x)), np.empty(n_x), np.zeros(pd_dim), np.empty((n_x, DIM_Z))
     failed = update(x, P, x_new, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, zero, n_x)
     if failed != 0:
         return failed, nearest
@@ -109,3 +113,46 @@ def jpda_update(x: FloatArray, P: FloatArray, cost_row: FloatArray, beta_row: Fl
     for a in range(n_x):
         x[a] = x_new[a]
     return 0, nearest
+
+
+@njit(cache=True, error_model="numpy")
+def imm_jpda_costs(cost: FloatArray, mxs: FloatArray, mPs: FloatArray, mus: FloatArray, tracks: int,
+                   z: FloatArray, detections: int, R: FloatArray, no_sigma: FloatArray, p_detect: float,
+                   false_alarm_density: float, log_ratio: FloatArray) -> None:  # fmt: skip
+    """The IMM-JPDA's costs in place and ``log_ratio`` (tracks, models, detections), from each
+    gated pair's ``ln N(nu; 0, S)`` against every model's prior (reference/track_imm.log_normals)
+    and the predicted mode probabilities ``mus`` (tracking/jpda.mixture_costs)."""
+    models, n_x = mxs.shape[1], mxs.shape[2]
+    log_normal = np.zeros((tracks, models, detections))
+    H, PHT = np.zeros((DIM_Z, n_x)), np.empty((n_x, DIM_Z))
+    S, SI, R_k, y = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(DIM_Z)
+    for i in range(tracks):
+        for j in range(detections):
+            if np.isfinite(cost[i, j]):
+                for r in range(models):
+                    det = innovation(mxs[i, r], mPs[i, r], z[j], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, n_x)
+                    log_normal[i, r, j] = -0.5 * (quadratic3(SI, y) + np.log(det) + LOG_2PI_3)
+    mixture_costs(cost, log_normal, mus[:tracks], detections, p_detect, false_alarm_density, log_ratio)
+
+
+@njit(cache=True, error_model="numpy")
+def imm_jpda_update(mxs: FloatArray, mPs: FloatArray, mu: FloatArray, cost_row: FloatArray, beta_row: FloatArray,
+                    log_ratio: FloatArray, z: FloatArray, detections: int, R: FloatArray, no_sigma: FloatArray,
+                    d2_row: FloatArray, turn_models: np.ndarray) -> int:  # fmt: skip
+    """One IMM-JPDA track's models updated in place (:func:`jpda_update` each, with its own
+    weights of tracking/jpda.mode_conditioned; a model of ``mu_r = 0`` keeps its prior) and
+    ``mu`` from its predicted probabilities to their posterior: 0, or the first model's FAILED_*
+    code (reference/track_imm.TrackImm.weighted_update)."""
+    models = mu.size
+    posterior, model_beta = np.empty(models), np.empty((models, detections + 1))
+    mode_conditioned(cost_row, beta_row, log_ratio, mu, detections, posterior, model_beta)
+    for r in range(models):
+        if posterior[r] > 0.0:
+            pd_dim = mxs.shape[1] if turn_models[r] else DIM_X
+            failed, _ = jpda_update(mxs[r], mPs[r], cost_row, model_beta[r], z, detections, R, no_sigma, d2_row,
+                                    pd_dim)  # fmt: skip
+            if failed != 0:
+                return failed
+    for r in range(models):
+        mu[r] = posterior[r]
+    return 0

@@ -1,5 +1,6 @@
 """The reference engine's tracker of a picture of many targets: global nearest neighbour (or
-JPDA, tracking/jpda.py: every gated detection weighed by its marginal, a PDA update per track)
+JPDA, tracking/jpda.py: every gated detection weighed by its marginal, a PDA update per track;
+with an IMM per track the IMM-JPDA, each gated detection's likelihood the mixture of the models')
 over one filterpy EKF per track (the CV model of MODEL.md, or its CT model with omega in the
 state: reference/ekf.py's TurningEKF; our HJacobian/Hx and wrapped residual; or an IMM of them,
 track_imm.py),
@@ -50,7 +51,13 @@ from radar_ekf.filters.reference.update import update_with
 from radar_ekf.geometry import FloatArray
 from radar_ekf.tracking.gnn import MISSED, assigned_detections, gnn_costs, unassigned
 from radar_ekf.tracking.initiation import initiation_pairs
-from radar_ekf.tracking.jpda import in_no_gate, jpda_marginals, most_probable_costs, scan_score
+from radar_ekf.tracking.jpda import (
+    in_no_gate,
+    jpda_marginals,
+    mixture_costs,
+    mode_conditioned,
+    scan_score,
+)
 from radar_ekf.tracking.logic import (
     CONFIRMED,
     DELETED,
@@ -100,7 +107,7 @@ class PictureTracks:
     state: FloatArray
     sigma: FloatArray
     capped: int
-    approximated: int = 0  # JPDA: track-scans whose cluster passed the cap, given its most probable event
+    approximated: int = 0  # JPDA: track-scans whose cluster passed the cap, given its k best events
 
     def confirmed_positions(self, observer: FloatArray) -> FloatArray:
         """The confirmed tracks' absolute positions (T, K, 3), NaN elsewhere."""
@@ -148,6 +155,7 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
         cost = gnn_costs(d2, log_det_s, settings.gate, settings.p_detect, settings.false_alarm_density)
         jpda = settings.association == JPDA
         taken = np.full(len(live), MISSED, dtype=np.int64)
+        log_ratio = _imm_jpda_costs(live, cost, z, settings) if jpda and settings.imm is not None else None
         if jpda:  # every gated detection weighed; tracks start from those in no gate
             beta, over = jpda_weights(cost, z.shape[0], settings)
             approximated += over
@@ -160,7 +168,7 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
         for i, track in enumerate(live):
             hit = taken[i] != MISSED
             if jpda:
-                failed, hit = _jpda_update(track, i, cost, beta, d2, z, settings)
+                failed, hit = _jpda_update(track, i, cost, beta, d2, z, settings, log_ratio)
                 if failed != 0:
                     track.status = DELETED
                     continue
@@ -225,35 +233,59 @@ def track_picture(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer
 
 def jpda_weights(cost: FloatArray, detections: int, settings: GnnTracker) -> tuple[FloatArray, int]:
     """JPDA's marginals (tracks, detections + 1) of tracking/jpda.py, a cluster past the cap
-    given its most probable joint event (scipy's assignment) alone; and the tracks so given."""
+    given those of its ``k_best_events`` most probable joint events (Murty's ranking over
+    scipy's assignments); and the tracks so given."""
     tracks = cost.shape[0]
     beta = np.empty((tracks, detections + 1))
     over = np.empty(tracks, dtype=bool)
     log_miss = math.log(1.0 - settings.p_detect * settings.gate_probability)
-    jpda_marginals(cost, detections, log_miss, settings.max_joint_events, beta, over)
-    if over.any():
-        best = assigned_detections(most_probable_costs(cost, detections, log_miss), detections)
-        for i in np.flatnonzero(over):
-            beta[i, best[i] if best[i] != MISSED else detections] = 1.0
+    jpda_marginals(cost, detections, log_miss, settings.max_joint_events, settings.k_best_events, beta, over)
     return beta, int(over.sum())
 
 
+def _imm_jpda_costs(live: list[_Track], cost: FloatArray, z: FloatArray, settings: GnnTracker) -> FloatArray:
+    """The IMM-JPDA's costs in place (tracking/jpda.mixture_costs: each gated detection's
+    likelihood the mixture of the track's models') and its ``log_ratio`` (tracks, models, m)."""
+    assert settings.imm is not None
+    count, models = z.shape[0], settings.imm.models
+    log_normal = np.zeros((len(live), models, count))
+    predicted = np.zeros((len(live), models))
+    for i, track in enumerate(live):
+        assert track.imm is not None
+        predicted[i] = track.imm.mu
+        inside = np.flatnonzero(np.isfinite(cost[i, :count]))
+        if inside.size:
+            log_normal[i][:, inside] = track.imm.log_normals(z[inside], settings.R)
+    log_ratio = np.full((len(live), models, count), -np.inf)
+    mixture_costs(cost, log_normal, predicted, count, settings.p_detect, settings.false_alarm_density, log_ratio)
+    return log_ratio
+
+
 def _jpda_update(track: _Track, i: int, cost: FloatArray, beta: FloatArray, d2: FloatArray, z: FloatArray,
-                 settings: GnnTracker) -> tuple[int, bool]:  # fmt: skip
+                 settings: GnnTracker, log_ratio: FloatArray | None) -> tuple[int, bool]:  # fmt: skip
     """Track i's PDA update with its gated detections weighed by their marginals (0 or a
     FAILED_* code), and whether it scores a hit: its association probability at least
-    ``hit_threshold``. Its Q policy is pushed the nearest gated detection's NIS."""
+    ``hit_threshold``. Its Q policy is pushed the nearest gated detection's NIS. An IMM track
+    (the IMM-JPDA) updates each model with its own weights and takes the posterior mode
+    probabilities of tracking/jpda.mode_conditioned."""
     count = z.shape[0]
     inside = np.flatnonzero(np.isfinite(cost[i, :count]))
     if inside.size == 0:
         return 0, False
+    hit = bool(1.0 - beta[i, count] >= settings.hit_threshold)
+    if track.imm is not None:
+        assert log_ratio is not None
+        models = track.imm.mu.size
+        mu, model_beta = np.empty(models), np.empty((models, count + 1))
+        mode_conditioned(cost[i], beta[i], log_ratio[i], track.imm.mu, count, mu, model_beta)
+        return track.imm.weighted_update(z[inside], model_beta[:, np.append(inside, count)], mu, settings.R), hit
     ekf = track.ekf
     assert ekf is not None
     failed = weighted_update(ekf, innovations_of(ekf.x, ekf.P, z[inside], settings.R), float(beta[i, count]),
                              beta[i, inside], settings.R)  # fmt: skip
     if failed == 0 and track.detector is not None:
         track.q_scale = track.detector.q_scale_after(track.detector.push(float(d2[i, inside].min()))[1])
-    return failed, bool(1.0 - beta[i, count] >= settings.hit_threshold)
+    return failed, hit
 
 
 def _started(ident: int, x0: FloatArray, P0: FloatArray, logic: HistoryLogic | ScoreLogic, settings: GnnTracker,

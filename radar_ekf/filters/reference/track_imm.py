@@ -15,16 +15,26 @@ Per scan the tracker
    probabilities ``mu_j = c_j Lambda_j / sum_l c_l Lambda_l`` from the models' log-likelihoods;
    a missed scan leaves them at ``c_j``.
 
+With JPDA (the IMM-JPDA, tracking/jpda.py's mixture_costs and mode_conditioned) the gate is
+the combined prior's, each gated detection's likelihood the mixture of the models'
+(:meth:`TrackImm.log_normals`), and every model gets a PDA update with its own weights
+(:meth:`TrackImm.weighted_update`).
+
 The track's state, sigmas and deletion by size are those of the combined estimate."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from radar_ekf.filters.base import ImmSettings
+from radar_ekf.filters.reference.association import innovations_of, weighted_update
 from radar_ekf.filters.reference.ekf import base_process_noise, make_ekf
 from radar_ekf.filters.reference.imm import mix, mix_and_predict, mixing_estimates, mode_posterior, model_update
 from radar_ekf.geometry import FloatArray
+
+LOG_2PI_3 = 3.0 * math.log(2.0 * math.pi)
 
 
 def process_noises(imm: ImmSettings, dt: float) -> list[FloatArray]:
@@ -62,4 +72,25 @@ class TrackImm:
             if failed:
                 return failed
         self.mu = mode_posterior(self.mu, log_likelihood)
+        return 0
+
+    def log_normals(self, detections: FloatArray, R: FloatArray) -> FloatArray:
+        """``ln N(nu_j^r; 0, S^r)`` (models, m) of the detections (m, 3) against each model's prior."""
+        out = np.empty((len(self.filters), detections.shape[0]))
+        for r, ekf in enumerate(self.filters):
+            each = innovations_of(ekf.x, ekf.P, detections, R)
+            out[r] = -0.5 * (each.d2 + math.log(float(np.linalg.det(each.S))) + LOG_2PI_3)
+        return out
+
+    def weighted_update(self, detections: FloatArray, model_beta: FloatArray, mu: FloatArray, R: FloatArray) -> int:
+        """Every model's PDA update with the detections (m, 3) weighed by its row of
+        ``model_beta`` (models, m + 1; the last: none), the mode probabilities then ``mu``; a
+        model of ``mu_r = 0`` keeps its prior. 0, or the first model's FAILED_* code."""
+        for r, ekf in enumerate(self.filters):
+            if mu[r] > 0.0:
+                failed = weighted_update(ekf, innovations_of(ekf.x, ekf.P, detections, R), float(model_beta[r, -1]),
+                                         model_beta[r, :-1], R)  # fmt: skip
+                if failed:
+                    return failed
+        self.mu = np.asarray(mu, dtype=float).copy()
         return 0

@@ -122,15 +122,17 @@ def both_engines(truth, batch, settings, r):  # type: ignore[no-untyped-def]
         TrackerEntry(name="ct", motion="ct"),
         TrackerEntry(name="imm", imm=IMM_CV_CT),
         TrackerEntry(name="jpda", association="jpda"),
+        TrackerEntry(name="imm-jpda", association="jpda", imm=IMM_CV_CT),
     ],
-    ids=["m-of-n", "score-and-q-policy", "ct", "imm-cv-ct", "jpda"],
+    ids=["m-of-n", "score-and-q-policy", "ct", "imm-cv-ct", "jpda", "imm-jpda"],
 )
 def test_the_fast_engine_makes_the_same_decisions(entry: TrackerEntry) -> None:
     """20 seeds of crossing.yaml through both engines, with M of N and a fixed Q, with the
     track score and each track's chi-square Q policy, with a CT EKF per track and with a CV-CT
-    IMM per track, and with JPDA: the same tracks (ids), statuses and slots at every scan, and
-    states within 1e-6 m and 1e-7 m/s (floating point: filterpy's LAPACK products against the
-    kernel's loops; measured 4e-11, 7e-11, 1.1e-10, 1.5e-10 and 4.7e-11 m)."""
+    IMM per track, with JPDA and with the IMM-JPDA: the same tracks (ids), statuses and slots at
+    every scan, and states within 1e-6 m and 1e-7 m/s (floating point: filterpy's LAPACK
+    products against the kernel's loops; measured 4e-11, 7e-11, 1.1e-10, 1.5e-10, 4.7e-11 and
+    1.8e-10 m)."""
     _, truth, batch, settings = crossing_runs(range(20), entry)
     for r in range(20):
         reference, (_, _, state, _, _, _) = both_engines(truth, batch, settings, r)
@@ -174,16 +176,20 @@ def test_scans_without_a_detection_start_nothing_in_either_engine() -> None:
         TrackerEntry(name="imm3", imm=IMM_THREE, logic="score"),  # each track an IMM of three models
         TrackerEntry(name="jpda-ct", association="jpda", motion="ct", logic="score", q_policy="chi2_window"),
         TrackerEntry(name="jpda-one", association="jpda", max_joint_events=1),  # every cluster past the cap
+        TrackerEntry(name="imm3-jpda", association="jpda", imm=IMM_THREE, logic="score"),  # the IMM-JPDA
+        TrackerEntry(name="imm-jpda-one", association="jpda", imm=IMM_CV_CT, max_joint_events=1),
     ],
-    ids=["score", "delete-sigma", "chi2-window", "fading-score", "ct", "imm3-score", "jpda-ct-score", "jpda-capped"],
+    ids=["score", "delete-sigma", "chi2-window", "fading-score", "ct", "imm3-score", "jpda-ct-score", "jpda-capped",
+         "imm3-jpda-score", "imm-jpda-capped"],
 )
 def test_the_engines_agree_on_the_score_logic_and_the_sigma_deletion(entry: TrackerEntry) -> None:
     """Fast tier: two seeds with the track score's sequential test, with the M-of-N logic and
     a position sigma of 400 m past which a track is deleted, with each track's Q raised by
     its own chi-square window or fading-memory detector, with an IMM of three models per
-    track, with JPDA (a CT EKF per track, the score and a chi-square Q policy) and with JPDA
+    track, with JPDA (a CT EKF per track, the score and a chi-square Q policy), with JPDA
     whose every cluster passes its cap of one joint event (each given its most probable one,
-    by scipy's assignment and the fast engine's): the same tracks, statuses and states in
+    by scipy's assignment and the fast engine's), and with the IMM-JPDA (three models and the
+    score; two models, capped): the same tracks, statuses and states in
     both engines (floating point, as above), and the same count of track-scans past the cap."""
     _, truth, batch, settings = crossing_runs([7, 8], entry)
     for r in range(2):
@@ -259,3 +265,26 @@ def test_an_imm_of_one_model_is_its_ekf_exactly() -> None:
         np.testing.assert_array_equal(engine(*args, single), base)
         mixed = engine(*args, two)
         assert mixed.shape != base.shape or not np.array_equal(mixed, base, equal_nan=True)
+
+
+def test_an_imm_jpda_of_one_model_is_the_ekf_jpda() -> None:
+    """The IMM-JPDA of one CV model per track: its mixture of one is the EKF's likelihood and
+    its one model's weights are JPDA's, so its tracks are the EKF JPDA's (the same ids and
+    statuses at every scan, states to 1e-6 m: floating point, the likelihood summed in another
+    order), in both engines; the IMM-JPDA of two models differs."""
+    from radar_ekf.filters.fast.gnn_tracker import track_picture_fast
+
+    one = {"models": [{"name": "cv", "sigma_w_mps2": 2.0}], "transition": [[1.0]], "initial_probabilities": [1.0]}
+    picture, truth, batch, plain = crossing_runs([0], TrackerEntry(name="jpda", association="jpda"))
+    args = (truth.t, batch.scans[0], batch.counts[0], batch.observer_used[0])
+    single = tracker_settings(picture.radar, TrackerEntry(name="imm1", association="jpda", imm=one))
+    two = tracker_settings(picture.radar, TrackerEntry(name="imm", association="jpda", imm=IMM_CV_CT))
+    reference = lambda *a: (lambda t: (t.track_id, t.status, t.state))(track_picture(*a))  # noqa: E731
+    for engine in (reference, lambda *a: track_picture_fast(*a)[:3]):
+        ids, status, state = engine(*args, plain)
+        same_ids, same_status, same_state = engine(*args, single)
+        np.testing.assert_array_equal(same_ids, ids)
+        np.testing.assert_array_equal(same_status, status)
+        np.testing.assert_allclose(same_state, state, rtol=0, atol=1e-6)
+        mixed = engine(*args, two)[2]
+        assert mixed.shape != state.shape or not np.allclose(mixed, state, equal_nan=True)

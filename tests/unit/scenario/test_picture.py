@@ -155,18 +155,22 @@ def test_an_imm_per_track_reads() -> None:
     assert entry.imm is not None and [m.motion for m in entry.imm.models] == ["cv", "ct"]
 
 
-def test_jpda_keys_and_the_imm_jpda_not_built() -> None:
+def test_jpda_keys_and_the_imm_jpda() -> None:
     def tracker(entry: dict[str, Any]) -> Any:
         return lambda d: d.update(trackers=[entry])
 
-    field, line = problem(tracker({"name": "j", "association": "jpda", "imm": IMM}))
-    assert field == "trackers[0].imm" and "IMM-JPDA is not built" in line
-    field, line = problem(tracker({"name": "g", "hit_threshold": 0.5}))
-    assert field == "trackers[0].hit_threshold" and "only used with association jpda" in line
+    for key, value in (("hit_threshold", 0.5), ("k_best_events", 5)):
+        field, line = problem(tracker({"name": "g", key: value}))
+        assert field == f"trackers[0].{key}" and "only used with association jpda" in line
+    field, line = problem(tracker({"name": "j", "association": "jpda", "k_best_events": 0}))
+    assert field == "trackers[0].k_best_events" and "expected >= 1, got 0" in line
     data = crossing_data()
-    data["trackers"] = [{"name": "j", "association": "jpda", "hit_threshold": 0.5, "max_joint_events": 100}]
-    entry = picture_from_data(data, "crossing.yaml").trackers[0]
-    assert (entry.association, entry.hit_threshold, entry.max_joint_events) == ("jpda", 0.5, 100)
+    data["trackers"] = [{"name": "j", "association": "jpda", "hit_threshold": 0.5, "max_joint_events": 100,
+                         "k_best_events": 20}, {"name": "ij", "association": "jpda", "imm": IMM}]  # fmt: skip
+    entry, imm = picture_from_data(data, "crossing.yaml").trackers
+    assert (entry.association, entry.hit_threshold, entry.max_joint_events, entry.k_best_events) == (
+        "jpda", 0.5, 100, 20)  # fmt: skip
+    assert imm.association == "jpda" and imm.imm is not None
 
 
 def test_mht_entries_read_with_the_score_logic_and_refuse_what_is_not_built() -> None:
