@@ -30,6 +30,7 @@ from radar_ekf.experiments.picture_bounds import target_bounds
 from radar_ekf.experiments.picture_simulation import PictureBatch, PictureTruth, simulate_picture
 from radar_ekf.filters.detector import DetectorSettings
 from radar_ekf.filters.gnn_settings import GNN, JPDA, MHT, GnnTracker, Tracks
+from radar_ekf.filters.mht_tracker import LeafSteps
 from radar_ekf.filters.models import measurement_noise
 from radar_ekf.geometry import FloatArray
 from radar_ekf.scenario.picture import PictureScenario
@@ -127,21 +128,30 @@ class PictureComparison:
 Tracker = typing.Callable[[FloatArray, FloatArray, np.ndarray, FloatArray, GnnTracker], Tracks]
 
 
+def leaf_steps(engine: str, settings: GnnTracker) -> LeafSteps:
+    """The engine's filter steps of the MHT's leaves: an EKF per hypothesis, or an IMM."""
+    if engine == "fast":
+        from radar_ekf.filters.fast.mht_leaves import FastImmLeaves, FastLeaves
+
+        if settings.imm is not None:
+            return FastImmLeaves(settings.imm, settings.R)
+        return FastLeaves(settings.sigma_w_mps2, settings.R, settings.turn)
+    from radar_ekf.filters.reference.mht_leaves import ReferenceImmLeaves, ReferenceLeaves
+
+    if settings.imm is not None:
+        return ReferenceImmLeaves(settings.imm, settings.R)
+    return ReferenceLeaves(settings.sigma_w_mps2, settings.R, settings.turn)
+
+
 def engine_tracker(engine: str, association: str = GNN) -> Tracker:
     """The engine's tracker of one run: (ids, statuses, states, sigmas, capped, JPDA's or the
     MHT's approximated) as the fast one returns them."""
     if association == MHT:
         from radar_ekf.filters.mht_tracker import track_picture_mht
 
-        if engine == "fast":
-            from radar_ekf.filters.fast.mht_leaves import FastLeaves as Leaves
-        else:
-            from radar_ekf.filters.reference.mht_leaves import ReferenceLeaves as Leaves  # type: ignore[assignment]
-
         def mht(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
                 settings: GnnTracker) -> Tracks:  # fmt: skip
-            return track_picture_mht(t, scans, counts, observer, settings,
-                                     Leaves(settings.sigma_w_mps2, settings.R, settings.turn))  # fmt: skip
+            return track_picture_mht(t, scans, counts, observer, settings, leaf_steps(engine, settings))
 
         return mht
     if engine == "fast":

@@ -73,9 +73,9 @@ class GnnTracker:
             raise ValueError("expected an IMM per track without a CT model or a Q policy beside it")
         if self.association not in (GNN, JPDA, MHT):
             raise ValueError(f"expected association {GNN}, {JPDA} or {MHT}, got {self.association!r}")
-        if self.association == MHT and (not isinstance(self.logic, ScoreLogic) or self.imm is not None
+        if self.association == MHT and (not isinstance(self.logic, ScoreLogic)
                                         or (self.detector is not None and self.detector.adapt)):  # fmt: skip
-            raise ValueError("expected the MHT with the score logic and an EKF of fixed Q per hypothesis")
+            raise ValueError("expected the MHT with the score logic and an EKF of fixed Q (or an IMM) per hypothesis")
         if min(self.n_scan, self.max_branches, self.k_best, self.max_search_nodes) < 1:
             raise ValueError("expected n_scan, max_branches, k_best and max_search_nodes >= 1")
         if not 0.0 < self.death_probability < 1.0:

@@ -1,9 +1,10 @@
 """The track-oriented MHT of a picture (tracking/mht.py gives the algorithm and its sources), the
 same for both engines but for the leaves' filter steps: every hypothesis an EKF's estimate (the
-CV model of MODEL.md, or its CT model with omega in the state; Q fixed), predicted, gated and
-updated by the engine's :class:`LeafSteps` (filters/reference/mht_leaves.py: one filterpy EKF
-loaded per leaf; filters/fast/mht_leaves.py: every leaf of a scan in one compiled call, the
-fast EKF's steps), scored by the track score of tracking/logic.py.
+CV model of MODEL.md, or its CT model with omega in the state; Q fixed) or an IMM's (its models
+and mode probabilities, gated and scored by the combined prior as the GNN-IMM's tracks are),
+predicted, gated and updated by the engine's :class:`LeafSteps` (filters/reference/mht_leaves.py:
+filterpy EKFs loaded per leaf; filters/fast/mht_leaves.py: every leaf of a scan in one compiled
+call, the fast EKF's and IMM's steps), scored by the track score of tracking/logic.py.
 
 Per scan k, for one run:
 
@@ -41,19 +42,34 @@ from radar_ekf.tracking.initiation import feasible_pairs
 from radar_ekf.tracking.logic import DELETED, ScoreLogic, score_increment, score_step, start_score, two_point_score
 from radar_ekf.tracking.mht import Forest, Leaf, ended_child, prune, solve
 
+State = tuple[FloatArray, ...]  # a leaf's estimate: its x and P first, then what its filter keeps (an IMM's models)
+
 
 class LeafSteps(typing.Protocol):
-    """An engine's filter steps over a scan's leaves, (L, n) states and (L, n, n) covariances."""
+    """An engine's filter steps over a scan's leaves. A leaf's state is a tuple of arrays whose
+    first two are its estimate ``x``, ``P`` (an IMM's combined one: what is gated, written and
+    deleted by size); a batch of L leaves stacks each member, (L, ...)."""
 
-    def predict(self, xs: FloatArray, Ps: FloatArray, dt: float, shift: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def start(self, x0: FloatArray, P0: FloatArray) -> State:
+        """A new leaf's state from the two-point estimate (six states)."""
+
+    def predict(self, batch: State, dt: float, shift: FloatArray) -> State:
         """The priors over ``dt``, ``shift`` = o(k) - o(k-1)."""
 
-    def gate(self, xs: FloatArray, Ps: FloatArray, z: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def gate(self, batch: State, z: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Every detection's NIS (L, M) against each prior (bearing wrapped), and ``ln |S|`` (L,)."""
 
-    def update(self, xs: FloatArray, Ps: FloatArray, z: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
+    def update(self, batch: State, z: FloatArray) -> tuple[State, np.ndarray]:
         """Each prior (G rows) updated with its detection (G, 3): the posteriors and whether each
         failed (S singular, a non-finite state, P not positive definite, an implausible NIS)."""
+
+
+def _stacked(states: list[State]) -> State:
+    return tuple(np.stack(member) for member in zip(*states, strict=True))
+
+
+def _row(batch: State, i: int) -> State:
+    return tuple(member[i] for member in batch)
 
 
 def track_picture_mht(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: FloatArray,
@@ -77,24 +93,24 @@ def track_picture_mht(t: FloatArray, scans: FloatArray, counts: np.ndarray, obse
             for leaf in leaves:
                 grown[leaf.family].append(ended_child(leaf, k, log_death if leaf.alive else 0.0, next(order)))
             if live:
-                xs = np.stack([leaf.state[0] for leaf in live])
-                Ps = np.stack([leaf.state[1] for leaf in live])
-                xs, Ps = steps.predict(xs, Ps, float(t[k] - t[k - 1]), observer[k] - observer[k - 1])
-                d2, log_det_s = steps.gate(xs, Ps, z)
+                priors = steps.predict(_stacked([leaf.state for leaf in live]), float(t[k] - t[k - 1]),
+                                       observer[k] - observer[k - 1])  # fmt: skip
+                d2, log_det_s = steps.gate(priors, z)
                 rows, cols = np.nonzero(d2 <= settings.gate)
-                posterior_x, posterior_P, failed = steps.update(xs[rows], Ps[rows], z[cols])
-                updated: list[list[tuple[int, float, FloatArray, FloatArray]]] = [[] for _ in live]
+                posteriors, failed = steps.update(tuple(member[rows] for member in priors), z[cols])
+                updated: list[list[tuple[int, float, State]]] = [[] for _ in live]
                 for g, (i, j) in enumerate(zip(rows.tolist(), cols.tolist(), strict=True)):
                     if not failed[g]:
                         increment = score_increment(float(d2[i, j]), float(log_det_s[i]), logic.p_detect,
                                                     logic.false_alarm_density)  # fmt: skip
-                        updated[i].append((j, increment, posterior_x[g], posterior_P[g]))
+                        updated[i].append((j, increment, _row(posteriors, g)))
                 for i, leaf in enumerate(live):
-                    options = [(MISSED, logic.miss_increment, xs[i], Ps[i]), *updated[i]]
+                    options = [(MISSED, logic.miss_increment, _row(priors, i)), *updated[i]]
                     grown[leaf.family] += _children(leaf, options, k, survive, settings, order)
             forest.families = grown  # every family keeps its ended leaf at least
         if k > 0 and z.shape[0] and previous_z.shape[0]:
-            next_family, more = _start_families(forest, next_family, order, previous_z, z, k, t, observer, settings)
+            next_family, more = _start_families(forest, next_family, order, previous_z, z, k, t, observer, settings,
+                                                steps)  # fmt: skip
             capped += more
         previous_z = z
         solution = solve(forest, settings.k_best, settings.max_search_nodes, settings.max_branches)
@@ -106,25 +122,26 @@ def track_picture_mht(t: FloatArray, scans: FloatArray, counts: np.ndarray, obse
     return ids, status, state, sigma, capped, past_cap
 
 
-def _children(leaf: Leaf, options: list[tuple[int, float, FloatArray, FloatArray]], k: int, survive: float,
-              settings: GnnTracker, order: typing.Iterator[int]) -> list[Leaf]:  # fmt: skip
+def _children(leaf: Leaf, options: list[tuple[int, float, State]], k: int, survive: float, settings: GnnTracker,
+              order: typing.Iterator[int]) -> list[Leaf]:  # fmt: skip
     """The leaf's live children at scan k, one per option (detection or MISSED, score increment,
-    state, covariance), moved by the score's test (module docstring, step 1)."""
+    state), moved by the score's test (module docstring, step 1)."""
     logic = settings.logic
     assert isinstance(logic, ScoreLogic)
     children = []
-    for j, increment, x, P in options:
+    for j, increment, state in options:
         status, score, best = score_step(leaf.status, leaf.score, leaf.best, survive + increment,
                                          logic.confirm_threshold, logic.delete_threshold, logic.score_drop)  # fmt: skip
+        P = state[1]
         if status == DELETED or not P[3, 3] + P[4, 4] + P[5, 5] <= settings.delete_sigma_m**2:  # sqrt(trace P_pos)
             continue
-        children.append(Leaf(leaf.family, score, best, status, (*leaf.decisions, (k, j)), (x, P), next(order)))
+        children.append(Leaf(leaf.family, score, best, status, (*leaf.decisions, (k, j)), state, next(order)))
     return children
 
 
 def _start_families(forest: Forest, next_family: int, order: typing.Iterator[int], previous_z: FloatArray,
-                    z: FloatArray, k: int, t: FloatArray, observer: FloatArray,
-                    settings: GnnTracker) -> tuple[int, int]:  # fmt: skip
+                    z: FloatArray, k: int, t: FloatArray, observer: FloatArray, settings: GnnTracker,
+                    steps: LeafSteps) -> tuple[int, int]:  # fmt: skip
     """New families of scan k - 1's detections paired with scan k's (module docstring, step 2);
     the next family id, and the pairs past ``max_tracks`` families, which start none."""
     logic = settings.logic
@@ -152,9 +169,6 @@ def _start_families(forest: Forest, next_family: int, order: typing.Iterator[int
                 continue
             families[a], next_family = next_family, next_family + 1
             forest.families[families[a]] = []
-        x0, P0 = start.x0[p], start.P0[p]
-        if settings.turn is not None:
-            x0, P0 = settings.turn.augmented_start(x0, P0)
-        forest.families[families[a]].append(Leaf(families[a], score, best, status, ((k - 1, a), (k, b)), (x0, P0),
-                                                 next(order)))  # fmt: skip
+        forest.families[families[a]].append(Leaf(families[a], score, best, status, ((k - 1, a), (k, b)),
+                                                 steps.start(start.x0[p], start.P0[p]), next(order)))  # fmt: skip
     return next_family, capped

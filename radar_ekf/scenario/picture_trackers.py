@@ -179,14 +179,11 @@ def tracker_problems(trackers: typing.Sequence[TrackerEntry], radar: PictureRada
 
 
 def _mht_problems(here: str, entry: TrackerEntry) -> list[tuple[str, str]]:
-    """The MHT as built: its hypotheses weighed by their scores, an EKF of fixed Q each (a Q
-    policy's detector or an IMM per hypothesis is not built)."""
+    """The MHT as built: its hypotheses weighed by their scores, an EKF of fixed Q or an IMM
+    each (a Q policy's detector per hypothesis is not built)."""
     if entry.logic != "score":
         return [(f"{here}.logic", "expected score with association mht: its hypotheses are weighed by their "
                  "track scores")]  # fmt: skip
-    if entry.imm is not None:
-        return [(f"{here}.imm", "expected no imm with association mht: an IMM per hypothesis is not built yet (an "
-                 "EKF per hypothesis, CV or CT)")]  # fmt: skip
     if entry.q_policy != "fixed":
         return [(f"{here}.q_policy", "expected fixed with association mht: a manoeuvre detector per hypothesis is "
                  "not built yet")]  # fmt: skip

@@ -174,8 +174,9 @@ def test_jpda_keys_and_the_imm_jpda() -> None:
 
 
 def test_mht_entries_read_with_the_score_logic_and_refuse_what_is_not_built() -> None:
-    """An MHT entry's logic is the score unless written; M of N, an IMM, a Q policy and the
-    ``mht`` section on another association are each one problem at its path."""
+    """An MHT entry's logic is the score unless written, with an EKF or an IMM per hypothesis;
+    M of N, a Q policy and the ``mht`` section on another association are each one problem at
+    its path."""
 
     def tracker(entry: dict[str, Any]) -> Any:
         return lambda d: d.update(trackers=[entry])
@@ -184,9 +185,10 @@ def test_mht_entries_read_with_the_score_logic_and_refuse_what_is_not_built() ->
     data["trackers"] = [{"name": "m", "association": "mht", "mht": {"n_scan": 2, "max_branches": 5}}]
     entry = picture_from_data(data, "crossing.yaml").trackers[0]
     assert (entry.logic, entry.mht.n_scan, entry.mht.max_branches, entry.mht.k_best) == ("score", 2, 5, 5)
+    data["trackers"] = [{"name": "m", "association": "mht", "imm": IMM}]  # an IMM per hypothesis
+    assert picture_from_data(data, "crossing.yaml").trackers[0].imm is not None
     cases = [
         ({"name": "m", "association": "mht", "logic": "history"}, "trackers[0].logic", "weighed by their"),
-        ({"name": "m", "association": "mht", "imm": IMM}, "trackers[0].imm", "IMM per hypothesis is not built"),
         ({"name": "m", "association": "mht", "q_policy": "chi2_window"}, "trackers[0].q_policy", "not built"),
         ({"name": "g", "mht": {"n_scan": 2}}, "trackers[0].mht", "only used with association mht"),
         ({"name": "m", "association": "mht", "mht": {"n_scan": 0}}, "trackers[0].mht.n_scan", "expected >= 1"),
