@@ -170,7 +170,7 @@ def test_committed_comparison_matches_a_fresh_one(name: str) -> None:
 @pytest.mark.parametrize("name", ["crossing", "paris-cdg"])
 def test_the_committed_picture_matches_a_fresh_one(name: str) -> None:
     """results/crossing (100 runs of seven aircraft, nine trackers) and results/paris-cdg (20
-    runs of the Paris hour's 99 aircraft, five trackers) against a fresh comparison: the same
+    runs of the Paris hour's 99 aircraft, six trackers) against a fresh comparison: the same
     rows, every figure of compare.csv to FLOAT_ORDER (the trackers' decisions are integers,
     their GOSPA and errors sums of floats in a fixed order) and gospa.csv's to its 7 significant
     digits (half a unit of the 7th: 5e-7 relative)."""
