@@ -6,8 +6,9 @@ what the approximation changes in the figures, and what it costs a run in the fa
     python benchmarks/jpda_k_best.py [--runs 50] [--clutter 100] [--p-detect 0.8]
 
 The figures are those ``radar-ekf compare`` writes for these trackers; every tracker tracks the
-same seeded scans. The cost of a run is the whole comparison's time of that tracker's
-filtering, measured per tracker after a first run compiled the kernels (one process).
+same seeded scans. The cost of a run is the whole comparison's time for that tracker alone
+(the simulation, the tracking and the scoring) over the runs, measured after a first run
+compiled the kernels (one process).
 """
 
 from __future__ import annotations

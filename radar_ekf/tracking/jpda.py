@@ -233,6 +233,8 @@ def k_best_marginals(cost: FloatArray, members: np.ndarray, options: np.ndarray,
             c = node_pick[pick, a]
             weights[a, c if c < g else g] += p
         used += 1
+        if used == k_best:
+            break  # the k-th event taken: its children would never be
         forced = node_forced[pick].copy()
         forbidden = node_forbidden[pick].copy()
         for a in range(m):  # the children: free pair a forbidden, the free pairs before it forced
@@ -255,6 +257,9 @@ def k_best_marginals(cost: FloatArray, members: np.ndarray, options: np.ndarray,
                         nodes += 1
                 forbidden[a, node_pick[pick, a]] = False
             forced[a] = node_pick[pick, a]
+    if used == 0:  # no complete assignment of finite cost (a NaN cost): every member missed
+        weights[:, g] = 1.0
+        total = 1.0
     for a in range(m):
         for c in range(g):
             beta[members[a], gated[c]] = weights[a, c] / total
@@ -304,7 +309,8 @@ def mixture_costs(cost: FloatArray, log_normal: FloatArray, predicted: FloatArra
     from ``log_normal[i, r, j] = ln N(nu_ij^r; 0, S_i^r)`` (model r's prior) and the predicted
     mode probabilities ``predicted[i, r] = c_r``; ``log_ratio[i, r, j]`` gets
     ``ln(c_r N_r / sum_s c_s N_s)``, the probability of model r given that the track made j
-    (-inf for a model of ``c_r = 0``). The sum is taken shifted by its largest term."""
+    (-inf for a model of ``c_r = 0``). The sum is taken shifted by its largest term. A model
+    whose S is singular has ``log_normal`` -inf; a pair no model can explain leaves the gate."""
     tracks, models = log_normal.shape[0], log_normal.shape[1]
     base = math.log(p_detect / false_alarm_density)
     for i in range(tracks):
@@ -317,8 +323,13 @@ def mixture_costs(cost: FloatArray, log_normal: FloatArray, predicted: FloatArra
                     top = max(top, math.log(predicted[i, r]) + log_normal[i, r, j])
             total = 0.0
             for r in range(models):
-                if predicted[i, r] > 0.0:
+                if predicted[i, r] > 0.0 and math.isfinite(top):
                     total += math.exp(math.log(predicted[i, r]) + log_normal[i, r, j] - top)
+            if not math.isfinite(top):  # no model can have made it (every model's S singular): out of the gate
+                cost[i, j] = math.inf
+                for r in range(models):
+                    log_ratio[i, r, j] = -math.inf
+                continue
             log_mixture = top + math.log(total)
             cost[i, j] = -(base + log_mixture)
             for r in range(models):

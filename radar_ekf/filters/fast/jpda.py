@@ -131,7 +131,9 @@ def imm_jpda_costs(cost: FloatArray, mxs: FloatArray, mPs: FloatArray, mus: Floa
             if np.isfinite(cost[i, j]):
                 for r in range(models):
                     det = innovation(mxs[i, r], mPs[i, r], z[j], R, no_sigma, 0.0, H, PHT, S, SI, R_k, y, n_x)
-                    log_normal[i, r, j] = -0.5 * (quadratic3(SI, y) + np.log(det) + LOG_2PI_3)
+                    log_normal[i, r, j] = -np.inf  # a singular S: the model explains nothing
+                    if det > 0.0 and np.isfinite(det):
+                        log_normal[i, r, j] = -0.5 * (quadratic3(SI, y) + np.log(det) + LOG_2PI_3)
     mixture_costs(cost, log_normal, mus[:tracks], detections, p_detect, false_alarm_density, log_ratio)
 
 
@@ -144,6 +146,11 @@ def imm_jpda_update(mxs: FloatArray, mPs: FloatArray, mu: FloatArray, cost_row: 
     ``mu`` from its predicted probabilities to their posterior: 0, or the first model's FAILED_*
     code (reference/track_imm.TrackImm.weighted_update)."""
     models = mu.size
+    gated = False
+    for j in range(detections):
+        gated = gated or np.isfinite(cost_row[j])
+    if not gated:
+        return 0  # nothing to weigh: the predicted probabilities stand (the reference engine's early return)
     posterior, model_beta = np.empty(models), np.empty((models, detections + 1))
     mode_conditioned(cost_row, beta_row, log_ratio, mu, detections, posterior, model_beta)
     for r in range(models):

@@ -29,6 +29,7 @@ import math
 import numpy as np
 
 from radar_ekf.filters.base import ImmSettings
+from radar_ekf.filters.models import measurement_jacobian
 from radar_ekf.filters.reference.association import innovations_of, weighted_update
 from radar_ekf.filters.reference.ekf import base_process_noise, make_ekf
 from radar_ekf.filters.reference.imm import mix, mix_and_predict, mixing_estimates, mode_posterior, model_update
@@ -75,11 +76,15 @@ class TrackImm:
         return 0
 
     def log_normals(self, detections: FloatArray, R: FloatArray) -> FloatArray:
-        """``ln N(nu_j^r; 0, S^r)`` (models, m) of the detections (m, 3) against each model's prior."""
-        out = np.empty((len(self.filters), detections.shape[0]))
+        """``ln N(nu_j^r; 0, S^r)`` (models, m) of the detections (m, 3) against each model's prior
+        (-inf for a model whose S is singular)."""
+        out = np.full((len(self.filters), detections.shape[0]), -np.inf)
         for r, ekf in enumerate(self.filters):
-            each = innovations_of(ekf.x, ekf.P, detections, R)
-            out[r] = -0.5 * (each.d2 + math.log(float(np.linalg.det(each.S))) + LOG_2PI_3)
+            H = measurement_jacobian(ekf.x[:, 0])
+            det = float(np.linalg.det(H @ ekf.P @ H.T + R))
+            if det > 0.0 and math.isfinite(det):  # a singular S: the model explains nothing (-inf), as in the fast
+                each = innovations_of(ekf.x, ekf.P, detections, R)
+                out[r] = -0.5 * (each.d2 + math.log(det) + LOG_2PI_3)
         return out
 
     def weighted_update(self, detections: FloatArray, model_beta: FloatArray, mu: FloatArray, R: FloatArray) -> int:

@@ -187,10 +187,11 @@ def test_the_engines_agree_on_the_score_logic_and_the_sigma_deletion(entry: Trac
     a position sigma of 400 m past which a track is deleted, with each track's Q raised by
     its own chi-square window or fading-memory detector, with an IMM of three models per
     track, with JPDA (a CT EKF per track, the score and a chi-square Q policy), with JPDA
-    whose every cluster passes its cap of one joint event (each given its most probable one,
-    by scipy's assignment and the fast engine's), and with the IMM-JPDA (three models and the
-    score; two models, capped): the same tracks, statuses and states in
-    both engines (floating point, as above), and the same count of track-scans past the cap."""
+    whose every cluster passes its cap of one joint event (each given the marginals of its 100
+    most probable, ranked by Murty's algorithm over scipy's assignment and the fast engine's),
+    and with the IMM-JPDA (three models and the score; two models, capped): the same tracks,
+    statuses and states in both engines (floating point, as above), and the same count of
+    track-scans past the cap."""
     _, truth, batch, settings = crossing_runs([7, 8], entry)
     for r in range(2):
         reference, (_, _, state, _, _, approximated) = both_engines(truth, batch, settings, r)

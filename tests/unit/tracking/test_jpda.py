@@ -207,3 +207,27 @@ def test_the_imm_jpda_modes_and_weights_are_their_definition(seed: int) -> None:
         np.testing.assert_allclose(mu, expected_mu[i], rtol=0, atol=1e-12)
         np.testing.assert_allclose(weights, expected_weights[i], rtol=0, atol=1e-12)
         np.testing.assert_allclose(weights.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+
+
+def test_a_pair_no_model_explains_leaves_the_gate_and_a_nan_cluster_misses() -> None:
+    """mixture_costs: a pair every model gives ln N = -inf (each S singular) is put out of the
+    gate, its log ratios -inf, while a pair one model explains keeps that model's alone; and a
+    cluster ranked with no assignment of finite cost (a NaN weight, which the trackers never
+    give) has every member missed rather than NaN marginals, in both engines."""
+    from radar_ekf.tracking.jpda import mixture_costs
+
+    cost = np.array([[0.0, 0.0, 0.0]])  # one track, two gated detections, its miss column
+    log_normal = np.array([[[-np.inf, -2.0], [-np.inf, -np.inf]]])  # (tracks, models, detections)
+    log_ratio = np.zeros((1, 2, 2))
+    mixture_costs(cost, log_normal, np.array([[0.5, 0.5]]), 2, 0.9, 0.5, log_ratio)
+    assert cost[0, 0] == np.inf and (log_ratio[0, :, 0] == -np.inf).all()
+    assert np.isfinite(cost[0, 1]) and log_ratio[0, 0, 1] == 0.0 and log_ratio[0, 1, 1] == -np.inf
+    from radar_ekf.filters.fast.jpda import k_best_marginals as fast_k_best
+    from radar_ekf.tracking.jpda import k_best_marginals
+
+    pairs = np.array([[1.0, np.inf, np.inf], [1.0, np.inf, np.inf]])  # two tracks gating one detection
+    members, options, counts = np.arange(2), np.array([[0, 0], [0, 0]]), np.array([2, 2])
+    for ranking in (k_best_marginals, fast_k_best):
+        beta = np.full((2, 2), -1.0)
+        assert ranking(pairs, members, options, counts, np.nan, 5, beta) == 0  # a NaN miss weight
+        assert beta.tolist() == [[0.0, 1.0], [0.0, 1.0]]
