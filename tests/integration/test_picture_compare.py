@@ -25,14 +25,15 @@ def compare(out: Path, *extra: str) -> pd.DataFrame:
 def test_compare_writes_the_picture_and_its_figures(tmp_path: Path) -> None:
     table = compare(tmp_path / "a")
     names = {"east-1", "south-1", "shallow", "pair-a", "pair-b", "turner", "passer"}
-    assert set(table["tracker"]) == {"gnn", "gnn-score", "gnn-ct", "gnn-imm", "jpda", "mht", "true-association"}
+    assert set(table["tracker"]) == {"gnn", "gnn-score", "gnn-ct", "gnn-imm", "jpda", "jpda-imm", "mht", "mht-imm",
+                                     "true-association"}  # fmt: skip
     assert set(table["target"]) - {"all"} == names
     for quantity in ("gospa", "gospa_localisation", "gospa_missed", "gospa_false", "false_tracks", "completeness",
                      "time_to_first_track", "held_within_5_scans", "breaks", "swaps", "position_rmse",
                      "position_bound", "velocity_rmse_over_bound"):  # fmt: skip
         assert quantity in set(table["quantity"]), quantity
     ratios = table[table["quantity"].str.endswith("_rmse_over_bound")]["value"]
-    assert len(ratios) == 7 * 7 * 2 and (ratios > 0).all() and np.isfinite(ratios).all()
+    assert len(ratios) == 9 * 7 * 2 and (ratios > 0).all() and np.isfinite(ratios).all()
     for name in ("compare.md", "compare.json", "gospa.csv", "gospa.png", "map.png", "tracks.png"):
         assert (tmp_path / "a" / name).stat().st_size > 0
     steps = pd.read_csv(tmp_path / "a" / "gospa.csv")

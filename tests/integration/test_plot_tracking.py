@@ -24,6 +24,7 @@ from tests.conftest import SCENARIOS
 
 CROSSING = SCENARIOS / "crossing.yaml"
 RUN = 2
+YARDSTICK = [entry["name"] for entry in yaml.safe_load(CROSSING.read_text())["trackers"]].index("true-association")
 
 
 def invoke(*args: str) -> tuple[int, str, str]:
@@ -127,7 +128,7 @@ HEADER = "t,range_m,bearing_deg,elevation_deg,obs_x_m,obs_y_m,obs_z_m\n"
         (HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n", ["--tracker", "nope"],
          "trackers: expected a tracker named 'nope'"),
         (HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n", ["--tracker", "true-association"],
-         "trackers[6].association: expected gnn"),
+         f"trackers[{YARDSTICK}].association: expected gnn"),
         (HEADER.replace("obs_z_m", "sigma_range_m,obs_z_m") + "0,1000,10,1,0,0,5,0\n", [],
          "row 1, column sigma_range_m: unknown column"),
         (HEADER + "0,1000,10,1,0,0,0\n4,1000,10,1,0,0,0\n", ["--report", "r.jsonl"],
