@@ -200,7 +200,7 @@ def k_best_marginals(cost: FloatArray, members: np.ndarray, options: np.ndarray,
         base[a, g + a] = -log_miss
         for c in range(g):
             base[a, c] = cost[members[a], gated[c]]
-    capacity = k_best * m + 1  # each node taken makes at most m children
+    capacity = k_best * m + 1  # at most k_best - 1 nodes make children, at most m each: never full
     node_cost = np.full(capacity, math.inf)
     node_pick = np.zeros((capacity, m), dtype=np.int64)
     node_forced = np.full((capacity, m), -1, dtype=np.int64)
@@ -240,22 +240,21 @@ def k_best_marginals(cost: FloatArray, members: np.ndarray, options: np.ndarray,
         for a in range(m):  # the children: free pair a forbidden, the free pairs before it forced
             if forced[a] >= 0:
                 continue
-            if nodes < capacity:
-                forbidden[a, node_pick[pick, a]] = True
-                _constrained(base, forced, forbidden, work)
-                if _assign(work, rows, columns) == m:
-                    child_cost = 0.0
+            forbidden[a, node_pick[pick, a]] = True
+            _constrained(base, forced, forbidden, work)
+            if _assign(work, rows, columns) == m:
+                child_cost = 0.0
+                for b in range(m):
+                    child_cost += work[b, columns[b]]
+                if math.isfinite(child_cost):
+                    node_cost[nodes] = child_cost
                     for b in range(m):
-                        child_cost += work[b, columns[b]]
-                    if math.isfinite(child_cost):
-                        node_cost[nodes] = child_cost
-                        for b in range(m):
-                            node_pick[nodes, b] = columns[b]
-                            node_forced[nodes, b] = forced[b]
-                        node_forbidden[nodes] = forbidden
-                        open_node[nodes] = True
-                        nodes += 1
-                forbidden[a, node_pick[pick, a]] = False
+                        node_pick[nodes, b] = columns[b]
+                        node_forced[nodes, b] = forced[b]
+                    node_forbidden[nodes] = forbidden
+                    open_node[nodes] = True
+                    nodes += 1
+            forbidden[a, node_pick[pick, a]] = False
             forced[a] = node_pick[pick, a]
     if used == 0:  # no complete assignment of finite cost (a NaN cost): every member missed
         weights[:, g] = 1.0
