@@ -18,13 +18,16 @@ from radar_ekf.filters.base import (
 from radar_ekf.filters.detector import DetectorSettings
 from radar_ekf.scenario.filter_entries import (
     DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS,
+    DEFAULT_MAX_TURN_RATE_DPS,
     DEFAULT_TURN_RATE_NOISE_DPS2,
+    DEFAULT_TURN_RATE_TIME_CONSTANT_S,
     Association,
     EkfFilter,
     FilterEntry,
     ImmFilter,
     ImmModel,
     PluginFilter,
+    SpeedBound,
     TurnSettings,
     UkfFilter,
 )
@@ -72,6 +75,7 @@ class ResolvedFilter:
     params: tuple[tuple[str, typing.Any], ...] = ()  # the plugin's params, in the file's order
     factory: typing.Any = None  # a plugin factory handed to the API directly (extra_filters)
     association: AssociationSettings | None = None  # picks from the scan; None: given the target's detection
+    max_speed: float = math.inf  # the |v| bound of every updated estimate (m/s)
 
     @property
     def decides(self) -> bool:
@@ -93,15 +97,20 @@ class ResolvedFilter:
                 f"{name} {describe_motion(imm.sigma_w[j], imm.turn(j))}" for j, name in enumerate(self.model_names)
             )
             tail = "" if self.association is None else f", {describe_association(self.association)}"
-            return f"IMM, {levels}{tail}"
+            return f"IMM, {levels}{tail}{self._speed_bound()}"
         base = f"{kind}{'-CT' if self.turn else ''}, {describe_motion(self.sigma_w, self.turn)}"
         if self.association is not None:
             base = f"{base}, {describe_association(self.association)}"
+        base += self._speed_bound()
         if self.q_policy == "fixed":
             return f"{base}, fixed Q"
         if self.q_policy == "chi2_window":
             return f"{base}, chi-square window L={d.window}, alpha={d.alpha:g}, Q x{d.q_factor:g}"
         return f"{base}, fading memory rho={d.rho:g}, alpha={d.alpha:g}, Q x{d.q_factor:g}"
+
+
+    def _speed_bound(self) -> str:
+        return f", |v| <= {self.max_speed:g} m/s" if math.isfinite(self.max_speed) else ""
 
 
 def describe_motion(sigma_w: float, turn: TurnModel | None) -> str:
@@ -110,7 +119,12 @@ def describe_motion(sigma_w: float, turn: TurnModel | None) -> str:
     if turn is None:
         return text
     noise, sigma0 = math.degrees(turn.turn_rate_noise), math.degrees(turn.initial_turn_rate_sigma)
-    return f"CT {text}, sigma_omega {noise:g} deg/s^2, omega0 sigma {sigma0:g} deg/s"
+    text = f"CT {text}, sigma_omega {noise:g} deg/s^2, omega0 sigma {sigma0:g} deg/s"
+    if math.isfinite(turn.time_constant):
+        text += f", tau {turn.time_constant:g} s"
+    if math.isfinite(turn.max_turn_rate):
+        text += f", |omega| <= {math.degrees(turn.max_turn_rate):.4g} deg/s"
+    return text
 
 
 def describe_association(association: AssociationSettings) -> str:
@@ -139,8 +153,10 @@ def association_settings(scenario: Scenario | TrackConfig, entry: Association | 
     return AssociationSettings(ASSOCIATION_METHODS[entry.method], entry.gate_probability, p_detect, density)
 
 
-def turn_model(entry: TurnSettings, motion: str) -> TurnModel | None:
-    """The CT settings of an entry (its defaults filled in, degrees to radians), None for CV."""
+def turn_model(entry: TurnSettings, motion: str, bounded: bool = True) -> TurnModel | None:
+    """The CT settings of an entry (its defaults filled in, degrees to radians), None for CV;
+    ``bounded`` False: the random walk without bounds (a picture's trackers, which refuse the
+    relaxation and bound keys: scenario/unused_keys.py)."""
     if motion != "ct":
         return None
     noise = DEFAULT_TURN_RATE_NOISE_DPS2 if entry.turn_rate_noise_dps2 is None else entry.turn_rate_noise_dps2
@@ -149,18 +165,25 @@ def turn_model(entry: TurnSettings, motion: str) -> TurnModel | None:
         if entry.initial_turn_rate_sigma_dps is None
         else entry.initial_turn_rate_sigma_dps
     )
-    return TurnModel(math.radians(noise), math.radians(sigma0))
+    if not bounded:
+        return TurnModel(math.radians(noise), math.radians(sigma0))
+    tau = entry.turn_rate_time_constant_s
+    tau = DEFAULT_TURN_RATE_TIME_CONSTANT_S if tau is None else tau
+    max_rate = DEFAULT_MAX_TURN_RATE_DPS if entry.max_turn_rate_dps is None else entry.max_turn_rate_dps
+    return TurnModel(math.radians(noise), math.radians(sigma0), float(tau), math.radians(max_rate))
 
 
 def imm_settings(models: typing.Sequence[ImmModel], transition: typing.Sequence[typing.Sequence[float]],
-                 initial: typing.Sequence[float], flag_probability: float = 0.5) -> ImmSettings:  # fmt: skip
-    """An IMM's settings from its entry's models (each one's noise and motion, degrees to radians)."""
+                 initial: typing.Sequence[float], flag_probability: float = 0.5,
+                 bounded: bool = True) -> ImmSettings:  # fmt: skip
+    """An IMM's settings from its entry's models (each one's noise and motion, degrees to
+    radians; ``bounded``: as :func:`turn_model`'s)."""
     return ImmSettings(
         sigma_w=tuple(m.sigma_w_mps2 for m in models),
         transition=tuple(tuple(row) for row in transition),
         initial_probability=tuple(initial),
         flag_probability=flag_probability,
-        turns=tuple(turn_model(m, m.motion) for m in models),
+        turns=tuple(turn_model(m, m.motion, bounded) for m in models),
     )
 
 
@@ -186,6 +209,7 @@ def resolve_filter(scenario: Scenario, entry: FilterEntry) -> ResolvedFilter:
             imm=imm,
             model_names=tuple(m.name for m in entry.models),
             association=association_settings(scenario, entry.association),
+            max_speed=speed_bound(entry),
         )
     alpha = det.alpha if entry.alpha is None else entry.alpha
     q_factor = det.q_factor if entry.q_factor is None else entry.q_factor
@@ -203,7 +227,12 @@ def resolve_filter(scenario: Scenario, entry: FilterEntry) -> ResolvedFilter:
     turn = turn_model(entry, entry.motion) if isinstance(entry, EkfFilter) else None
     association = association_settings(scenario, entry.association) if isinstance(entry, EkfFilter) else None
     return ResolvedFilter(entry.name, entry.kind, entry.q_policy, sigma_w, detector, sigma_points=points, turn=turn,
-                          association=association)  # fmt: skip
+                          association=association, max_speed=speed_bound(entry))  # fmt: skip
+
+
+def speed_bound(entry: SpeedBound) -> float:
+    """An entry's ``max_speed_mps``, inf when unset."""
+    return math.inf if entry.max_speed_mps is None else float(entry.max_speed_mps)
 
 
 def resolved_filters(scenario: Scenario) -> list[ResolvedFilter]:

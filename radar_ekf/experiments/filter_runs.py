@@ -144,6 +144,7 @@ def run_filter(
     setups = filter_setups(
         scenario, batch.t, batch.z, batch.observer_used, resolved.detector.adapt,
         detector=resolved.detector, sigma_w=resolved.sigma_w, turn=resolved.turn, association=resolved.association,
+        max_speed=resolved.max_speed,
     )  # fmt: skip
     engine = engine_for(resolved, engine)
     if engine == "fast" and warm_up:

@@ -65,11 +65,12 @@ def tracker_settings(radar: PictureRadar, entry: TrackerEntry) -> GnnTracker:
     elif entry.q_policy == "fading_memory":
         detector = DetectorSettings.fading(entry.rho, entry.alpha, entry.q_factor, adapt=True)
     imm = None if entry.imm is None else imm_settings(entry.imm.models, entry.imm.transition,
-                                                      entry.imm.initial_probabilities)  # fmt: skip
+                                                      entry.imm.initial_probabilities, bounded=False)  # fmt: skip
     association = {"jpda": JPDA, "mht": MHT}.get(entry.association, GNN)
     mht = entry.mht
+    turn = turn_model(entry, entry.motion, bounded=False)
     return GnnTracker(entry.sigma_w_mps2, R, chi2_quantile(entry.gate_probability, 3), p_detect, density, logic,
-                      entry.max_speed_mps, entry.max_tracks, delete_sigma, detector, turn_model(entry, entry.motion),
+                      entry.max_speed_mps, entry.max_tracks, delete_sigma, detector, turn,
                       imm, association, entry.gate_probability, entry.hit_threshold, entry.max_joint_events,
                       k_best_events=entry.k_best_events, n_scan=mht.n_scan, max_branches=mht.max_branches,
                       k_best=mht.k_best, max_search_nodes=mht.max_search_nodes,

@@ -4,6 +4,7 @@ measurements filtered with a track config. Both end in the same per-filter evalu
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,10 +58,12 @@ def filter_setups(
     sigma_w: float | None = None,
     turn: TurnModel | None = None,
     association: AssociationSettings | None = None,
+    max_speed: float = math.inf,
 ) -> list[FilterSetup]:
     """The numeric setup of one filter on each run of ``z`` (N, T, 3): initial estimate, R,
     sigma_w, detector (the scenario's unless ``detector`` / ``sigma_w`` are given), the CT
-    model's settings ``turn`` (None: constant velocity), its ``association`` in clutter. The
+    model's settings ``turn`` (None: constant velocity), its ``association`` in clutter, the
+    bound ``max_speed`` on every updated estimate's speed (m/s). The
     initialisation is computed for all runs at once, from the target's own detections ``z``
     (a track is started on the target: track initiation in clutter is not modelled)."""
     radar = scenario.radar
@@ -83,6 +86,7 @@ def filter_setups(
             observer_sigma,
             turn,
             association,
+            max_speed,
         )
         for n in range(z.shape[0])
     ]

@@ -18,6 +18,7 @@ FAILED_SINGULAR_S = 2
 FAILED_NOT_PD = 3
 FAILED_NIS = 4
 FAILED_PLUGIN = 5
+FAILED_ENVELOPE = 6  # set by evaluation (envelope.py), never by an engine
 FAILURE_REASONS = {
     0: "",
     FAILED_NON_FINITE: "non-finite state",
@@ -25,6 +26,7 @@ FAILURE_REASONS = {
     FAILED_NOT_PD: "covariance not positive definite",
     FAILED_NIS: "implausible NIS",
     FAILED_PLUGIN: "the plugin raised, or returned a wrong shape or a non-finite number",
+    FAILED_ENVELOPE: "the estimate left the physical envelope (track_loss.max_speed_mps, max_range_m)",
 }
 # No consistent filter reaches this: the turn of scenario 2 lifts the NIS of an untuned filter
 # to about 1e5; 1e10 means the innovation is millions of its own standard deviations away.
@@ -34,14 +36,19 @@ NIS_IMPLAUSIBLE = 1e10
 @dataclass(frozen=True)
 class TurnModel:
     """What the nearly-coordinated-turn (CT) model adds to a filter (models.ct_transition):
-    the turn rate omega in the state, a random walk of it in Q, and its prior at t0.
+    the turn rate omega in the state, its noise in Q, its prior at t0, and its bounds.
 
-    ``turn_rate_noise``: sigma_omega (rad/s^2) of ``omega(k+1) = omega(k) + dt w_omega``
-    (models.ct_process_noise); ``initial_turn_rate_sigma``: the prior standard deviation of
-    omega at t0 (rad/s), around omega = 0 (the two-point start measures no turn)."""
+    ``turn_rate_noise``: sigma_omega (rad/s^2) of ``omega(k+1) = a omega(k) + dt w_omega``
+    (models.ct_process_noise); ``time_constant``: tau of ``a = exp(-dt / tau)``, the turn rate's
+    relaxation towards 0 (models.turn_rate_decay; inf: the random walk); ``max_turn_rate``: the
+    bound on |omega| (rad/s) each update's estimate is projected onto
+    (models.constrain_estimate; inf: none); ``initial_turn_rate_sigma``: the prior standard
+    deviation of omega at t0 (rad/s), around omega = 0 (the two-point start measures no turn)."""
 
     turn_rate_noise: float
     initial_turn_rate_sigma: float
+    time_constant: float = float("inf")
+    max_turn_rate: float = float("inf")
 
     def augmented_start(self, x0: FloatArray, P0: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``[x0, 0]`` and ``blockdiag(P0, initial_turn_rate_sigma^2)``: 7 states."""
@@ -110,6 +117,11 @@ class FilterSetup:
     observer_sigma: float = 0.0  # the filter's model of white error in the observer position (m)
     turn: TurnModel | None = None  # the CT model's settings; None: constant velocity
     association: AssociationSettings | None = None  # None: the scan's measurement is the target's (z)
+    max_speed: float = float("inf")  # |v| bound (m/s) each update's estimate is projected onto
+
+    def max_turn_rate(self) -> float:
+        """The CT model's bound on |omega| (rad/s; inf for constant velocity or unbounded)."""
+        return float("inf") if self.turn is None else self.turn.max_turn_rate
 
 
 @dataclass

@@ -141,16 +141,25 @@ def turn_coefficients(omega: float, dt: float) -> tuple[float, float, float, flo
     return float(a), float(b), float(da), float(db)
 
 
-def ct_transition(x: FloatArray, dt: float) -> FloatArray:
-    """``f(X)`` over ``dt`` for a target turning at the constant rate omega (the observer's
+def turn_rate_decay(dt: float, time_constant: float) -> float:
+    """``a = exp(-dt / tau)``: the factor by which the mean-reverting turn rate relaxes towards
+    0 over ``dt`` (a first-order Gauss-Markov turn rate, as Singer's acceleration: Singer, IEEE
+    TAES 6(4), 1970; Li and Jilkov 2003, sec. IV); 1 for ``tau = inf`` (the random walk)."""
+    if math.isinf(time_constant):
+        return 1.0
+    return math.exp(-dt / time_constant)
+
+
+def ct_transition(x: FloatArray, dt: float, decay: float = 1.0) -> FloatArray:
+    """``f(X)`` over ``dt`` for a target turning at the rate omega (the observer's
     displacement is added as in the CV model, ``- u`` on R):
 
         v' = [c vx + s vy, -s vx + c vy, vz]           (s, c = sin, cos of omega dt)
         R' = R + [A vx + B vy, -B vx + A vy, dt vz]     (turn_coefficients)
-        omega' = omega
+        omega' = a omega                                (a = turn_rate_decay(dt, tau))
 
-    exact for a constant-rate turn at constant speed; at omega = 0 it is ``Phi X`` of the CV
-    model (A = dt, B = 0)."""
+    exact for a constant-rate turn at constant speed over the step; at omega = 0 it is ``Phi X``
+    of the CV model (A = dt, B = 0)."""
     vx, vy, vz, omega = float(x[0]), float(x[1]), float(x[2]), float(x[6])
     a, b, _, _ = turn_coefficients(omega, dt)
     s, c = math.sin(omega * dt), math.cos(omega * dt)
@@ -160,13 +169,14 @@ def ct_transition(x: FloatArray, dt: float) -> FloatArray:
     out[3] = x[3] + (a * vx + b * vy)
     out[4] = x[4] + (-b * vx + a * vy)
     out[5] = x[5] + dt * vz
+    out[6] = decay * omega
     return out
 
 
-def ct_jacobian(x: FloatArray, dt: float) -> FloatArray:
+def ct_jacobian(x: FloatArray, dt: float, decay: float = 1.0) -> FloatArray:
     """``F = df/dX`` of :func:`ct_transition` (7 x 7), analytic: the CV blocks with the turn's
     rotation and ``A``, ``B`` in place of ``I`` and ``dt I``, and the omega column
-    ``[dt (-s vx + c vy), dt (-c vx - s vy), 0, A' vx + B' vy, -B' vx + A' vy, 0, 1]``."""
+    ``[dt (-s vx + c vy), dt (-c vx - s vy), 0, A' vx + B' vy, -B' vx + A' vy, 0, a]``."""
     vx, vy, omega = float(x[0]), float(x[1]), float(x[6])
     a, b, da, db = turn_coefficients(omega, dt)
     s, c = math.sin(omega * dt), math.cos(omega * dt)
@@ -176,15 +186,88 @@ def ct_jacobian(x: FloatArray, dt: float) -> FloatArray:
     jac[3, 0], jac[3, 1], jac[3, 6] = a, b, da * vx + db * vy
     jac[4, 0], jac[4, 1], jac[4, 6] = -b, a, -db * vx + da * vy
     jac[5, 2] = dt
+    jac[6, 6] = decay
     return jac
 
 
 def ct_process_noise(dt: float, sigma_w: float, sigma_omega: float) -> FloatArray:
     """``Q = blockdiag(sigma_w^2 Gamma Gamma^T, sigma_omega^2 dt^2)``: white acceleration on
-    each axis held over the step (as the CV model's :func:`process_noise`) and a random walk of
-    the turn rate, ``omega(k+1) = omega(k) + dt w_omega`` with ``w_omega ~ N(0, sigma_omega^2)``
-    (rad/s^2): the noise gain of Bar-Shalom et al. (2001), sec. 11.7, in our state order."""
+    each axis held over the step (as the CV model's :func:`process_noise`) and the turn rate's
+    noise, ``omega(k+1) = a omega(k) + dt w_omega`` with ``w_omega ~ N(0, sigma_omega^2)``
+    (rad/s^2; a = 1: the random walk of Bar-Shalom et al. (2001), sec. 11.7, in our state order;
+    a < 1: its stationary spread is ``sigma_omega dt / sqrt(1 - a^2)``)."""
     q = np.zeros((DIM_CT, DIM_CT))
     q[:DIM_X, :DIM_X] = process_noise(dt, sigma_w)
     q[6, 6] = (sigma_omega * dt) ** 2
     return q
+
+
+PROJECTION_PASSES = 10  # at most this many Newton steps of the speed bound's linearisation
+PROJECTION_TOLERANCE = 1e-12  # relative: a speed this close to its bound is on it
+
+
+def constrain_estimate(x: FloatArray, P: FloatArray, max_speed: float, max_turn_rate: float) -> int:
+    """Project the estimate ``x`` (in place; 6 or 7 states) onto ``|v| <= max_speed`` and
+    ``|omega| <= max_turn_rate`` where it lies outside; returns how many bounds were active.
+
+    Estimate projection (Simon, "Kalman filtering with state constraints: a survey of linear
+    and nonlinear algorithms", IET Control Theory Appl. 4(8), 2010, sec. 2.3, with W = P^-1):
+    for the active constraints ``D x = b`` the most probable state on them is
+
+        x_c = x - P D^T (D P D^T)^-1 (D x - b),
+
+    so the states correlated with a bounded one (the position, after a turn) move with it. The
+    turn rate's row is linear (e_omega, b = +-max); the speed's is linearised at the estimate
+    (v / |v|, b = max_speed; Simon sec. 4), so the projection is repeated from where it left
+    (Newton's iteration on the speed, until it is within :data:`PROJECTION_TOLERANCE` of its
+    bound or :data:`PROJECTION_PASSES` are made), a bound once active (or crossed by a pass)
+    held as an equality from then on. Both bounds
+    are projected together (a 2 x 2 system) because one alone moves the other's state through P.
+    P is left as it is: the projected estimate's error covariance is no larger than the
+    unconstrained one (Simon sec. 2.3), so keeping P is the conservative choice, and it keeps P
+    positive definite, which ``P - P D^T (D P D^T)^-1 D P`` would not be (singular along D).
+
+    Plain loops over floats: the fast engine compiles this same function (steps.py)."""
+    n = x.shape[0]
+    turns = n > DIM_X
+    speed_on = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > max_speed * max_speed
+    omega_on = turns and abs(x[DIM_X]) > max_turn_rate
+    if not (speed_on or omega_on):
+        return 0
+    bound = 0.0
+    if omega_on:
+        bound = max_turn_rate if x[DIM_X] > 0.0 else -max_turn_rate
+    for _ in range(PROJECTION_PASSES):
+        speed = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+        if not speed_on and speed > max_speed:
+            speed_on = True
+        if turns and not omega_on and abs(x[DIM_X]) > max_turn_rate:
+            omega_on = True
+            bound = max_turn_rate if x[DIM_X] > 0.0 else -max_turn_rate
+        r_s = speed - max_speed if speed_on else 0.0
+        r_o = x[DIM_X] - bound if omega_on else 0.0
+        if abs(r_s) <= PROJECTION_TOLERANCE * max_speed and r_o == 0.0:
+            break  # on the active bounds
+        # rows: s = the speed's (d = v / |v|), o = omega's (e_omega); P d for each
+        d0, d1, d2 = (x[0] / speed, x[1] / speed, x[2] / speed) if speed > 0.0 else (0.0, 0.0, 0.0)
+        a_ss = 0.0
+        for i in range(3):
+            di = d0 if i == 0 else (d1 if i == 1 else d2)
+            a_ss += di * (P[i, 0] * d0 + P[i, 1] * d1 + P[i, 2] * d2)
+        a_so = (P[DIM_X, 0] * d0 + P[DIM_X, 1] * d1 + P[DIM_X, 2] * d2) if turns else 0.0
+        a_oo = P[DIM_X, DIM_X] if turns else 0.0
+        lam_s, lam_o = 0.0, 0.0
+        if speed_on and omega_on:
+            det = a_ss * a_oo - a_so * a_so
+            if det > 0.0:
+                lam_s = (a_oo * r_s - a_so * r_o) / det
+                lam_o = (a_ss * r_o - a_so * r_s) / det
+        elif speed_on and a_ss > 0.0:
+            lam_s = r_s / a_ss
+        elif omega_on and a_oo > 0.0:
+            lam_o = r_o / a_oo
+        for i in range(n):
+            x[i] -= (P[i, 0] * d0 + P[i, 1] * d1 + P[i, 2] * d2) * lam_s + (P[i, DIM_X] * lam_o if turns else 0.0)
+        if omega_on:
+            x[DIM_X] = bound  # on its bound exactly (the step above leaves rounding)
+    return int(speed_on) + int(omega_on)

@@ -112,13 +112,13 @@ def filter_words(entry: TrackerEntry) -> str:
     if entry.imm is not None:
         models = []
         for model in entry.imm.models:
-            turn = turn_model(model, model.motion)
+            turn = turn_model(model, model.motion, False)
             kind = "CV" if turn is None else f"CT (turn-rate noise {math.degrees(turn.turn_rate_noise):g} deg/s^2)"
             models.append(f"{model.name}: {kind}, sigma_w {model.sigma_w_mps2:g} m/s^2")
         stay = ", ".join(f"{row[j]:g}" for j, row in enumerate(entry.imm.transition))
         return f"IMM of {len(models)} ({'; '.join(models)}), P(stay) {stay}"
     words = f"CV EKF, sigma_w {entry.sigma_w_mps2:g} m/s^2"
-    turn = turn_model(entry, entry.motion)
+    turn = turn_model(entry, entry.motion, False)
     if turn is not None:
         noise, prior = math.degrees(turn.turn_rate_noise), math.degrees(turn.initial_turn_rate_sigma)
         words = (f"CT EKF, sigma_w {entry.sigma_w_mps2:g} m/s^2, turn-rate noise {noise:g} deg/s^2, omega's prior "

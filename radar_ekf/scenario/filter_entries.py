@@ -50,6 +50,12 @@ Motion = Literal["cv", "ct"]
 
 DEFAULT_TURN_RATE_NOISE_DPS2 = 0.3
 DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS = 3.0
+# An airliner's turns are rate-one (3 deg/s) or gentler; 6 deg/s is twice that, a fighter's
+# sustained rate at 400 m/s (43 m/s^2, 4.4 g) and the fastest of s2-random-turn's turns.
+DEFAULT_MAX_TURN_RATE_DPS = 6.0
+# A turn lasts tens of seconds (a 90-degree rate-one turn: 30 s); the turn rate forgets over a
+# minute, so a coasted track does not integrate an old turn for minutes.
+DEFAULT_TURN_RATE_TIME_CONSTANT_S = 60.0
 
 
 class TurnSettings(StrictModel):
@@ -72,6 +78,31 @@ class TurnSettings(StrictModel):
         le=1e4,
         description="ct only: prior sigma of the turn rate at t0, deg/s "
         f"(default {DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS:g})",
+    )
+    turn_rate_time_constant_s: float | None = Field(
+        default=None,
+        gt=0.0,
+        le=1e9,
+        description="ct only: tau of the turn rate's relaxation to 0, omega' = exp(-dt/tau) omega, s "
+        f"(default {DEFAULT_TURN_RATE_TIME_CONSTANT_S:g})",
+    )
+    max_turn_rate_dps: float | None = Field(
+        default=None,
+        gt=0.0,
+        le=360.0,
+        description="ct only: the bound on |omega| each estimate is projected onto, deg/s "
+        f"(default {DEFAULT_MAX_TURN_RATE_DPS:g})",
+    )
+
+
+class SpeedBound(StrictModel):
+    """A bound on the estimate's speed (docs/model.md, "Bounds on the estimate")."""
+
+    max_speed_mps: float | None = Field(
+        default=None,
+        gt=0.0,
+        le=1e5,
+        description="the bound on |v| each updated estimate is projected onto, m/s (default: none)",
     )
 
 
@@ -105,7 +136,7 @@ class Association(StrictModel):
     )
 
 
-class EkfFilter(SinglePolicy, TurnSettings):
+class EkfFilter(SinglePolicy, TurnSettings, SpeedBound):
     """filterpy's ExtendedKalmanFilter (or the fast engine's equal) with a Q policy, on the
     constant-velocity model (``motion: cv``, MODEL.md) or the coordinated-turn model (``ct``),
     whose Q the policy scales whole; with ``association``, a tracker that picks its measurement
@@ -126,7 +157,7 @@ class SigmaPoints(StrictModel):
     kappa: float = Field(default=0.0, ge=-5.0, le=10.0)
 
 
-class UkfFilter(SinglePolicy):
+class UkfFilter(SinglePolicy, SpeedBound):
     """filterpy's UnscentedKalmanFilter with the same h, a bearing-aware residual and mean."""
 
     kind: Literal["ukf"]
@@ -139,7 +170,7 @@ class ImmModel(TurnSettings):
     motion: Motion = Field(default="cv", description="cv: constant velocity; ct: coordinated turn")
 
 
-class ImmFilter(StrictModel):
+class ImmFilter(SpeedBound):
     """An interacting multiple model filter over EKFs that differ in their process noise and
     motion model, constant velocity or coordinated turn (Bar-Shalom et al. 2001, sec. 11.6.6
     and 11.7). ``transition[i][j]`` is the probability of switching from model i to model j

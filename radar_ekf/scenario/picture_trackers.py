@@ -16,7 +16,7 @@ from radar_ekf.scenario.fields import StrictModel
 from radar_ekf.scenario.filter_entries import ImmModel, Motion, Probability, TurnSettings
 from radar_ekf.scenario.problems import imm_matrix_problems
 from radar_ekf.scenario.schema import Radar
-from radar_ekf.scenario.unused_keys import turn_problems
+from radar_ekf.scenario.unused_keys import picture_turn_problems, turn_problems
 
 
 class SurveillanceClutter(StrictModel):
@@ -162,8 +162,11 @@ def tracker_problems(trackers: typing.Sequence[TrackerEntry], radar: PictureRada
         if entry.confirm.hits > entry.confirm.scans:
             problems.append((f"trackers[{i}].confirm.hits", f"expected at most confirm.scans = "
                              f"{entry.confirm.scans} (M of N), got {entry.confirm.hits}"))  # fmt: skip
+        problems += picture_turn_problems(entry, f"trackers[{i}]")
         if entry.imm is not None:
             problems += _imm_problems(f"trackers[{i}]", entry, entry.imm)
+            for m, model in enumerate(entry.imm.models):
+                problems += picture_turn_problems(model, f"trackers[{i}].imm.models[{m}]")
         if entry.association == "mht":
             problems += _mht_problems(f"trackers[{i}]", entry)
         elif "mht" in entry.model_fields_set:
@@ -200,7 +203,8 @@ def _imm_problems(here: str, entry: TrackerEntry, imm: TrackImm) -> list[tuple[s
         problems.append((f"{here}.imm.models", "expected distinct model names"))
     for m, model in enumerate(imm.models):
         problems += turn_problems(model, f"{here}.imm.models[{m}]")
-    single = {"motion": "cv", "q_policy": "fixed", "turn_rate_noise_dps2": None, "initial_turn_rate_sigma_dps": None}
+    single = {"motion": "cv", "q_policy": "fixed", "turn_rate_noise_dps2": None, "initial_turn_rate_sigma_dps": None,
+              "turn_rate_time_constant_s": None, "max_turn_rate_dps": None}
     for key in ("sigma_w_mps2", "window", "rho", "alpha", "q_factor", *single):
         if key in entry.model_fields_set and (key not in single or getattr(entry, key) != single[key]):
             problems.append((f"{here}.{key}", "only used without imm (each IMM model has its own noise and motion)"))

@@ -5,7 +5,14 @@ for the keys written that are not used; a key left to its default is never one o
 
 from __future__ import annotations
 
-from radar_ekf.scenario.filter_entries import ASSOCIATION_KEYS, Association, EkfFilter, ImmModel, SinglePolicy
+from radar_ekf.scenario.filter_entries import (
+    ASSOCIATION_KEYS,
+    Association,
+    EkfFilter,
+    ImmModel,
+    SinglePolicy,
+    TurnSettings,
+)
 from radar_ekf.scenario.schema import Scenario, TrackConfig
 
 
@@ -15,7 +22,21 @@ def turn_problems(entry: EkfFilter | ImmModel, here: str) -> list[tuple[str, str
         return []
     return [
         (f"{here}.{key}", "only used with motion ct (this one's is cv)")
-        for key in ("turn_rate_noise_dps2", "initial_turn_rate_sigma_dps")
+        for key in TURN_KEYS
+        if getattr(entry, key) is not None
+    ]
+
+
+TURN_KEYS = ("turn_rate_noise_dps2", "initial_turn_rate_sigma_dps", "turn_rate_time_constant_s", "max_turn_rate_dps")
+BOUND_KEYS = ("turn_rate_time_constant_s", "max_turn_rate_dps")  # the single-target filters' only
+
+
+def picture_turn_problems(entry: TurnSettings, here: str) -> list[tuple[str, str]]:
+    """The turn rate's relaxation and bound on a picture's tracker: its CT model is the random
+    walk, unbounded (a track that leaves its detections is deleted, tracking/logic.py)."""
+    return [
+        (f"{here}.{key}", "only used by a single-target filter (a picture's CT tracks: the unbounded random walk)")
+        for key in BOUND_KEYS
         if getattr(entry, key) is not None
     ]
 

@@ -32,14 +32,16 @@ from radar_ekf.filters.base import (
 from radar_ekf.filters.detector import FADING
 from radar_ekf.filters.fast.association import gate_scan, nearest, pda_covariance, pda_innovation, scan_buffers
 from radar_ekf.filters.fast.linalg import copy_block, mahalanobis, quadratic3
-from radar_ekf.filters.fast.marshal import association_inputs, kernel_inputs, run_in_threads, size_marker
+from radar_ekf.filters.fast.marshal import association_inputs, kernel_inputs, motion_inputs, run_in_threads, size_marker
 from radar_ekf.filters.fast.steps import (
+    constrain_estimate,
     ct_predict,
     ct_process_noise_into,
     detector_push,
     innovation,
     predict,
     process_noise_into,
+    turn_rate_decay,
     update,
 )
 from radar_ekf.filters.models import DIM_CT, DIM_X, DIM_Z
@@ -59,7 +61,7 @@ def _filter_one_run(
     sigma_rows: FloatArray,
     observer_sigma: float,
     sigma_w: float,
-    turn_rate_noise: float,
+    motion: FloatArray,
     window: int,
     threshold: float,
     q_factor: float,
@@ -88,6 +90,9 @@ def _filter_one_run(
     fading-memory sum ``D = rho D + eps`` (detector.FadingMemoryChi2Detector), decided once
     ``window`` values are in; otherwise the sliding window of the last ``window`` values.
     ``n_x`` = 7: the CT model (x0 and P0 hold its seven states); the track holds the first six.
+    ``motion`` = [sigma_omega, tau, max |omega|, max |v|] (filters.base.TurnModel, FilterSetup):
+    the turn rate's noise and relaxation, and the bounds every updated estimate is projected
+    onto (steps.constrain_estimate).
     ``association`` = [method, gamma, P_G, P_D, lambda] (filters.base.AssociationSettings; method
     0: none, the scan's measurement is ``z[k]``); with one, scan k is ``z[k]`` (when detected) and
     ``clutter[k, :clutter_count[k]]``, and a scan with none in the gate is a missed one."""
@@ -118,6 +123,8 @@ def _filter_one_run(
     q_scale = 1.0
     manoeuvring = False
     cached_dt = np.nan
+    decay = 1.0
+    turn_rate_noise, time_constant, max_turn_rate, max_speed = motion[0], motion[1], motion[2], motion[3]
     settings, buffers = scan_buffers(association, clutter.shape[1] + 1, n_x)
     method, gate, gate_probability, p_detect, density = settings
     ys, d2s, index, _, h, half_width, spread, KS, P_prior = buffers
@@ -127,12 +134,13 @@ def _filter_one_run(
             cached_dt = dt
             if turn:
                 ct_process_noise_into(Q, dt, sigma_w, turn_rate_noise)
+                decay = turn_rate_decay(dt, time_constant)
             else:
                 process_noise_into(Q, dt, sigma_w)
         for i in range(3):
             shift[i] = observer[k, i] - observer[k - 1, i]
         if turn:
-            ct_predict(x, P, Q, q_scale, dt, shift, x_prior, F, tmp)
+            ct_predict(x, P, Q, q_scale, dt, shift, x_prior, F, tmp, decay)
         else:
             predict(x, P, Q, q_scale, dt, shift, x_prior, tmp)
         q_out[k] = q_scale
@@ -186,6 +194,7 @@ def _filter_one_run(
                 pda_covariance(P, P_prior, K, spread, beta_0, KS, n_x)
         if not nis <= NIS_IMPLAUSIBLE:
             return k, FAILED_NIS
+        constrain_estimate(x, P, max_speed, max_turn_rate)  # updated: held to the bounds
         window_sum, manoeuvring = detector_push(nis, ring, state, window, threshold, fading, rho, manoeuvring)
         for i in range(DIM_X):
             error[i] = x[i] - truth[k, i]
@@ -213,7 +222,7 @@ def _filter_runs(
     sigma_rows: FloatArray,
     observer_sigma: float,
     sigma_w: float,
-    turn_rate_noise: float,
+    motion: FloatArray,
     window: int,
     threshold: float,
     q_factor: float,
@@ -248,7 +257,7 @@ def _filter_runs(
         scans = np.int64(n) if clutter.shape[0] > 1 else np.int64(0)  # (1, 1, 0, 3): no clutter
         failed_at[n], failed_reason[n] = _filter_one_run(
             t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma, sigma_w,
-            turn_rate_noise, window, threshold, q_factor, adapt, fading, rho,
+            motion, window, threshold, q_factor, adapt, fading, rho,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n], state_marker,
             clutter[scans], clutter_count[scans], association,
         )  # fmt: skip
@@ -284,7 +293,7 @@ def run_fast_ekf(
         count,
         *kernel_inputs(t, z, observer, truth, setups, sigma_rows, None if turn is None else turn.augmented_start),
         float(first.sigma_w),
-        0.0 if turn is None else float(turn.turn_rate_noise),
+        motion_inputs(turn, first.max_speed),
         int(det.window),
         float(det.threshold),
         float(det.q_factor),
@@ -304,3 +313,4 @@ def run_fast_ekf(
         *association_inputs(first.association, steps, clutter, clutter_count),
     )
     return track
+

@@ -99,6 +99,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     Qs, predicted, weights = np.zeros((models, n_x, n_x)), np.zeros(models), np.zeros(models)
     mixed_x, mixed_P, log_likelihood = np.zeros((models, n_x)), np.zeros((models, n_x, n_x)), np.zeros(models)
     zero_cv = np.zeros(DIM_X)
+    no_decay = np.ones(models)  # the picture's CT models are random walks (TurnModel: tau inf)
     xs = np.empty((max_tracks, n_x))
     Ps = np.empty((max_tracks, n_x, n_x))
     ident = np.empty(max_tracks, dtype=np.int64)
@@ -144,13 +145,13 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
             for i in range(live):
                 if models > 0:  # mixing and the models' predictions; the combined prior
                     mix_and_predict_into(mxs[i], mPs[i], mus[i], transition, Qs, turn_models, dt, shift, predicted,
-                                         weights, mixed_x, mixed_P, F, tmp)  # fmt: skip
+                                         weights, mixed_x, mixed_P, F, tmp, no_decay)  # fmt: skip
                     for j in range(models):
                         mus[i, j] = predicted[j]
                     mix_into(mxs[i], mPs[i], mus[i], xs[i], Ps[i])
                     continue
                 if turn:
-                    ct_predict(xs[i], Ps[i], Q, q_scale[i], dt, shift, x_prior, F, tmp)
+                    ct_predict(xs[i], Ps[i], Q, q_scale[i], dt, shift, x_prior, F, tmp, 1.0)  # omega: a random walk
                 else:
                     predict(xs[i], Ps[i], Q, q_scale[i], dt, shift, x_prior, tmp)
                 for c in range(n_x):

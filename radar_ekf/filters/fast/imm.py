@@ -36,11 +36,13 @@ from radar_ekf.filters.fast.association import (
 )
 from radar_ekf.filters.fast.imm_cycle import mix_and_predict_into, mode_posterior_into
 from radar_ekf.filters.fast.linalg import copy_block, copy_vector, mahalanobis, mix_into, quadratic3
-from radar_ekf.filters.fast.marshal import association_inputs, kernel_inputs, run_in_threads, size_marker
+from radar_ekf.filters.fast.marshal import association_inputs, kernel_inputs, motion_inputs, run_in_threads, size_marker
 from radar_ekf.filters.fast.steps import (
+    constrain_estimate,
     ct_process_noise_into,
     innovation,
     process_noise_into,
+    turn_rate_decay,
     update,
 )
 from radar_ekf.filters.models import DIM_X, DIM_Z
@@ -61,7 +63,7 @@ def _imm_one_run(
     observer_sigma: float,
     sigma_ws: FloatArray,
     turn_models: np.ndarray,
-    turn_rate_noise: FloatArray,
+    motion: FloatArray,
     initial_omega_variance: FloatArray,
     transition: FloatArray,
     initial_probability: FloatArray,
@@ -88,7 +90,9 @@ def _imm_one_run(
     ``clutter``, ``clutter_count``: as the EKF kernel's; the scan is gated against the combined
     prior, and nearest neighbour updates every model with the nearest validated detection, the
     PDAF each model with the validated set, its likelihood ``b_j`` the mode likelihood
-    (reference.imm.run_filterpy_imm)."""
+    (reference.imm.run_filterpy_imm). ``motion`` (M, 4): each model's [sigma_omega, tau,
+    max |omega|, max |v|] (marshal.motion_inputs); every model's updated estimate is projected
+    onto its bounds (steps.constrain_estimate)."""
     n_x, n_z = len(state_marker), DIM_Z  # n_x: a compile-time constant (marshal.size_marker)
     models = sigma_ws.size
     log_2pi = n_z * np.log(2.0 * np.pi)
@@ -128,6 +132,7 @@ def _imm_one_run(
     shift = np.zeros(3)
     R_k = np.zeros((n_z, n_z))
     cached_dt = np.nan
+    decays = np.ones(models)
     settings, buffers = scan_buffers(association, clutter.shape[1] + 1, n_x)
     method, gate, gate_probability, p_detect, density = settings
     ys, d2s, index, zs, h, half_width, spread, KS, P_prior = buffers
@@ -137,14 +142,15 @@ def _imm_one_run(
             cached_dt = dt
             for j in range(models):
                 if turn_models[j]:
-                    ct_process_noise_into(Qs[j], dt, sigma_ws[j], turn_rate_noise[j])
+                    ct_process_noise_into(Qs[j], dt, sigma_ws[j], motion[j, 0])
+                    decays[j] = turn_rate_decay(dt, motion[j, 1])
                 else:
                     process_noise_into(Qs[j], dt, sigma_ws[j])
         for i in range(3):
             shift[i] = observer[k, i] - observer[k - 1, i]
         # 1. Mixing, then 2. each model's prediction from its mixed initial condition.
         mix_and_predict_into(xs, Ps, mu, transition, Qs, turn_models, dt, shift, predicted, weights, mixed_x, mixed_P,
-                             F, tmp)  # fmt: skip
+                             F, tmp, decays)  # fmt: skip
         q_out[k] = np.nan
         row = k if sigma_rows.shape[0] > 1 else 0
         z_k = z[k]
@@ -193,6 +199,7 @@ def _imm_one_run(
                 if status != 0:
                     return k, status
                 pda_covariance(Ps[j], P_prior, K, spread, beta_0, KS, n_x)
+                constrain_estimate(x_post, Ps[j], motion[j, 3], motion[j, 2])
                 copy_vector(x_post, xs[j])
                 log_likelihood[j] = np.log(total) if total > 0.0 else -np.inf
         elif measured:
@@ -213,6 +220,7 @@ def _imm_one_run(
                 )
                 if status != 0:
                     return k, status
+                constrain_estimate(x_post, Ps[j], motion[j, 3], motion[j, 2])  # held to its bounds
                 copy_vector(x_post, xs[j])
                 log_likelihood[j] = -0.5 * (quadratic3(SI, y) + np.log(det) + log_2pi)
         if kept > 0 or measured:
@@ -256,7 +264,7 @@ def _imm_runs(
     observer_sigma: float,
     sigma_ws: FloatArray,
     turn_models: np.ndarray,
-    turn_rate_noise: FloatArray,
+    motion: FloatArray,
     initial_omega_variance: FloatArray,
     transition: FloatArray,
     initial_probability: FloatArray,
@@ -290,7 +298,7 @@ def _imm_runs(
         scans = np.int64(n) if clutter.shape[0] > 1 else np.int64(0)  # (1, T, 0, 3): no clutter
         failed_at[n], failed_reason[n] = _imm_one_run(
             t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma,
-            sigma_ws, turn_models, turn_rate_noise, initial_omega_variance, transition, initial_probability, high,
+            sigma_ws, turn_models, motion, initial_omega_variance, transition, initial_probability, high,
             flag_probability,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n], mode_out[n],
             state_marker, clutter[scans], clutter_count[scans], association,
@@ -325,7 +333,7 @@ def run_fast_imm(
         *kernel_inputs(t, z, observer, truth, setups, sigma_rows, mixing_start),
         np.asarray(imm.sigma_w, dtype=np.float64),
         np.array([turn is not None for turn in turns], dtype=np.bool_),
-        np.array([0.0 if turn is None else turn.turn_rate_noise for turn in turns], dtype=np.float64),
+        np.stack([motion_inputs(turn, setups[0].max_speed) for turn in turns]),
         np.array([0.0 if turn is None else turn.initial_turn_rate_sigma**2 for turn in turns], dtype=np.float64),
         np.asarray(imm.transition, dtype=np.float64),
         np.asarray(imm.initial_probability, dtype=np.float64),

@@ -26,11 +26,12 @@ LOG_2PI_DIM_Z = DIM_Z * np.log(2.0 * np.pi)
 def mix_and_predict_into(
     xs: FloatArray, Ps: FloatArray, mu: FloatArray, transition: FloatArray, Qs: FloatArray, turn_models: np.ndarray,
     dt: float, shift: FloatArray, predicted: FloatArray, weights: FloatArray, mixed_x: FloatArray,
-    mixed_P: FloatArray, F: FloatArray, tmp: FloatArray,
+    mixed_P: FloatArray, F: FloatArray, tmp: FloatArray, decays: FloatArray,
 ) -> None:  # fmt: skip
     """Steps 1 and 2: ``predicted`` the mode probabilities ``c_j = sum_i p_ij mu_i``, each
     model's mixed initial condition (a model with ``c_j = 0`` keeps its own), then its
-    prediction over ``dt`` with ``Qs[j]`` and the observer's ``shift``, into ``xs``, ``Ps``."""
+    prediction over ``dt`` with ``Qs[j]`` and the observer's ``shift``, into ``xs``, ``Ps``
+    (a CT model's turn rate relaxing by ``decays[j]``, models.turn_rate_decay)."""
     models, n_x = xs.shape[0], xs.shape[1]
     for j in range(models):
         acc = 0.0
@@ -48,7 +49,7 @@ def mix_and_predict_into(
     for j in range(models):
         copy_block(mixed_P[j], Ps[j])
         if turn_models[j]:
-            ct_predict(mixed_x[j], Ps[j], Qs[j], 1.0, dt, shift, xs[j], F, tmp)
+            ct_predict(mixed_x[j], Ps[j], Qs[j], 1.0, dt, shift, xs[j], F, tmp, decays[j])
         else:
             predict(mixed_x[j], Ps[j], Qs[j], 1.0, dt, shift, xs[j], tmp)  # the six CV states
             for i in range(DIM_X, n_x):  # omega held at 0 (reference.imm: a 6-state EKF, augmented)

@@ -16,6 +16,7 @@ from radar_ekf.filters.base import (
     AssociationSettings,
     FilterSetup,
     ImmSettings,
+    TurnModel,
 )
 from radar_ekf.filters.models import DIM_Z
 from radar_ekf.geometry import FloatArray
@@ -116,3 +117,11 @@ def imm_arrays(imm: ImmSettings | None) -> tuple[FloatArray, FloatArray, FloatAr
                     (sigma, 1.0, turn.turn_rate_noise, turn.initial_turn_rate_sigma**2))  # fmt: skip
     return (np.array(rows, dtype=float), np.asarray(imm.transition, dtype=float),
             np.asarray(imm.initial_probability, dtype=float))  # fmt: skip
+
+
+def motion_inputs(turn: TurnModel | None, max_speed: float) -> FloatArray:
+    """The kernel's ``motion`` row: [sigma_omega, tau, max |omega|, max |v|] (a CV model's turn
+    entries are unused: 0, inf, inf)."""
+    if turn is None:
+        return np.array([0.0, np.inf, np.inf, max_speed], dtype=np.float64)
+    return np.array([turn.turn_rate_noise, turn.time_constant, turn.max_turn_rate, max_speed], dtype=np.float64)

@@ -69,6 +69,9 @@ def predict(
 # models.turn_coefficients itself, compiled: the same series below |omega dt| = 0.1 and the
 # same closed forms above, in one place (it is plain arithmetic on floats, which numba compiles).
 turn_coefficients = njit(inline="always", error_model="numpy")(models.turn_coefficients)
+# models.turn_rate_decay and models.constrain_estimate, compiled from the same code as well.
+turn_rate_decay = njit(inline="always", error_model="numpy")(models.turn_rate_decay)
+constrain_estimate = njit(inline="always", error_model="numpy")(models.constrain_estimate)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -81,10 +84,11 @@ def ct_process_noise_into(Q: FloatArray, dt: float, sigma_w: float, sigma_omega:
 @njit(cache=True, inline="always", error_model="numpy")
 def ct_predict(
     x: FloatArray, P: FloatArray, Q: FloatArray, q_scale: float, dt: float, shift: FloatArray,
-    x_prior: FloatArray, F: FloatArray, tmp: FloatArray,
+    x_prior: FloatArray, F: FloatArray, tmp: FloatArray, decay: float,
 ) -> None:  # fmt: skip
     """The CT model's prediction (reference.ekf.TurningEKF): F = models.ct_jacobian at ``x``,
-    x_prior = models.ct_transition(x) + B u, P = F P F^T + q_scale Q in place (7 states)."""
+    x_prior = models.ct_transition(x) + B u, P = F P F^T + q_scale Q in place (7 states);
+    ``decay``: the turn rate's factor over dt (models.turn_rate_decay)."""
     n_x = DIM_CT
     vx, vy, omega = x[0], x[1], x[DIM_X]
     a, b, da, db = turn_coefficients(omega, dt)
@@ -97,13 +101,14 @@ def ct_predict(
     F[3, 0], F[3, 1], F[3, 6] = a, b, da * vx + db * vy
     F[4, 0], F[4, 1], F[4, 6] = -b, a, -db * vx + da * vy
     F[5, 2] = dt
+    F[6, 6] = decay
     x_prior[0] = c * vx + s * vy
     x_prior[1] = -s * vx + c * vy
     x_prior[2] = x[2]
     x_prior[3] = x[3] + (a * vx + b * vy) - shift[0]
     x_prior[4] = x[4] + (-b * vx + a * vy) - shift[1]
     x_prior[5] = x[5] + dt * x[2] - shift[2]
-    x_prior[6] = omega
+    x_prior[6] = decay * omega
     matmul(F, P, tmp)
     for i in range(n_x):
         for j in range(n_x):

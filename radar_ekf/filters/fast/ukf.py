@@ -41,6 +41,7 @@ from radar_ekf.filters.detector import FADING
 from radar_ekf.filters.fast.linalg import copy_block, inverse3, mahalanobis, quadratic3, wrap_pi
 from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads
 from radar_ekf.filters.fast.steps import (
+    constrain_estimate,
     detector_push,
     measurement_jacobian_into,
     process_noise_into,
@@ -103,7 +104,8 @@ def sigma_points(x: FloatArray, P: FloatArray, scale: float, A: FloatArray, L: F
 @njit(cache=True, error_model="numpy")
 def _filter_one_run(
     t: FloatArray, z: FloatArray, observer: FloatArray, truth: FloatArray, start: int, x0: FloatArray,
-    P0: FloatArray, R: FloatArray, sigma_rows: FloatArray, observer_sigma: float, sigma_w: float, window: int,
+    P0: FloatArray, R: FloatArray, sigma_rows: FloatArray, observer_sigma: float, sigma_w: float, max_speed: float,
+    window: int,
     threshold: float, q_factor: float, adapt: bool, fading: bool, rho: float, wm: FloatArray, wc: FloatArray,
     scale: float, x_out: FloatArray, P_out: FloatArray, store_covariance: bool, nis_out: FloatArray,
     window_out: FloatArray, flag_out: np.ndarray, q_out: FloatArray, nees_out: FloatArray,
@@ -242,6 +244,7 @@ def _filter_one_run(
             nis = quadratic3(SI, y)
             if not nis <= NIS_IMPLAUSIBLE:
                 return k, FAILED_NIS
+            constrain_estimate(x, P, max_speed, np.inf)  # updated: held to the speed bound
             window_sum, manoeuvring = detector_push(nis, ring, state, window, threshold, fading, rho, manoeuvring)
             nis_out[k] = nis
             window_out[k] = window_sum
@@ -261,7 +264,8 @@ def _filter_one_run(
 @njit(cache=True, nogil=True, error_model="numpy")
 def _filter_runs(
     t: FloatArray, z: FloatArray, observer: FloatArray, truth: FloatArray, start: np.ndarray, x0: FloatArray,
-    P0: FloatArray, R: FloatArray, sigma_rows: FloatArray, observer_sigma: float, sigma_w: float, window: int,
+    P0: FloatArray, R: FloatArray, sigma_rows: FloatArray, observer_sigma: float, sigma_w: float, max_speed: float,
+    window: int,
     threshold: float, q_factor: float, adapt: bool, fading: bool, rho: float, wm: FloatArray, wc: FloatArray,
     scale: float, x_out: FloatArray, P_out: FloatArray, nis_out: FloatArray, window_out: FloatArray,
     flag_out: np.ndarray, q_out: FloatArray, nees_out: FloatArray, failed_at: np.ndarray, failed_reason: np.ndarray,
@@ -276,7 +280,7 @@ def _filter_runs(
         rows = np.int64(n) if sigma_rows.shape[0] > 1 else np.int64(0)
         failed_at[n], failed_reason[n] = _filter_one_run(
             t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma, sigma_w,
-            window, threshold, q_factor, adapt, fading, rho, wm, wc, scale,
+            max_speed, window, threshold, q_factor, adapt, fading, rho, wm, wc, scale,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n],
         )  # fmt: skip
 
@@ -305,8 +309,8 @@ def run_fast_ukf(
         _filter_runs,
         count,
         *kernel_inputs(t, z, observer, truth, setups, sigma_rows),
-        float(first.sigma_w), int(det.window), float(det.threshold), float(det.q_factor), bool(det.adapt),
-        det.kind == FADING, float(det.rho), wm, wc, scale,
+        float(first.sigma_w), float(first.max_speed), int(det.window), float(det.threshold), float(det.q_factor),
+        bool(det.adapt), det.kind == FADING, float(det.rho), wm, wc, scale,
         track.x, track.P, track.nis, track.window_sum, track.maneuver, track.q_scale, track.nees,
         track.failed_at, track.reasons,
     )  # fmt: skip

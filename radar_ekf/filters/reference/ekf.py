@@ -38,6 +38,7 @@ from radar_ekf.filters.detector import make_detector
 from radar_ekf.filters.models import (
     DIM_X,
     DIM_Z,
+    constrain_estimate,
     control_matrix,
     ct_jacobian,
     ct_process_noise,
@@ -45,6 +46,7 @@ from radar_ekf.filters.models import (
     measurement_jacobian,
     process_noise,
     transition_matrix,
+    turn_rate_decay,
 )
 from radar_ekf.filters.reference.association import associated_update, scan_at
 from radar_ekf.filters.reference.update import update_with
@@ -55,11 +57,12 @@ class TurningEKF(ExtendedKalmanFilter):  # type: ignore[misc]
     """filterpy's EKF predicting with the CT model: ``x = f(x) + B u`` over ``dt``."""
 
     dt = 1.0
+    decay = 1.0  # models.turn_rate_decay over dt
     x: FloatArray
     B: FloatArray
 
     def predict_x(self, u: FloatArray | float = 0.0) -> None:
-        self.x = ct_transition(self.x[:, 0], self.dt).reshape(-1, 1) + self.B @ u
+        self.x = ct_transition(self.x[:, 0], self.dt, self.decay).reshape(-1, 1) + self.B @ u
 
 
 def make_ekf(x0: FloatArray, P0: FloatArray, R: FloatArray, turn: TurnModel | None) -> ExtendedKalmanFilter:
@@ -82,13 +85,21 @@ def base_process_noise(dt: float, sigma_w: float, turn: TurnModel | None) -> Flo
 
 
 def set_transition(ekf: ExtendedKalmanFilter, dt: float, turn: TurnModel | None) -> None:
-    """F (and the CT prediction's dt) for the next ``predict``: Phi(dt), or the CT Jacobian at
-    the current estimate."""
+    """F (and the CT prediction's dt and turn-rate decay) for the next ``predict``: Phi(dt), or
+    the CT Jacobian at the current estimate."""
     if turn is None:
         ekf.F = transition_matrix(dt)
     else:
         ekf.dt = dt
-        ekf.F = ct_jacobian(ekf.x[:, 0], dt)
+        ekf.decay = turn_rate_decay(dt, turn.time_constant)
+        ekf.F = ct_jacobian(ekf.x[:, 0], dt, ekf.decay)
+
+
+def constrain(ekf: ExtendedKalmanFilter, setup: FilterSetup, turn: TurnModel | None) -> None:
+    """The updated estimate projected onto the speed and turn-rate bounds
+    (models.constrain_estimate; ``ekf.x[:, 0]`` is a view, changed in place)."""
+    max_turn_rate = math.inf if turn is None else turn.max_turn_rate
+    constrain_estimate(ekf.x[:, 0], ekf.P, setup.max_speed, max_turn_rate)
 
 
 def update_noise(setup: FilterSetup, sigma_row: FloatArray | None, x_prior: FloatArray) -> FloatArray:
@@ -155,7 +166,8 @@ def run_filterpy_ekf(
                 if failed:
                     track.failed_at, track.failed_reason = k, failed  # later rows stay NaN
                     break
-            if np.isfinite(nis):
+            if np.isfinite(nis):  # updated: the estimate held to the bounds
+                constrain(ekf, setup, turn)
                 window_sum, manoeuvring = detector.push(nis)
                 track.nis[k] = nis
                 track.window_sum[k] = window_sum

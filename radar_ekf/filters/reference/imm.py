@@ -71,7 +71,7 @@ from radar_ekf.filters.reference.association import (
     pda_update,
     scan_at,
 )
-from radar_ekf.filters.reference.ekf import base_process_noise, make_ekf, set_transition, update_noise
+from radar_ekf.filters.reference.ekf import base_process_noise, constrain, make_ekf, set_transition, update_noise
 from radar_ekf.filters.reference.update import (
     hjacobian,
     hx,
@@ -282,6 +282,7 @@ def run_filterpy_imm(
                     failed, total = pda_update(ekf, each, R, setup.association, density)
                     if failed:
                         break
+                    constrain(ekf, setup, turns[j])
                     log_likelihood[j] = math.log(total) if total > 0.0 else -math.inf
                 if failed:
                     track.failed_at, track.failed_reason = k, failed
@@ -295,6 +296,7 @@ def run_filterpy_imm(
                     failed, log_likelihood[j] = model_update(ekf, z_k, update_noise(setup, row, ekf.x[:, 0]))
                     if failed:
                         break
+                    constrain(ekf, setup, turns[j])  # each model's estimate held to the bounds
                 if failed:
                     track.failed_at, track.failed_reason = k, failed
                     break

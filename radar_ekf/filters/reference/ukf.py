@@ -58,6 +58,7 @@ import filterpy.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -80,6 +81,7 @@ from radar_ekf.filters.detector import make_detector
 from radar_ekf.filters.models import (
     DIM_X,
     DIM_Z,
+    constrain_estimate,
     control_matrix,
     measurement_function,
     measurement_residual,
@@ -262,6 +264,7 @@ def run_filterpy_ukf(
                 if not nis <= NIS_IMPLAUSIBLE:
                     track.failed_at, track.failed_reason = k, FAILED_NIS
                     break
+                constrain_estimate(ukf.x, ukf.P, setup.max_speed, math.inf)  # held to the speed bound
                 window_sum, manoeuvring = detector.push(nis)
                 track.nis[k] = nis
                 track.window_sum[k] = window_sum

@@ -146,8 +146,9 @@ def test_augmenting_a_cv_estimate_adds_omega_zero() -> None:
 def test_ct_entries_resolve_with_their_defaults_in_radians() -> None:
     scenario = load_scenario(SCENARIOS / "s2-compare.yaml")
     ekf = resolve_filter(scenario, EkfFilter(name="x", kind="ekf", motion="ct"))
-    assert ekf.turn == TurnModel(math.radians(0.3), math.radians(3.0))
-    assert "CT sigma_w 0.1 m/s^2, sigma_omega 0.3 deg/s^2, omega0 sigma 3 deg/s" in ekf.describe()
+    assert ekf.turn == TurnModel(math.radians(0.3), math.radians(3.0), 60.0, math.radians(6.0))
+    described = "CT sigma_w 0.1 m/s^2, sigma_omega 0.3 deg/s^2, omega0 sigma 3 deg/s, tau 60 s, |omega| <= 6 deg/s"
+    assert described in ekf.describe()
     cv = resolve_filter(scenario, EkfFilter(name="y", kind="ekf"))
     assert cv.turn is None
     imm = resolve_filter(
@@ -158,5 +159,6 @@ def test_ct_entries_resolve_with_their_defaults_in_radians() -> None:
             transition=[[0.99, 0.01], [0.05, 0.95]], initial_probabilities=[0.9, 0.1],
         ),
     )  # fmt: skip
-    assert imm.imm is not None and imm.imm.turns == (None, TurnModel(math.radians(0.3), math.radians(3.0)))
+    assert imm.imm is not None
+    assert imm.imm.turns == (None, TurnModel(math.radians(0.3), math.radians(3.0), 60.0, math.radians(6.0)))
     assert imm.imm.high_model == 1
