@@ -69,14 +69,24 @@ def regained(distance: FloatArray, lost_at: np.ndarray, sigmas: float, failed_at
 
 
 def track_losses(
-    estimate: FloatArray, truth: FloatArray, failed_at: np.ndarray, loss: tuple[FloatArray, TrackLoss] | None
-) -> tuple[np.ndarray, np.ndarray]:
+    estimate: FloatArray, truth: FloatArray, failed_at: np.ndarray, loss: tuple[FloatArray, TrackLoss] | None,
+    detected: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Each run's loss sample and whether it was regained, (N,) each, for ``loss`` = (R's
-    standard deviations, the scenario's ``track_loss``); without one, no run is lost."""
+    standard deviations, the scenario's ``track_loss``); without one, no run is lost.
+
+    ``detected`` (N, T), for a target without clutter: only the scans at which the target was
+    detected count, the others neither add to a streak nor break it. A scan without clutter
+    holds the target's detection or nothing, so a coverage hole or a missed scan is coasted,
+    not lost: the tracker's first detection after it is the target's, and the track is lost
+    only if its estimates stay far from the truth over ``scans`` detections (a divergence, or a
+    lag no gate would take in)."""
     if loss is None:
         return np.full(failed_at.size, NEVER, dtype=np.int64), np.zeros(failed_at.size, dtype=bool)
     sigmas, rule = loss
     distance = measurement_distances(estimate, truth, sigmas)
+    if detected is not None:
+        distance = np.where(detected, distance, np.nan)
     lost_at = loss_steps(distance, failed_at, rule.sigmas, rule.scans)
     return lost_at, regained(distance, lost_at, rule.sigmas, failed_at)
 

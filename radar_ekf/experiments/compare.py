@@ -106,7 +106,8 @@ def run_compare(
         workers = worker_count(executor, jobs)
         bounds = BoundSums(scenario, t)
         filters = stream_runs(
-            scenario, runs, chosen, engine, (), chunk_runs, executor, workers, cluster, progress, extra, bounds
+            scenario, runs, chosen, engine, (), chunk_runs, executor, workers, cluster, progress, extra, bounds,
+            measure_loss=True,
         )
     result = CompareResult(
         scenario, t, summaries_envelope(scenario, filters), runs, engine, {r.name: r for r in chosen}, filters,

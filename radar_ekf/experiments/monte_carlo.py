@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from radar_ekf.evaluation.bounds import Bound
+from radar_ekf.evaluation.envelope import fail_outside_envelope
 from radar_ekf.evaluation.metrics import (
     PARAMETERS,
     PHASES,
@@ -114,10 +115,12 @@ class FilterAccumulator:
     t: FloatArray
     t0: float
     tolerances: dict[str, float]
-    # R's standard deviations (m, rad, rad) and the loss definition; None without clutter, where
-    # no report reads track loss (its distances cost more than a CV kernel's pass over the chunk)
+    # R's standard deviations (m, rad, rad) and the loss definition; None where no report reads
+    # track loss (run, and a sweep without clutter: its distances cost more than a CV kernel's
+    # pass over the chunk)
     loss: tuple[FloatArray, TrackLoss] | None
     bound_names: tuple[str, ...] = ()
+    envelope: TrackLoss | None = None  # the divergence envelope (envelope.py); None: never failed for it
     sums: StepSums = field(init=False)
     phases: PhaseSums = field(init=False)
     modes: ProbabilityHistograms | None = field(init=False, default=None)
@@ -127,11 +130,16 @@ class FilterAccumulator:
 
     @classmethod
     def for_scenario(
-        cls, scenario: Scenario, resolved: ResolvedFilter, t: FloatArray, bound_names: tuple[str, ...] = ()
-    ) -> FilterAccumulator:
-        """Phases start at the earliest time any run's filter can start, whatever the chunk holds."""
-        loss = None if scenario.radar.clutter is None else (np.array(radar_sigmas(scenario.radar)), scenario.track_loss)
-        return cls(resolved, t, earliest_start(t, scenario.filter.init), tolerances_of(scenario), loss, bound_names)
+        cls, scenario: Scenario, resolved: ResolvedFilter, t: FloatArray, bound_names: tuple[str, ...] = (),
+        measure_loss: bool | None = None,
+    ) -> FilterAccumulator:  # fmt: skip
+        """Phases start at the earliest time any run's filter can start, whatever the chunk holds.
+        ``measure_loss``: whether track loss is measured (None: in clutter, as a sweep reports
+        it; compare measures it in every scenario). The envelope always applies."""
+        measure = scenario.radar.clutter is not None if measure_loss is None else measure_loss
+        loss = (np.array(radar_sigmas(scenario.radar)), scenario.track_loss) if measure else None
+        return cls(resolved, t, earliest_start(t, scenario.filter.init), tolerances_of(scenario), loss, bound_names,
+                   scenario.track_loss)  # fmt: skip
 
     def __post_init__(self) -> None:
         self.sums = StepSums(self.t.size)
@@ -143,7 +151,10 @@ class FilterAccumulator:
 
     def add(self, batch: BatchSimulation, truth: dict[str, FloatArray], track: BatchTrack, chunk: ChunkFacts) -> None:
         """Reduce one chunk's track (``truth``: the chunk's true course, speed, elevation;
-        ``chunk``: its runs' phases and bounds)."""
+        ``chunk``: its runs' phases and bounds). A run whose estimate leaves the envelope is
+        failed there first (envelope.py), in ``track`` itself: nothing after it is scored."""
+        if self.envelope is not None:
+            fail_outside_envelope(track, self.envelope.max_speed_mps, self.envelope.max_range_m)
         errors = parameter_errors(target_parameters(track.x), truth)
         squared = squared_errors(batch.filter_truth, track.x, errors)
         valid = np.isfinite(track.x[..., 0]) & batch.has_truth  # no error is scored at a recorded flight's holes
@@ -159,7 +170,9 @@ class FilterAccumulator:
         self.parts["peak"].append(peak_position_errors(self.t, squared["position"], runs))
         self.parts["maneuvers"].append(maneuver_array(runs))
         self.parts["run_phases"].append(run_phase_sums(valid, squared, chunk.phases))
-        lost_at, regained = track_losses(track.x, batch.filter_truth, track.failed_at, self.loss)
+        # without clutter only the detected scans count (track_loss.track_losses)
+        detected = np.isfinite(batch.z[..., 0]) if batch.clutter is None else None
+        lost_at, regained = track_losses(track.x, batch.filter_truth, track.failed_at, self.loss, detected)
         self.parts["lost_at"].append(lost_at)
         self.parts["regained"].append(regained)
 
@@ -280,17 +293,19 @@ def stream_runs(
     progress: Progress | None = None,
     extra: tuple[int, ChunkHook] | None = None,
     bounds: BoundSums | None = None,
+    measure_loss: bool | None = None,
 ) -> dict[str, FilterSummary]:
     """Simulate, filter with each of ``chosen`` and reduce ``runs`` runs, ``chunk_runs`` at a
     time (default :func:`default_chunk_runs`). ``executor``/``workers``/``cluster``: where the
     reference engine's runs go (filter_runs.run_filter). ``extra = (passes, hook)``: ``hook``
     sees each chunk after the filters (the detector trade-off of compare), counted as
     ``passes`` filter passes in ``progress(done, total, now)``; ``bounds`` gathers each chunk's
-    bounds, and each filter's errors are pooled against its ``truth`` bound per phase."""
+    bounds, and each filter's errors are pooled against its ``truth`` bound per phase;
+    ``measure_loss``: as :meth:`FilterAccumulator.for_scenario`'s."""
     t = jittered_times(scenario)
     size = default_chunk_runs(t.size, scenario) if chunk_runs is None else chunk_runs
     bound_names = tuple(n for n in bounds.names if n != "cv") if bounds is not None else ()
-    accumulators = [FilterAccumulator.for_scenario(scenario, r, t, bound_names) for r in chosen]
+    accumulators = [FilterAccumulator.for_scenario(scenario, r, t, bound_names, measure_loss) for r in chosen]
     t0 = earliest_start(t, scenario.filter.init)
     passes = len(chosen) + (extra[0] if extra else 0)
     done = 0

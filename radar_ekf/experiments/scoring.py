@@ -18,6 +18,7 @@ from radar_ekf.evaluation.metrics import detection_delays, time_quantiles
 from radar_ekf.evaluation.phases import PHASE_NAMES, settled_steps
 from radar_ekf.experiments.compare import CompareResult
 from radar_ekf.experiments.monte_carlo import FilterSummary
+from radar_ekf.filters.base import FAILED_ENVELOPE
 from radar_ekf.geometry import FloatArray
 from radar_ekf.stats import finite_mean
 
@@ -68,8 +69,7 @@ def filter_figures(result: CompareResult, name: str) -> list[dict[str, typing.An
                     ratio = phases.over_bound(phase, bound, quantity)
                     if not np.isnan(ratio):
                         add(f"{quantity}_rmse_over_bound", phase, bound, "value", ratio, "ratio")
-    if result.scenario.radar.clutter is not None:
-        add_track_loss(add, t, fb)
+    add_track_loss(add, t, fb)  # in every scenario (track_loss.py; diverged runs: envelope.py)
     if result.maneuvering:
         # Each run's largest position error from the turn's start on (a run that failed before
         # has none and is left out: it is counted among the diverged runs).
@@ -114,6 +114,7 @@ def add_track_loss(add: typing.Callable[..., None], t: FloatArray, fb: FilterSum
     times of the lost runs) and the phase RMSEs over the runs never lost."""
     lost = fb.lost_at >= 0
     add("track_lost", "all", "", "fraction", float(lost.mean()) if lost.size else None, "fraction")
+    add("envelope_exits", "all", "", "count", int(np.sum(fb.failed_reason == FAILED_ENVELOPE)), "runs")
     add("track_lost_regained", "all", "", "fraction", float(fb.regained.mean()) if lost.size else None, "fraction")
     times = t[fb.lost_at[lost]]
     for stat, p in (("p10", 10), ("median", 50), ("p90", 90)):

@@ -30,9 +30,7 @@ def steps_table(result: CompareResult) -> pd.DataFrame:
     bounds = bound_columns(result.bounds, result.t)
     for name, fb in result.filters.items():
         s = fb.steps
-        loss = {}
-        if result.scenario.radar.clutter is not None:  # the share of runs lost by each step (track_loss.py)
-            loss = {"lost_share": lost_share_by_step(fb.lost_at, result.t.size)}
+        loss = {"lost_share": lost_share_by_step(fb.lost_at, result.t.size)}  # track_loss.py, every scenario
         frames.append(
             pd.DataFrame(
                 {

@@ -14,8 +14,8 @@ from radar_ekf.experiments.filter_choice import engine_for
 from radar_ekf.experiments.scoring import figure
 from radar_ekf.reports.by_draw import by_draw_lines
 from radar_ekf.reports.common import fmt_num, fmt_pct, fmt_seconds, randomness_sentence
-from radar_ekf.reports.compare_clutter import track_loss_lines
 from radar_ekf.reports.compare_conclusion import conclusion
+from radar_ekf.reports.compare_loss import track_loss_lines
 
 PHASE_TITLES = {"before_maneuver": "before", "after_maneuver": "after"}
 
@@ -208,8 +208,7 @@ def compare_markdown(
         alarms = fmt_pct(figure(table, n, "false_alarm_rate", "before"))
         lines.append(f"| `{n}` | {delay} | {detected} | {already} | {alarms} | {nominal} |")
     lines += []
-    if result.scenario.radar.clutter is not None:
-        lines += track_loss_lines(result, table, names)
+    lines += track_loss_lines(result, table, names)
     lines += [
         "",
         "## Cost",
@@ -255,8 +254,7 @@ def compare_markdown(
         lines.append("- `detection_delay.png`: the detection delays' distributions")
     if result.tradeoff is not None and not result.tradeoff.empty:
         lines.append("- `tradeoff.csv`, `tradeoff.png`: the detector trade-off")
-    if result.scenario.radar.clutter is not None:
-        lines.append("- `track_loss.png`: the share of runs lost by each time (`lost_share` in `compare_steps.csv`)")
+    lines.append("- `track_loss.png`: the share of runs lost by each time (`lost_share` in `compare_steps.csv`)")
     lines += ["- `compare.json`: the command, the resolved filters, library versions and timings", ""]
     return "\n".join(lines)
 

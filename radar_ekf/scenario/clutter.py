@@ -66,11 +66,24 @@ class Clutter(StrictModel):
         return self
 
 
+DEFAULT_ENVELOPE_SPEED_MPS = 1000.0  # Mach 3: past any aircraft a surveillance radar tracks
+DEFAULT_ENVELOPE_RANGE_M = 1e6  # 1000 km: past any radar's horizon for a target below 20 km
+
+
 class TrackLoss(StrictModel):
-    """When a run's track counts as lost (docs/clutter.md, "Track loss"): from the first of
-    ``scans`` consecutive scans at which the estimate's predicted measurement h(x) lies more
-    than ``sigmas`` measurement standard deviations (the Mahalanobis distance with R) from the
-    truth's. A lost run stays lost."""
+    """When a run's track counts as lost (docs/compare.md, "Track loss and divergence"), in every
+    scenario: from the first of ``scans`` consecutive scans at which the estimate's predicted
+    measurement h(x) lies more than ``sigmas`` measurement standard deviations (the Mahalanobis
+    distance with R) from the truth's, or from the first scan at which the estimate leaves the
+    physical envelope (a speed above ``max_speed_mps``, a distance from the radar above
+    ``max_range_m``): the run has diverged there, and nothing after it is scored. A lost run
+    stays lost."""
 
     sigmas: float = Field(default=10.0, gt=0.0, le=1e6, description="the distance, in R's standard deviations")
     scans: int = Field(default=5, ge=1, le=100_000, description="consecutive scans past it")
+    max_speed_mps: float = Field(
+        default=DEFAULT_ENVELOPE_SPEED_MPS, gt=0.0, le=1e6, description="an estimate faster than this has diverged"
+    )
+    max_range_m: float = Field(
+        default=DEFAULT_ENVELOPE_RANGE_M, gt=0.0, le=1e9, description="an estimate farther than this has diverged"
+    )

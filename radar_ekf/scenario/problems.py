@@ -22,7 +22,6 @@ from radar_ekf.scenario.unused_keys import (
     association_problems,
     policy_problems,
     track_config_problems,
-    track_loss_problems,
     turn_problems,
 )
 
@@ -216,7 +215,6 @@ def semantic_problems(scenario: Scenario) -> list[tuple[str, str]]:
         problems += mover_problems("target", scenario.target, scenario.duration_s)
     problems += _site_problems(scenario)
     problems += _clutter_problems(scenario)
-    problems += track_loss_problems(scenario)
     problems += mover_problems("observer", scenario.observer, scenario.duration_s)
     problems += _filter_problems(scenario)
     init = scenario.filter.init

@@ -13,7 +13,7 @@ from radar_ekf.scenario.filter_entries import (
     SinglePolicy,
     TurnSettings,
 )
-from radar_ekf.scenario.schema import Scenario, TrackConfig
+from radar_ekf.scenario.schema import TrackConfig
 
 
 def turn_problems(entry: EkfFilter | ImmModel, here: str) -> list[tuple[str, str]]:
@@ -65,13 +65,6 @@ def association_problems(association: Association | None, here: str) -> list[tup
             users = " or ".join(m for m, keys in ASSOCIATION_KEYS.items() if key in keys)
             problems.append((f"{here}.{key}", f"only used with method {users} (this association's is {method})"))
     return problems
-
-
-def track_loss_problems(scenario: Scenario) -> list[tuple[str, str]]:
-    """``track_loss`` without ``radar.clutter``: no track is measured for loss without clutter."""
-    if "track_loss" not in scenario.model_fields_set or scenario.radar.clutter is not None:
-        return []
-    return [("track_loss", "only used in clutter (with radar.clutter): without it no track is measured for loss")]
 
 
 def track_config_problems(config: TrackConfig) -> list[tuple[str, str]]:

@@ -97,13 +97,21 @@ def test_sample_time_in_a_track_config_is_refused(tmp_path: Path) -> None:
     assert err.path == "radar.dt_s" and "the times come from the measurement file" in err.message
 
 
-def test_track_loss_without_clutter_is_refused() -> None:
+def test_track_loss_is_read_with_or_without_clutter() -> None:
+    """compare measures loss and divergence in every scenario, so ``track_loss`` is used in every one."""
     data = copy.deepcopy(bundled("s2"))
-    data["track_loss"] = {"sigmas": 10, "scans": 5}
-    err = problem(data)
-    assert err.path == "track_loss" and "only used in clutter (with radar.clutter)" in err.message
+    data["track_loss"] = {"sigmas": 10, "scans": 4, "max_speed_mps": 600}
+    assert scenario_from_data(data, "f.yaml").track_loss.scans == 4
     data["radar"]["clutter"] = {"per_gate": 0.1}
-    assert scenario_from_data(data, "f.yaml").track_loss.scans == 5
+    assert scenario_from_data(data, "f.yaml").track_loss.max_speed_mps == 600
+
+
+def test_the_turn_rate_bounds_are_refused_on_a_cv_entry() -> None:
+    data = copy.deepcopy(bundled("s2-compare"))
+    entry = next(e for e in data["filters"] if e.get("motion", "cv") == "cv" and e["kind"] == "ekf")
+    entry["max_turn_rate_dps"] = 4
+    err = problem(data)
+    assert err.path.endswith(".max_turn_rate_dps") and "only used with motion ct" in err.message
 
 
 def test_an_unused_key_is_one_line_and_exit_2_from_validate(tmp_path: Path) -> None:
