@@ -118,6 +118,8 @@ def describe_motion(sigma_w: float, turn: TurnModel | None) -> str:
     text = f"sigma_w {sigma_w:g} m/s^2"
     if turn is None:
         return text
+    if turn.fixed_rate is not None:
+        return f"turn at {math.degrees(turn.fixed_rate):+g} deg/s, {text}"
     noise, sigma0 = math.degrees(turn.turn_rate_noise), math.degrees(turn.initial_turn_rate_sigma)
     text = f"CT {text}, sigma_omega {noise:g} deg/s^2, omega0 sigma {sigma0:g} deg/s"
     if math.isfinite(turn.time_constant):
@@ -157,6 +159,10 @@ def turn_model(entry: TurnSettings, motion: str, bounded: bool = True) -> TurnMo
     """The CT settings of an entry (its defaults filled in, degrees to radians), None for CV;
     ``bounded`` False: the random walk without bounds (a picture's trackers, which refuse the
     relaxation and bound keys: scenario/unused_keys.py)."""
+    if motion == "fixed_turn":
+        rate = getattr(entry, "turn_rate_dps", None)
+        assert rate is not None  # scenario/unused_keys.turn_problems
+        return TurnModel(0.0, 0.0, fixed_rate=math.radians(rate))
     if motion != "ct":
         return None
     noise = DEFAULT_TURN_RATE_NOISE_DPS2 if entry.turn_rate_noise_dps2 is None else entry.turn_rate_noise_dps2

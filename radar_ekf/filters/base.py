@@ -49,22 +49,42 @@ class TurnModel:
     initial_turn_rate_sigma: float
     time_constant: float = float("inf")
     max_turn_rate: float = float("inf")
+    # A turn at this known rate (rad/s, positive clockwise): omega is no state of the model, which
+    # is the CV model's six states turned at the rate (an IMM's left and right turn models:
+    # Bar-Shalom et al. 2001, sec. 11.7.3); None: omega estimated
+    fixed_rate: float | None = None
+
+    @property
+    def estimates_rate(self) -> bool:
+        return self.fixed_rate is None
 
     def augmented_start(self, x0: FloatArray, P0: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``[x0, 0]`` and ``blockdiag(P0, initial_turn_rate_sigma^2)``: 7 states."""
         return augment_state(x0, P0, self.initial_turn_rate_sigma**2)
 
 
-def augment_state(x: FloatArray, P: FloatArray, omega_variance: float = 0.0) -> tuple[FloatArray, FloatArray]:
-    """A 6-state estimate as a 7-state one, omega = 0 with variance ``omega_variance``: the
-    constant-velocity state augmented for mixing with CT models (Bar-Shalom et al. 2001,
-    sec. 11.6-11.7: a CV model is the CT model with omega held at 0)."""
+def augment_state(
+    x: FloatArray, P: FloatArray, omega_variance: float = 0.0, omega: float = 0.0
+) -> tuple[FloatArray, FloatArray]:
+    """A 6-state estimate as a 7-state one, ``omega`` (default 0) with variance
+    ``omega_variance``: the constant-velocity state augmented for mixing with CT models
+    (Bar-Shalom et al. 2001, sec. 11.6-11.7: a CV model is the CT model with omega held at 0;
+    a fixed-rate turn model, the CT model with omega held at its rate)."""
     x7 = np.zeros(DIM_CT)
     x7[:DIM_X] = x
+    x7[DIM_X] = omega
     P7 = np.zeros((DIM_CT, DIM_CT))
     P7[:DIM_X, :DIM_X] = P
     P7[DIM_X, DIM_X] = omega_variance
     return x7, P7
+
+
+def pinned_rate(turn: TurnModel | None) -> float:
+    """The omega a model holds fixed in the mixing states: 0 for CV, the rate of a fixed-rate
+    turn model, NaN for a CT model that estimates it."""
+    if turn is None:
+        return 0.0
+    return float("nan") if turn.fixed_rate is None else turn.fixed_rate
 
 
 NEAREST_NEIGHBOUR = 1  # AssociationSettings.method codes, read by both engines
@@ -285,7 +305,9 @@ class ImmSettings:
         if self.state_dim == DIM_X:
             return x0, P0
         turn = self.turn(j)
-        return augment_state(x0, P0, 0.0 if turn is None else turn.initial_turn_rate_sigma**2)
+        if turn is None or not turn.estimates_rate:
+            return augment_state(x0, P0, 0.0, pinned_rate(turn))
+        return augment_state(x0, P0, turn.initial_turn_rate_sigma**2)
 
     @property
     def high_model(self) -> int:

@@ -164,10 +164,25 @@ class UkfFilter(SinglePolicy, SpeedBound):
     sigma_points: SigmaPoints = Field(default_factory=SigmaPoints)
 
 
+ImmMotion = Literal["cv", "ct", "fixed_turn"]
+
+
 class ImmModel(TurnSettings):
+    """One model of an IMM: constant velocity, the coordinated turn with omega estimated, or a
+    turn at a known rate (``fixed_turn``, ``turn_rate_dps``: the left and right turn models of
+    Bar-Shalom et al. 2001, sec. 11.7.3)."""
+
     name: FilterName
     sigma_w_mps2: ProcessSigma
-    motion: Motion = Field(default="cv", description="cv: constant velocity; ct: coordinated turn")
+    motion: ImmMotion = Field(
+        default="cv", description="cv: constant velocity; ct: coordinated turn; fixed_turn: a turn at turn_rate_dps"
+    )
+    turn_rate_dps: float | None = Field(
+        default=None,
+        ge=-30.0,
+        le=30.0,
+        description="fixed_turn only: the turn's rate, deg/s, positive clockwise (a right turn), negative left",
+    )
 
 
 class ImmFilter(SpeedBound):

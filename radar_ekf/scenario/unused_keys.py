@@ -17,11 +17,20 @@ from radar_ekf.scenario.schema import TrackConfig
 
 
 def turn_problems(entry: EkfFilter | ImmModel, here: str) -> list[tuple[str, str]]:
-    """The CT model's parameters on a CV entry."""
+    """The CT model's parameters on an entry of another motion, and a fixed turn's rate: given
+    with ``fixed_turn``, on no other."""
+    rate = getattr(entry, "turn_rate_dps", None)
+    problems = []
+    if entry.motion == "fixed_turn" and rate is None:
+        problems.append((f"{here}.turn_rate_dps", "expected the turn's rate in deg/s with motion fixed_turn"))
+    elif entry.motion == "fixed_turn" and rate == 0.0:
+        problems.append((f"{here}.turn_rate_dps", "expected a rate other than 0 (a turn at 0 deg/s is motion cv)"))
+    elif entry.motion != "fixed_turn" and rate is not None:
+        problems.append((f"{here}.turn_rate_dps", f"only used with motion fixed_turn (this one's is {entry.motion})"))
     if entry.motion == "ct":
-        return []
-    return [
-        (f"{here}.{key}", "only used with motion ct (this one's is cv)")
+        return problems
+    return problems + [
+        (f"{here}.{key}", f"only used with motion ct (this one's is {entry.motion})")
         for key in TURN_KEYS
         if getattr(entry, key) is not None
     ]
@@ -32,13 +41,17 @@ BOUND_KEYS = ("turn_rate_time_constant_s", "max_turn_rate_dps")  # the single-ta
 
 
 def picture_turn_problems(entry: TurnSettings, here: str) -> list[tuple[str, str]]:
-    """The turn rate's relaxation and bound on a picture's tracker: its CT model is the random
-    walk, unbounded (a track that leaves its detections is deleted, tracking/logic.py)."""
-    return [
+    """The turn rate's relaxation and bound, and a fixed-rate turn model, on a picture's tracker:
+    its CT model is the random walk, unbounded (a track that leaves its detections is deleted,
+    tracking/logic.py), and its engines have no fixed-rate model."""
+    problems = [
         (f"{here}.{key}", "only used by a single-target filter (a picture's CT tracks: the unbounded random walk)")
         for key in BOUND_KEYS
         if getattr(entry, key) is not None
     ]
+    if getattr(entry, "motion", "cv") == "fixed_turn":
+        problems.append((f"{here}.motion", "expected cv or ct: fixed_turn is a single-target IMM's model only"))
+    return problems
 
 
 def policy_problems(entry: SinglePolicy, here: str) -> list[tuple[str, str]]:

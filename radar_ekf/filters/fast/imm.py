@@ -98,11 +98,14 @@ def _imm_one_run(
     log_2pi = n_z * np.log(2.0 * np.pi)
     xs = np.zeros((models, n_x))
     Ps = np.zeros((models, n_x, n_x))
+    pinned = motion[:, 4].copy()  # each model's fixed omega (NaN: estimated)
     for j in range(models):
         copy_vector(x0, xs[j])
         copy_block(P0, Ps[j])
         if n_x > DIM_X:
             Ps[j, DIM_X, DIM_X] = initial_omega_variance[j]
+            if not np.isnan(pinned[j]):
+                xs[j, DIM_X] = pinned[j]
     mixed_x = np.zeros((models, n_x))
     mixed_P = np.zeros((models, n_x, n_x))
     Qs = np.zeros((models, n_x, n_x))
@@ -150,7 +153,7 @@ def _imm_one_run(
             shift[i] = observer[k, i] - observer[k - 1, i]
         # 1. Mixing, then 2. each model's prediction from its mixed initial condition.
         mix_and_predict_into(xs, Ps, mu, transition, Qs, turn_models, dt, shift, predicted, weights, mixed_x, mixed_P,
-                             F, tmp, decays)  # fmt: skip
+                             F, tmp, decays, pinned)  # fmt: skip
         q_out[k] = np.nan
         row = k if sigma_rows.shape[0] > 1 else 0
         z_k = z[k]
@@ -192,7 +195,7 @@ def _imm_one_run(
                     ys, d2s, kept, det, gate, gate_probability, p_detect, density_k, y, spread
                 )
                 copy_block(Ps[j], P_prior)
-                pd_test = zero if turn_models[j] else zero_cv
+                pd_test = zero if turn_models[j] and np.isnan(pinned[j]) else zero_cv  # omega held: its six
                 status = update(
                     x_prior, Ps[j], x_post, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, pd_test, n_x
                 )
@@ -214,7 +217,7 @@ def _imm_one_run(
                 det = innovation(x_prior, Ps[j], z_k, R, sigma_rows[row], observer_sigma, H, PHT, S, SI, R_k, y, n_x)
                 if not (det > 0.0 and np.isfinite(det)):
                     return k, FAILED_SINGULAR_S
-                pd_test = zero if turn_models[j] else zero_cv
+                pd_test = zero if turn_models[j] and np.isnan(pinned[j]) else zero_cv  # omega held: its six
                 status = update(
                     x_prior, Ps[j], x_post, H, PHT, SI, R_k, y, K, KR, IKH, tmp, chol, scratch, pd_test, n_x
                 )

@@ -26,12 +26,14 @@ LOG_2PI_DIM_Z = DIM_Z * np.log(2.0 * np.pi)
 def mix_and_predict_into(
     xs: FloatArray, Ps: FloatArray, mu: FloatArray, transition: FloatArray, Qs: FloatArray, turn_models: np.ndarray,
     dt: float, shift: FloatArray, predicted: FloatArray, weights: FloatArray, mixed_x: FloatArray,
-    mixed_P: FloatArray, F: FloatArray, tmp: FloatArray, decays: FloatArray,
+    mixed_P: FloatArray, F: FloatArray, tmp: FloatArray, decays: FloatArray, pinned: FloatArray,
 ) -> None:  # fmt: skip
     """Steps 1 and 2: ``predicted`` the mode probabilities ``c_j = sum_i p_ij mu_i``, each
     model's mixed initial condition (a model with ``c_j = 0`` keeps its own), then its
     prediction over ``dt`` with ``Qs[j]`` and the observer's ``shift``, into ``xs``, ``Ps``
-    (a CT model's turn rate relaxing by ``decays[j]``, models.turn_rate_decay)."""
+    (a CT model's turn rate relaxing by ``decays[j]``, models.turn_rate_decay; a CT model of a
+    fixed rate, ``pinned[j]`` not NaN, turned at it: its omega set to it, with variance 0,
+    before the prediction, as the reference's 6-state FixedTurnEKF takes the mixed six states)."""
     models, n_x = xs.shape[0], xs.shape[1]
     for j in range(models):
         acc = 0.0
@@ -48,6 +50,11 @@ def mix_and_predict_into(
             copy_block(Ps[j], mixed_P[j])
     for j in range(models):
         copy_block(mixed_P[j], Ps[j])
+        if turn_models[j] and not np.isnan(pinned[j]):
+            mixed_x[j, DIM_X] = pinned[j]
+            for m in range(n_x):
+                Ps[j, DIM_X, m] = 0.0
+                Ps[j, m, DIM_X] = 0.0
         if turn_models[j]:
             ct_predict(mixed_x[j], Ps[j], Qs[j], 1.0, dt, shift, xs[j], F, tmp, decays[j])
         else:

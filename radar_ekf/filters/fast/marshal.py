@@ -120,8 +120,10 @@ def imm_arrays(imm: ImmSettings | None) -> tuple[FloatArray, FloatArray, FloatAr
 
 
 def motion_inputs(turn: TurnModel | None, max_speed: float) -> FloatArray:
-    """The kernel's ``motion`` row: [sigma_omega, tau, max |omega|, max |v|] (a CV model's turn
-    entries are unused: 0, inf, inf)."""
+    """The kernel's ``motion`` row: [sigma_omega, tau, max |omega|, max |v|, fixed omega]; a CV
+    model's turn entries are unused (0, inf, inf) and its omega is held at 0; a CT model that
+    estimates omega has NaN for the fixed one."""
     if turn is None:
-        return np.array([0.0, np.inf, np.inf, max_speed], dtype=np.float64)
-    return np.array([turn.turn_rate_noise, turn.time_constant, turn.max_turn_rate, max_speed], dtype=np.float64)
+        return np.array([0.0, np.inf, np.inf, max_speed, 0.0], dtype=np.float64)
+    fixed = np.nan if turn.fixed_rate is None else turn.fixed_rate
+    return np.array([turn.turn_rate_noise, turn.time_constant, turn.max_turn_rate, max_speed, fixed], dtype=np.float64)

@@ -111,7 +111,8 @@ def predict_imm_leaves(models_x: FloatArray, models_P: FloatArray, mus: FloatArr
     for i in range(models_x.shape[0]):
         out_models_x[i], out_models_P[i] = models_x[i], models_P[i]
         mix_and_predict_into(out_models_x[i], out_models_P[i], mus[i], transition, Qs, turn_models, dt, shift,
-                             predicted, weights, mixed_x, mixed_P, F, tmp, np.ones(models))  # fmt: skip
+                             predicted, weights, mixed_x, mixed_P, F, tmp, np.ones(models),
+                             np.full(models, np.nan))  # fmt: skip
         for j in range(models):
             out_mu[i, j] = predicted[j]
         mix_into(out_models_x[i], out_models_P[i], out_mu[i], out_x[i], out_P[i])

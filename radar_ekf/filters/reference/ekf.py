@@ -65,11 +65,28 @@ class TurningEKF(ExtendedKalmanFilter):  # type: ignore[misc]
         self.x = ct_transition(self.x[:, 0], self.dt, self.decay).reshape(-1, 1) + self.B @ u
 
 
+class FixedTurnEKF(ExtendedKalmanFilter):  # type: ignore[misc]
+    """filterpy's EKF on the CV model's six states turned at the known rate ``rate``
+    (TurnModel.fixed_rate): ``x = f([x, rate])[:6] + B u`` over ``dt`` (models.ct_transition)."""
+
+    dt = 1.0
+    rate = 0.0
+    x: FloatArray
+    B: FloatArray
+
+    def predict_x(self, u: FloatArray | float = 0.0) -> None:
+        self.x = ct_transition(np.append(self.x[:, 0], self.rate), self.dt)[:DIM_X].reshape(-1, 1) + self.B @ u
+
+
 def make_ekf(x0: FloatArray, P0: FloatArray, R: FloatArray, turn: TurnModel | None) -> ExtendedKalmanFilter:
-    """A filterpy EKF holding ``x0``, ``P0`` (6 states; 7 with ``turn``, augmented here)."""
-    if turn is not None:
+    """A filterpy EKF holding ``x0``, ``P0`` (6 states; 7 with a ``turn`` that estimates its
+    rate, augmented here; 6 turned at a fixed rate)."""
+    if turn is not None and turn.estimates_rate:
         x0, P0 = turn.augmented_start(x0, P0)
-    ekf = (ExtendedKalmanFilter if turn is None else TurningEKF)(dim_x=x0.size, dim_z=DIM_Z, dim_u=3)
+    kind = ExtendedKalmanFilter if turn is None else (TurningEKF if turn.estimates_rate else FixedTurnEKF)
+    ekf = kind(dim_x=x0.size, dim_z=DIM_Z, dim_u=3)
+    if turn is not None and not turn.estimates_rate:
+        ekf.rate = turn.fixed_rate
     ekf.x = x0.reshape(-1, 1).copy()
     ekf.P = P0.copy()
     ekf.R = R.copy()
@@ -78,8 +95,9 @@ def make_ekf(x0: FloatArray, P0: FloatArray, R: FloatArray, turn: TurnModel | No
 
 
 def base_process_noise(dt: float, sigma_w: float, turn: TurnModel | None) -> FloatArray:
-    """Q of the CV model (models.process_noise) or of the CT model (models.ct_process_noise)."""
-    if turn is None:
+    """Q of the CV model (models.process_noise; a fixed-rate turn's too) or of the CT model
+    (models.ct_process_noise)."""
+    if turn is None or not turn.estimates_rate:
         return process_noise(dt, sigma_w)
     return ct_process_noise(dt, sigma_w, turn.turn_rate_noise)
 
@@ -89,6 +107,9 @@ def set_transition(ekf: ExtendedKalmanFilter, dt: float, turn: TurnModel | None)
     the CT Jacobian at the current estimate."""
     if turn is None:
         ekf.F = transition_matrix(dt)
+    elif not turn.estimates_rate:
+        ekf.dt = dt
+        ekf.F = ct_jacobian(np.append(ekf.x[:, 0], ekf.rate), dt)[:DIM_X, :DIM_X]
     else:
         ekf.dt = dt
         ekf.decay = turn_rate_decay(dt, turn.time_constant)

@@ -113,13 +113,13 @@ def mode_posterior(predicted: FloatArray, log_likelihood: FloatArray) -> FloatAr
 
 
 def mixing_estimates(filters: list[ExtendedKalmanFilter], dim: int) -> tuple[list[FloatArray], list[FloatArray]]:
-    """Each model's estimate in the ``dim`` mixing states (a 6-state one augmented with omega = 0
-    of variance 0 when ``dim`` is 7), as copies."""
+    """Each model's estimate in the ``dim`` mixing states (a 6-state one augmented with the omega
+    it holds, 0 or its fixed rate, of variance 0 when ``dim`` is 7), as copies."""
     means, covariances = [], []
     for ekf in filters:
         x, P = ekf.x[:, 0].copy(), ekf.P.copy()
-        if x.size < dim:
-            x, P = augment_state(x, P)
+        if x.size < dim:  # omega held: 0 for CV, a fixed-rate turn's own rate
+            x, P = augment_state(x, P, 0.0, float(getattr(ekf, "rate", 0.0)))
         means.append(x)
         covariances.append(P)
     return means, covariances

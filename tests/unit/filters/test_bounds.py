@@ -140,3 +140,46 @@ def test_the_ukf_engines_agree_with_the_speed_bound_active() -> None:
     assert np.array_equal(fast.failed_at, ref.failed_at)
     assert_engines_agree(fast, ref)
     assert np.nanmax(np.linalg.norm(fast.x[:, batch.t > 10.0, :3], axis=2)) <= MAX_SPEED * (1 + 1e-9)
+
+
+LEFT = TurnModel(0.0, 0.0, fixed_rate=math.radians(-3.0))
+RIGHT = TurnModel(0.0, 0.0, fixed_rate=math.radians(3.0))
+
+
+def test_an_imm_of_cv_and_left_and_right_fixed_turns_agrees_on_both_engines() -> None:
+    """Bar-Shalom et al. 2001, sec. 11.7.3: CV with two turns of known rate. s2 turns clockwise at
+    3 deg/s from 300 to 341.7 s, so the right turn's model must take over there."""
+    imm = ImmSettings(
+        (0.1, 1.0, 1.0), ((0.98, 0.01, 0.01), (0.05, 0.9, 0.05), (0.05, 0.05, 0.9)), (0.8, 0.1, 0.1),
+        turns=(None, LEFT, RIGHT),
+    )  # fmt: skip
+    assert imm.state_dim == 7
+    batch, setups = batch_and_setups(["radar.p_detect=0.9"], range(3), 0.1, None)
+    fast = imm_engines_agree(batch, setups, imm)
+    assert fast.mode_probability is not None
+    turn = (batch.t > 310) & (batch.t < 340)
+    quiet = (batch.t > 150) & (batch.t < 290)
+    right, left = fast.mode_probability[:, turn, 2].mean(), fast.mode_probability[:, turn, 1].mean()
+    assert right > 0.5 > left
+    assert fast.mode_probability[:, quiet, 0].mean() > 0.5
+
+
+def test_a_fixed_turn_model_is_the_ct_model_held_at_its_rate() -> None:
+    """The 6-state fixed-rate prediction is the CT model's at omega = rate with omega's variance 0:
+    the same x and the same 6 x 6 block of F P F^T (to rounding: 1e-12 relative)."""
+    from radar_ekf.filters.reference.ekf import make_ekf, set_transition
+    from radar_ekf.filters.models import measurement_noise
+
+    rng = np.random.default_rng(5)
+    P = random_covariance(rng, 6)
+    x = np.array([100.0, -250.0, 3.0, 1e4, -2e4, 500.0])
+    R = measurement_noise(50.0, 1e-3, 1e-3)
+    fixed = make_ekf(x, P, R, RIGHT)
+    set_transition(fixed, 4.0, RIGHT)
+    fixed.Q = np.zeros((6, 6))
+    fixed.predict(u=np.zeros((3, 1)))
+    x7 = np.append(x, math.radians(3.0))
+    expected = ct_transition(x7, 4.0)
+    F = ct_jacobian(x7, 4.0)[:6, :6]
+    np.testing.assert_allclose(fixed.x[:, 0], expected[:6], rtol=1e-14)
+    np.testing.assert_allclose(fixed.P, F @ P @ F.T, rtol=1e-12)

@@ -258,3 +258,19 @@ def test_a_sweep_value_of_no_kind_names_every_kind() -> None:
         validated_mapping({**sweep, "grid": {"radar.dt_s": [[1]]}}, "sweep.yaml", SweepFile, "sweep")
     assert caught.value.path == "grid.radar.dt_s[0]"
     assert caught.value.message == "expected a boolean, or an integer, or a number, or a string, got [1]"
+
+
+def test_a_fixed_turn_needs_its_rate_and_takes_no_ct_keys() -> None:
+    data = copy.deepcopy(bundled("s2-compare"))
+    imm = next(e for e in data["filters"] if e["kind"] == "imm")
+    imm["models"][-1] = {"name": "right", "sigma_w_mps2": 1, "motion": "fixed_turn"}
+    err = problem(data)
+    assert err.path.endswith("models[1].turn_rate_dps") and "expected the turn's rate" in err.message
+    imm["models"][-1]["turn_rate_dps"] = 3
+    imm["models"][-1]["turn_rate_noise_dps2"] = 0.3
+    err = problem(data)
+    assert err.path.endswith("models[1].turn_rate_noise_dps2") and "only used with motion ct" in err.message
+    del imm["models"][-1]["turn_rate_noise_dps2"]
+    imm["models"][0]["turn_rate_dps"] = 3
+    err = problem(data)
+    assert err.path.endswith("models[0].turn_rate_dps") and "only used with motion fixed_turn" in err.message
