@@ -51,7 +51,8 @@ TIMING_FIGURES = {"cpu_per_step"}  # compare.csv's rows of filtering time
 MEASURED = {"chaotic.csv", "chaotic_trials.csv"}
 COMPARED = {".csv", ".json", ".md", ".yaml"}
 NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?")
-STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2")
+STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2", "s2-random-turn-imm-cv-lr",
+           "s2-random-turn-imm-cv-ct-cv", "flights-imm-cv-lr", "flights-imm-cv-ct-cv")
 
 
 def recorded_commands() -> list[list[str]]:

@@ -96,6 +96,20 @@ filters:
       - {name: ct, motion: ct, sigma_w_mps2: 5, turn_rate_noise_dps2: 0.3}
     transition: [[0.99, 0.01], [0.05, 0.95]]
     initial_probabilities: [0.9, 0.1]
+# An IMM of CV and a left and a right turn of known rate (docs/model.md, "Coordinated turn"),
+# tuned over random turns, not this one (studies/s2-random-turn-imm-cv-lr.yaml; its best.yaml,
+# pasted from results/s2-random-turn-imm-cv-lr/).
+  - name: imm-cv-lr-tuned
+    kind: imm
+    models:
+      - {name: cv, sigma_w_mps2: 0.006052240976642078}
+      - {name: left, sigma_w_mps2: 0.13923329588902122, motion: fixed_turn, turn_rate_dps: -5.289269207307304}
+      - {name: right, sigma_w_mps2: 2.528534279607777, motion: fixed_turn, turn_rate_dps: 4.8252471839911735}
+    transition:
+      - [0.9996833663586906, 0.0002133444893447889, 0.00010328915196466845]
+      - [0.0013377039655023955, 0.9486622960344976, 0.05]
+      - [0.003087335646461417, 0.05, 0.9469126643535386]
+    initial_probabilities: [0.8, 0.1, 0.1]
 
 compare:
   runs: 100

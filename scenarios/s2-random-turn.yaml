@@ -99,6 +99,50 @@ filters:
       - {name: ct, motion: ct, sigma_w_mps2: 5, turn_rate_noise_dps2: 0.3}
     transition: [[0.99, 0.01], [0.05, 0.95]]
     initial_probabilities: [0.9, 0.1]
+# Two IMMs of three models (docs/compare.md, "Trackers built for the turn"): CV with a left and a
+# right turn of known rate (Bar-Shalom et al. 2001, sec. 11.7.3), and CV with the CT model and a
+# noisy CV model for what neither explains (a speed change, a turn's onset).
+  - name: imm-cv-lr
+    kind: imm
+    models:
+      - {name: cv, sigma_w_mps2: 0.1}
+      - {name: left, motion: fixed_turn, turn_rate_dps: -3, sigma_w_mps2: 2}
+      - {name: right, motion: fixed_turn, turn_rate_dps: 3, sigma_w_mps2: 2}
+    transition: [[0.98, 0.01, 0.01], [0.05, 0.9, 0.05], [0.05, 0.05, 0.9]]
+    initial_probabilities: [0.8, 0.1, 0.1]
+  - name: imm-cv-ct-cv
+    kind: imm
+    models:
+      - {name: cv, sigma_w_mps2: 0.1}
+      - {name: ct, motion: ct, sigma_w_mps2: 2, turn_rate_noise_dps2: 0.3}
+      - {name: noisy, sigma_w_mps2: 10}
+    transition: [[0.98, 0.01, 0.01], [0.04, 0.95, 0.01], [0.05, 0.05, 0.9]]
+    initial_probabilities: [0.8, 0.1, 0.1]
+# The two above as studies/s2-random-turn-imm-cv-lr.yaml and s2-random-turn-imm-cv-ct-cv.yaml tuned
+# them (results/<study>/best.yaml, pasted; tuned on runs 0-99 of this scenario, its first 100:
+# their studies' validation runs, 100-299, are the unbiased figures).
+  - name: imm-cv-lr-tuned
+    kind: imm
+    models:
+      - {name: cv, sigma_w_mps2: 0.006052240976642078}
+      - {name: left, sigma_w_mps2: 0.13923329588902122, motion: fixed_turn, turn_rate_dps: -5.289269207307304}
+      - {name: right, sigma_w_mps2: 2.528534279607777, motion: fixed_turn, turn_rate_dps: 4.8252471839911735}
+    transition:
+      - [0.9996833663586906, 0.0002133444893447889, 0.00010328915196466845]
+      - [0.0013377039655023955, 0.9486622960344976, 0.05]
+      - [0.003087335646461417, 0.05, 0.9469126643535386]
+    initial_probabilities: [0.8, 0.1, 0.1]
+  - name: imm-cv-ct-cv-tuned
+    kind: imm
+    models:
+      - {name: cv, sigma_w_mps2: 0.0011321186689103912}
+      - {name: ct, turn_rate_noise_dps2: 1.3522055686994199, initial_turn_rate_sigma_dps: 24.455587011293527, turn_rate_time_constant_s: 101.39867314812786, sigma_w_mps2: 10.072167438382538, motion: ct}
+      - {name: noisy, sigma_w_mps2: 99.57509709424252}
+    transition:
+      - [0.9992947547668855, 0.0005848160524235725, 0.00012042918069097951]
+      - [0.008036040318096174, 0.9819639596819039, 0.01]
+      - [0.001461022055844617, 0.05, 0.9485389779441554]
+    initial_probabilities: [0.8, 0.1, 0.1]
 
 compare:
   runs: 100

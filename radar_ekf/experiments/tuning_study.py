@@ -55,7 +55,9 @@ from radar_ekf.experiments.tuning import (
 )
 from radar_ekf.scenario.filter_entries import (
     DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS,
+    DEFAULT_MAX_TURN_RATE_DPS,
     DEFAULT_TURN_RATE_NOISE_DPS2,
+    DEFAULT_TURN_RATE_TIME_CONSTANT_S,
     FilterEntry,
 )
 from radar_ekf.scenario.schema import Scenario
@@ -315,7 +317,9 @@ def importances(optuna_study: typing.Any) -> dict[str, float]:
 
 
 TURN_DEFAULTS = {"turn_rate_noise_dps2": DEFAULT_TURN_RATE_NOISE_DPS2,
-                 "initial_turn_rate_sigma_dps": DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS}  # fmt: skip
+                 "initial_turn_rate_sigma_dps": DEFAULT_INITIAL_TURN_RATE_SIGMA_DPS,
+                 "turn_rate_time_constant_s": DEFAULT_TURN_RATE_TIME_CONSTANT_S,
+                 "max_turn_rate_dps": DEFAULT_MAX_TURN_RATE_DPS}  # fmt: skip
 
 
 def untuned_values(study: Study, entry: FilterEntry, scenario: Scenario) -> dict[str, Value] | None:

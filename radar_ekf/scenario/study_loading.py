@@ -159,8 +159,11 @@ def with_sections(scenario: Scenario, values: dict[str, Value], where: str, sour
 
 def with_parameters(entry: FilterEntry, values: dict[str, Value], where: str, source: str = "") -> FilterEntry:
     """``entry`` with ``values`` set at their dotted paths, validated. An IMM's transition entry
-    ``transition[i][j]`` in a row of two sets the row's other entry to ``1 - p`` (rows sum to 1)."""
+    ``transition[i][j]`` in a row of two sets the row's other entry to ``1 - p``; in a longer row
+    whose diagonal is not searched, the diagonal takes up the rest, ``1 - sum_{j != i} p_ij``
+    (rows sum to 1)."""
     data = copy.deepcopy(entry.model_dump())
+    rows: dict[int, set[int]] = {}  # the longer transition rows searched, and their columns searched
     for dotted, value in values.items():
         parts = path_parts(dotted)
         found = _walk(data, parts) if parts else None
@@ -168,8 +171,15 @@ def with_parameters(entry: FilterEntry, values: dict[str, Value], where: str, so
             raise InputError(source, f"{where}.{dotted}", f"expected a field of the entry {entry.name!r}")
         node, last = found
         node[last] = value
-        if parts and parts[0] == "transition" and len(parts) == 3 and isinstance(last, int) and len(node) == 2:
-            node[1 - last] = 1.0 - float(value)
+        if parts and parts[0] == "transition" and len(parts) == 3 and isinstance(last, int):
+            if len(node) == 2:
+                node[1 - last] = 1.0 - float(value)
+            elif isinstance(parts[1], int):
+                rows.setdefault(parts[1], set()).add(last)
+    for i, columns in rows.items():
+        if i not in columns:
+            row = data["transition"][i]
+            row[i] = 1.0 - sum(float(p) for j, p in enumerate(row) if j != i)
     try:
         return ENTRY.validate_python(data)
     except ValidationError as exc:

@@ -30,7 +30,8 @@ from radar_ekf.scenario.study_loading import load_study
 from tests.conftest import ROOT
 from tests.contract import CHAOTIC_MARGIN, FLOAT_ORDER, WRITTEN_DIGITS, relative_moves
 
-STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2")
+STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2", "s2-random-turn-imm-cv-lr",
+           "s2-random-turn-imm-cv-ct-cv", "flights-imm-cv-lr", "flights-imm-cv-ct-cv")
 FIRST_TRIALS = 12  # past the 10 random start-up trials: TPE's own proposals begin
 PRUNED_TRIALS = 4  # and the first pruned ones (pruning starts once 10 trials are complete)
 # two values each rounded to 7 significant digits: 1e-6 relative is one unit of the 7th digit

@@ -100,7 +100,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
     mixed_x, mixed_P, log_likelihood = np.zeros((models, n_x)), np.zeros((models, n_x, n_x)), np.zeros(models)
     zero_cv = np.zeros(DIM_X)
     no_decay = np.ones(models)  # the picture's CT models are random walks (TurnModel: tau inf)
-    free = np.full(models, np.nan)  # ... that estimate omega
+    rates_free = np.full(models, np.nan)  # ... that estimate omega
     xs = np.empty((max_tracks, n_x))
     Ps = np.empty((max_tracks, n_x, n_x))
     ident = np.empty(max_tracks, dtype=np.int64)
@@ -146,7 +146,7 @@ def track_run(t: FloatArray, scans: FloatArray, counts: np.ndarray, observer: Fl
             for i in range(live):
                 if models > 0:  # mixing and the models' predictions; the combined prior
                     mix_and_predict_into(mxs[i], mPs[i], mus[i], transition, Qs, turn_models, dt, shift, predicted,
-                                         weights, mixed_x, mixed_P, F, tmp, no_decay, free)  # fmt: skip
+                                         weights, mixed_x, mixed_P, F, tmp, no_decay, rates_free)  # fmt: skip
                     for j in range(models):
                         mus[i, j] = predicted[j]
                     mix_into(mxs[i], mPs[i], mus[i], xs[i], Ps[i])

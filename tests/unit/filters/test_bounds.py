@@ -167,8 +167,8 @@ def test_an_imm_of_cv_and_left_and_right_fixed_turns_agrees_on_both_engines() ->
 def test_a_fixed_turn_model_is_the_ct_model_held_at_its_rate() -> None:
     """The 6-state fixed-rate prediction is the CT model's at omega = rate with omega's variance 0:
     the same x and the same 6 x 6 block of F P F^T (to rounding: 1e-12 relative)."""
-    from radar_ekf.filters.reference.ekf import make_ekf, set_transition
     from radar_ekf.filters.models import measurement_noise
+    from radar_ekf.filters.reference.ekf import make_ekf, set_transition
 
     rng = np.random.default_rng(5)
     P = random_covariance(rng, 6)
