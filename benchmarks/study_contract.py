@@ -13,6 +13,12 @@ tests/integration/test_committed_studies.py allows three times that move, as it 
 results/chaotic.csv's values.
 
     python benchmarks/study_contract.py [--write-chaotic]     # about 15 minutes on 2 cores
+    python benchmarks/study_contract.py --checked --study NAME ... [--write-chaotic]
+
+``--checked``: only the trials tests/integration/test_committed_studies.py filters again (its
+first FIRST_TRIALS and first PRUNED_TRIALS pruned ones), a twelfth of the time; the chaotic
+list written then covers those trials, the only ones the test reads it for. ``--study``: these
+studies only (default: every committed one).
 """
 
 from __future__ import annotations
@@ -33,9 +39,10 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from numerical_contract import SETTINGS  # noqa: E402
 
 from tests.contract import WRITTEN_DIGITS, relative_moves  # noqa: E402
-from tests.integration.test_committed_studies import settings_of  # noqa: E402
+from tests.integration.test_committed_studies import FIRST_TRIALS, PRUNED_TRIALS, STUDIES, settings_of  # noqa: E402
 
-STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2")
+CHECKED_ONLY = "RADAR_EKF_CHECKED_TRIALS"  # set for the --evaluate child: the test's trials only
+CHOSEN = "RADAR_EKF_STUDIES"  # comma-separated studies for the child
 ONE_WRITTEN_UNIT = 2 * WRITTEN_DIGITS
 
 
@@ -46,9 +53,12 @@ def evaluate(out: Path) -> None:
     from radar_ekf.scenario.study_loading import load_study
 
     rows = []
-    for name in STUDIES:
+    for name in chosen():
         study, scenario, entry = load_study(ROOT / "studies" / f"{name}.yaml", default_filters)
         trials = pd.read_csv(ROOT / "results" / name / "trials.csv")
+        if os.environ.get(CHECKED_ONLY):
+            pruned = trials.index[trials["state"] == "PRUNED"][:PRUNED_TRIALS]
+            trials = trials.loc[sorted({*trials.index[:FIRST_TRIALS], *pruned})]
         for _, row in trials.iterrows():
             task = TrialTask(scenario, entry, settings_of(row, study.space), study.objectives, study.runs, {})
             steps = evaluate_trial(task).steps
@@ -56,11 +66,17 @@ def evaluate(out: Path) -> None:
     pd.DataFrame(rows).to_csv(out, index=False)
 
 
+def chosen() -> tuple[str, ...]:
+    names = os.environ.get(CHOSEN, "")
+    return tuple(names.split(",")) if names else STUDIES
+
+
 def moves(fresh: pd.DataFrame) -> pd.DataFrame:
-    """Each trial's relative move from its committed value."""
+    """Each trial's relative move from its committed value (the trials evaluated)."""
     parts = []
-    for name in STUDIES:
+    for name in chosen():
         committed = pd.read_csv(ROOT / "results" / name / "trials.csv")
+        committed = committed[committed["number"].isin(fresh.loc[fresh["study"] == name, "number"])]
         mine = fresh[fresh["study"] == name].set_index("number")["value"].reindex(committed["number"])
         relative = relative_moves(mine.to_numpy(dtype=float), committed["value"].to_numpy(dtype=float))
         parts.append(pd.DataFrame({"study": name, "number": committed["number"], "relative": relative}))
@@ -71,7 +87,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--write-chaotic", action="store_true", help="write results/<study>/chaotic_trials.csv")
     parser.add_argument("--evaluate", type=Path, help=argparse.SUPPRESS)  # one code path, in this process
+    parser.add_argument("--checked", action="store_true", help="only the trials the committed-studies test checks")
+    parser.add_argument("--study", action="append", default=[], choices=STUDIES, help="this study only (repeatable)")
     args = parser.parse_args()
+    if args.checked:
+        os.environ[CHECKED_ONLY] = "1"
+    if args.study:
+        os.environ[CHOSEN] = ",".join(args.study)
     if args.evaluate is not None:
         evaluate(args.evaluate)
         return
@@ -86,10 +108,10 @@ def main() -> None:
             worst = moved.groupby("study")["relative"].max()
             chaotic = moved[moved["relative"] > ONE_WRITTEN_UNIT].groupby("study").size()
             print(f"{label}: largest move " + ", ".join(f"{s} {worst[s]:.2g} ({chaotic.get(s, 0)} trials past one "
-                                                         "written unit)" for s in STUDIES), flush=True)  # fmt: skip
+                                                         "written unit)" for s in chosen()), flush=True)  # fmt: skip
     table = pd.concat(seen, ignore_index=True)
     if args.write_chaotic:
-        for name in STUDIES:
+        for name in chosen():
             mine = table[(table["study"] == name) & (table["relative"] > ONE_WRITTEN_UNIT)]
             listed = mine.groupby("number")["relative"].max().rename("largest_relative_move").reset_index()
             listed.to_csv(ROOT / "results" / name / "chaotic_trials.csv", index=False, float_format="%.3g")

@@ -219,9 +219,12 @@ def constrain_estimate(x: FloatArray, P: FloatArray, max_speed: float, max_turn_
     so the states correlated with a bounded one (the position, after a turn) move with it. The
     turn rate's row is linear (e_omega, b = +-max); the speed's is linearised at the estimate
     (v / |v|, b = max_speed; Simon sec. 4), so the projection is repeated from where it left
-    (Newton's iteration on the speed, until it is within :data:`PROJECTION_TOLERANCE` of its
-    bound or :data:`PROJECTION_PASSES` are made), a bound once active (or crossed by a pass)
-    held as an equality from then on. Both bounds
+    (until the speed is within :data:`PROJECTION_TOLERANCE` of its bound, relative, or
+    :data:`PROJECTION_PASSES` are made), a bound once violated held as an equality from then on.
+    The result lies on the bounds violated; it is the most probable state on them, not always
+    the most probable one that satisfies both: a bound that the other's projection alone would
+    have brought inside is still held at its value (no multiplier's sign is checked), and the
+    repeated linearisation steps from each iterate, not from the update's estimate. Both bounds
     are projected together (a 2 x 2 system) because one alone moves the other's state through P.
     P is left as it is: the projected estimate's error covariance is no larger than the
     unconstrained one (Simon sec. 2.3), so keeping P is the conservative choice, and it keeps P

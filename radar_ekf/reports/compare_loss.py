@@ -28,6 +28,9 @@ def track_loss_lines(result: CompareResult, table: pd.DataFrame, names: list[str
     sigmas = radar_sigmas(radar)
     loss = result.scenario.track_loss
     bound = "clutter" if clutter is not None else "truth"
+    # a drawn target's bound is each run's own: pooled over every run it is no yardstick for the
+    # held runs alone, which may be the easier ones (compare.csv keeps the ratio)
+    drawn = result.scenario.is_random
     phases = [p for p in PHASE_NAMES if not math.isnan(figure(table, names[0], "position_rmse", p))]
     lines = ["", "## Track loss and divergence", ""]
     if clutter is not None:
@@ -52,8 +55,9 @@ def track_loss_lines(result: CompareResult, table: pd.DataFrame, names: list[str
         "have come back: a lag, not a wrong target). Without clutter only the scans at which the target was "
         "detected count towards a loss: a scan holds the target's detection or nothing, so a coverage hole is "
         "coasted, not lost. The held runs are the runs never lost; their RMSE pools them alone, and its ratio is to "
-        "the bound pooled over every run (for a drawn target the held runs may be the easier ones). Each filter "
-        f"filtered {result.runs} runs.",
+        "the bound pooled over every run"
+        + (" (not shown: this target is drawn per run, and the held runs may be the easier ones)" if drawn else "")
+        + f". Each filter filtered {result.runs} runs.",
         "",
         "| Filter | association | runs lost (regained) | runs diverged | lost at, s (p10 / median / p90) | "
         + f"position RMSE of the held runs {' / '.join(phases)} | velocity RMSE of the held runs {' / '.join(phases)} "
@@ -72,11 +76,14 @@ def track_loss_lines(result: CompareResult, table: pd.DataFrame, names: list[str
         ]
         ratios = [
             " / ".join(f"{figure(table, n, f'{q}_rmse_held_over_bound', p, bound):.2f}" for p in phases)
+            if not drawn
+            else "–"
             for q in ("position", "velocity")
         ]
         lost = fmt_pct(figure(table, n, "track_lost", "all", statistic="fraction"))
         lost += f" ({fmt_pct(figure(table, n, 'track_lost_regained', 'all', statistic='fraction'))})"
-        diverged = int(figure(table, n, "envelope_exits", "all", statistic="count"))
+        exits = figure(table, n, "envelope_exits", "all", statistic="count")
+        diverged = "–" if math.isnan(exits) else str(int(exits))
         lines.append(
             f"| `{n}` | {how} | {lost} | {diverged} | {when} | {held[0]} m | {held[1]} m/s | {ratios[0]} | "
             f"{ratios[1]} |".replace("nan", "–")

@@ -90,7 +90,7 @@ def _filter_one_run(
     fading-memory sum ``D = rho D + eps`` (detector.FadingMemoryChi2Detector), decided once
     ``window`` values are in; otherwise the sliding window of the last ``window`` values.
     ``n_x`` = 7: the CT model (x0 and P0 hold its seven states); the track holds the first six.
-    ``motion`` = [sigma_omega, tau, max |omega|, max |v|] (filters.base.TurnModel, FilterSetup):
+    ``motion`` = [sigma_omega, tau, max |omega|, max |v|, ...] (marshal.motion_inputs; TurnModel, FilterSetup):
     the turn rate's noise and relaxation, and the bounds every updated estimate is projected
     onto (steps.constrain_estimate).
     ``association`` = [method, gamma, P_G, P_D, lambda] (filters.base.AssociationSettings; method

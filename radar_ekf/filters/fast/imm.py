@@ -90,8 +90,8 @@ def _imm_one_run(
     ``clutter``, ``clutter_count``: as the EKF kernel's; the scan is gated against the combined
     prior, and nearest neighbour updates every model with the nearest validated detection, the
     PDAF each model with the validated set, its likelihood ``b_j`` the mode likelihood
-    (reference.imm.run_filterpy_imm). ``motion`` (M, 4): each model's [sigma_omega, tau,
-    max |omega|, max |v|] (marshal.motion_inputs); every model's updated estimate is projected
+    (reference.imm.run_filterpy_imm). ``motion`` (M, 5): each model's [sigma_omega, tau,
+    max |omega|, max |v|, fixed omega] (marshal.motion_inputs); every model's updated estimate is projected
     onto its bounds (steps.constrain_estimate)."""
     n_x, n_z = len(state_marker), DIM_Z  # n_x: a compile-time constant (marshal.size_marker)
     models = sigma_ws.size

@@ -125,5 +125,6 @@ def motion_inputs(turn: TurnModel | None, max_speed: float) -> FloatArray:
     estimates omega has NaN for the fixed one."""
     if turn is None:
         return np.array([0.0, np.inf, np.inf, max_speed, 0.0], dtype=np.float64)
-    fixed = np.nan if turn.fixed_rate is None else turn.fixed_rate
-    return np.array([turn.turn_rate_noise, turn.time_constant, turn.max_turn_rate, max_speed, fixed], dtype=np.float64)
+    if turn.fixed_rate is not None:  # omega held at its rate, as the reference's 6 states: no noise, relaxation, bound
+        return np.array([0.0, np.inf, np.inf, max_speed, turn.fixed_rate], dtype=np.float64)
+    return np.array([turn.turn_rate_noise, turn.time_constant, turn.max_turn_rate, max_speed, np.nan], dtype=np.float64)
