@@ -115,9 +115,7 @@ class FilterAccumulator:
     t: FloatArray
     t0: float
     tolerances: dict[str, float]
-    # R's standard deviations (m, rad, rad) and the loss definition; None where no report reads
-    # track loss (run, and a sweep without clutter: its distances cost more than a CV kernel's
-    # pass over the chunk)
+    # R's sigmas and the loss rule; None where no report reads loss (its distances cost a CV pass)
     loss: tuple[FloatArray, TrackLoss] | None
     bound_names: tuple[str, ...] = ()
     envelope: TrackLoss | None = None  # the divergence envelope (envelope.py); None: never failed for it
@@ -133,9 +131,8 @@ class FilterAccumulator:
         cls, scenario: Scenario, resolved: ResolvedFilter, t: FloatArray, bound_names: tuple[str, ...] = (),
         measure_loss: bool | None = None,
     ) -> FilterAccumulator:  # fmt: skip
-        """Phases start at the earliest time any run's filter can start, whatever the chunk holds.
-        ``measure_loss``: whether track loss is measured (None: in clutter, as a sweep reports
-        it; compare measures it in every scenario). The envelope always applies."""
+        """Phases start at the earliest time any run's filter can start, whatever the chunk holds;
+        track loss measured if ``measure_loss`` (None: in clutter); the envelope always applies."""
         measure = scenario.radar.clutter is not None if measure_loss is None else measure_loss
         loss = (np.array(radar_sigmas(scenario.radar)), scenario.track_loss) if measure else None
         return cls(resolved, t, earliest_start(t, scenario.filter.init), tolerances_of(scenario), loss, bound_names,
@@ -151,8 +148,7 @@ class FilterAccumulator:
 
     def add(self, batch: BatchSimulation, truth: dict[str, FloatArray], track: BatchTrack, chunk: ChunkFacts) -> None:
         """Reduce one chunk's track (``truth``: the chunk's true course, speed, elevation;
-        ``chunk``: its runs' phases and bounds). A run whose estimate leaves the envelope is
-        failed there first (envelope.py), in ``track`` itself: nothing after it is scored."""
+        ``chunk``: its runs' phases and bounds), its runs out of the envelope failed first (envelope.py)."""
         if self.envelope is not None:
             fail_outside_envelope(track, self.envelope.max_speed_mps, self.envelope.max_range_m)
         errors = parameter_errors(target_parameters(track.x), truth)
@@ -170,8 +166,7 @@ class FilterAccumulator:
         self.parts["peak"].append(peak_position_errors(self.t, squared["position"], runs))
         self.parts["maneuvers"].append(maneuver_array(runs))
         self.parts["run_phases"].append(run_phase_sums(valid, squared, chunk.phases))
-        # without clutter only the detected scans count (track_loss.track_losses)
-        detected = np.isfinite(batch.z[..., 0]) if batch.clutter is None else None
+        detected = np.isfinite(batch.z[..., 0]) if batch.clutter is None else None  # no clutter: detected scans
         lost_at, regained = track_losses(track.x, batch.filter_truth, track.failed_at, self.loss, detected)
         self.parts["lost_at"].append(lost_at)
         self.parts["regained"].append(regained)
@@ -300,8 +295,8 @@ def stream_runs(
     reference engine's runs go (filter_runs.run_filter). ``extra = (passes, hook)``: ``hook``
     sees each chunk after the filters (the detector trade-off of compare), counted as
     ``passes`` filter passes in ``progress(done, total, now)``; ``bounds`` gathers each chunk's
-    bounds, and each filter's errors are pooled against its ``truth`` bound per phase;
-    ``measure_loss``: as :meth:`FilterAccumulator.for_scenario`'s."""
+    bounds, and each filter's errors are pooled against its ``truth`` bound per phase (loss: as
+    :meth:`FilterAccumulator.for_scenario`)."""
     t = jittered_times(scenario)
     size = default_chunk_runs(t.size, scenario) if chunk_runs is None else chunk_runs
     bound_names = tuple(n for n in bounds.names if n != "cv") if bounds is not None else ()

@@ -39,7 +39,8 @@ def test_compare_in_clutter_reports_track_loss_and_the_clutter_bound(tmp_path: P
     ratios = table[(table["quantity"] == "position_rmse_over_bound") & (table["parameter"] == "clutter")]
     assert len(ratios) == 7 * 3
     text = (out / "compare.md").read_text()
-    assert "## In clutter" in text and "PDA gate 0.9999" in text and "the target's own detection" in text
+    assert "## Track loss and divergence" in text and "In clutter: every scan holds" in text
+    assert "PDA gate 0.9999" in text and "the target's own detection" in text
     assert (out / "track_loss.png").stat().st_size > 10_000
 
 

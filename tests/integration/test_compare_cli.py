@@ -50,12 +50,14 @@ FILES = {
     "imm_modes.png",
     "detection_delay.png",
     "tradeoff.png",
+    "track_loss.png",
 }
 SECTIONS = [
     "## Filters",
     "## Convergence times",
     "## Accuracy and consistency",
     "## Manoeuvre decisions",
+    "## Track loss and divergence",
     "## Cost",
     "## Detector trade-off",
     "## Conclusion",
@@ -132,9 +134,9 @@ def full_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, R
 def test_compare_writes_the_contract(full_run: tuple[Path, Result]) -> None:
     out, result = full_run
     names = yaml_filter_names(S2_COMPARE)
-    assert len(names) == 9
+    assert len(names) == 10
     first = result.stdout.splitlines()[0]
-    assert first.startswith(f"s2-compare: 9 filters x {RUNS} runs in "), first
+    assert first.startswith(f"s2-compare: 10 filters x {RUNS} runs in "), first
     assert f"wrote {out / 'compare.md'} and {out / 'compare.csv'}" in first, first
     for name in names:
         assert f"  {name} " in result.stdout, name
@@ -154,6 +156,7 @@ def test_compare_writes_the_contract(full_run: tuple[Path, Result]) -> None:
         "ukf": "ukf",
         "ekf-ct": "ekf",
         "imm-cv-ct": "imm",
+        "imm-cv-lr-tuned": "imm",
     }
     for name in names:
         mine = table[table["filter"] == name]
@@ -200,7 +203,7 @@ def test_compare_writes_the_contract(full_run: tuple[Path, Result]) -> None:
     assert set(tradeoff["detector"]) == {"chi2_window", "fading_memory"}
 
     modes = pd.read_csv(out / "imm_modes.csv")
-    assert set(modes["filter"]) == {"imm", "imm-turn", "imm-cv-ct"}
+    assert set(modes["filter"]) == {"imm", "imm-turn", "imm-cv-ct", "imm-cv-lr-tuned"}
     total = modes.dropna(subset=["mean"]).groupby(["filter", "t"])["mean"].sum()
     assert np.allclose(total.to_numpy(), 1.0, atol=1e-5), "mode probabilities sum to 1 at every step"
 
@@ -403,7 +406,7 @@ BAD_FILES = [
     ("rho_out_of_range", "filters[1]", ["rho", "expected <= 0.99, got 1.2"]),
     ("turn_noise_on_cv_ekf", "filters[0].turn_rate_noise_dps2", ["only used with motion ct", "cv"]),
     ("motion_on_ukf", "filters[0].motion", ["unknown key for kind ukf", "sigma_points"]),
-    ("imm_model_unknown_motion", "filters[0].models[1].motion", ["expected 'cv' or 'ct', got 'singer'"]),
+    ("imm_model_unknown_motion", "filters[0].models[1].motion", ["expected 'cv', 'ct' or 'fixed_turn', got 'singer'"]),
     ("ct_turn_noise_negative", "filters[0].turn_rate_noise_dps2", ["expected > 0, got -0.3"]),
 ]
 
@@ -449,7 +452,7 @@ BAD_SETS = [
     ("filters[0].q_factor=5", "filters[0].q_factor", ["fixed"]),
     ("filters[2].rho=1.5", "filters[2]", ["rho", "expected <= 0.99, got 1.5"]),
     ("filters[0].colour=red", "--set filters[0].colour", ["unknown key"]),
-    ("filters[9].kind=ekf", "--set filters[9].kind", ["no list item [9]", "has 9"]),
+    ("filters[10].kind=ekf", "--set filters[10].kind", ["no list item [10]", "has 10"]),
 ]
 
 
@@ -550,7 +553,7 @@ def straight_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Pat
 def test_manoeuvre_free_scenario(straight_run: tuple[Path, Result]) -> None:
     out, result = straight_run
     names = yaml_filter_names(S2_COMPARE)
-    assert result.stdout.startswith("s2-compare: 9 filters x 3 runs in ")
+    assert result.stdout.startswith("s2-compare: 10 filters x 3 runs in ")
     assert "pos RMSE settled" in result.stdout
     files = {p.name for p in out.iterdir()}
     assert {"compare.csv", "compare.md", "compare_steps.csv", "compare.json", "imm_modes.csv"} <= files
@@ -572,7 +575,8 @@ def test_manoeuvre_free_scenario(straight_run: tuple[Path, Result]) -> None:
     alarms = table[table["quantity"] == "false_alarm_rate"]
     assert list(alarms["filter"]) == [n for n in names if n != "ekf-fixed"]
     assert alarms["value"].notna().all()
-    assert np.isfinite(table["value"][table["quantity"] != "convergence_time"]).all()
+    # a convergence time can be "never", and a loss time has no value where no run is lost
+    assert np.isfinite(table["value"][~table["quantity"].isin(["convergence_time", "track_loss_time"])]).all()
 
     md = (out / "compare.md").read_text(encoding="utf-8")
     for section in SECTIONS:
