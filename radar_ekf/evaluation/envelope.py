@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from radar_ekf.evaluation.phases import SETTLE_STEPS
 from radar_ekf.filters.base import FAILED_ENVELOPE, BatchTrack
 from radar_ekf.geometry import FloatArray
 
@@ -23,11 +24,14 @@ NEVER = -1
 def envelope_exits(x: FloatArray, max_speed: float, max_range: float) -> np.ndarray:
     """Each run's first sample (N,) at which the estimate ``x`` (N, T, 6: velocity, then the
     position relative to the radar) has ``|v| > max_speed`` or ``|R| > max_range``; NEVER if none.
-    NaN rows (no estimate yet, or after a failure) are never outside."""
+    NaN rows (no estimate yet, or after a failure) are never outside, nor are a run's first
+    SETTLE_STEPS estimates: a two-point start from noisy or close-spaced detections can be
+    faster than any aircraft while its covariance says so (the reports' RMSE starts there too)."""
     with np.errstate(invalid="ignore"):
         outside = (np.einsum("ntk,ntk->nt", x[..., :3], x[..., :3]) > max_speed * max_speed) | (
             np.einsum("ntk,ntk->nt", x[..., 3:6], x[..., 3:6]) > max_range * max_range
         )
+    outside &= np.cumsum(np.isfinite(x[..., 0]), axis=1) > SETTLE_STEPS
     first = np.argmax(outside, axis=1)
     return np.where(outside.any(axis=1), first, NEVER).astype(np.int64)
 

@@ -38,8 +38,10 @@ def test_a_failing_run_does_not_take_the_batch_down() -> None:
     stops with that reason in both engines, the other runs and filters go on. Where cond(P)
     exceeds 1/eps = 4.5e15 round-off decides the exact step, so the engines may stop a few
     samples apart (51 and 53 here); anything else must agree."""
+    # the envelope opened as wide as a file may (evaluation/envelope.py)
     scenario = load_scenario(SCENARIOS / "s2.yaml", ["detector.q_factor=1e6", "filter.sigma_w_mps2=1e4",
-                                                      "radar.sigma_range_m=1e-3"])  # fmt: skip
+                                                      "radar.sigma_range_m=1e-3", "track_loss.max_speed_mps=1e6",
+                                                      "track_loss.max_range_m=1e9"])  # fmt: skip
     fast = run_monte_carlo(scenario, 4, "fast")
     reference = run_monte_carlo(scenario, 4, "filterpy")
     for name in fast.filters:
@@ -50,10 +52,11 @@ def test_a_failing_run_does_not_take_the_batch_down() -> None:
         assert np.isnan(
             fast.filters[name].convergence[("after_maneuver", "solution")][fast.filters[name].diverged]
         ).all()
-    assert fast.filters[ADAPTIVE].diverged.sum() == 1 and not fast.filters[FIXED].diverged.any()
-    assert fast.filters[ADAPTIVE].failure_names()[fast.filters[ADAPTIVE].diverged][0] == (
-        "covariance not positive definite"
-    )
+    # run 1's estimate passes even the widest envelope (1e6 m/s, 1e9 m) a few samples before its P
+    # would stop being positive definite: both filters stop there, on both engines, and only it
+    for name in (ADAPTIVE, FIXED):
+        assert list(fast.filters[name].diverged) == [False, True, False, False]
+        assert fast.filters[name].failure_names()[1].startswith("the estimate left the physical envelope")
 
 
 def test_cli_reports_a_failed_filter_and_still_writes(tmp_path: Path) -> None:

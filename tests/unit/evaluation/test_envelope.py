@@ -10,7 +10,7 @@ from radar_ekf.filters.base import FAILED_ENVELOPE, FAILED_NOT_PD, BatchTrack
 from radar_ekf.scenario.clutter import TrackLoss
 
 
-def straight_track(runs: int = 3, steps: int = 10) -> BatchTrack:
+def straight_track(runs: int = 3, steps: int = 30) -> BatchTrack:
     track = BatchTrack.empty(runs, steps, 30.0, runs)
     track.x[:] = [200.0, 0.0, 0.0, 5e4, 0.0, 1e3]
     track.x[:, 0] = np.nan  # before the filter starts
@@ -23,14 +23,16 @@ def straight_track(runs: int = 3, steps: int = 10) -> BatchTrack:
 
 def test_a_run_is_failed_where_it_first_leaves_the_envelope_and_nothing_after_is_kept() -> None:
     track = straight_track()
-    track.x[0, 4, 0] = 2000.0  # run 0: too fast at sample 4
-    track.x[1, 6, 3] = 2e6  # run 1: too far at sample 6
-    track.x[1, 8, 0] = 5000.0  # and too fast later: the first exit counts
-    assert list(envelope_exits(track.x, 1000.0, 1e6)) == [4, 6, NEVER]
+    track.x[0, 24, 0] = 2000.0  # run 0: too fast at sample 24
+    track.x[1, 26, 3] = 2e6  # run 1: too far at sample 26
+    track.x[1, 28, 0] = 5000.0  # and too fast later: the first exit counts
+    track.x[2, 5, 0] = 9000.0  # run 2: too fast among its first 20 estimates only: settling
+    assert list(envelope_exits(track.x, 1000.0, 1e6)) == [24, 26, NEVER]
+    track.x[2, 5, 0] = 200.0
     assert fail_outside_envelope(track, 1000.0, 1e6) == 2
-    assert list(track.failed_at) == [4, 6, -1]
+    assert list(track.failed_at) == [24, 26, -1]
     assert list(track.reasons) == [FAILED_ENVELOPE, FAILED_ENVELOPE, 0]
-    for n, k in ((0, 4), (1, 6)):
+    for n, k in ((0, 24), (1, 26)):
         assert np.isnan(track.x[n, k:]).all() and np.isfinite(track.x[n, 1:k]).all()
         assert np.isnan(track.nees[n, k:]).all() and np.isnan(track.P[n, k:]).all()
         assert not track.maneuver[n, k:].any() and track.maneuver[n, 1:k].all()
@@ -41,9 +43,9 @@ def test_an_earlier_failure_of_the_filter_is_kept() -> None:
     track = straight_track()
     track.failed_at[0], track.reasons[0] = 2, FAILED_NOT_PD
     track.x[0, 2:] = np.nan
-    track.x[2, 5, 1] = 3000.0
+    track.x[2, 25, 1] = 3000.0
     assert fail_outside_envelope(track, 1000.0, 1e6) == 1
-    assert list(track.failed_at) == [2, -1, 5] and track.reasons[0] == FAILED_NOT_PD
+    assert list(track.failed_at) == [2, -1, 25] and track.reasons[0] == FAILED_NOT_PD
 
 
 def test_without_clutter_a_coasted_hole_is_not_a_loss() -> None:
