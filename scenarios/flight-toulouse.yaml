@@ -40,17 +40,21 @@ convergence:
 
 # The trackers compared on the flight (radar-ekf compare), with the sample time of 5 s in mind:
 # a manoeuvre level of 3 m/s^2 (a rate-one turn at 70 m/s pulls 3.7 m/s^2 sideways).
+# Each tracker's speed is held to 350 m/s (max_speed_mps: faster than any bundled aircraft flies,
+# an airliner's ground speed in a jet stream included; docs/model.md, "Bounds on the estimate").
 filters:
-  - {name: ekf-fixed, kind: ekf, q_policy: fixed}
-  - {name: ekf-chi2, kind: ekf, q_policy: chi2_window}
-  - {name: ekf-fading, kind: ekf, q_policy: fading_memory, rho: 0.8}
+  - {name: ekf-fixed, kind: ekf, q_policy: fixed, max_speed_mps: 350}
+  - {name: ekf-chi2, kind: ekf, q_policy: chi2_window, max_speed_mps: 350}
+  - {name: ekf-fading, kind: ekf, q_policy: fading_memory, rho: 0.8, max_speed_mps: 350}
   - name: imm
     kind: imm
     models: [{name: quiet, sigma_w_mps2: 0.3}, {name: manoeuvre, sigma_w_mps2: 3}]
     transition: [[0.95, 0.05], [0.1, 0.9]]
     initial_probabilities: [0.9, 0.1]
-  - {name: ukf, kind: ukf, q_policy: chi2_window}
-  - {name: ekf-ct, kind: ekf, motion: ct, q_policy: chi2_window, sigma_w_mps2: 1, turn_rate_noise_dps2: 0.3}
+    max_speed_mps: 350
+  - {name: ukf, kind: ukf, q_policy: chi2_window, max_speed_mps: 350}
+  - {name: ekf-ct, kind: ekf, motion: ct, q_policy: chi2_window, sigma_w_mps2: 1, turn_rate_noise_dps2: 0.3,
+     max_speed_mps: 350}
   - name: imm-cv-ct
     kind: imm
     models:
@@ -58,6 +62,7 @@ filters:
       - {name: ct, motion: ct, sigma_w_mps2: 1, turn_rate_noise_dps2: 0.3}
     transition: [[0.95, 0.05], [0.1, 0.9]]
     initial_probabilities: [0.9, 0.1]
+    max_speed_mps: 350
 
 compare:
   runs: 50
