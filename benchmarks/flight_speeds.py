@@ -1,6 +1,9 @@
 """How far each tracker's speed estimate runs off on recorded flights: per tracker of a scenario's
 ``filters:``, the runs whose speed estimate exceeds twice the aircraft's own greatest speed in
-that run at any scan (issue 34's target), the largest such ratio, and the runs failed.
+that run at any scan (issue 34's target), the largest such ratio, the runs failed, and where each
+excursion begins: within a track's first SETTLE_SCANS estimates (the two-point start), at the
+re-acquisition after a coverage gap (a gap of at least GAP_SCANS scans between the last few
+detections before it), or elsewhere.
 
     python benchmarks/flight_speeds.py [SCENARIO] [--runs N]   # default flights-compare, 200 runs: ~10 s
 
@@ -24,6 +27,30 @@ from radar_ekf.experiments.filter_choice import resolved_filters  # noqa: E402
 from radar_ekf.experiments.filter_runs import run_filter  # noqa: E402
 from radar_ekf.experiments.simulation import simulate_batch  # noqa: E402
 
+SETTLE_SCANS = 20  # a two-point start's estimates (evaluation/envelope.py's SETTLE_STEPS)
+GAP_SCANS = 3  # scans between two detections that make a coverage gap
+RECENT = 4  # the detections before the excursion searched for a gap
+
+
+def excursion_causes(ratio: np.ndarray, detected: np.ndarray) -> tuple[int, int, int, list[int]]:
+    """Of the runs whose ``ratio`` (N, T) passes 2: how many first pass it at the start, after a
+    gap (and the longest such gaps, in scans) or elsewhere."""
+    start = after_gap = elsewhere = 0
+    gaps: list[int] = []
+    for n in np.flatnonzero(np.nanmax(ratio, axis=1) > 2.0):
+        k = int(np.argmax(ratio[n] > 2.0))
+        scans = np.flatnonzero(detected[n, : k + 1])
+        if k - scans[0] < SETTLE_SCANS:
+            start += 1
+            continue
+        longest = int(np.diff(scans[-RECENT:]).max()) if scans.size > 1 else 0
+        if longest >= GAP_SCANS:
+            after_gap += 1
+            gaps.append(longest)
+        else:
+            elsewhere += 1
+    return start, after_gap, elsewhere, sorted(gaps)
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -34,14 +61,21 @@ def main() -> None:
     batch = simulate_batch(scenario, range(args.runs))
     own = np.nanmax(np.linalg.norm(batch.filter_truth[..., :3], axis=2), axis=1)  # each run's greatest speed
     print(f"{scenario.name}, {args.runs} runs: runs whose speed estimate passes 2 x the aircraft's greatest speed")
-    print("| tracker | runs past 2 x | largest ratio | runs failed |")
-    print("|---|---:|---:|---:|")
+    print(
+        "| tracker | runs past 2 x | largest ratio | runs failed | at the start | after a gap | elsewhere | "
+        "the gaps, scans |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---|")  # fmt: skip
+    detected = np.isfinite(batch.z).all(axis=-1)
     for resolved in resolved_filters(scenario):
         _, track, _ = run_filter(scenario, batch, resolved)
         speed = np.nanmax(np.linalg.norm(track.x[..., :3], axis=2), axis=1)
         ratio = speed / own
+        per_scan = np.linalg.norm(track.x[..., :3], axis=2) / own[:, None]
+        start, after_gap, elsewhere, gaps = excursion_causes(per_scan, detected)
         print(f"| `{resolved.name}` | {int(np.sum(ratio > 2.0))} | {np.nanmax(ratio):.3g} | "
-              f"{int(np.sum(track.failed_at >= 0))} |")  # fmt: skip
+              f"{int(np.sum(track.failed_at >= 0))} | {start} | {after_gap} | {elsewhere} | "
+              f"{', '.join(map(str, gaps))} |")  # fmt: skip
 
 
 if __name__ == "__main__":
