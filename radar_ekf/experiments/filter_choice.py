@@ -76,6 +76,8 @@ class ResolvedFilter:
     factory: typing.Any = None  # a plugin factory handed to the API directly (extra_filters)
     association: AssociationSettings | None = None  # picks from the scan; None: given the target's detection
     max_speed: float = math.inf  # the |v| bound of every updated estimate (m/s)
+    restart_after: float = math.inf  # a detection this long after the last update restarts the track (s)
+    max_climb_rate: float = math.inf  # the |vz| bound of every updated estimate (m/s)
 
     @property
     def decides(self) -> bool:
@@ -110,7 +112,9 @@ class ResolvedFilter:
 
 
     def _speed_bound(self) -> str:
-        return f", |v| <= {self.max_speed:g} m/s" if math.isfinite(self.max_speed) else ""
+        text = f", |v| <= {self.max_speed:g} m/s" if math.isfinite(self.max_speed) else ""
+        text += f", |vz| <= {self.max_climb_rate:g} m/s" if math.isfinite(self.max_climb_rate) else ""
+        return text + (f", restarted after {self.restart_after:g} s gaps" if math.isfinite(self.restart_after) else "")
 
 
 def describe_motion(sigma_w: float, turn: TurnModel | None) -> str:
@@ -216,6 +220,8 @@ def resolve_filter(scenario: Scenario, entry: FilterEntry) -> ResolvedFilter:
             model_names=tuple(m.name for m in entry.models),
             association=association_settings(scenario, entry.association),
             max_speed=speed_bound(entry),
+            restart_after=restart_gap(entry),
+            max_climb_rate=climb_bound(entry),
         )
     alpha = det.alpha if entry.alpha is None else entry.alpha
     q_factor = det.q_factor if entry.q_factor is None else entry.q_factor
@@ -233,12 +239,23 @@ def resolve_filter(scenario: Scenario, entry: FilterEntry) -> ResolvedFilter:
     turn = turn_model(entry, entry.motion) if isinstance(entry, EkfFilter) else None
     association = association_settings(scenario, entry.association) if isinstance(entry, EkfFilter) else None
     return ResolvedFilter(entry.name, entry.kind, entry.q_policy, sigma_w, detector, sigma_points=points, turn=turn,
-                          association=association, max_speed=speed_bound(entry))  # fmt: skip
+                          association=association, max_speed=speed_bound(entry),
+                          restart_after=restart_gap(entry), max_climb_rate=climb_bound(entry))  # fmt: skip
 
 
 def speed_bound(entry: SpeedBound) -> float:
     """An entry's ``max_speed_mps``, inf when unset."""
     return math.inf if entry.max_speed_mps is None else float(entry.max_speed_mps)
+
+
+def climb_bound(entry: SpeedBound) -> float:
+    """An entry's ``max_climb_rate_mps``, inf when unset."""
+    return math.inf if entry.max_climb_rate_mps is None else float(entry.max_climb_rate_mps)
+
+
+def restart_gap(entry: SpeedBound) -> float:
+    """An entry's ``restart_after_s``, inf when unset."""
+    return math.inf if entry.restart_after_s is None else float(entry.restart_after_s)
 
 
 def resolved_filters(scenario: Scenario) -> list[ResolvedFilter]:

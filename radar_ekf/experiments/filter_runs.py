@@ -144,7 +144,7 @@ def run_filter(
     setups = filter_setups(
         scenario, batch.t, batch.z, batch.observer_used, resolved.detector.adapt,
         detector=resolved.detector, sigma_w=resolved.sigma_w, turn=resolved.turn, association=resolved.association,
-        max_speed=resolved.max_speed,
+        max_speed=resolved.max_speed, restart_after=resolved.restart_after, max_climb_rate=resolved.max_climb_rate,
     )  # fmt: skip
     engine = engine_for(resolved, engine)
     if engine == "fast" and warm_up:

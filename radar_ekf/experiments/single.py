@@ -27,7 +27,7 @@ from radar_ekf.experiments.simulation import Simulation, realised_scenario, simu
 from radar_ekf.filters.base import AssociationSettings, FilterSetup, FilterTrack, TurnModel
 from radar_ekf.filters.detector import DetectorSettings
 from radar_ekf.filters.initialise import initial_estimates
-from radar_ekf.filters.models import measurement_noise
+from radar_ekf.filters.models import constrain_estimate, measurement_noise
 from radar_ekf.filters.reference.ekf import run_filterpy_ekf
 from radar_ekf.geometry import FloatArray
 from radar_ekf.scenario.schema import Scenario, TrackConfig
@@ -59,13 +59,18 @@ def filter_setups(
     turn: TurnModel | None = None,
     association: AssociationSettings | None = None,
     max_speed: float = math.inf,
+    restart_after: float = math.inf,
+    max_climb_rate: float = math.inf,
 ) -> list[FilterSetup]:
     """The numeric setup of one filter on each run of ``z`` (N, T, 3): initial estimate, R,
     sigma_w, detector (the scenario's unless ``detector`` / ``sigma_w`` are given), the CT
     model's settings ``turn`` (None: constant velocity), its ``association`` in clutter, the
-    bound ``max_speed`` on every updated estimate's speed (m/s). The
+    bounds ``max_speed`` and ``max_climb_rate`` on every updated estimate's speed and climb rate
+    (m/s), the gap ``restart_after`` (s) after which a detection restarts the track. The
     initialisation is computed for all runs at once, from the target's own detections ``z``
-    (a track is started on the target: track initiation in clutter is not modelled)."""
+    (a track is started on the target: track initiation in clutter is not modelled), and held
+    to the speed and climb-rate bounds as an update's estimate is (models.constrain_estimate):
+    a start followed by a gap coasts on it."""
     radar = scenario.radar
     R = measurement_noise(
         radar.sigma_range_m, np.radians(radar.sigma_bearing_deg), np.radians(radar.sigma_elevation_deg)
@@ -74,11 +79,16 @@ def filter_setups(
     detector = detector_settings(scenario, adapt) if detector is None else detector
     sigma_w = scenario.filter.sigma_w_mps2 if sigma_w is None else sigma_w
     observer_sigma = scenario.filter.observer_sigma_m
+    x0 = start.x0
+    if math.isfinite(max_speed) or math.isfinite(max_climb_rate):
+        x0 = start.x0.copy()
+        for n in range(x0.shape[0]):  # a run never started has a NaN x0: outside no bound
+            constrain_estimate(x0[n], start.P0[n], max_speed, math.inf, max_climb_rate)
     return [
         FilterSetup(
             int(start.index[n]),
             float(start.t0[n]),
-            start.x0[n],
+            x0[n],
             start.P0[n],
             R,
             sigma_w,
@@ -87,6 +97,8 @@ def filter_setups(
             turn,
             association,
             max_speed,
+            restart_after,
+            max_climb_rate,
         )
         for n in range(z.shape[0])
     ]

@@ -138,6 +138,9 @@ class FilterSetup:
     turn: TurnModel | None = None  # the CT model's settings; None: constant velocity
     association: AssociationSettings | None = None  # None: the scan's measurement is the target's (z)
     max_speed: float = float("inf")  # |v| bound (m/s) each update's estimate is projected onto
+    # A detection this long (s) after the last update restarts the track (models.restart_estimate).
+    restart_after: float = float("inf")
+    max_climb_rate: float = float("inf")  # |vz| bound (m/s) each update's estimate is projected onto
 
     def max_turn_rate(self) -> float:
         """The CT model's bound on |omega| (rad/s; inf for constant velocity or unbounded)."""

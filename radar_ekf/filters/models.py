@@ -206,9 +206,12 @@ PROJECTION_PASSES = 10  # at most this many Newton steps of the speed bound's li
 PROJECTION_TOLERANCE = 1e-12  # relative: a speed this close to its bound is on it
 
 
-def constrain_estimate(x: FloatArray, P: FloatArray, max_speed: float, max_turn_rate: float) -> int:
-    """Project the estimate ``x`` (in place; 6 or 7 states) onto ``|v| <= max_speed`` and
-    ``|omega| <= max_turn_rate`` where it lies outside; returns how many bounds were active.
+def constrain_estimate(
+    x: FloatArray, P: FloatArray, max_speed: float, max_turn_rate: float, max_climb_rate: float = math.inf
+) -> int:
+    """Project the estimate ``x`` (in place; 6 or 7 states) onto ``|v| <= max_speed``,
+    ``|omega| <= max_turn_rate`` and ``|vz| <= max_climb_rate`` where it lies outside; returns
+    how many bounds were active.
 
     Estimate projection (Simon, "Kalman filtering with state constraints: a survey of linear
     and nonlinear algorithms", IET Control Theory Appl. 4(8), 2010, sec. 2.3, with W = P^-1):
@@ -217,15 +220,19 @@ def constrain_estimate(x: FloatArray, P: FloatArray, max_speed: float, max_turn_
         x_c = x - P D^T (D P D^T)^-1 (D x - b),
 
     so the states correlated with a bounded one (the position, after a turn) move with it. The
-    turn rate's row is linear (e_omega, b = +-max); the speed's is linearised at the estimate
-    (v / |v|, b = max_speed; Simon sec. 4), so the projection is repeated from where it left
-    (until the speed is within :data:`PROJECTION_TOLERANCE` of its bound, relative, or
-    :data:`PROJECTION_PASSES` are made), a bound once violated held as an equality from then on.
-    The result lies on the bounds violated; it is the most probable state on them, not always
-    the most probable one that satisfies both: a bound that the other's projection alone would
-    have brought inside is still held at its value (no multiplier's sign is checked), and the
-    repeated linearisation steps from each iterate, not from the update's estimate. Both bounds
-    are projected together (a 2 x 2 system) because one alone moves the other's state through P.
+    turn rate's and the climb rate's rows are linear (e_omega, e_vz, b = +-max); the speed's is
+    linearised at the estimate (v / |v|, b = max_speed; Simon sec. 4), so the projection is
+    repeated from where it left (until the speed is within :data:`PROJECTION_TOLERANCE` of its
+    bound, relative, or :data:`PROJECTION_PASSES` are made), a bound once violated held as an
+    equality from then on. The linear bounds violated are projected first, and the speed's row
+    joins them only if the speed is still past its bound then: a climb rate clamped from hundreds
+    of m/s brings most of such a speed inside, where holding it at the bound would push the
+    horizontal velocity out to it. The result lies on the bounds held; it is the most probable
+    state on them, not always the most probable one that satisfies all: a bound that another's
+    projection alone would have brought inside is still held at its value (no multiplier's sign
+    is checked once held), and the repeated linearisation steps from each iterate, not from the
+    update's estimate. The active bounds are projected together (a 2 x 2 system for speed and turn rate,
+    3 x 3 with the climb rate) because one alone moves the others' states through P.
     P is left as it is: the projected estimate's error covariance is no larger than the
     unconstrained one (Simon sec. 2.3), so keeping P is the conservative choice, and it keeps P
     positive definite, which ``P - P D^T (D P D^T)^-1 D P`` would not be (singular along D).
@@ -233,25 +240,35 @@ def constrain_estimate(x: FloatArray, P: FloatArray, max_speed: float, max_turn_
     Plain loops over floats: the fast engine compiles this same function (steps.py)."""
     n = x.shape[0]
     turns = n > DIM_X
-    speed_on = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > max_speed * max_speed
     omega_on = turns and abs(x[DIM_X]) > max_turn_rate
-    if not (speed_on or omega_on):
+    climb_on = abs(x[2]) > max_climb_rate
+    # The linear rows first: the speed's joins them (next pass) only if it is still past its bound.
+    speed_on = not (omega_on or climb_on) and x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > max_speed * max_speed
+    if not (speed_on or omega_on or climb_on):
         return 0
     bound = 0.0
     if omega_on:
         bound = max_turn_rate if x[DIM_X] > 0.0 else -max_turn_rate
+    climb = 0.0
+    if climb_on:
+        climb = max_climb_rate if x[2] > 0.0 else -max_climb_rate
+    linear_first = omega_on or climb_on  # this pass projects the linear rows alone
     for _ in range(PROJECTION_PASSES):
         speed = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
-        if not speed_on and speed > max_speed:
+        if not speed_on and not linear_first and speed > max_speed:
             speed_on = True
         if turns and not omega_on and abs(x[DIM_X]) > max_turn_rate:
             omega_on = True
             bound = max_turn_rate if x[DIM_X] > 0.0 else -max_turn_rate
+        if not climb_on and abs(x[2]) > max_climb_rate:
+            climb_on = True
+            climb = max_climb_rate if x[2] > 0.0 else -max_climb_rate
         r_s = speed - max_speed if speed_on else 0.0
         r_o = x[DIM_X] - bound if omega_on else 0.0
-        if abs(r_s) <= PROJECTION_TOLERANCE * max_speed and r_o == 0.0:
+        r_c = x[2] - climb if climb_on else 0.0
+        if abs(r_s) <= PROJECTION_TOLERANCE * max_speed and r_o == 0.0 and r_c == 0.0:
             break  # on the active bounds
-        # rows: s = the speed's (d = v / |v|), o = omega's (e_omega); P d for each
+        # rows: s = the speed's (d = v / |v|), o = omega's (e_omega), c = the climb rate's (e_vz)
         d0, d1, d2 = (x[0] / speed, x[1] / speed, x[2] / speed) if speed > 0.0 else (0.0, 0.0, 0.0)
         a_ss = 0.0
         for i in range(3):
@@ -259,8 +276,29 @@ def constrain_estimate(x: FloatArray, P: FloatArray, max_speed: float, max_turn_
             a_ss += di * (P[i, 0] * d0 + P[i, 1] * d1 + P[i, 2] * d2)
         a_so = (P[DIM_X, 0] * d0 + P[DIM_X, 1] * d1 + P[DIM_X, 2] * d2) if turns else 0.0
         a_oo = P[DIM_X, DIM_X] if turns else 0.0
-        lam_s, lam_o = 0.0, 0.0
-        if speed_on and omega_on:
+        lam_s, lam_o, lam_c = 0.0, 0.0, 0.0
+        if climb_on:
+            # The 3 x 3 system of the speed's, omega's and the climb rate's rows, an inactive row
+            # the identity's (its multiplier 0), solved by cofactors (inline: numba compiles this).
+            a_cc = P[2, 2]
+            a_sc = P[2, 0] * d0 + P[2, 1] * d1 + P[2, 2] * d2
+            a_oc = P[DIM_X, 2] if turns else 0.0
+            if not speed_on:
+                a_ss, a_so, a_sc, r_s = 1.0, 0.0, 0.0, 0.0
+            if not omega_on:
+                a_oo, a_so, a_oc, r_o = 1.0, 0.0, 0.0, 0.0
+            c_ss = a_oo * a_cc - a_oc * a_oc
+            c_so = a_oc * a_sc - a_so * a_cc
+            c_sc = a_so * a_oc - a_oo * a_sc
+            det = a_ss * c_ss + a_so * c_so + a_sc * c_sc
+            if det > 0.0:
+                c_oo = a_ss * a_cc - a_sc * a_sc
+                c_oc = a_so * a_sc - a_ss * a_oc
+                c_cc = a_ss * a_oo - a_so * a_so
+                lam_s = (c_ss * r_s + c_so * r_o + c_sc * r_c) / det
+                lam_o = (c_so * r_s + c_oo * r_o + c_oc * r_c) / det
+                lam_c = (c_sc * r_s + c_oc * r_o + c_cc * r_c) / det
+        elif speed_on and omega_on:
             det = a_ss * a_oo - a_so * a_so
             if det > 0.0:
                 lam_s = (a_oo * r_s - a_so * r_o) / det
@@ -271,6 +309,73 @@ def constrain_estimate(x: FloatArray, P: FloatArray, max_speed: float, max_turn_
             lam_o = r_o / a_oo
         for i in range(n):
             x[i] -= (P[i, 0] * d0 + P[i, 1] * d1 + P[i, 2] * d2) * lam_s + (P[i, DIM_X] * lam_o if turns else 0.0)
+            if climb_on:
+                x[i] -= P[i, 2] * lam_c
         if omega_on:
             x[DIM_X] = bound  # on its bound exactly (the step above leaves rounding)
-    return int(speed_on) + int(omega_on)
+        if climb_on:
+            x[2] = climb
+        linear_first = False
+    return int(speed_on) + int(omega_on) + int(climb_on)
+
+
+def restart_estimate(
+    x: FloatArray,
+    P: FloatArray,
+    z: FloatArray,
+    R: FloatArray,
+    sigma_row: FloatArray,
+    observer_sigma: float,
+    max_speed: float,
+    max_climb_rate: float,
+    turn_rate_variance: float,
+) -> None:
+    """Restart the track at the detection ``z`` (range, bearing, elevation), in place: the
+    one-point initiation of a track whose prediction is no longer trusted (after a coverage gap
+    of ``restart_after_s``; docs/model.md, "Restart after a gap").
+
+    The position is the detection's, ``r = p(z)``, with the covariance ``J R J^T +
+    sigma_o^2 I`` of the linearised polar-to-Cartesian map (Bar-Shalom et al. 2001, sec.
+    10.4.3; R of the row's own sigmas where ``sigma_row`` gives them, NaN = ``R``'s). The
+    velocity keeps its coasted mean (not projected here: within the bounds when the estimate
+    before the gap was, as every updated one and the start are), with the variance ``max_speed^2 / 3``
+    on each axis (``min(max_speed, max_climb_rate)^2 / 3`` on the vertical one), the variance of
+    a component uniform over ``[-max_speed, max_speed]`` (the one-point initiation of Mallick
+    and La Scala, "Comparison of single-point and two-point difference track initiation
+    algorithms using position measurements", Acta Automatica Sinica 34(3), 2008, with the bound
+    as v_max; they take a zero mean, so a coasted velocity far off is believed more here than
+    theirs would be): the next detection's update then differences the two positions, as a
+    two-point start does. The
+    states are uncorrelated; a CT model's turn rate keeps its mean, its variance
+    ``turn_rate_variance`` (its prior's; 0 for a rate held fixed).
+
+    Plain loops over floats: the fast engine compiles this same function (steps.py)."""
+    r, bearing, elevation = z[0], z[1], z[2]
+    sb, cb = math.sin(bearing), math.cos(bearing)
+    se, ce = math.sin(elevation), math.cos(elevation)
+    v_r = sigma_row[0] * sigma_row[0] if np.isfinite(sigma_row[0]) else R[0, 0]
+    v_b = sigma_row[1] * sigma_row[1] if np.isfinite(sigma_row[1]) else R[1, 1]
+    v_e = sigma_row[2] * sigma_row[2] if np.isfinite(sigma_row[2]) else R[2, 2]
+    n = x.shape[0]
+    for i in range(n):
+        for j in range(n):
+            P[i, j] = 0.0
+    horizontal = r * ce
+    x[3], x[4], x[5] = horizontal * sb, horizontal * cb, r * se
+    # J's rows d[Rx, Ry, Rz] / d[R, B, E] (geometry.polar_to_cartesian_jacobian); C = J R J^T.
+    j0 = (ce * sb, horizontal * cb, -r * se * sb)
+    j1 = (ce * cb, -horizontal * sb, -r * se * cb)
+    j2 = (se, 0.0, horizontal)
+    for i in range(3):
+        a = j0 if i == 0 else (j1 if i == 1 else j2)
+        for j in range(i, 3):  # the upper triangle, mirrored: P exactly symmetric
+            b = j0 if j == 0 else (j1 if j == 1 else j2)
+            P[3 + i, 3 + j] = a[0] * v_r * b[0] + a[1] * v_b * b[1] + a[2] * v_e * b[2]
+            P[3 + j, 3 + i] = P[3 + i, 3 + j]
+        P[3 + i, 3 + i] += observer_sigma * observer_sigma
+    for i in range(3):
+        P[i, i] = max_speed * max_speed / 3.0
+    vertical = min(max_speed, max_climb_rate)
+    P[2, 2] = vertical * vertical / 3.0
+    if n > DIM_X:
+        P[DIM_X, DIM_X] = turn_rate_variance

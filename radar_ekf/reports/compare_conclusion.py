@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from radar_ekf.experiments.compare import CompareResult
-from radar_ekf.experiments.filter_choice import engine_for
+from radar_ekf.experiments.filter_choice import ResolvedFilter, engine_for
 from radar_ekf.experiments.scoring import figure
 from radar_ekf.filters.models import DIM_X
 from radar_ekf.reports.common import fmt_num, fmt_pct
@@ -162,6 +162,12 @@ UKF_SAME = 0.01  # RMSEs within 1 %: the UKF and the EKF are the same tracker he
 BELOW_BOUND = 0.8  # a ratio under this is no rounding or sampling error: the bound or the tracker is wrong
 
 
+def _held_or_restarted(resolved: ResolvedFilter) -> bool:
+    """Whether a filter holds its climb rate to a bound or restarts after gaps: information, or a
+    start afresh, that the truth bound does not have."""
+    return math.isfinite(resolved.max_climb_rate) or math.isfinite(resolved.restart_after)
+
+
 def _bound_sentences(result: CompareResult, table: pd.DataFrame) -> list[str]:
     """The tracker closest to the truth bound in each phase, and any that falls well below it."""
     names = list(result.filters)
@@ -178,10 +184,18 @@ def _bound_sentences(result: CompareResult, table: pd.DataFrame) -> list[str]:
     low = [(p, n, v) for p, r in ratios.items() for n, v in r.items() if v < BELOW_BOUND]
     if low:
         cases = ", ".join(f"`{n}` {PHASE_WORDS[p]} ({v:.2f})" for p, n, v in low)
+        bounded = sorted({n for _, n, _ in low if _held_or_restarted(result.resolved[n])})
+        held = (
+            f" {', '.join(f'`{n}`' for n in bounded)} {'holds its' if len(bounded) == 1 else 'hold their'} "
+            "estimate to bounds or restart it after gaps (max_climb_rate_mps, restart_after_s), which the bound "
+            'does not (docs/model.md, "Restart after a gap", "The bound knows neither").'
+            if bounded
+            else ""
+        )
         lines.append(
             f"Below the bound by more than {100 * (1 - BELOW_BOUND):.0f} %: {cases}. A lower bound cannot be beaten "
             "by that much: either the tracker's figures or the bound's assumptions are wrong here (docs/model.md, "
-            '"Bounds": the bound draws the sense of the turn anew at each step).'
+            f'"Bounds": the bound draws the sense of the turn anew at each step).{held}'
         )
     else:
         lowest = min((v, p, n) for p, r in ratios.items() for n, v in r.items())

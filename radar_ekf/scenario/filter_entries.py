@@ -96,13 +96,28 @@ class TurnSettings(StrictModel):
 
 
 class SpeedBound(StrictModel):
-    """A bound on the estimate's speed (docs/model.md, "Bounds on the estimate")."""
+    """Bounds on the estimate's speed and climb rate (docs/model.md, "Bounds on the estimate"),
+    and the gap after which a detection restarts the track (docs/model.md, "Restart after a
+    gap"), whose velocity prior the speed bound gives."""
 
     max_speed_mps: float | None = Field(
         default=None,
         gt=0.0,
         le=1e5,
         description="the bound on |v| each updated estimate is projected onto, m/s (default: none)",
+    )
+    max_climb_rate_mps: float | None = Field(
+        default=None,
+        gt=0.0,
+        le=1e5,
+        description="the bound on |vz| each updated estimate is projected onto, m/s (default: none)",
+    )
+    restart_after_s: float | None = Field(
+        default=None,
+        gt=0.0,
+        le=1e9,
+        description="a detection this long after the last update restarts the track at it, s (default: never; "
+        "needs max_speed_mps)",
     )
 
 

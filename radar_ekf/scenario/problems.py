@@ -21,6 +21,7 @@ from radar_ekf.scenario.schema import MAX_SAMPLES, Observer, Scenario, Target, T
 from radar_ekf.scenario.unused_keys import (
     association_problems,
     policy_problems,
+    restart_problems,
     track_config_problems,
     turn_problems,
 )
@@ -378,6 +379,7 @@ def _filter_problems(scenario: Scenario) -> list[tuple[str, str]]:
             for m, model in enumerate(entry.models):
                 problems.extend(turn_problems(model, f"{here}.models[{m}]"))
             problems.extend(association_problems(entry.association, f"{here}.association"))
+            problems.extend(restart_problems(entry, entry.association, here, scenario.radar.dt_s))
             continue
         if isinstance(entry, PluginFilter):
             installed = installed_plugin_names()
@@ -388,5 +390,7 @@ def _filter_problems(scenario: Scenario) -> list[tuple[str, str]]:
         if isinstance(entry, EkfFilter):
             problems.extend(turn_problems(entry, here))
             problems.extend(association_problems(entry.association, f"{here}.association"))
+        association = entry.association if isinstance(entry, EkfFilter) else None
+        problems.extend(restart_problems(entry, association, here, scenario.radar.dt_s))
         problems.extend(policy_problems(entry, here))
     return problems

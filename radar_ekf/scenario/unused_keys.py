@@ -11,6 +11,7 @@ from radar_ekf.scenario.filter_entries import (
     EkfFilter,
     ImmModel,
     SinglePolicy,
+    SpeedBound,
     TurnSettings,
 )
 from radar_ekf.scenario.schema import TrackConfig
@@ -52,6 +53,27 @@ def picture_turn_problems(entry: TurnSettings, here: str) -> list[tuple[str, str
     if getattr(entry, "motion", "cv") == "fixed_turn":
         problems.append((f"{here}.motion", "expected cv or ct: fixed_turn is a single-target IMM's model only"))
     return problems
+
+
+def restart_problems(
+    entry: SpeedBound, association: Association | None, here: str, scan_period: float
+) -> list[tuple[str, str]]:
+    """A climb-rate bound below the speed bound (equal, their rows are one); a restart after a
+    gap longer than the scan period (shorter, every detection would restart the track), with
+    the speed bound (its velocity prior, models.restart_estimate) and no association (which of
+    a scan's detections would start the track is not known)."""
+    climb, speed = entry.max_climb_rate_mps, entry.max_speed_mps
+    if climb is not None and speed is not None and climb >= speed:
+        return [(f"{here}.max_climb_rate_mps", f"expected less than max_speed_mps ({speed:g}), got {climb:g}")]
+    if entry.restart_after_s is None:
+        return []
+    if entry.restart_after_s <= scan_period:
+        return [(f"{here}.restart_after_s", f"expected more than the scan period radar.dt_s ({scan_period:g} s)")]
+    if association is not None:
+        return [(f"{here}.restart_after_s", "not used with an association (a restart needs the target's detection)")]
+    if entry.max_speed_mps is None:
+        return [(f"{here}.restart_after_s", "needs max_speed_mps on the same entry (the restarted velocity's prior)")]
+    return []
 
 
 def policy_problems(entry: SinglePolicy, here: str) -> list[tuple[str, str]]:

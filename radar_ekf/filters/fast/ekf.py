@@ -41,6 +41,7 @@ from radar_ekf.filters.fast.steps import (
     innovation,
     predict,
     process_noise_into,
+    restart_estimate,
     turn_rate_decay,
     update,
 )
@@ -90,9 +91,12 @@ def _filter_one_run(
     fading-memory sum ``D = rho D + eps`` (detector.FadingMemoryChi2Detector), decided once
     ``window`` values are in; otherwise the sliding window of the last ``window`` values.
     ``n_x`` = 7: the CT model (x0 and P0 hold its seven states); the track holds the first six.
-    ``motion`` = [sigma_omega, tau, max |omega|, max |v|, ...] (marshal.motion_inputs; TurnModel, FilterSetup):
-    the turn rate's noise and relaxation, and the bounds every updated estimate is projected
-    onto (steps.constrain_estimate).
+    ``motion`` = [sigma_omega, tau, max |omega|, max |v|, fixed omega, restart after, omega's prior
+    variance, max |vz|] (marshal.motion_inputs; TurnModel, FilterSetup): the turn rate's noise and
+    relaxation, the bounds every updated estimate is projected onto (steps.constrain_estimate),
+    and the gap after which a detection restarts the track instead of updating it
+    (steps.restart_estimate; without an association only): no NIS there, the detector's window
+    and decision carry over, as at a missed scan.
     ``association`` = [method, gamma, P_G, P_D, lambda] (filters.base.AssociationSettings; method
     0: none, the scan's measurement is ``z[k]``); with one, scan k is ``z[k]`` (when detected) and
     ``clutter[k, :clutter_count[k]]``, and a scan with none in the gate is a missed one."""
@@ -125,6 +129,8 @@ def _filter_one_run(
     cached_dt = np.nan
     decay = 1.0
     turn_rate_noise, time_constant, max_turn_rate, max_speed = motion[0], motion[1], motion[2], motion[3]
+    restart_after, omega_variance, max_climb = motion[5], motion[6], motion[7]
+    last_update = t[start]  # the time of the last update (or start, or restart)
     settings, buffers = scan_buffers(association, clutter.shape[1] + 1, n_x)
     method, gate, gate_probability, p_detect, density = settings
     ys, d2s, index, _, h, half_width, spread, KS, P_prior = buffers
@@ -152,12 +158,18 @@ def _filter_one_run(
             if not (det > 0.0 and np.isfinite(det)):
                 return k, FAILED_SINGULAR_S
             kept = gate_scan(x_prior, z[k], clutter[k], clutter_count[k], S, SI, gate, h, half_width, ys, d2s, index)
-        if (method == 0 and not detected) or (method != 0 and kept == 0):
-            # Missed detection (or none in the gate): the prior is the estimate; no NIS, no new decision.
+        restart = method == 0 and detected and t[k] - last_update >= restart_after
+        if (method == 0 and not detected) or (method != 0 and kept == 0) or restart:
+            # Missed detection (or none in the gate): the prior is the estimate; no NIS, no new
+            # decision. After a gap of restart_after: the track restarts at the detection.
             for i in range(n_x):
-                if not np.isfinite(x_prior[i]):
-                    return k, FAILED_NON_FINITE
                 x[i] = x_prior[i]
+            if restart:
+                restart_estimate(x, P, z[k], R, sigma_rows[row], observer_sigma, max_speed, max_climb, omega_variance)
+                last_update = t[k]
+            for i in range(n_x):
+                if not np.isfinite(x[i]):
+                    return k, FAILED_NON_FINITE
             for i in range(DIM_X):
                 error[i] = x[i] - truth[k, i]
                 x_out[k, i] = x[i]
@@ -194,7 +206,8 @@ def _filter_one_run(
                 pda_covariance(P, P_prior, K, spread, beta_0, KS, n_x)
         if not nis <= NIS_IMPLAUSIBLE:
             return k, FAILED_NIS
-        constrain_estimate(x, P, max_speed, max_turn_rate)  # updated: held to the bounds
+        last_update = t[k]
+        constrain_estimate(x, P, max_speed, max_turn_rate, max_climb)  # updated: held to the bounds
         window_sum, manoeuvring = detector_push(nis, ring, state, window, threshold, fading, rho, manoeuvring)
         for i in range(DIM_X):
             error[i] = x[i] - truth[k, i]
@@ -293,7 +306,7 @@ def run_fast_ekf(
         count,
         *kernel_inputs(t, z, observer, truth, setups, sigma_rows, None if turn is None else turn.augmented_start),
         float(first.sigma_w),
-        motion_inputs(turn, first.max_speed),
+        motion_inputs(turn, first),
         int(det.window),
         float(det.threshold),
         float(det.q_factor),
@@ -313,4 +326,3 @@ def run_fast_ekf(
         *association_inputs(first.association, steps, clutter, clutter_count),
     )
     return track
-

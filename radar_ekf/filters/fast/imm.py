@@ -42,6 +42,7 @@ from radar_ekf.filters.fast.steps import (
     ct_process_noise_into,
     innovation,
     process_noise_into,
+    restart_estimate,
     turn_rate_decay,
     update,
 )
@@ -90,9 +91,12 @@ def _imm_one_run(
     ``clutter``, ``clutter_count``: as the EKF kernel's; the scan is gated against the combined
     prior, and nearest neighbour updates every model with the nearest validated detection, the
     PDAF each model with the validated set, its likelihood ``b_j`` the mode likelihood
-    (reference.imm.run_filterpy_imm). ``motion`` (M, 5): each model's [sigma_omega, tau,
-    max |omega|, max |v|, fixed omega] (marshal.motion_inputs); every model's updated estimate is projected
-    onto its bounds (steps.constrain_estimate)."""
+    (reference.imm.run_filterpy_imm). ``motion`` (M, 8): each model's [sigma_omega, tau,
+    max |omega|, max |v|, fixed omega, restart after, omega's prior variance, max |vz|]
+    (marshal.motion_inputs); every model's updated estimate is projected onto its bounds
+    (steps.constrain_estimate), and a detection ``restart after`` the last update (without an
+    association) restarts every model at it instead (steps.restart_estimate; the mode
+    probabilities are the predicted ones, as at a missed scan)."""
     n_x, n_z = len(state_marker), DIM_Z  # n_x: a compile-time constant (marshal.size_marker)
     models = sigma_ws.size
     log_2pi = n_z * np.log(2.0 * np.pi)
@@ -136,6 +140,7 @@ def _imm_one_run(
     R_k = np.zeros((n_z, n_z))
     cached_dt = np.nan
     decays = np.ones(models)
+    last_update = t[start]  # the time of the last update (or start, or restart)
     settings, buffers = scan_buffers(association, clutter.shape[1] + 1, n_x)
     method, gate, gate_probability, p_detect, density = settings
     ys, d2s, index, zs, h, half_width, spread, KS, P_prior = buffers
@@ -180,6 +185,12 @@ def _imm_one_run(
                     density_k = density if density > 0.0 else kept / (UNIT_BALL_3 * gate**1.5 * np.sqrt(det))
                     for v in range(kept):
                         copy_vector(scan_row(z[k], clutter[k], index[v]), zs[v])
+        if method == 0 and measured and t[k] - last_update >= motion[0, 5]:
+            for j in range(models):  # after a gap: every model restarts at the detection
+                restart_estimate(xs[j], Ps[j], z_k, R, sigma_rows[row], observer_sigma, motion[j, 3], motion[j, 7],
+                                 motion[j, 6])  # fmt: skip
+            last_update = t[k]
+            measured = False
         if kept > 0:  # the IMM-PDAF: each model's PDA update with the validated set
             for j in range(models):
                 for i in range(n_x):
@@ -202,7 +213,7 @@ def _imm_one_run(
                 if status != 0:
                     return k, status
                 pda_covariance(Ps[j], P_prior, K, spread, beta_0, KS, n_x)
-                constrain_estimate(x_post, Ps[j], motion[j, 3], motion[j, 2])
+                constrain_estimate(x_post, Ps[j], motion[j, 3], motion[j, 2], motion[j, 7])
                 copy_vector(x_post, xs[j])
                 log_likelihood[j] = np.log(total) if total > 0.0 else -np.inf
         elif measured:
@@ -223,13 +234,14 @@ def _imm_one_run(
                 )
                 if status != 0:
                     return k, status
-                constrain_estimate(x_post, Ps[j], motion[j, 3], motion[j, 2])  # held to its bounds
+                constrain_estimate(x_post, Ps[j], motion[j, 3], motion[j, 2], motion[j, 7])  # held to its bounds
                 copy_vector(x_post, xs[j])
                 log_likelihood[j] = -0.5 * (quadratic3(SI, y) + np.log(det) + log_2pi)
         if kept > 0 or measured:
             if not nis <= NIS_IMPLAUSIBLE:
                 return k, FAILED_NIS
             nis_out[k] = nis
+            last_update = t[k]
             # 3. Mode probabilities (imm_cycle.mode_posterior_into).
             mode_posterior_into(predicted, log_likelihood, mu)
         else:
@@ -336,8 +348,8 @@ def run_fast_imm(
         *kernel_inputs(t, z, observer, truth, setups, sigma_rows, mixing_start),
         np.asarray(imm.sigma_w, dtype=np.float64),
         np.array([turn is not None for turn in turns], dtype=np.bool_),
-        np.stack([motion_inputs(turn, setups[0].max_speed) for turn in turns]),
-        np.array([0.0 if turn is None else turn.initial_turn_rate_sigma**2 for turn in turns], dtype=np.float64),
+        np.stack([motion_inputs(turn, setups[0]) for turn in turns]),
+        np.stack([motion_inputs(turn, setups[0])[6] for turn in turns]),  # omega's prior: 0 where it is held
         np.asarray(imm.transition, dtype=np.float64),
         np.asarray(imm.initial_probability, dtype=np.float64),
         int(imm.high_model),

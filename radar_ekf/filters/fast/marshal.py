@@ -119,12 +119,14 @@ def imm_arrays(imm: ImmSettings | None) -> tuple[FloatArray, FloatArray, FloatAr
             np.asarray(imm.initial_probability, dtype=float))  # fmt: skip
 
 
-def motion_inputs(turn: TurnModel | None, max_speed: float) -> FloatArray:
-    """The kernel's ``motion`` row: [sigma_omega, tau, max |omega|, max |v|, fixed omega]; a CV
-    model's turn entries are unused (0, inf, inf) and its omega is held at 0; a CT model that
-    estimates omega has NaN for the fixed one."""
+def motion_inputs(turn: TurnModel | None, setup: FilterSetup) -> FloatArray:
+    """The kernel's ``motion`` row: [sigma_omega, tau, max |omega|, max |v|, fixed omega, restart
+    after (s), omega's prior variance, max |vz|]; a CV model's turn entries are unused (0, inf,
+    inf, 0) and its omega is held at 0; a CT model that estimates omega has NaN for the fixed one."""
+    speed, restart, climb = setup.max_speed, setup.restart_after, setup.max_climb_rate
     if turn is None:
-        return np.array([0.0, np.inf, np.inf, max_speed, 0.0], dtype=np.float64)
+        return np.array([0.0, np.inf, np.inf, speed, 0.0, restart, 0.0, climb], dtype=np.float64)
     if turn.fixed_rate is not None:  # omega held at its rate, as the reference's 6 states: no noise, relaxation, bound
-        return np.array([0.0, np.inf, np.inf, max_speed, turn.fixed_rate], dtype=np.float64)
-    return np.array([turn.turn_rate_noise, turn.time_constant, turn.max_turn_rate, max_speed, np.nan], dtype=np.float64)
+        return np.array([0.0, np.inf, np.inf, speed, turn.fixed_rate, restart, 0.0, climb], dtype=np.float64)
+    return np.array([turn.turn_rate_noise, turn.time_constant, turn.max_turn_rate, speed, np.nan, restart,
+                     turn.initial_turn_rate_sigma**2, climb], dtype=np.float64)  # fmt: skip

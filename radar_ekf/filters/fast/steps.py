@@ -69,9 +69,11 @@ def predict(
 # models.turn_coefficients itself, compiled: the same series below |omega dt| = 0.1 and the
 # same closed forms above, in one place (it is plain arithmetic on floats, which numba compiles).
 turn_coefficients = njit(inline="always", error_model="numpy")(models.turn_coefficients)
-# models.turn_rate_decay and models.constrain_estimate, compiled from the same code as well.
+# models.turn_rate_decay, models.constrain_estimate and models.restart_estimate, compiled from
+# the same code as well.
 turn_rate_decay = njit(inline="always", error_model="numpy")(models.turn_rate_decay)
 constrain_estimate = njit(inline="always", error_model="numpy")(models.constrain_estimate)
+restart_estimate = njit(inline="always", error_model="numpy")(models.restart_estimate)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -39,12 +39,13 @@ from radar_ekf.filters.base import (
 )
 from radar_ekf.filters.detector import FADING
 from radar_ekf.filters.fast.linalg import copy_block, inverse3, mahalanobis, quadratic3, wrap_pi
-from radar_ekf.filters.fast.marshal import kernel_inputs, run_in_threads
+from radar_ekf.filters.fast.marshal import kernel_inputs, motion_inputs, run_in_threads
 from radar_ekf.filters.fast.steps import (
     constrain_estimate,
     detector_push,
     measurement_jacobian_into,
     process_noise_into,
+    restart_estimate,
     update_noise_into,
 )
 from radar_ekf.filters.models import DIM_X, DIM_Z
@@ -104,15 +105,20 @@ def sigma_points(x: FloatArray, P: FloatArray, scale: float, A: FloatArray, L: F
 @njit(cache=True, error_model="numpy")
 def _filter_one_run(
     t: FloatArray, z: FloatArray, observer: FloatArray, truth: FloatArray, start: int, x0: FloatArray,
-    P0: FloatArray, R: FloatArray, sigma_rows: FloatArray, observer_sigma: float, sigma_w: float, max_speed: float,
+    P0: FloatArray, R: FloatArray, sigma_rows: FloatArray, observer_sigma: float, sigma_w: float, motion: FloatArray,
     window: int,
     threshold: float, q_factor: float, adapt: bool, fading: bool, rho: float, wm: FloatArray, wc: FloatArray,
     scale: float, x_out: FloatArray, P_out: FloatArray, store_covariance: bool, nis_out: FloatArray,
     window_out: FloatArray, flag_out: np.ndarray, q_out: FloatArray, nees_out: FloatArray,
 ) -> tuple[int, int]:  # fmt: skip
     """Filter one run in place into the ``*_out`` rows (as fast.ekf's kernel); return the first
-    sample where the filter failed and why, or (-1, 0)."""
+    sample where the filter failed and why, or (-1, 0). ``motion`` is marshal.motion_inputs' row
+    of a CV model: the speed and climb-rate bounds (``motion[3]``, ``motion[7]``) and the gap
+    after which a detection restarts the track (``motion[5]``; steps.restart_estimate), as in
+    fast.ekf's kernel."""
     n_x, n_z = DIM_X, DIM_Z
+    max_speed, restart_after, max_climb = motion[3], motion[5], motion[7]
+    last_update = t[start]  # the time of the last update (or start, or restart)
     x = x0.copy()
     P = P0.copy()
     Q = np.zeros((n_x, n_x))
@@ -168,7 +174,12 @@ def _filter_one_run(
         if status != 0:
             return k, status
         q_out[k] = q_scale
-        if np.isfinite(z[k, 0]) and np.isfinite(z[k, 1]) and np.isfinite(z[k, 2]):
+        detected = np.isfinite(z[k, 0]) and np.isfinite(z[k, 1]) and np.isfinite(z[k, 2])
+        if detected and t[k] - last_update >= restart_after:  # after a gap: the track restarts here
+            restart_estimate(x, P, z[k], R, sigma_rows[k if sigma_rows.shape[0] > 1 else 0], observer_sigma,
+                             max_speed, max_climb, 0.0)  # fmt: skip
+            last_update = t[k]
+        elif detected:
             sin_sum, cos_sum = 0.0, 0.0
             for i in range(n_z):
                 zp[i] = 0.0
@@ -244,7 +255,8 @@ def _filter_one_run(
             nis = quadratic3(SI, y)
             if not nis <= NIS_IMPLAUSIBLE:
                 return k, FAILED_NIS
-            constrain_estimate(x, P, max_speed, np.inf)  # updated: held to the speed bound
+            last_update = t[k]
+            constrain_estimate(x, P, max_speed, np.inf, max_climb)  # updated: held to the bounds
             window_sum, manoeuvring = detector_push(nis, ring, state, window, threshold, fading, rho, manoeuvring)
             nis_out[k] = nis
             window_out[k] = window_sum
@@ -264,7 +276,7 @@ def _filter_one_run(
 @njit(cache=True, nogil=True, error_model="numpy")
 def _filter_runs(
     t: FloatArray, z: FloatArray, observer: FloatArray, truth: FloatArray, start: np.ndarray, x0: FloatArray,
-    P0: FloatArray, R: FloatArray, sigma_rows: FloatArray, observer_sigma: float, sigma_w: float, max_speed: float,
+    P0: FloatArray, R: FloatArray, sigma_rows: FloatArray, observer_sigma: float, sigma_w: float, motion: FloatArray,
     window: int,
     threshold: float, q_factor: float, adapt: bool, fading: bool, rho: float, wm: FloatArray, wc: FloatArray,
     scale: float, x_out: FloatArray, P_out: FloatArray, nis_out: FloatArray, window_out: FloatArray,
@@ -280,7 +292,7 @@ def _filter_runs(
         rows = np.int64(n) if sigma_rows.shape[0] > 1 else np.int64(0)
         failed_at[n], failed_reason[n] = _filter_one_run(
             t, z[n], observer[own], truth[n], start[n], x0[n], P0[n], R, sigma_rows[rows], observer_sigma, sigma_w,
-            max_speed, window, threshold, q_factor, adapt, fading, rho, wm, wc, scale,
+            motion, window, threshold, q_factor, adapt, fading, rho, wm, wc, scale,
             x_out[n], P_out[slot], keep, nis_out[n], window_out[n], flag_out[n], q_out[n], nees_out[n],
         )  # fmt: skip
 
@@ -309,7 +321,7 @@ def run_fast_ukf(
         _filter_runs,
         count,
         *kernel_inputs(t, z, observer, truth, setups, sigma_rows),
-        float(first.sigma_w), float(first.max_speed), int(det.window), float(det.threshold), float(det.q_factor),
+        float(first.sigma_w), motion_inputs(None, first), int(det.window), float(det.threshold), float(det.q_factor),
         bool(det.adapt), det.kind == FADING, float(det.rho), wm, wc, scale,
         track.x, track.P, track.nis, track.window_sum, track.maneuver, track.q_scale, track.nees,
         track.failed_at, track.reasons,

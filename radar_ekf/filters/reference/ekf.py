@@ -45,6 +45,7 @@ from radar_ekf.filters.models import (
     ct_transition,
     measurement_jacobian,
     process_noise,
+    restart_estimate,
     transition_matrix,
     turn_rate_decay,
 )
@@ -117,10 +118,26 @@ def set_transition(ekf: ExtendedKalmanFilter, dt: float, turn: TurnModel | None)
 
 
 def constrain(ekf: ExtendedKalmanFilter, setup: FilterSetup, turn: TurnModel | None) -> None:
-    """The updated estimate projected onto the speed and turn-rate bounds
+    """The updated estimate projected onto the speed, turn-rate and climb-rate bounds
     (models.constrain_estimate; ``ekf.x[:, 0]`` is a view, changed in place)."""
     max_turn_rate = math.inf if turn is None else turn.max_turn_rate
-    constrain_estimate(ekf.x[:, 0], ekf.P, setup.max_speed, max_turn_rate)
+    constrain_estimate(ekf.x[:, 0], ekf.P, setup.max_speed, max_turn_rate, setup.max_climb_rate)
+
+
+def restarts(setup: FilterSetup, detected: bool, since_update: float) -> bool:
+    """Whether this scan's detection restarts the track (``setup.restart_after`` since the last
+    update; never with an association, which picks among several detections)."""
+    return setup.association is None and detected and since_update >= setup.restart_after
+
+
+def restart(ekf: ExtendedKalmanFilter, z_k: FloatArray, setup: FilterSetup, sigma_row: FloatArray | None,
+            turn: TurnModel | None) -> None:  # fmt: skip
+    """The track restarted at the detection ``z_k`` (models.restart_estimate; ``ekf.x[:, 0]`` is
+    a view, changed in place): a CT model's turn rate with its prior's variance."""
+    omega_variance = 0.0 if turn is None or not turn.estimates_rate else turn.initial_turn_rate_sigma**2
+    row = np.full(DIM_Z, np.nan) if sigma_row is None else np.asarray(sigma_row, dtype=float)
+    restart_estimate(ekf.x[:, 0], ekf.P, z_k, setup.R, row, setup.observer_sigma, setup.max_speed,
+                     setup.max_climb_rate, omega_variance)  # fmt: skip
 
 
 def update_noise(setup: FilterSetup, sigma_row: FloatArray | None, x_prior: FloatArray) -> FloatArray:
@@ -148,7 +165,9 @@ def run_filterpy_ekf(
     enters neither the NIS statistics nor the detector's window (which holds the last L
     *received* measurements); the manoeuvre decision and Q scale carry over. ``sigma_rows``
     (T, 3), optional, overrides R row by row. Rows up to ``setup.start_index`` (the
-    initialisation) are left NaN in the track. With ``setup.association`` the scan at k is
+    initialisation) are left NaN in the track. A detection ``setup.restart_after`` after the
+    last update restarts the track instead (:func:`restart`): no NIS, the detector's window and
+    decision carry over, as at a missed scan. With ``setup.association`` the scan at k is
     ``z[k]`` (when detected) and ``clutter[k, :clutter_count[k]]``, (T, M, 3) and (T,), and the
     filter picks from it (reference/association.py); a scan with none in the gate is a missed one.
     """
@@ -160,6 +179,7 @@ def run_filterpy_ekf(
     manoeuvring = False
     cached_dt = np.nan
     q_base = np.zeros((ekf.dim_x, ekf.dim_x))
+    last_update = float(t[setup.start_index])
     # Overflow and an ill-conditioned (but positive-definite) S are handled by the checks below,
     # as in the fast engine; numpy and scipy would warn at every such step. Set once: entering
     # these contexts at every step would cost more than the filter step itself.
@@ -178,8 +198,12 @@ def run_filterpy_ekf(
             ekf.predict(u=(observer[k] - observer[k - 1]).reshape(3, 1))
             track.q_scale[k] = q_scale
             nis = math.nan  # a missed scan (or none in the gate): no NIS, no new decision
-            if setup.association is not None or np.isfinite(z[k]).all():
-                R = update_noise(setup, None if sigma_rows is None else sigma_rows[k], ekf.x[:, 0])
+            row = None if sigma_rows is None else sigma_rows[k]
+            if restarts(setup, bool(np.isfinite(z[k]).all()), float(t[k]) - last_update):
+                restart(ekf, z[k], setup, row, turn)
+                last_update = float(t[k])
+            elif setup.association is not None or np.isfinite(z[k]).all():
+                R = update_noise(setup, row, ekf.x[:, 0])
                 if setup.association is None:
                     failed, nis = update_with(ekf, z[k], R)
                 else:
@@ -188,6 +212,7 @@ def run_filterpy_ekf(
                     track.failed_at, track.failed_reason = k, failed  # later rows stay NaN
                     break
             if np.isfinite(nis):  # updated: the estimate held to the bounds
+                last_update = float(t[k])
                 constrain(ekf, setup, turn)
                 window_sum, manoeuvring = detector.push(nis)
                 track.nis[k] = nis

@@ -71,7 +71,15 @@ from radar_ekf.filters.reference.association import (
     pda_update,
     scan_at,
 )
-from radar_ekf.filters.reference.ekf import base_process_noise, constrain, make_ekf, set_transition, update_noise
+from radar_ekf.filters.reference.ekf import (
+    base_process_noise,
+    constrain,
+    make_ekf,
+    restart,
+    restarts,
+    set_transition,
+    update_noise,
+)
 from radar_ekf.filters.reference.update import (
     hjacobian,
     hx,
@@ -235,7 +243,9 @@ def run_filterpy_imm(
     prior; nearest neighbour updates every model with the nearest validated detection, the PDAF
     updates each model with the validated set (association.pda_update) and takes the scan's
     likelihood under it, ``b_j = (1 - P_D P_G) lambda + P_D sum_i N(y_ij; 0, S_j)``, as the mode
-    likelihood. A scan with none validated predicts only; the NIS is the nearest one's d^2."""
+    likelihood. A scan with none validated predicts only; the NIS is the nearest one's d^2.
+    Without an association, a detection ``setup.restart_after`` after the last update restarts
+    every model at it (reference.ekf.restart); the mode probabilities are the predicted ones."""
     models = imm.models
     track = empty_track(t.size, imm.flag_probability)
     track.mode_probability = np.full((t.size, models), np.nan)
@@ -247,6 +257,7 @@ def run_filterpy_imm(
     high = imm.high_model
     cached_dt = np.nan
     q_base = [np.zeros((ekf.dim_x, ekf.dim_x)) for ekf in filters]
+    last_update = float(t[setup.start_index])
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", LinAlgWarning)
         for k in range(setup.start_index + 1, t.size):
@@ -272,7 +283,12 @@ def run_filterpy_imm(
                         break
                     if validated is not None and setup.association.method == NEAREST_NEIGHBOUR:
                         z_k, validated = validated[0], None  # the nearest: an IMM update with it
-            if validated is not None:
+            if restarts(setup, bool(np.isfinite(z_k).all()), float(t[k]) - last_update):
+                for ekf, turn in zip(filters, turns, strict=True):  # every model restarts at the detection
+                    restart(ekf, z_k, setup, row, turn)
+                last_update = float(t[k])
+                mu = predicted
+            elif validated is not None:
                 assert setup.association is not None
                 log_likelihood = np.zeros(models)
                 density = combined_density(setup.association, validated.shape[0], prior_mean, prior_cov, setup, row)
@@ -288,6 +304,7 @@ def run_filterpy_imm(
                     track.failed_at, track.failed_reason = k, failed
                     break
                 track.nis[k] = nis
+                last_update = float(t[k])
                 mu = mode_posterior(predicted, log_likelihood)
             elif np.isfinite(z_k).all():
                 prior_mean, prior_cov = mix(*mixing_estimates(filters, dim), predicted)
@@ -305,6 +322,7 @@ def run_filterpy_imm(
                     track.failed_at, track.failed_reason = k, FAILED_NIS
                     break
                 track.nis[k] = nis
+                last_update = float(t[k])
                 # 3. Mode probabilities.
                 mu = mode_posterior(predicted, log_likelihood)
             else:

@@ -86,9 +86,10 @@ from radar_ekf.filters.models import (
     measurement_function,
     measurement_residual,
     process_noise,
+    restart_estimate,
     transition_matrix,
 )
-from radar_ekf.filters.reference.ekf import update_noise
+from radar_ekf.filters.reference.ekf import restarts, update_noise
 from radar_ekf.filters.reference.update import positive_definite
 from radar_ekf.geometry import FloatArray
 
@@ -217,10 +218,12 @@ def run_filterpy_ukf(
     A row of ``z`` with a NaN is a missed detection: the filter predicts only, and the row
     enters neither the NIS statistics nor the detector's window; the manoeuvre decision and Q
     scale carry over. ``sigma_rows`` (T, 3), optional, overrides R row by row. Rows up to
-    ``setup.start_index`` (the initialisation) are left NaN in the track.
+    ``setup.start_index`` (the initialisation) are left NaN in the track. A detection
+    ``setup.restart_after`` after the last update restarts the track (models.restart_estimate).
     """
     track = empty_track(t.size, setup.detector.threshold)
     ukf = make_ukf(setup, points)
+    last_update = float(t[setup.start_index])
     detector = make_detector(setup.detector)
     q_scale = 1.0
     manoeuvring = False
@@ -246,8 +249,14 @@ def run_filterpy_ukf(
                 track.failed_at, track.failed_reason = k, FAILED_NON_FINITE
                 break
             track.q_scale[k] = q_scale
-            if np.isfinite(z[k]).all():
-                R = update_noise(setup, None if sigma_rows is None else sigma_rows[k], ukf.x)
+            row = None if sigma_rows is None else sigma_rows[k]
+            if restarts(setup, bool(np.isfinite(z[k]).all()), float(t[k]) - last_update):  # after a gap
+                sigmas = np.full(DIM_Z, np.nan) if row is None else np.asarray(row, dtype=float)
+                restart_estimate(ukf.x, ukf.P, z[k], setup.R, sigmas, setup.observer_sigma, setup.max_speed,
+                                 setup.max_climb_rate, 0.0)  # fmt: skip
+                last_update = float(t[k])
+            elif np.isfinite(z[k]).all():
+                R = update_noise(setup, row, ukf.x)
                 try:
                     ukf.update(np.array(z[k], dtype=float), R=R)
                 except _SingularInnovationError:
@@ -264,7 +273,8 @@ def run_filterpy_ukf(
                 if not nis <= NIS_IMPLAUSIBLE:
                     track.failed_at, track.failed_reason = k, FAILED_NIS
                     break
-                constrain_estimate(ukf.x, ukf.P, setup.max_speed, math.inf)  # held to the speed bound
+                last_update = float(t[k])
+                constrain_estimate(ukf.x, ukf.P, setup.max_speed, math.inf, setup.max_climb_rate)  # held to the bounds
                 window_sum, manoeuvring = detector.push(nis)
                 track.nis[k] = nis
                 track.window_sum[k] = window_sum

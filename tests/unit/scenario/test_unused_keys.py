@@ -114,6 +114,29 @@ def test_the_turn_rate_bounds_are_refused_on_a_cv_entry() -> None:
     assert err.path.endswith(".max_turn_rate_dps") and "only used with motion ct" in err.message
 
 
+def test_a_restart_needs_the_speed_bound_and_no_association() -> None:
+    """restart_after_s takes its velocity prior from max_speed_mps, and needs the target's own
+    detection: without the bound, or with an association, it is refused at its path."""
+    data = copy.deepcopy(bundled("s2-compare"))
+    data["filters"][0]["restart_after_s"] = 30
+    err = problem(data)
+    assert err.path == "filters[0].restart_after_s" and "needs max_speed_mps" in err.message
+    data["filters"][0]["max_speed_mps"] = 500
+    assert scenario_from_data(data, "f.yaml").filters is not None
+    every_scan = copy.deepcopy(data)
+    every_scan["filters"][0]["restart_after_s"] = every_scan["radar"]["dt_s"]  # every detection would restart
+    err = problem(every_scan)
+    assert err.path == "filters[0].restart_after_s" and "scan period" in err.message
+    climb = copy.deepcopy(data)
+    climb["filters"][0]["max_climb_rate_mps"] = 500  # its row the speed's
+    err = problem(climb)
+    assert err.path == "filters[0].max_climb_rate_mps" and "less than max_speed_mps" in err.message
+    held = copy.deepcopy(bundled("s2-clutter"))
+    held["filters"][NN].update(restart_after_s=30, max_speed_mps=500)
+    err = problem(held)
+    assert err.path == f"filters[{NN}].restart_after_s" and "association" in err.message
+
+
 def test_an_unused_key_is_one_line_and_exit_2_from_validate(tmp_path: Path) -> None:
     path = tmp_path / "nn.yaml"
     path.write_text(json.dumps(clutter(p_detect=0.9)), encoding="utf-8")
