@@ -41,20 +41,24 @@ convergence:
 # The trackers compared on the flight (radar-ekf compare), with the sample time of 5 s in mind:
 # a manoeuvre level of 3 m/s^2 (a rate-one turn at 70 m/s pulls 3.7 m/s^2 sideways).
 # Each tracker's speed is held to 350 m/s (max_speed_mps: faster than any bundled aircraft flies,
-# an airliner's ground speed in a jet stream included; docs/model.md, "Bounds on the estimate").
+# an airliner's ground speed in a jet stream included) and its climb rate to 40 m/s (none of them
+# climbs or sinks faster than 24 m/s; docs/model.md, "Bounds on the estimate"), and a detection
+# 30 s or more after the last update restarts the track at it (docs/model.md, "Restart after a gap").
 filters:
-  - {name: ekf-fixed, kind: ekf, q_policy: fixed, max_speed_mps: 350}
-  - {name: ekf-chi2, kind: ekf, q_policy: chi2_window, max_speed_mps: 350}
-  - {name: ekf-fading, kind: ekf, q_policy: fading_memory, rho: 0.8, max_speed_mps: 350}
+  - {name: ekf-fixed, kind: ekf, q_policy: fixed, max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
+  - {name: ekf-chi2, kind: ekf, q_policy: chi2_window, max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
+  - {name: ekf-fading, kind: ekf, q_policy: fading_memory, rho: 0.8, max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
   - name: imm
     kind: imm
     models: [{name: quiet, sigma_w_mps2: 0.3}, {name: manoeuvre, sigma_w_mps2: 3}]
     transition: [[0.95, 0.05], [0.1, 0.9]]
     initial_probabilities: [0.9, 0.1]
     max_speed_mps: 350
-  - {name: ukf, kind: ukf, q_policy: chi2_window, max_speed_mps: 350}
+    max_climb_rate_mps: 40
+    restart_after_s: 30
+  - {name: ukf, kind: ukf, q_policy: chi2_window, max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
   - {name: ekf-ct, kind: ekf, motion: ct, q_policy: chi2_window, sigma_w_mps2: 1, turn_rate_noise_dps2: 0.3,
-     max_speed_mps: 350}
+     max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
   - name: imm-cv-ct
     kind: imm
     models:
@@ -63,6 +67,8 @@ filters:
     transition: [[0.95, 0.05], [0.1, 0.9]]
     initial_probabilities: [0.9, 0.1]
     max_speed_mps: 350
+    max_climb_rate_mps: 40
+    restart_after_s: 30
 
 compare:
   runs: 50

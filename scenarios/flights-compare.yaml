@@ -50,24 +50,28 @@ convergence:
   speed_tol_mps: 5
   elevation_tol_deg: 1
 
-# The trackers of the single-flight scenarios (scenarios/flight-*.yaml), here each with its speed held
+# The trackers of the single-flight scenarios (scenarios/flight-*.yaml), each with its speed held
 # to 350 m/s (max_speed_mps: faster than any of these aircraft flies, an airliner's ground speed
-# in a jet stream included), and two IMMs of three models, untuned (the subjects of
+# in a jet stream included), its climb rate to 40 m/s (none climbs or sinks faster than 24 m/s),
+# and restarted at a detection 30 s or more after its last update (restart_after_s: the
+# coverage gaps; docs/model.md), and two IMMs of three models, untuned (the subjects of
 # studies/flights-imm-cv-lr.yaml and studies/flights-imm-cv-ct-cv.yaml) and tuned (below).
 # A CT model's turn rate relaxes to 0 over 60 s and is held to 6 deg/s (the defaults).
 filters:
-  - {name: ekf-fixed, kind: ekf, q_policy: fixed, max_speed_mps: 350}
-  - {name: ekf-chi2, kind: ekf, q_policy: chi2_window, max_speed_mps: 350}
-  - {name: ekf-fading, kind: ekf, q_policy: fading_memory, rho: 0.8, max_speed_mps: 350}
+  - {name: ekf-fixed, kind: ekf, q_policy: fixed, max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
+  - {name: ekf-chi2, kind: ekf, q_policy: chi2_window, max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
+  - {name: ekf-fading, kind: ekf, q_policy: fading_memory, rho: 0.8, max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
   - name: imm
     kind: imm
     models: [{name: quiet, sigma_w_mps2: 0.3}, {name: manoeuvre, sigma_w_mps2: 3}]
     transition: [[0.95, 0.05], [0.1, 0.9]]
     initial_probabilities: [0.9, 0.1]
     max_speed_mps: 350
-  - {name: ukf, kind: ukf, q_policy: chi2_window, max_speed_mps: 350}
+    max_climb_rate_mps: 40
+    restart_after_s: 30
+  - {name: ukf, kind: ukf, q_policy: chi2_window, max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
   - {name: ekf-ct, kind: ekf, motion: ct, q_policy: chi2_window, sigma_w_mps2: 1, turn_rate_noise_dps2: 0.3,
-     max_speed_mps: 350}
+     max_speed_mps: 350, max_climb_rate_mps: 40, restart_after_s: 30}
   - name: imm-cv-ct
     kind: imm
     models:
@@ -76,6 +80,8 @@ filters:
     transition: [[0.95, 0.05], [0.1, 0.9]]
     initial_probabilities: [0.9, 0.1]
     max_speed_mps: 350
+    max_climb_rate_mps: 40
+    restart_after_s: 30
   - name: imm-cv-lr
     kind: imm
     models:
@@ -85,6 +91,8 @@ filters:
     transition: [[0.96, 0.02, 0.02], [0.1, 0.85, 0.05], [0.1, 0.05, 0.85]]
     initial_probabilities: [0.8, 0.1, 0.1]
     max_speed_mps: 350
+    max_climb_rate_mps: 40
+    restart_after_s: 30
   - name: imm-cv-ct-cv
     kind: imm
     models:
@@ -94,6 +102,8 @@ filters:
     transition: [[0.94, 0.03, 0.03], [0.1, 0.85, 0.05], [0.1, 0.05, 0.85]]
     initial_probabilities: [0.8, 0.1, 0.1]
     max_speed_mps: 350
+    max_climb_rate_mps: 40
+    restart_after_s: 30
 # The two above as studies/flights-imm-cv-lr.yaml and studies/flights-imm-cv-ct-cv.yaml tuned them
 # (results/flights-imm-cv-lr/best.yaml, results/flights-imm-cv-ct-cv/best.yaml, pasted; tuned on
 # runs 0-99 of this scenario, half of this comparison's: their studies' validation runs, 100-299,
@@ -101,27 +111,31 @@ filters:
   - name: imm-cv-lr-tuned
     kind: imm
     models:
-      - {name: cv, sigma_w_mps2: 0.06082323271760872}
-      - {name: left, sigma_w_mps2: 1.913796320950349, motion: fixed_turn, turn_rate_dps: -2.269715225883009}
-      - {name: right, sigma_w_mps2: 2.0254304968211896, motion: fixed_turn, turn_rate_dps: 5.741611630833992}
+      - {name: cv, sigma_w_mps2: 0.014527378782550854}
+      - {name: left, sigma_w_mps2: 1.4656823780009822, motion: fixed_turn, turn_rate_dps: -2.9863404322702167}
+      - {name: right, sigma_w_mps2: 2.6730275939235226, motion: fixed_turn, turn_rate_dps: 3.7580226294084653}
     transition:
-      - [0.9948291325549474, 0.004526922945388974, 0.0006439444996636104]
-      - [0.12440071255051319, 0.8255992874494869, 0.05]
-      - [0.23144318500196595, 0.05, 0.718556814998034]
+      - [0.9930101837525981, 0.00534398941503265, 0.0016458268323693169]
+      - [0.16965464126229732, 0.7803453587377027, 0.05]
+      - [0.17270683100212406, 0.05, 0.7772931689978759]
     initial_probabilities: [0.8, 0.1, 0.1]
     max_speed_mps: 350.0
+    max_climb_rate_mps: 40.0
+    restart_after_s: 30.0
   - name: imm-cv-ct-cv-tuned
     kind: imm
     models:
-      - {name: cv, sigma_w_mps2: 0.017371968164394094}
-      - {name: ct, turn_rate_noise_dps2: 0.07083843184945857, initial_turn_rate_sigma_dps: 9.591011731348255, turn_rate_time_constant_s: 819.7924610696252, sigma_w_mps2: 1.5920499282800815, motion: ct}
-      - {name: noisy, sigma_w_mps2: 1.0127198432503184}
+      - {name: cv, sigma_w_mps2: 0.3912477821500788}
+      - {name: ct, turn_rate_noise_dps2: 0.15984627392007308, initial_turn_rate_sigma_dps: 3.0315405758353995, turn_rate_time_constant_s: 180.2217174643998, sigma_w_mps2: 1.2648157147990076, motion: ct}
+      - {name: noisy, sigma_w_mps2: 3.612110447348307}
     transition:
-      - [0.9756227359720127, 0.016071979159437873, 0.008305284868549504]
-      - [0.012647718459580388, 0.9373522815404196, 0.05]
-      - [0.05495273531302955, 0.05, 0.8950472646869705]
+      - [0.9680295953135601, 0.024596594602717778, 0.007373810083722041]
+      - [0.04049707574855457, 0.9095029242514454, 0.05]
+      - [0.005748970783920922, 0.05, 0.9442510292160791]
     initial_probabilities: [0.8, 0.1, 0.1]
     max_speed_mps: 350.0
+    max_climb_rate_mps: 40.0
+    restart_after_s: 30.0
 
 compare:
   runs: 200
