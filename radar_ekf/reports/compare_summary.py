@@ -112,7 +112,8 @@ def compare_markdown(
         "|---|---|---|",
     ]
     for n in names:
-        lines.append(f"| `{n}` | {res[n].describe()} | {engine_for(res[n], result.engine)} |")
+        cell = res[n].describe().replace("|", r"\|")  # |v| <= ...: a pipe in a cell is escaped
+        lines.append(f"| `{n}` | {cell} | {engine_for(res[n], result.engine)} |")
     phases = [
         p for p in ("before_maneuver", "after_maneuver") if any(k[0] == p for k in result.filters[names[0]].convergence)
     ]

@@ -259,3 +259,20 @@ def test_a_real_change_breaks_the_contract(tmp_path: Path) -> None:
     # the filter's 54 values, measured); the convergence times and counts do not.
     assert beyond >= 5, f"only {beyond} of {len(both)} values moved past the contract"
     assert float(np.nanmax(relative)) > 1e3 * FLOAT_ORDER
+
+
+def test_every_committed_markdown_table_row_has_its_header_s_cells() -> None:
+    """A pipe inside a cell (a bound written |v| <= 350 m/s) is escaped: every row of every
+    table in the committed reports splits into as many cells as its header."""
+    import re
+
+    unescaped = re.compile(r"(?<!\\)\|")
+    for path in sorted(COMMITTED.glob("*/*.md")):
+        width = None
+        for line in path.read_text(encoding="utf-8").splitlines():
+            if not line.startswith("|"):
+                width = None
+                continue
+            cells = len(unescaped.split(line)) - 2
+            width = cells if width is None else width
+            assert cells == width, f"{path.name} of {path.parent.name}: {line[:100]}"
