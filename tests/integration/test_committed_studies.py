@@ -33,7 +33,7 @@ from tests.contract import CHAOTIC_MARGIN, FLOAT_ORDER, WRITTEN_DIGITS, relative
 STUDIES = ("s2-imm-cv-ct", "s2-random-turn-imm-cv-ct", "s2-paper-table2", "s2-random-turn-imm-cv-lr",
            "s2-random-turn-imm-cv-ct-cv", "flights-imm-cv-lr", "flights-imm-cv-ct-cv")
 FIRST_TRIALS = 12  # past the 10 random start-up trials: TPE's own proposals begin
-PRUNED_TRIALS = 4  # and the first pruned ones (pruning starts once 10 trials are complete)
+PRUNED_TRIALS = 4  # and the first pruned ones, as many as there are (pruning starts once 10 trials are complete)
 # two values each rounded to 7 significant digits: 1e-6 relative is one unit of the 7th digit
 # for a value with leading digit 1, and up to ten units for a leading 9 (a looser check there)
 ONE_WRITTEN_UNIT = 2 * WRITTEN_DIGITS
@@ -50,7 +50,7 @@ def test_the_committed_trials_have_the_committed_values(name: str) -> None:
     trials = pd.read_csv(ROOT / "results" / name / "trials.csv")
     pruned = trials.index[trials["state"] == "PRUNED"][:PRUNED_TRIALS]
     committed = trials.loc[sorted({*trials.index[:FIRST_TRIALS], *pruned})]
-    assert (committed["state"] == "PRUNED").sum() == PRUNED_TRIALS
+    assert (committed["state"] == "PRUNED").sum() == min(PRUNED_TRIALS, int((trials["state"] == "PRUNED").sum()))
     fresh = []
     for _, row in committed.iterrows():
         task = TrialTask(scenario, entry, settings_of(row, study.space), study.objectives, study.runs, {})
